@@ -7,7 +7,7 @@ cells changed (fixed seed), so that no two are equal and the figures do not move
 simulator changes; the query is a 15-column noisy library chain. A query is
 ``ChainClassifier.classify`` (similarity to every chain, thesis §4.7 eq. 3-5, then the best
 class); the predictor pushes the columns of a noisy (``low``) recording one by one
-(``OnlinePredictor.push``, thesis §4.10). Usage:
+(``PredictionStream.push``, thesis §4.10). Usage:
 ``python benchmarks/bench_recognition.py [--sizes 1000 10000 100000]``.
 """
 
@@ -23,7 +23,7 @@ import numpy as np
 from esec import similarity as _sim
 from esec.chain import Chain, chain_from_recording
 from esec.learn.classify import ChainClassifier
-from esec.learn.predict import OnlinePredictor
+from esec.learn.predict import PredictionStream
 from esec.library import load_library
 from esec.sim import simulate_action
 from timing import best_of, latency_stats, print_table
@@ -81,7 +81,7 @@ def workload(n: int = 100000) -> Callable[[], object]:
 
 
 def _predictor_ms(model: ChainClassifier, chain: Chain) -> dict[str, float]:
-    predictor = OnlinePredictor(model)
+    predictor = PredictionStream(model)
     times = []
     for c in range(chain.n_columns):
         t0 = time.perf_counter()

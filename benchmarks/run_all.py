@@ -181,7 +181,7 @@ that flies to each cube, comes down on it, pushes it 3 cm and lifts off.
   columns by inserted noisy columns, 2 % of cells changed (fixed seed; independent of the
   simulator); median of 15. From 8192 chains on, the similarity kernel splits the chains
   over the cores (threads; numpy releases the GIL); the one-thread figure is beside it.
-- **online predictor**: `OnlinePredictor.push` per column of a noisy (`low`) recording
+- **online predictor**: `PredictionStream.push` per column of a noisy (`low`) recording
   against 10 000 chains.
 - **evaluate**: wall time of a fresh `python -m esec evaluate DIR --json` process on 300
   simulated recordings (30 per class, noise `low`; simulation not timed), default

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import pytest
+from sklearn.exceptions import NotFittedError
 
 from esec.errors import DatasetError
 from esec.learn.classify import ChainClassifier
@@ -22,7 +23,7 @@ def test_fit_returns_self_and_learns_classes() -> None:
     chains, labels = _train()
     model = ChainClassifier()
     assert model.fit(chains, labels) is model
-    assert model.classes_ == ("a", "b", "c")
+    assert model.classes_.tolist() == ["a", "b", "c"]
     assert model.stack_.size == 4
 
 
@@ -71,5 +72,13 @@ def test_fit_validation_says_what_was_expected() -> None:
         ChainClassifier().fit(chains, labels[:2])
     with pytest.raises(DatasetError, match="at least one"):
         ChainClassifier().fit([], [])
-    with pytest.raises(DatasetError, match="not fitted"):
+    with pytest.raises(NotFittedError):
         ChainClassifier().classify(chains[0])
+
+
+def test_predict_gives_labels_and_score_is_accuracy() -> None:
+    chains, labels = _train()
+    model = ChainClassifier().fit(chains, labels)
+    queries = [chain_of([C0, C1, C3]), chain_of([C0, C4])]
+    assert model.predict(queries).tolist() == ["b", "c"]
+    assert model.score(queries, ["b", "a"]) == pytest.approx(0.5)

@@ -21,8 +21,8 @@ from esec.episodes import (
     kit_label_from_library,
     truth_recordings,
 )
-from esec.learn.evaluate import chain_method, library_samples
-from esec.learn.samples import sample_from_recording
+from esec.learn.registry import chain_method
+from esec.learn.samples import library_samples, sample_from_recording
 from esec.library import load_library
 from esec.params import Params
 from esec.readers.kit import TruthSegment, read_kit_ground_truth, read_kit_take

@@ -30,7 +30,7 @@ from esec.geometry import (
     touch_from_geometry,
 )
 from esec.learn.classify import ChainClassifier
-from esec.learn.predict import OnlinePredictor
+from esec.learn.predict import PredictionStream
 from esec.params import Params
 from esec.relations import (
     RelationTracker,
@@ -255,7 +255,7 @@ def test_incremental_prefix_similarity_equals_recomputing_the_prefix(
     for k in range(1, n_query):  # consecutive columns must differ
         if query[0, k] == query[0, k - 1]:
             query[0, k] = query[0, k] % 20 + 1
-    predictor = OnlinePredictor(model)
+    predictor = PredictionStream(model)
     st_ = model.stack_
     for k in range(1, n_query + 1):
         belief = predictor.push(query[:, k - 1], k)

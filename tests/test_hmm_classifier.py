@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import time
 from dataclasses import replace
 
 import numpy as np
 import pytest
+from sklearn.base import clone
+from sklearn.exceptions import NotFittedError
 
 from esec.baselines import (
     UNDECIDED,
@@ -19,8 +20,11 @@ from esec.baselines import (
 from esec.baselines.hmm import HMMMethod, _fuse
 from esec.chain import Chain
 from esec.errors import DatasetError, ParameterError
-from esec.learn.evaluate import METHODS, evaluate, monte_carlo_splits
+from esec.learn.evaluate import evaluate
+from esec.learn.evaluation_json import json_from_evaluation
+from esec.learn.registry import METHODS, method_factory
 from esec.learn.samples import Sample
+from esec.learn.splits import monte_carlo_splits
 from esec.params import Params
 
 FPS = 30.0
@@ -96,7 +100,7 @@ def test_log_likelihoods_have_one_row_per_feature_and_class(
     # The forward pass here agrees with hmmlearn's own scoring of the same model.
     from esec.baselines.trajectory import path_from_trajectory
 
-    obs = clf._quant.observations(path_from_trajectory(xt[0], clf.params))
+    obs = clf.quantiser_.observations(path_from_trajectory(xt[0], clf.params_))
     for c in range(2):
         for f in range(3):
             expected = clf.models_[c][f].score(obs[f][:, None])
@@ -115,8 +119,8 @@ def test_membership_array_is_causal_and_ends_with_the_whole_recognition(
 ) -> None:
     clf, xt, _ = fitted
     traj = xt[0]
-    delta = window_frames_from_fps(traj.fps, clf.params)
-    m = clf.predict_online(traj)
+    delta = window_frames_from_fps(traj.fps, clf.params_)
+    m = clf.membership(traj)
     assert len(m) == traj.n_frames // delta + 1
     assert m[-1] == clf.predict([traj])[0]
     # Changing the future (frames from k on) does not change memberships of windows that
@@ -128,7 +132,7 @@ def test_membership_array_is_causal_and_ends_with_the_whole_recognition(
         + np.array([0.3, -0.2, 0.1])
         + np.sin(np.arange(len(changed) - k))[:, None] * 0.05
     )
-    m2 = clf.predict_online(trajectory_from_points(changed, traj.fps, traj.source))
+    m2 = clf.membership(trajectory_from_points(changed, traj.fps, traj.source))
     np.testing.assert_array_equal(m[: k // delta], m2[: k // delta])
     assert not np.array_equal(m2, np.full(len(m2), UNDECIDED))
 
@@ -138,8 +142,8 @@ def test_each_membership_entry_is_the_recognition_of_its_prefix(
 ) -> None:
     clf, xt, _ = fitted
     traj = xt[9]
-    delta = window_frames_from_fps(traj.fps, clf.params)
-    m = clf.predict_online(traj)
+    delta = window_frames_from_fps(traj.fps, clf.params_)
+    m = clf.membership(traj)
     for w, entry in enumerate(m, start=1):
         end = min(w * delta, traj.n_frames)
         prefix = trajectory_from_points(traj.points[: traj.first + end], traj.fps)
@@ -154,7 +158,7 @@ def test_prediction_happens_before_the_end_on_easy_classes(
     clf, xt, yt = fitted
     frames = [
         prediction_frame_from_membership(
-            clf.predict_online(t), lab, window_frames_from_fps(FPS, clf.params)
+            clf.membership(t), lab, window_frames_from_fps(FPS, clf.params_)
         )
         for t, lab in zip(xt, yt, strict=True)
     ]
@@ -179,7 +183,7 @@ def test_a_hand_that_never_moves_gets_the_most_frequent_class_and_no_membership(
     clf = HMMClassifier(n_states=3).fit(x, y)
     still = trajectory_from_points(np.full((40, 3), 0.5), FPS, "still.json")
     assert clf.predict([still])[0] == "circle"
-    assert set(clf.predict_online(still).tolist()) == {UNDECIDED}
+    assert set(clf.membership(still).tolist()) == {UNDECIDED}
 
 
 def test_bad_training_input_says_what_was_expected() -> None:
@@ -195,31 +199,33 @@ def test_bad_training_input_says_what_was_expected() -> None:
     still = trajectory_from_points(np.zeros((20, 3)), FPS, "still.json")
     with pytest.raises(DatasetError, match="'idle'"):
         HMMClassifier().fit([*x, still], [*y, "idle"])
-    with pytest.raises(DatasetError, match="not fitted"):
+    with pytest.raises(NotFittedError):
         HMMClassifier().predict(x)
     clf = HMMClassifier(n_states=3).fit(x, y)
     hidden = trajectory_from_points(np.full((5, 3), np.nan), FPS, "gone.json")
     with pytest.raises(DatasetError, match=r"gone\.json"):
-        clf.predict_online(hidden)
+        clf.membership(hidden)
 
 
 @pytest.mark.parametrize(
     "kwargs",
     [{"n_states": 0}, {"n_states": 2.5}, {"n_iter": 0}, {"random_state": "x"}, {"params": {}}],
 )
-def test_bad_options_are_parameter_errors(kwargs: dict[str, object]) -> None:
+def test_bad_options_are_parameter_errors_at_fit(kwargs: dict[str, object]) -> None:
+    clf = HMMClassifier(**kwargs)  # type: ignore[arg-type]
+    # sklearn's contract: __init__ only stores, so clone and set_params keep working.
+    assert clone(clf).get_params() == clf.get_params()
+    x, y = dataset(("circle", "push"), 2, seed=4)
     with pytest.raises(ParameterError):
-        HMMClassifier(**kwargs)  # type: ignore[arg-type]
+        clf.fit(x, y)
 
 
-def test_three_hundred_recordings_train_and_predict_in_well_under_a_minute() -> None:
-    x, y = dataset(("circle", "push", "lift"), 100, seed=11)
-    t0 = time.perf_counter()
+def test_three_classes_are_told_apart_on_held_out_trajectories() -> None:
+    # Speed is measured in benchmarks/, not here (the machine is shared).
+    x, y = dataset(("circle", "push", "lift"), 20, seed=11)
+    xt, yt = dataset(("circle", "push", "lift"), 10, seed=12)
     clf = HMMClassifier(random_state=0).fit(x, y)
-    pred = clf.predict(x)
-    elapsed = time.perf_counter() - t0
-    assert elapsed < 30.0
-    assert np.mean(pred == np.array(y)) >= 0.9
+    assert clf.score(xt, yt) >= 0.9
     assert Params().hmm_prediction_window == pytest.approx(1 / 3)
 
 
@@ -247,10 +253,10 @@ def _samples(kinds: tuple[str, ...], per_class: int, seed: int) -> list[Sample]:
 
 
 def test_hmm_is_an_evaluation_method_registered_as_hmm() -> None:
-    assert METHODS["hmm"] is HMMMethod
+    assert isinstance(METHODS["hmm"].build("none", None), HMMMethod)
     samples = _samples(("circle", "push"), 6, seed=21)
     splits = monte_carlo_splits([s.label for s in samples], repetitions=2, seed=0)
-    result = evaluate(samples, METHODS["hmm"], splits).to_json()
+    result = json_from_evaluation(evaluate(samples, method_factory("hmm"), splits))
     assert result["method"] == "hmm"
     assert result["accuracy"] >= 0.8
     assert 0.0 <= result["prediction_power_mean"] <= 100.0
@@ -260,17 +266,17 @@ def test_hmm_method_decision_frame_is_the_start_of_the_stable_window() -> None:
     samples = _samples(("circle", "push"), 5, seed=22)
     method = HMMMethod(HMMClassifier(n_states=4)).fit(samples)
     s = samples[0]
-    p = method.predict(s)
+    p = method.predict_early(s)
     traj = trajectory_from_points(s.hand_track, FPS)  # type: ignore[arg-type]
-    membership = method.model_.predict_online(traj)
-    delta = window_frames_from_fps(FPS, method.model_.params)
+    membership = method.classifier_.membership(traj)
+    delta = window_frames_from_fps(FPS, Params())
     theta = prediction_frame_from_membership(membership, p.label, delta)
-    assert theta is not None and p.label == membership[-1] == method.classify(s)
+    assert theta is not None and p.label == membership[-1] == method.predict([s])[0]
     assert p.decision_frame == 15 + theta
     span = s.last - s.first
     assert p.prediction_power == pytest.approx((1 - theta / span) * 100)
     with pytest.raises(DatasetError, match=r"s0\.json: no hand track"):
-        method.predict(replace(s, hand_track=None))
+        method.predict_early(replace(s, hand_track=None))
 
 
 def test_dtw_alignment_gives_executions_of_different_speed_the_same_states() -> None:

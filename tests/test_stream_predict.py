@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from esec.learn.evaluate import chain_method
+from esec.learn.registry import chain_method
 from esec.learn.samples import sample_from_recording
 from esec.learn.stream import FramePredictor
 from esec.params import PROFILES
@@ -33,7 +33,7 @@ def test_streaming_equals_offline_and_decides_at_the_decision_frame(
         [sample_from_recording(r, params) for r in train]
     )
     for rec in test:
-        offline = method.prediction(sample_from_recording(rec, params))
+        offline = method.predict_early(sample_from_recording(rec, params))
         live = FramePredictor(method, rec.objects, rec.fps, rec.up)
         first_decided = None
         for f in range(rec.n_frames):
@@ -46,7 +46,7 @@ def test_streaming_equals_offline_and_decides_at_the_decision_frame(
         assert final.decision_frame == offline.decision_frame
         assert final.decision_column == offline.decision_column
         assert final.prediction_power == pytest.approx(offline.prediction_power)
-        if offline.method != "end":
+        if offline.rule != "end":
             # The decision appeared while frame F was pushed — not before, and it was
             # taken from frames up to F only.
             assert first_decided is not None

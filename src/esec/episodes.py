@@ -23,7 +23,8 @@ import numpy.typing as npt
 from esec.chain import Chain, extraction_from_recording
 from esec.errors import DatasetError
 from esec.geometry import touch_from_geometry
-from esec.learn.evaluate import ChainMethod, chain_method
+from esec.learn.chain_method import ChainMethod
+from esec.learn.registry import chain_method
 from esec.learn.samples import Sample, hand_span_from_chain, sample_from_recording
 from esec.params import Params
 from esec.readers.kit import TruthSegment, main_action_from_segments, truth_episodes
@@ -274,7 +275,7 @@ def analyse_episodes(
         first, last = hand_span_from_chain(ex.chain, sub.n_frames)
         sample = Sample(sub.source, "?", ex.chain, first, last, sub.n_frames, sub.fps)
         cls = model.classification(sample)
-        pred = model.prediction(sample)
+        pred = model.predict_early(sample)
         side = _side_of(hs, ep.hand)
         true: str | None = None
         if truth is not None and side in truth:

@@ -1,9 +1,9 @@
 """Baseline methods the thesis compares ESEC with (ch. 4 §4.11, App. B).
 
 ``hmm``: the object-free HMM classifier on hand trajectories and its evaluation method
-(registered as ``"hmm"`` in :data:`esec.learn.evaluate.METHODS` when this package is
-imported); ``trajectory``: its input type, preprocessing and features. hmmlearn and
-dtaidistance are imported only when a model is trained.
+(the method ``"hmm"`` of :data:`esec.learn.registry.METHODS`); ``trajectory``: its input
+type, preprocessing and features. hmmlearn and dtaidistance are imported only when a model
+is trained.
 """
 
 from __future__ import annotations
@@ -23,10 +23,6 @@ from esec.baselines.trajectory import (
     trajectory_from_points,
     trajectory_from_recording,
 )
-from esec.learn.evaluate import METHODS
-
-# The evaluation finds methods by name; importing esec.baselines adds "hmm".
-METHODS.setdefault("hmm", HMMMethod)
 
 __all__ = [
     "FEATURES",

@@ -18,6 +18,8 @@ from typing import Any, Self
 
 import numpy as np
 import numpy.typing as npt
+from sklearn.base import BaseEstimator, ClassifierMixin, clone
+from sklearn.utils.validation import check_is_fitted
 
 from esec.baselines.trajectory import (
     N_ORIENTATIONS,
@@ -33,8 +35,8 @@ from esec.baselines.trajectory import (
     velocity_from_path,
 )
 from esec.errors import DatasetError, ParameterError
-from esec.learn.evaluate import MethodPrediction
 from esec.learn.predict import prediction_power
+from esec.learn.recogniser import EarlyPrediction, labels_of
 from esec.learn.samples import Sample
 from esec.params import Params
 
@@ -245,18 +247,20 @@ def _initial_model(
     return start, trans, emis / emis.sum(axis=1, keepdims=True)
 
 
-class HMMClassifier:
-    """Object-free action classifier on hand trajectories (thesis App. B), scikit-learn
-    style: ``fit(trajectories, labels)`` returns ``self``; learned attributes end in ``_``.
+class HMMClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
+    """Object-free action classifier on hand trajectories (thesis App. B), a scikit-learn
+    estimator: ``fit(X, y)`` on :class:`HandTrajectory` objects and labels returns
+    ``self``; learned attributes end in ``_``.
 
     ``n_states`` states per left-right HMM ([40] uses a left-right banded topology: each
     state goes to itself or the next); ``n_iter`` Baum–Welch iterations; ``random_state``
     fixes every random choice; ``params`` carries the preprocessing thresholds
-    (``hmm_*`` fields of :class:`esec.params.Params`).
+    (``hmm_*`` fields of :class:`esec.params.Params`; None: the defaults).
 
     Learned: ``classes_`` (sorted labels), ``models_`` (per class, the three
     ``CategoricalHMM`` of :data:`FEATURES`), ``velocity_edges_``, ``distance_edges_``,
-    ``height_edges_``, ``skipped_`` (sources of training samples without one path step).
+    ``height_edges_``, ``skipped_`` (sources of training samples without one path step),
+    ``majority_class_`` (the most frequent training class, the answer without evidence).
     """
 
     def __init__(
@@ -267,28 +271,33 @@ class HMMClassifier:
         random_state: int = 0,
         params: Params | None = None,
     ) -> None:
-        for name, value, low in (("n_states", n_states, 1), ("n_iter", n_iter, 1)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ParameterError(f"{name}: expected an integer >= {low}, got {value!r}")
-        if isinstance(random_state, bool) or not isinstance(random_state, int):
-            raise ParameterError(f"random_state: expected an integer, got {random_state!r}")
-        if params is not None and not isinstance(params, Params):
-            raise ParameterError(
-                f"params: expected esec.params.Params, got {type(params).__name__}"
-            )
         self.n_states = n_states
         self.n_iter = n_iter
         self.random_state = random_state
-        self.params = params if params is not None else Params()
+        self.params = params
+
+    def _check_params(self) -> Params:
+        for name, value in (("n_states", self.n_states), ("n_iter", self.n_iter)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ParameterError(f"{name}: expected an integer >= 1, got {value!r}")
+        rs = self.random_state
+        if isinstance(rs, bool) or not isinstance(rs, int):
+            raise ParameterError(f"random_state: expected an integer, got {rs!r}")
+        if self.params is not None and not isinstance(self.params, Params):
+            raise ParameterError(
+                f"params: expected esec.params.Params, got {type(self.params).__name__}"
+            )
+        return self.params if self.params is not None else Params()
 
     # -- training ---------------------------------------------------------------------
 
-    def fit(self, trajectories: Sequence[HandTrajectory], labels: Sequence[str]) -> Self:
+    def fit(self, X: Sequence[HandTrajectory], y: Sequence[str]) -> Self:
         """Train one HMM per class and feature by Baum–Welch (thesis App. B, [40])."""
         from hmmlearn.hmm import CategoricalHMM
 
-        trajs = _checked_trajectories(trajectories)
-        labs = list(labels) if not isinstance(labels, str) else [labels]
+        params = self._check_params()
+        trajs = _checked_trajectories(X)
+        labs = list(y) if not isinstance(y, str) else [y]
         if len(labs) != len(trajs):
             raise DatasetError(
                 f"labels: expected one label per trajectory ({len(trajs)}), got {len(labs)}"
@@ -298,34 +307,34 @@ class HMMClassifier:
                 raise DatasetError(
                     f"{trajs[i].source}: label: expected a non-empty string, got {lab!r}"
                 )
-        paths = [path_from_trajectory(t, self.params) for t in trajs]
+        paths = [path_from_trajectory(t, params) for t in trajs]
         usable = [i for i, p in enumerate(paths) if p.n_steps > 0]
         classes = np.array(sorted(set(map(str, labs))), dtype=np.str_)
         if len(classes) < 2:
             raise DatasetError(f"labels: expected at least 2 classes, got {classes.tolist()}")
-        y = np.array([str(labs[i]) for i in usable], dtype=np.str_)
-        missing = sorted(set(classes.tolist()) - set(y.tolist()))
+        kept = np.array([str(labs[i]) for i in usable], dtype=np.str_)
+        missing = sorted(set(classes.tolist()) - set(kept.tolist()))
         if missing:
             raise DatasetError(
                 f"class {missing[0]!r}: no training trajectory moves the hand by one path "
-                f"step ({self.params.hmm_resample_step} m); cannot train its HMMs"
+                f"step ({params.hmm_resample_step} m); cannot train its HMMs"
             )
         used = [paths[i] for i in usable]
         speeds = np.concatenate([velocity_from_path(p) for p in used])
         locs = np.concatenate([location_from_path(p) for p in used])
-        nb = self.params.hmm_location_bins
+        nb = params.hmm_location_bins
         quant = _Quantiser(
-            edges_from_values(speeds, self.params.hmm_velocity_bins),
+            edges_from_values(speeds, params.hmm_velocity_bins),
             edges_from_values(locs[:, 0], nb),
             edges_from_values(locs[:, 1], nb),
             nb,
         )
         obs = [quant.observations(p) for p in used]
         n_symbols = quant.n_symbols
-        pc = self.params.hmm_emission_pseudocount
+        pc = params.hmm_emission_pseudocount
         models: list[tuple[Any, Any, Any]] = []
         for ci, cls in enumerate(classes):
-            members = np.flatnonzero(y == cls)
+            members = np.flatnonzero(kept == cls)
             seqs = [_positions(used[i]) for i in members]
             states = _states_from_alignment(seqs, self.n_states, self.random_state + ci)
             per_feature = []
@@ -356,10 +365,11 @@ class HMMClassifier:
         self.skipped_: tuple[str, ...] = tuple(
             trajs[i].source for i in range(len(trajs)) if i not in set(usable)
         )
-        counts = np.array([np.sum(y == c) for c in classes])
-        self._prior_class = int(np.argmax(counts))
-        self._quant = quant
-        self._stacked = _Stacked(
+        counts = np.array([np.sum(kept == c) for c in classes])
+        self.majority_class_: str = str(classes[int(np.argmax(counts))])
+        self.params_: Params = params
+        self.quantiser_: _Quantiser = quant
+        self.stacked_: _Stacked = _Stacked(
             np.array([[m[f].startprob_ for m in models] for f in range(3)]),
             np.array([[m[f].transmat_ for m in models] for f in range(3)]),
             (
@@ -372,43 +382,48 @@ class HMMClassifier:
 
     # -- scoring ----------------------------------------------------------------------
 
-    def log_likelihoods(self, trajectories: Sequence[HandTrajectory]) -> FloatArray:
+    def log_likelihoods(self, X: Sequence[HandTrajectory]) -> FloatArray:
         """Forward log-likelihoods ``(n, 3, C)``: sample, feature (:data:`FEATURES`),
         class (``classes_``). A trajectory without a path step scores 0 everywhere."""
-        return self._scored(trajectories)[0]
+        return self._scored(X)[0]
 
-    def score_samples(self, trajectories: Sequence[HandTrajectory]) -> FloatArray:
+    def score_samples(self, X: Sequence[HandTrajectory]) -> FloatArray:
         """Fused class scores ``(n, C)``: the sum over the three features of the
         per-feature log-posteriors (equal priors), the tie-break of the vote."""
-        return np.asarray(_log_posterior(self.log_likelihoods(trajectories)).sum(axis=1))
+        return np.asarray(_log_posterior(self.log_likelihoods(X)).sum(axis=1))
 
-    def predict(self, trajectories: Sequence[HandTrajectory]) -> StrArray:
+    def predict(self, X: Sequence[HandTrajectory]) -> StrArray:
         """The majority-vote class of each whole trajectory. A hand that never moves one
         path step gets the most frequent training class (there is no evidence)."""
-        ll, steps = self._scored(trajectories)
-        idx = [_fuse(ll[i]) if steps[i] else self._prior_class for i in range(len(ll))]
-        return np.asarray(self.classes_[np.array(idx, dtype=np.int64)], dtype=np.str_)
+        ll, steps = self._scored(X)
+        return np.array(
+            [str(self.classes_[_fuse(ll[i])]) if steps[i] else self.majority_class_
+             for i in range(len(ll))],
+            dtype=np.str_,
+        )
 
     def _scored(self, trajectories: Sequence[HandTrajectory]) -> tuple[FloatArray, IntArray]:
         """Log-likelihoods ``(n, 3, C)`` and the number of path steps of each sample."""
-        stacked, quant = self._fitted()
+        check_is_fitted(self)
+        stacked, quant = self.stacked_, self.quantiser_
         trajs = _checked_trajectories(trajectories, need_visible=True)
         out = np.zeros((len(trajs), 3, len(self.classes_)))
         steps = np.zeros(len(trajs), dtype=np.int64)
         for i, t in enumerate(trajs):
-            obs = quant.observations(path_from_trajectory(t, self.params))
+            obs = quant.observations(path_from_trajectory(t, self.params_))
             out[i], steps[i] = stacked.loglik(obs), obs.shape[1]
         return out, steps
 
-    def predict_online(self, trajectory: HandTrajectory) -> StrArray:
+    def membership(self, trajectory: HandTrajectory) -> StrArray:
         """The membership array (thesis App. B.0.1, Fig. 12): for windows ``w = 1 ..
         ⌊N/δ⌋ + 1`` the class recognised on frames ``[0, min(w·δ, N))`` from the hand's
         first appearance, :data:`UNDECIDED` while the hand has not made one path step.
         Each entry uses only frames before its window's end (causal)."""
-        stacked, quant = self._fitted()
+        check_is_fitted(self)
+        stacked, quant = self.stacked_, self.quantiser_
         (traj,) = _checked_trajectories([trajectory], need_visible=True)
         n = traj.n_frames
-        delta = window_frames_from_fps(traj.fps, self.params)
+        delta = window_frames_from_fps(traj.fps, self.params_)
         cache = _ForwardCache()
         out: list[str] = []
         last_end = -1
@@ -418,18 +433,12 @@ class HMMClassifier:
                 out.append(out[-1])
                 continue
             last_end = end
-            obs = quant.observations(path_from_trajectory(traj, self.params, end=end))
+            obs = quant.observations(path_from_trajectory(traj, self.params_, end=end))
             if obs.shape[1] == 0:
                 out.append(UNDECIDED)
                 continue
             out.append(str(self.classes_[_fuse(stacked.loglik(obs, cache))]))
         return np.array(out, dtype=self.classes_.dtype if out else np.str_)
-
-    def _fitted(self) -> tuple[_Stacked, _Quantiser]:
-        try:
-            return self._stacked, self._quant
-        except AttributeError:
-            raise DatasetError("HMMClassifier: not fitted yet; call fit() first") from None
 
 
 @contextmanager
@@ -477,45 +486,59 @@ def _checked_trajectories(
     return items
 
 
-class HMMMethod:
-    """The HMM baseline as an evaluation method (:class:`esec.learn.evaluate.Method`),
-    registered as ``"hmm"``. It sees each sample's ``hand_track`` between the sample's
-    ``first`` and ``last`` frames (the span the ESEC's prediction power uses, so the three
-    methods divide by the same action length) and reports P_F with the same function."""
+class HMMMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
+    """The HMM baseline as a recogniser of samples (:class:`esec.learn.recogniser.
+    Recogniser`), the method ``"hmm"`` of :data:`esec.learn.registry.METHODS`. It sees each
+    sample's ``hand_track`` between the sample's ``first`` and ``last`` frames (the span
+    the ESEC's prediction power uses, so the three methods divide by the same action
+    length) and reports P_F with the same function.
 
-    name = "hmm"
+    ``classifier``: the unfitted :class:`HMMClassifier` to clone (None: the defaults).
+    Learned: ``classifier_``, ``classes_``.
+    """
 
     def __init__(self, classifier: HMMClassifier | None = None) -> None:
-        self.classifier = classifier if classifier is not None else HMMClassifier()
+        self.classifier = classifier
 
-    def fit(self, samples: Sequence[Sample]) -> HMMMethod:
+    @property
+    def name(self) -> str:
+        return "hmm"
+
+    def fit(self, X: Sequence[Sample], y: Sequence[str] | None = None) -> HMMMethod:
+        samples = list(X)
         trajs = [trajectory_from_sample(s) for s in samples]
-        c = self.classifier
-        self.model_ = HMMClassifier(
-            c.n_states, n_iter=c.n_iter, random_state=c.random_state, params=c.params
-        ).fit(trajs, [s.label for s in samples])
+        base = self.classifier if self.classifier is not None else HMMClassifier()
+        self.classifier_: HMMClassifier = clone(base).fit(trajs, labels_of(samples, y))
+        self.classes_: StrArray = self.classifier_.classes_
         return self
 
-    def classify(self, sample: Sample) -> str:
-        traj = trajectory_from_sample(sample)
-        if traj.n_frames == 0:
-            return str(self.model_.classes_[self.model_._prior_class])
-        return str(self.model_.predict([traj])[0])
+    def predict(self, X: Sequence[Sample]) -> StrArray:
+        """The whole-recording label of every sample (a hand never seen gets the most
+        frequent training class: there is no evidence)."""
+        check_is_fitted(self)
+        model = self.classifier_
+        out = []
+        for s in X:
+            traj = trajectory_from_sample(s)
+            out.append(
+                model.majority_class_ if traj.n_frames == 0 else str(model.predict([traj])[0])
+            )
+        return np.array(out, dtype=np.str_)
 
-    def predict(self, sample: Sample) -> MethodPrediction:
+    def predict_early(self, sample: Sample) -> EarlyPrediction:
         """The last membership entry is the label; the decision frame is the start of the
         window from which it holds to the end (App. B.0.1)."""
-        model = self.model_
+        check_is_fitted(self)
+        model = self.classifier_
         traj = trajectory_from_sample(sample)
-        membership = model.predict_online(traj) if traj.n_frames else np.array([UNDECIDED])
+        membership = model.membership(traj) if traj.n_frames else np.array([UNDECIDED])
         label = str(membership[-1])
         if label == UNDECIDED:  # the hand never made a step: no evidence, no prediction
-            label = str(model.classes_[model._prior_class])
-            return MethodPrediction(label, sample.last, 0.0)
-        delta = window_frames_from_fps(traj.fps, model.params)
+            return EarlyPrediction(model.majority_class_, sample.last, 0.0)
+        delta = window_frames_from_fps(traj.fps, model.params_)
         theta = prediction_frame_from_membership(membership, label, delta)
         frame = traj.first + (0 if theta is None else theta)
-        return MethodPrediction(label, frame, prediction_power(frame, sample.first, sample.last))
+        return EarlyPrediction(label, frame, prediction_power(frame, sample.first, sample.last))
 
 
 def trajectory_from_sample(sample: Sample) -> HandTrajectory:

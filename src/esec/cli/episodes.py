@@ -20,8 +20,9 @@ from esec.episodes import (
 )
 from esec.errors import ParameterError
 from esec.fileio import Progress
-from esec.learn.evaluate import ChainMethod, chain_method, library_samples
-from esec.learn.samples import Sample, samples_from_dataset
+from esec.learn.chain_method import ChainMethod
+from esec.learn.registry import chain_method
+from esec.learn.samples import Sample, library_samples, samples_from_dataset
 from esec.params import Params
 from esec.readers.kit import TruthSegment, read_kit_ground_truth
 

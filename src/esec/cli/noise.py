@@ -7,9 +7,9 @@ import argparse
 import json
 from pathlib import Path
 
-from esec.cli.options import add_param_options, params_from_args
+from esec.cli.options import add_param_options, params_from_args, terminal_progress
 from esec.errors import DatasetError, ParameterError
-from esec.learn.evaluate import library_grammar
+from esec.learn.chain_method import library_grammar
 from esec.learn.noise import NoiseRates, noise_rates, total_rates
 from esec.learn.samples import samples_from_paths
 from esec.recording import dataset_paths
@@ -35,9 +35,11 @@ def run(args: argparse.Namespace) -> int:
                            f"relative path in {clean_root}")
     params = params_from_args(args)
     clean = samples_from_paths([clean_paths[k] for k in common], clean_root, params,
-                               workers=args.workers or 1, label="extracting clean")
+                               workers=args.workers or 1,
+                               progress=terminal_progress("extracting clean"))
     noisy = samples_from_paths([noisy_paths[k] for k in common], noisy_root, params,
-                               workers=args.workers or 1, label="extracting noisy")
+                               workers=args.workers or 1,
+                               progress=terminal_progress("extracting noisy"))
     grammar = library_grammar()
     doc: dict[str, object] = {"recordings": len(common), "methods": {}}
     for m in methods:

@@ -4,12 +4,13 @@ parameter overrides and the temporal filter, all ending in one frozen :class:`Pa
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from dataclasses import fields
 
 from esec.errors import ParameterError
 from esec.params import PROFILES, Params
 
-__all__ = ["add_param_options", "params_from_args"]
+__all__ = ["add_param_options", "params_from_args", "terminal_progress"]
 
 
 def add_param_options(
@@ -56,3 +57,20 @@ def params_from_args(args: argparse.Namespace) -> Params:
             raise ParameterError(f"--param {key}: expected a {kind}, got {text!r}") from None
         changes[key] = value
     return params.with_(**changes) if changes else params
+
+
+def terminal_progress(label: str) -> Callable[[int, int], None]:
+    """A progress callback ``(done, total)`` for library functions: a counter on a
+    terminal, silent in pipes; it clears itself when ``done`` reaches ``total``."""
+    from esec.fileio import Progress
+
+    bar: list[Progress] = []
+
+    def step(done: int, total: int) -> None:
+        if not bar:
+            bar.append(Progress(total, label))
+        bar[0].advance(done - bar[0].done)
+        if done >= total:
+            bar[0].close()
+
+    return step

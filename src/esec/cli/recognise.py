@@ -8,17 +8,19 @@ import json
 from pathlib import Path
 from typing import Any
 
-import esec.baselines  # noqa: F401  (registers the "hmm" method)
-from esec.cli.options import add_param_options, params_from_args
+from esec.cli.options import add_param_options, params_from_args, terminal_progress
 from esec.errors import DatasetError, ParameterError
-from esec.learn.evaluate import (
-    ChainMethod,
-    chain_method,
-    evaluate_methods,
+from esec.learn.chain_method import ChainMethod
+from esec.learn.evaluate import evaluate_methods
+from esec.learn.evaluation_json import json_from_evaluations
+from esec.learn.registry import chain_method
+from esec.learn.samples import (
+    Sample,
     library_samples,
-    monte_carlo_splits,
+    sample_from_recording,
+    samples_from_dataset,
 )
-from esec.learn.samples import Sample, sample_from_recording, samples_from_dataset
+from esec.learn.splits import monte_carlo_splits
 from esec.params import Params
 from esec.recording import read_recording
 
@@ -32,7 +34,8 @@ def _params(args: argparse.Namespace) -> Params:
 def _training(args: argparse.Namespace) -> list[Sample]:
     train: list[Sample] = []
     if args.train:
-        train.extend(samples_from_dataset(args.train, _params(args), args.workers))
+        train.extend(samples_from_dataset(args.train, _params(args), args.workers,
+                                          terminal_progress(f"extracting {args.train}")))
     if args.library:
         train.extend(library_samples())
     if not train:
@@ -85,7 +88,7 @@ def run_classify(args: argparse.Namespace) -> int:
 def run_predict(args: argparse.Namespace) -> int:
     model = _model(args)
     s = _query(args.recording, _params(args), args)
-    p = model.prediction(s)
+    p = model.predict_early(s)
     doc = {
         "file": args.recording,
         "label": p.label,
@@ -94,7 +97,7 @@ def run_predict(args: argparse.Namespace) -> int:
         "prediction_power": round(p.prediction_power, 4),
         "event_prediction_power": round(p.event_prediction_power, 4),
         "stable_from_frame": p.stable_from_frame,
-        "rule": p.method,
+        "rule": p.rule,
         "first_frame": s.first,
         "last_frame": s.last,
     }
@@ -103,7 +106,7 @@ def run_predict(args: argparse.Namespace) -> int:
     else:
         print(
             f"{args.recording}: {p.label} at frame {p.decision_frame} (event column "
-            f"{p.decision_column}, by {p.method}); prediction power "
+            f"{p.decision_column}, by {p.rule}); prediction power "
             f"{p.prediction_power:.1f}%; stable from frame {p.stable_from_frame}"
         )
     return 0
@@ -129,7 +132,8 @@ def run_evaluate(args: argparse.Namespace) -> int:
     if args.dataset and (args.train or args.test):
         raise ParameterError("give either DATASET (cross-validation) or --train and --test")
     if args.dataset:
-        samples = samples_from_dataset(args.dataset, params, args.workers)
+        samples = samples_from_dataset(args.dataset, params, args.workers,
+                                       terminal_progress(f"extracting {args.dataset}"))
         splits = monte_carlo_splits(
             [s.label for s in samples], args.cv, args.train_fraction, args.seed
         )
@@ -138,8 +142,10 @@ def run_evaluate(args: argparse.Namespace) -> int:
     elif args.train and args.test:
         import numpy as np
 
-        train = samples_from_dataset(args.train, params, args.workers)
-        test = samples_from_dataset(args.test, params, args.workers)
+        train = samples_from_dataset(args.train, params, args.workers,
+                                     terminal_progress(f"extracting {args.train}"))
+        test = samples_from_dataset(args.test, params, args.workers,
+                                    terminal_progress(f"extracting {args.test}"))
         samples = train + test
         splits = [(np.arange(len(train)), np.arange(len(train), len(samples)))]
         setup = {"train": args.train, "test": args.test}
@@ -147,7 +153,9 @@ def run_evaluate(args: argparse.Namespace) -> int:
         raise ParameterError("expected a DATASET folder, or both --train DIR and --test DIR")
     if not samples:
         raise DatasetError("no recordings to evaluate")
-    doc = {**evaluate_methods(samples, splits, methods, denoisers, params), "setup": setup}
+    evaluations = evaluate_methods(samples, splits, methods, denoisers, params,
+                                   terminal_progress("evaluating"))
+    doc = {**json_from_evaluations(evaluations), "setup": setup}
     if args.report:
         write_report(Path(args.report), doc, samples)
     if args.json:

@@ -13,14 +13,22 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.utils.validation import check_is_fitted
 
 from esec.chain import Chain
 from esec.errors import DatasetError
 from esec.similarity import ChainStack, similarity_to_many, stack_from_chains
 
-__all__ = ["ChainClassifier", "Classification", "scores_from_similarities"]
+__all__ = [
+    "ChainClassifier",
+    "Classification",
+    "checked_labels",
+    "scores_from_similarities",
+]
 
 Floats = npt.NDArray[np.float64]
+Labels = npt.NDArray[np.str_]
 
 
 @dataclass(frozen=True)
@@ -51,60 +59,69 @@ def scores_from_similarities(
     return int(order[0]), best, mean
 
 
-class ChainClassifier:
-    """Nearest-chain classifier in the scikit-learn style (thesis §4.9).
+def checked_labels(n: int, labels: Sequence[str], what: str = "chain") -> list[str]:
+    """``labels`` as a list after checking there is one non-empty string per item."""
+    labs = [labels] if isinstance(labels, str) else list(labels)
+    if len(labs) != n:
+        raise DatasetError(
+            f"fit: expected one label per {what}, got {n} {what}s and {len(labs)} labels"
+        )
+    if n == 0:
+        raise DatasetError(f"fit: expected at least one training {what}, got none")
+    bad = [lab for lab in labs if not isinstance(lab, str | np.str_) or not lab]
+    if bad:
+        raise DatasetError(f"fit: expected non-empty string labels, got {bad[0]!r}")
+    return [str(lab) for lab in labs]
 
-    ``sec=True`` compares SECs (the touch rows with their own event columns, §4.7).
+
+class ChainClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
+    """Nearest-chain classifier, a scikit-learn estimator (thesis §4.9).
+
+    ``X`` is a sequence of :class:`~esec.chain.Chain`, ``y`` their labels. ``sec=True``
+    compares SECs (the touch rows with their own event columns, §4.7).
+
+    Learned: ``classes_`` (sorted labels), ``label_codes_`` (class index of every training
+    chain), ``stack_`` (the training chains as one padded array).
     """
 
     def __init__(self, sec: bool = False) -> None:
         self.sec = sec
 
-    def fit(self, chains: Sequence[Chain], labels: Sequence[str]) -> ChainClassifier:
-        if len(chains) != len(labels):
-            raise DatasetError(
-                f"fit: expected one label per chain, got {len(chains)} chains and "
-                f"{len(labels)} labels"
-            )
-        if not chains:
-            raise DatasetError("fit: expected at least one training chain, got none")
-        bad = [lab for lab in labels if not isinstance(lab, str) or not lab]
+    def fit(self, X: Sequence[Chain], y: Sequence[str]) -> ChainClassifier:
+        chains = list(X)
+        labels = checked_labels(len(chains), y)
+        bad = [i for i, c in enumerate(chains) if not isinstance(c, Chain)]
         if bad:
-            raise DatasetError(f"fit: expected non-empty string labels, got {bad[0]!r}")
-        self.classes_: tuple[str, ...] = tuple(sorted(set(labels)))
-        index = {c: i for i, c in enumerate(self.classes_)}
+            raise DatasetError(
+                f"fit: X[{bad[0]}]: expected an esec Chain, got {type(chains[bad[0]]).__name__}"
+            )
+        classes = sorted(set(labels))
+        self.classes_: Labels = np.array(classes, dtype=np.str_)
+        index = {c: i for i, c in enumerate(classes)}
         self.label_codes_ = np.array([index[lab] for lab in labels], dtype=np.intp)
-        self.labels_: tuple[str, ...] = tuple(labels)
-        self.stack_: ChainStack = stack_from_chains(list(chains), sec=self.sec)
+        self.stack_: ChainStack = stack_from_chains(chains, sec=bool(self.sec))
         return self
-
-    def _check_fitted(self) -> None:
-        if not hasattr(self, "stack_"):
-            raise DatasetError("the classifier is not fitted: call fit(chains, labels) first")
 
     def similarities(self, chain: Chain) -> Floats:
         """Similarity of ``chain`` to every training chain, in training order."""
-        self._check_fitted()
+        check_is_fitted(self)
         return similarity_to_many(chain, self.stack_)
 
     def classify(self, chain: Chain) -> Classification:
+        """Label, best similarity and per-class scores of one chain."""
         sims = self.similarities(chain)
-        best, per_class, _ = scores_from_similarities(sims, self.label_codes_, self.classes_)
+        classes = [str(c) for c in self.classes_]
+        best, per_class, _ = scores_from_similarities(sims, self.label_codes_, classes)
         in_class = np.flatnonzero(self.label_codes_ == best)
         nearest = int(in_class[np.argmax(sims[in_class])])
         return Classification(
-            self.classes_[best],
+            classes[best],
             float(per_class[best]),
-            {c: float(s) for c, s in zip(self.classes_, per_class, strict=True)},
+            {c: float(s) for c, s in zip(classes, per_class, strict=True)},
             nearest,
         )
 
-    def predict(self, chains: Sequence[Chain]) -> list[str]:
-        return [self.classify(c).label for c in chains]
-
-    def score(self, chains: Sequence[Chain], labels: Sequence[str]) -> float:
-        """Accuracy in [0, 1] on ``chains``."""
-        predicted = self.predict(chains)
-        if not labels:
-            raise DatasetError("score: expected at least one chain, got none")
-        return float(np.mean([p == t for p, t in zip(predicted, labels, strict=True)]))
+    def predict(self, X: Sequence[Chain]) -> Labels:
+        """The label of every chain of ``X``."""
+        check_is_fitted(self)
+        return np.array([self.classify(c).label for c in X], dtype=np.str_)

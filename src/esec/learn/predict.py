@@ -10,6 +10,9 @@ Prediction"). The predictor only ever sees columns that have happened: it never 
 
 The decision frame F gives the frame-based prediction power P_F = (1 − (F − first)/L)·100
 (eq. 7), with L from the frame the hand appears to the frame it leaves.
+
+:class:`OnlinePredictor` is the estimator (fit on chains and labels); each observed action
+is followed by a :class:`PredictionStream` from :meth:`OnlinePredictor.stream`.
 """
 
 from __future__ import annotations
@@ -20,24 +23,29 @@ from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.utils.validation import check_is_fitted
 
-from esec.chain import N_PAIRS, Chain
+from esec.chain import N_PAIRS, Chain, sec_from_chain
 from esec.errors import ChainError
-from esec.learn.classify import ChainClassifier, scores_from_similarities
+from esec.learn.classify import ChainClassifier, Labels, scores_from_similarities
 from esec.params import Params
-from esec.similarity import ChainStack, column_d_from_cells
+from esec.similarity import column_d_from_cells
 
 __all__ = [
     "Belief",
+    "DecidedBy",
     "Decision",
     "OnlinePredictor",
     "Prediction",
-    "prediction_from_chain",
-    "prediction_from_predictor",
+    "PredictionStream",
+    "prediction_from_stream",
     "prediction_power",
 ]
 
-Method = Literal["prefix", "similarity", "end"]
+#: Which part of the thesis rule decided: a prefix shared by one class only, the
+#: similarity of the incomplete chains, or the end of the observation.
+DecidedBy = Literal["prefix", "similarity", "end"]
 
 
 @dataclass(frozen=True)
@@ -55,22 +63,22 @@ class Belief:
 @dataclass(frozen=True)
 class Decision:
     """The prediction: ``label`` decided at event column ``column`` (1-based), which
-    started at ``frame``; ``method`` says which rule decided it."""
+    started at ``frame``; ``rule`` says which part of the rule decided it."""
 
     label: str
     column: int
     frame: int
-    method: Method
+    rule: DecidedBy
 
 
 @dataclass(frozen=True)
 class Prediction:
-    """Offline summary of one recording's prediction (issue 5 JSON keys)."""
+    """Offline summary of one recording's early prediction."""
 
     label: str
     decision_frame: int
     decision_column: int
-    method: Method
+    rule: DecidedBy
     columns: int
     prediction_power: float  # P_F, eq. 7
     event_prediction_power: float  # P_E, eq. 6
@@ -87,20 +95,72 @@ def prediction_power(frame: int, first: int, last: int) -> float:
     return float(min(100.0, max(0.0, (1.0 - (frame - first) / length) * 100.0)))
 
 
-class OnlinePredictor:
-    """Streaming predictor: feed columns with :meth:`push`, read :attr:`decision`.
+class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
+    """Early action prediction by the thesis' rule (§4.10), a scikit-learn estimator.
+
+    ``fit(X, y)`` takes chains and labels; ``predict(X)`` gives the label each chain's
+    online decision settles on; :meth:`predict_early` the whole :class:`Prediction` of one
+    chain; :meth:`stream` a fresh :class:`PredictionStream` to feed columns live.
+    ``sec`` compares SEC columns (10 touch values) instead of ESEC columns (30);
+    ``params`` carries the rule's thresholds (``prediction_margin``,
+    ``prediction_min_candidates``).
+
+    Learned: ``classifier_`` (the fitted :class:`ChainClassifier`), ``classes_``.
+    """
+
+    def __init__(self, sec: bool = False, params: Params | None = None) -> None:
+        self.sec = sec
+        self.params = params
+
+    def fit(self, X: Sequence[Chain], y: Sequence[str]) -> OnlinePredictor:
+        self.classifier_ = ChainClassifier(sec=self.sec).fit(X, y)
+        self.classes_: Labels = self.classifier_.classes_
+        return self
+
+    def stream(self) -> PredictionStream:
+        """A new, empty stream of columns for one observed action."""
+        check_is_fitted(self)
+        return PredictionStream(self.classifier_, self.params)
+
+    def predict_early(
+        self, chain: Chain, first: int | None = None, last: int | None = None
+    ) -> Prediction:
+        """Run the rule over a finished chain's columns, one by one, exactly as a stream
+        would deliver them (``accepted_frames`` are when each column became known).
+        ``first``/``last`` are the frames the hand enters and leaves (eq. 7; default:
+        the chain's first and last column)."""
+        check_is_fitted(self)
+        if self.sec and not chain.sec:
+            chain = sec_from_chain(chain)
+        stream = self.stream()
+        for c in range(chain.n_columns):
+            stream.push(chain.matrix[:, c], chain.accepted_frames[c])
+        if first is None:
+            first = chain.frames[0] if chain.n_columns else 0
+        if last is None:
+            last = chain.accepted_frames[-1] if chain.n_columns else 0
+        return prediction_from_stream(stream, first, last)
+
+    def predict(self, X: Sequence[Chain]) -> Labels:
+        """The label the online decision settles on, for every chain of ``X``."""
+        return np.array([self.predict_early(c).label for c in X], dtype=np.str_)
+
+
+class PredictionStream:
+    """One observed action: feed its columns with :meth:`push`, read :attr:`decision`.
 
     ``model`` is a fitted :class:`ChainClassifier`; its ``sec`` flag decides whether ESEC
     columns (30 values) or SEC columns (10 touch values) are expected.
     """
 
     def __init__(self, model: ChainClassifier, params: Params | None = None) -> None:
-        model._check_fitted()
+        check_is_fitted(model)
         p = params if params is not None else Params()
         self.model = model
+        self.classes = [str(c) for c in model.classes_]
         self.margin = float(p.prediction_margin)
         self.min_candidates = int(p.prediction_min_candidates)
-        self.stack: ChainStack = model.stack_
+        self.stack = model.stack_
         self.rows = int(self.stack.cells.shape[0])
         self.reset()
 
@@ -156,15 +216,13 @@ class OnlinePredictor:
             self._candidates = cand
         sims = self._prefix_similarities(col)
         codes = self.model.label_codes_
-        best, per_class, _ = scores_from_similarities(sims, codes, self.model.classes_)
-        label = self.model.classes_[best]
+        best, per_class, _ = scores_from_similarities(sims, codes, self.classes)
+        label = self.classes[best]
         if self.decision is None:
             if cand.size:
                 classes = np.unique(codes[cand])
                 if classes.size == 1 and cand.size >= self.min_candidates:
-                    self.decision = Decision(
-                        self.model.classes_[int(classes[0])], k, int(frame), "prefix"
-                    )
+                    self.decision = Decision(self.classes[int(classes[0])], k, int(frame), "prefix")
             else:
                 # The best class must lead every other by more than the margin (thesis: any
                 # lead; a tie waits for the next column).
@@ -176,7 +234,7 @@ class OnlinePredictor:
             k,
             int(frame),
             label,
-            {c: float(s) for c, s in zip(self.model.classes_, per_class, strict=True)},
+            {c: float(s) for c, s in zip(self.classes, per_class, strict=True)},
             int(cand.size),
             self.decision is not None,
         )
@@ -185,7 +243,7 @@ class OnlinePredictor:
 
     def finish(self, frame: int) -> Decision:
         """End of the observation: if still undecided, the best class of the whole chain
-        decides at ``frame`` (method "end")."""
+        decides at ``frame`` (rule "end")."""
         if self.decision is None:
             if not self.beliefs:
                 raise ChainError("predictor: no column was observed")
@@ -193,26 +251,11 @@ class OnlinePredictor:
         return self.decision
 
 
-def prediction_from_chain(
-    model: ChainClassifier, chain: Chain, first: int, last: int, params: Params | None = None
-) -> Prediction:
-    """Run the online predictor over a finished chain's columns, one by one, exactly as a
-    stream would deliver them (``accepted_frames`` are when each column became known)."""
-    if model.sec and not chain.sec:
-        from esec.chain import sec_from_chain
-
-        chain = sec_from_chain(chain)
-    predictor = OnlinePredictor(model, params)
-    for c in range(chain.n_columns):
-        predictor.push(chain.matrix[:, c], chain.accepted_frames[c])
-    return prediction_from_predictor(predictor, first, last)
-
-
-def prediction_from_predictor(predictor: OnlinePredictor, first: int, last: int) -> Prediction:
-    """The summary of a predictor that has seen all its columns; ``first``/``last`` are the
-    frames at which the hand enters and leaves (eq. 7). Finishes the predictor."""
-    decision = predictor.finish(last)
-    beliefs = tuple(predictor.beliefs)
+def prediction_from_stream(stream: PredictionStream, first: int, last: int) -> Prediction:
+    """The summary of a stream that has seen all its columns; ``first``/``last`` are the
+    frames at which the hand enters and leaves (eq. 7). Finishes the stream."""
+    decision = stream.finish(last)
+    beliefs = tuple(stream.beliefs)
     # The guess is "stable" from the first column after which it never leaves the decided
     # label; a guess that ends elsewhere is stable only at the end.
     stable = last
@@ -220,12 +263,12 @@ def prediction_from_predictor(predictor: OnlinePredictor, first: int, last: int)
         if b.label != decision.label:
             break
         stable = b.frame
-    n = predictor.n_columns
+    n = stream.n_columns
     return Prediction(
         label=decision.label,
         decision_frame=decision.frame,
         decision_column=decision.column,
-        method=decision.method,
+        rule=decision.rule,
         columns=n,
         prediction_power=prediction_power(decision.frame, first, last),
         event_prediction_power=(1.0 - decision.column / n) * 100.0 if n else 0.0,

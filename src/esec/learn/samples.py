@@ -20,8 +20,8 @@ import numpy.typing as npt
 
 from esec.chain import Chain, extraction_from_recording, row_index
 from esec.errors import DatasetError
-from esec.fileio import Progress
 from esec.geometry import canonical_boxes
+from esec.learn.progress import ProgressCallback, no_progress
 from esec.params import Params
 from esec.recording import Recording, dataset_paths, labelled_recording
 from esec.symbols import Aspect, Symbol
@@ -29,6 +29,7 @@ from esec.symbols import Aspect, Symbol
 __all__ = [
     "Sample",
     "hand_span_from_chain",
+    "library_samples",
     "sample_from_recording",
     "samples_from_dataset",
     "samples_from_paths",
@@ -96,35 +97,48 @@ def _sample_job(args: tuple[str, str, Params]) -> Sample:
 
 def samples_from_paths(
     paths: Sequence[Path], root: Path, params: Params | None = None, workers: int = 1,
-    label: str = "",
+    progress: ProgressCallback | None = None,
 ) -> list[Sample]:
-    """Samples of the given recordings of data set ``root`` (in the given order), with
-    progress on a terminal; ``workers > 1`` extracts in that many processes."""
+    """Samples of the given recordings of data set ``root`` (in the given order);
+    ``workers > 1`` extracts in that many processes; ``progress(done, total)`` after each."""
     p = params if params is not None else Params()
+    report = progress if progress is not None else no_progress
     jobs = [(str(path), str(root), p) for path in paths]
-    bar = Progress(len(jobs), label or f"extracting {root}")
     out: list[Sample] = []
-    try:
-        if workers <= 1 or len(jobs) < 4:
-            for job in jobs:
-                out.append(_sample_job(job))
-                bar.advance()
-        else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                for sample in pool.map(_sample_job, jobs, chunksize=4):
-                    out.append(sample)
-                    bar.advance()
-    finally:
-        bar.close()
+    if workers <= 1 or len(jobs) < 4:
+        for job in jobs:
+            out.append(_sample_job(job))
+            report(len(out), len(jobs))
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for sample in pool.map(_sample_job, jobs, chunksize=4):
+                out.append(sample)
+                report(len(out), len(jobs))
     return out
 
 
 def samples_from_dataset(
-    folder: str | Path, params: Params | None = None, workers: int | None = None
+    folder: str | Path, params: Params | None = None, workers: int | None = None,
+    progress: ProgressCallback | None = None,
 ) -> list[Sample]:
     """Samples of every recording of a data set folder (sorted by path). ``workers``
     defaults to the number of cores."""
     root = Path(folder)
     paths = dataset_paths(root)
     n = workers if workers is not None else (os.cpu_count() or 1)
-    return samples_from_paths(paths, root, params, n)
+    return samples_from_paths(paths, root, params, n, progress)
+
+
+def library_samples(names: Sequence[str] | None = None) -> list[Sample]:
+    """The theoretical library's ideal chains as training samples (one per action; the
+    label is the action's name). Only their chains are used."""
+    from esec.library import load_library
+
+    actions = load_library()
+    chosen = list(actions) if names is None else list(names)
+    out = []
+    for name in chosen:
+        chain = actions[name].chain
+        n = chain.n_columns
+        out.append(Sample(f"library:{name}", name, chain, 0, max(0, n - 1), n, 1.0))
+    return out

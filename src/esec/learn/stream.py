@@ -2,10 +2,10 @@
 
 :class:`FramePredictor` chains the streaming pieces — :class:`~esec.chain.ChainBuilder`
 (relations, roles, columns), the causal denoiser of the method, and the
-:class:`~esec.learn.predict.OnlinePredictor` — so that a robot (or the browser viewer) can
+:class:`~esec.learn.predict.PredictionStream` — so that a robot (or the browser viewer) can
 feed one frame at a time and read, after each frame, the columns that appeared, the running
 best guess and, once, the decision. It gives exactly the answer of the offline path
-(:meth:`ChainMethod.prediction` on the batch chain); tests check it.
+(:meth:`ChainMethod.predict_early` on the batch chain); tests check it.
 """
 
 from __future__ import annotations
@@ -17,14 +17,12 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.chain import ChainBuilder, Column
-from esec.denoise import CausalDenoiser
-from esec.learn.evaluate import ChainMethod, library_grammar
+from esec.learn.chain_method import ChainMethod
 from esec.learn.predict import (
     Belief,
     Decision,
-    OnlinePredictor,
     Prediction,
-    prediction_from_predictor,
+    prediction_from_stream,
 )
 from esec.learn.samples import hand_span_from_chain
 from esec.params import Params
@@ -65,11 +63,8 @@ class FramePredictor:
         self.method = method
         p = params if params is not None else method.params
         self.builder = ChainBuilder(objects, fps, up, p, roles, name)
-        self.denoiser = (
-            CausalDenoiser(library_grammar(), method.denoise)  # type: ignore[arg-type]
-            if method.denoise != "none" else None
-        )
-        self.predictor = OnlinePredictor(method.model_, method.params)
+        self.denoiser = method.causal_denoiser()
+        self.predictor = method.predictor_.stream()
         self.frame = -1
         self._last_sec: npt.NDArray[np.int8] | None = None
 
@@ -114,4 +109,4 @@ class FramePredictor:
         for c in range(n_before, chain.n_columns):
             self._feed(Column(chain.matrix[:, c], chain.frames[c], chain.accepted_frames[c]))
         first, last = hand_span_from_chain(chain, self.frame + 1)
-        return prediction_from_predictor(self.predictor, first, last)
+        return prediction_from_stream(self.predictor, first, last)

@@ -15,15 +15,13 @@ from pathlib import Path
 from typing import Any
 
 from esec.fileio import atomic_write_text
-from esec.learn.evaluate import (
-    evaluate,
-    evaluate_methods,
-    library_grammar,
-    method_from_name,
-    monte_carlo_splits,
-)
+from esec.learn.chain_method import library_grammar
+from esec.learn.evaluate import evaluate, evaluate_methods
+from esec.learn.evaluation_json import json_from_evaluation, json_from_evaluations
 from esec.learn.noise import NoiseRates, noise_rates, total_rates
+from esec.learn.registry import method_factory
 from esec.learn.samples import Sample, samples_from_dataset
+from esec.learn.splits import monte_carlo_splits
 from esec.params import Params
 from esec.report.evaluation import summary_table, write_report
 from esec.sim import simulate_dataset
@@ -84,8 +82,8 @@ def _rule_sweep(samples: Sequence[Sample], cfg: ExperimentConfig) -> list[str]:
             "P_F mean | P_F median |", "| --- | --- | --- | --- | --- | --- |"]
     for k, margin in RULES:
         params = cfg.params.with_(prediction_min_candidates=k, prediction_margin=margin)
-        ev = evaluate(samples, method_from_name("esec", "none", params), splits,
-                      f"rule k={k} margin={margin:g}").to_json()
+        ev = json_from_evaluation(evaluate(samples, method_factory("esec", "none", params),
+                                           splits))
         rows.append(
             f"| {k} | {margin:g} | {100 * ev['accuracy']:.1f}% | "
             f"{100 * ev['predicted_correctly']:.1f}% | "
@@ -139,13 +137,13 @@ def _comparison(level: str, doc: dict[str, Any]) -> list[str]:
 
 def _evaluate_all(samples: Sequence[Sample], cfg: ExperimentConfig) -> dict[str, Any]:
     splits = monte_carlo_splits([s.label for s in samples], cfg.cv, 2 / 3, cfg.seed)
-    return evaluate_methods(samples, splits, cfg.methods, cfg.denoisers, cfg.params)
+    return json_from_evaluations(
+        evaluate_methods(samples, splits, cfg.methods, cfg.denoisers, cfg.params)
+    )
 
 
 def run_experiment(cfg: ExperimentConfig) -> tuple[Path, str]:
     """Run everything; returns the report's path and the text summary."""
-    import esec.baselines  # noqa: F401  (registers "hmm")
-
     out = Path(cfg.out)
     data = out / "data"
     simulate_dataset(data / "none", cfg.per_class, cfg.seed, "none")

@@ -1,0 +1,115 @@
+"""ESEC and SEC recognition of recordings (thesis §4.9, §4.10), optionally after grammar
+denoising (``greedy``: thesis §4.6; ``viterbi``), as a scikit-learn estimator on samples."""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Sequence
+
+import numpy as np
+import numpy.typing as npt
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.utils.validation import check_is_fitted
+
+from esec.chain import Chain
+from esec.denoise import CausalDenoiser, check_denoiser, denoise_chain
+from esec.grammar import Grammar
+from esec.learn.classify import ChainClassifier, Classification, Labels, checked_labels
+from esec.learn.predict import OnlinePredictor, Prediction
+from esec.learn.recogniser import labels_of
+from esec.learn.samples import Sample
+from esec.params import Params
+
+__all__ = ["ChainMethod", "denoised_stream", "library_grammar"]
+
+
+@functools.cache
+def library_grammar() -> Grammar:
+    """The grammar of Appendix A learned from the theoretical library (cached)."""
+    from esec.library import library_chains
+
+    return Grammar().fit(library_chains())
+
+
+def denoised_stream(chain: Chain, denoiser: CausalDenoiser) -> Chain:
+    """``chain`` corrected column by column as a stream would be (causal: no look-ahead);
+    each corrected column keeps the frames of the observed column that produced it."""
+    cols: list[npt.NDArray[np.int8]] = []
+    frames: list[int] = []
+    accepted: list[int] = []
+    for c in range(chain.n_columns):
+        out = denoiser.push(chain.matrix[:, c])
+        if out is not None:
+            cols.append(out)
+            frames.append(chain.frames[c])
+            accepted.append(chain.accepted_frames[c])
+    if not cols:
+        return chain
+    return Chain(np.stack(cols, axis=1), tuple(frames), tuple(accepted), chain.roles, chain.name)
+
+
+class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
+    """ESEC (or, with ``sec``, SEC) nearest-chain classification and online prediction of
+    recordings, optionally after grammar denoising (``denoise``: none, greedy, viterbi);
+    ``params`` carries the prediction rule's thresholds.
+
+    Training chains are denoised offline. A test chain is denoised offline for whole-chain
+    classification and causally (column by column) for prediction, so that prediction never
+    sees the future.
+
+    Learned: ``predictor_`` (:class:`OnlinePredictor`), ``classifier_`` (its
+    :class:`ChainClassifier`), ``classes_``.
+    """
+
+    def __init__(
+        self, sec: bool = False, denoise: str = "none", params: Params | None = None
+    ) -> None:
+        self.sec = sec
+        self.denoise = denoise
+        self.params = params
+
+    @property
+    def name(self) -> str:
+        return ("sec" if self.sec else "esec") + (
+            "" if self.denoise == "none" else f"+{self.denoise}"
+        )
+
+    def _offline(self, chain: Chain) -> Chain:
+        if self.denoise == "none":
+            return chain
+        return denoise_chain(chain, library_grammar(), self.denoise).chain  # type: ignore[arg-type]
+
+    def causal_denoiser(self) -> CausalDenoiser | None:
+        """A fresh causal denoiser of this method (None without denoising)."""
+        if self.denoise == "none":
+            return None
+        return CausalDenoiser(library_grammar(), self.denoise)  # type: ignore[arg-type]
+
+    def fit(self, X: Sequence[Sample], y: Sequence[str] | None = None) -> ChainMethod:
+        check_denoiser(self.denoise)
+        samples = list(X)
+        labels = checked_labels(len(samples), labels_of(samples, y), "recording")
+        self.predictor_ = OnlinePredictor(sec=self.sec, params=self.params).fit(
+            [self._offline(s.chain) for s in samples], labels
+        )
+        self.classifier_: ChainClassifier = self.predictor_.classifier_
+        self.classes_: Labels = self.predictor_.classes_
+        return self
+
+    def classification(self, sample: Sample) -> Classification:
+        """Label, best similarity and per-class scores of the whole (denoised) chain."""
+        check_is_fitted(self)
+        return self.classifier_.classify(self._offline(sample.chain))
+
+    def predict(self, X: Sequence[Sample]) -> Labels:
+        """The whole-recording label of every sample."""
+        return np.array([self.classification(s).label for s in X], dtype=np.str_)
+
+    def predict_early(self, sample: Sample) -> Prediction:
+        """The online prediction over the causally denoised stream of columns."""
+        check_is_fitted(self)
+        chain = sample.chain
+        denoiser = self.causal_denoiser()
+        if denoiser is not None:
+            chain = denoised_stream(chain, denoiser)
+        return self.predictor_.predict_early(chain, sample.first, sample.last)

@@ -1,0 +1,75 @@
+"""The recognition methods by name: one explicit table, no registration on import.
+
+``esec`` and ``sec`` are the chain methods (thesis §4.9-4.10, optionally denoised);
+``hmm`` is the object-free baseline of thesis App. B (:mod:`esec.baselines.hmm`, imported
+only when asked for, since it needs hmmlearn and dtaidistance)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+
+from esec.denoise import check_denoiser
+from esec.errors import ParameterError
+from esec.learn.chain_method import ChainMethod
+from esec.learn.recogniser import Recogniser
+from esec.params import Params
+
+__all__ = ["METHODS", "MethodSpec", "chain_method", "method_factory"]
+
+
+def _esec(denoise: str, params: Params | None) -> Recogniser:
+    return ChainMethod(sec=False, denoise=denoise, params=params)
+
+
+def _sec(denoise: str, params: Params | None) -> Recogniser:
+    return ChainMethod(sec=True, denoise=denoise, params=params)
+
+
+def _hmm(denoise: str, params: Params | None) -> Recogniser:
+    from esec.baselines.hmm import HMMClassifier, HMMMethod
+
+    return HMMMethod(HMMClassifier(params=params))
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """A named method: how to build an unfitted one, and whether it takes a denoiser."""
+
+    name: str
+    summary: str
+    denoisable: bool
+    build: Callable[[str, Params | None], Recogniser]
+
+
+#: Every recognition method, by name.
+METHODS: Mapping[str, MethodSpec] = MappingProxyType({
+    "esec": MethodSpec("esec", "nearest ESEC (thesis §4.9-4.10)", True, _esec),
+    "sec": MethodSpec("sec", "nearest SEC, touch rows only (thesis §4.7)", True, _sec),
+    "hmm": MethodSpec("hmm", "hand-trajectory HMMs (thesis App. B)", False, _hmm),
+})
+
+
+def method_factory(
+    name: str, denoise: str = "none", params: Params | None = None
+) -> Callable[[], Recogniser]:
+    """A factory of unfitted ``name`` methods (checked now, so that a wrong name or
+    denoiser fails before any work)."""
+    spec = METHODS.get(name)
+    if spec is None:
+        raise ParameterError(
+            f"method: expected one of {', '.join(sorted(METHODS))}, got {name!r}"
+        )
+    check_denoiser(denoise)
+    if denoise != "none" and not spec.denoisable:
+        raise ParameterError(f"method {name}: takes no denoiser, got {denoise!r}")
+    return lambda: spec.build(denoise, params)
+
+
+def chain_method(name: str, denoise: str = "none", params: Params | None = None) -> ChainMethod:
+    """An unfitted ESEC or SEC method (``params`` carries the prediction rule)."""
+    if name not in ("esec", "sec"):
+        raise ParameterError(f"method: expected esec or sec, got {name!r}")
+    check_denoiser(denoise)
+    return ChainMethod(sec=name == "sec", denoise=denoise, params=params)
