@@ -20,6 +20,7 @@ import numpy.typing as npt
 
 from esec.chain import ChainBuilder
 from esec.geometry import aabb_from_points
+from esec.recording import Frame
 from scenes import Scene, cloud_of_box, table_scene
 from timing import latency_stats, print_table
 
@@ -62,7 +63,7 @@ def _frame_times(scene: Scene, clouds: list[list[Floats]]) -> tuple[list[float],
     for per_object in clouds:
         t0 = clock()
         boxes = np.array([aabb_from_points(c) for c in per_object])
-        builder.push(boxes, visible, points=dict(enumerate(per_object)))
+        builder.push(Frame(0.0, boxes, visible, points=dict(enumerate(per_object))))
         times.append(clock() - t0)
     return times[_WARMUP:], builder.finish().n_columns
 

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from esec.chain import ChainBuilder
+from esec.recording import Frame
 from scenes import Scene, table_scene
 from timing import latency_stats, print_table
 
@@ -32,9 +33,9 @@ def _push_times(scene: Scene) -> tuple[list[float], int]:
     times = []
     clock = time.perf_counter
     for f in range(scene.n_frames):
-        box = scene.boxes[f]
+        frame = Frame(f / scene.fps, scene.boxes[f], visible)
         t0 = clock()
-        builder.push(box, visible)
+        builder.push(frame)
         times.append(clock() - t0)
     return times[_WARMUP:], builder.finish().n_columns
 

@@ -20,7 +20,7 @@ from esec.chain import (
 )
 from esec.errors import ChainError
 from esec.params import Params
-from esec.recording import ObjectInfo, Recording, recording_from_boxes
+from esec.recording import Frame, ObjectInfo, Recording, recording_from_boxes
 from esec.symbols import Symbol
 
 TABLE = np.array([-1.0, -1.0, -0.05, 1.0, 1.0, 0.0])
@@ -70,7 +70,7 @@ def stream(rec: Recording, params: Params, roles: dict[str, str] | None = None
     builder = ChainBuilder(rec.objects, rec.fps, rec.up, params, roles=roles)
     emitted: list[Column] = []
     for f in range(rec.n_frames):
-        emitted.extend(builder.push(rec.boxes[f], rec.visible[f]))
+        emitted.extend(builder.push(rec.frame(f)))
     return builder, emitted, builder.finish()
 
 
@@ -113,7 +113,7 @@ def test_columns_lag_by_min_hold_minus_one() -> None:
                                roles={"hand": "hand", "table": "ground"})
     for hold in (1, 3):
         builder = ChainBuilder(rec.objects, rec.fps, rec.up, Params(min_hold_frames=hold))
-        got = {f: builder.push(rec.boxes[f], rec.visible[f]) for f in range(n_frames)}
+        got = {f: builder.push(rec.frame(f)) for f in range(n_frames)}
         touch_cols = [
             (f, c) for f, cols in got.items() for c in cols if c.symbols[0] == Symbol.T
         ]
@@ -156,10 +156,10 @@ def test_stream_needs_a_hand_and_refuses_push_after_finish() -> None:
     with pytest.raises(ChainError, match="streaming needs the hand"):
         ChainBuilder(objs, 10.0)
     builder = ChainBuilder(objs, 10.0, roles={"hand": "a"})
-    builder.push(np.tile([0.0, 0, 0, 1, 1, 1], (2, 1)), np.ones(2, bool))
+    builder.push(Frame(0.0, np.tile([0.0, 0, 0, 1, 1, 1], (2, 1)), np.ones(2, bool)))
     builder.finish()
     with pytest.raises(ChainError, match="push after finish"):
-        builder.push(np.zeros((2, 6)), np.ones(2, bool))
+        builder.push(Frame(0.1, np.zeros((2, 6)), np.ones(2, bool)))
 
 
 def test_stream_with_inferred_hand_passed_as_roles() -> None:
@@ -226,3 +226,17 @@ def test_the_temporal_filter_keeps_each_pair_consistent(action: str) -> None:
                if p.rule in (Rule.SHARED, Rule.TOUCH_DYNAMIC, Rule.NO_TOUCH_DYNAMIC,
                              Rule.TOUCH_STATIC)]
         assert bad == []
+
+
+def test_the_old_push_form_warns_and_a_frame_must_come_alone() -> None:
+    objs = [ObjectInfo("a", role="hand"), ObjectInfo("b", role="ground")]
+    boxes = np.array([[0.0, 0, 0.5, 1, 1, 1.5], [0.0, 0, 0, 1, 1, 0.5]])
+    new, old = ChainBuilder(objs, 10.0), ChainBuilder(objs, 10.0)
+    new.push(Frame(0.0, boxes, np.ones(2, bool)))
+    with pytest.warns(DeprecationWarning, match="push a Frame"):
+        old.push(boxes, np.ones(2, bool))
+    assert new.finish().equals(old.finish())
+    with pytest.raises(TypeError, match="pass a Frame alone"):
+        ChainBuilder(objs, 10.0).push(Frame(0.0, boxes, np.ones(2, bool)), np.ones(2, bool))
+    with pytest.raises(TypeError, match="expected a Frame"):
+        ChainBuilder(objs, 10.0).push(boxes)

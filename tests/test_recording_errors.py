@@ -410,7 +410,7 @@ def test_a_bad_value_anywhere_is_found(
         "frames": frames,
     }
     text = json.dumps(doc)
-    from esec.recording import _loads  # the file reader's parser (NaN literals keep a path)
+    from esec.recording.parse import _loads  # the file reader's parser (NaN literals keep a path)
 
     with pytest.raises(RecordingError) as err:
         recording_from_json(_loads(text, "r.json"), "r.json")
@@ -449,7 +449,7 @@ def test_any_value_anywhere_is_read_or_refused_cleanly(
     RecordingError; it never fails with another exception."""
     doc = base()
     put(list(where), value)(doc)
-    from esec.recording import _loads
+    from esec.recording.parse import _loads
 
     try:
         recording_from_json(_loads(json.dumps(doc), "r.json"), "r.json")

@@ -37,8 +37,7 @@ def test_streaming_equals_offline_and_decides_at_the_decision_frame(
         live = FramePredictor(method, rec.objects, rec.fps, rec.up)
         first_decided = None
         for f in range(rec.n_frames):
-            out = live.push(rec.boxes[f], rec.visible[f], None if rec.cubes is None else
-                            rec.cubes[f])
+            out = live.push(rec.frame(f))
             if out.decision is not None and first_decided is None:
                 first_decided = (f, out.decision)
         final = live.finish()

@@ -275,7 +275,7 @@ def test_streaming_gives_the_thesis_matrix_too(make) -> None:  # type: ignore[no
     rec = make()
     builder = ChainBuilder(rec.objects, rec.fps, rec.up)
     for f in range(rec.n_frames):
-        builder.push(rec.boxes[f], rec.visible[f])
+        builder.push(rec.frame(f))
     batch = extraction_from_recording(rec).chain
     chain = builder.finish()
     assert chain.equals(batch) and chain.frames == batch.frames

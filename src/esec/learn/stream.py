@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.chain import ChainBuilder, Column
+from esec.chain.stream import frame_of
 from esec.denoise import CausalDenoiser
 from esec.learn.evaluate import ChainMethod, library_grammar
 from esec.learn.predict import (
@@ -28,6 +29,7 @@ from esec.learn.predict import (
 )
 from esec.learn.samples import hand_span_from_chain
 from esec.params import Params
+from esec.recording import Frame
 from esec.roles import ObjectLike
 
 __all__ = ["FrameBelief", "FramePredictor"]
@@ -94,13 +96,17 @@ class FramePredictor:
 
     def push(
         self,
-        boxes: npt.ArrayLike,
-        visible: npt.ArrayLike,
+        frame: Frame | npt.ArrayLike,
+        visible: npt.ArrayLike | None = None,
         cubes: npt.ArrayLike | None = None,
         points: Mapping[int, npt.NDArray[np.float64] | None] | None = None,
     ) -> FrameBelief:
+        """The belief after ``frame`` (a :class:`~esec.recording.Frame`, such as
+        ``recording.frame(f)``). The old form ``push(boxes, visible, cubes=None,
+        points=None)`` still works but warns."""
+        f = frame_of(frame, visible, cubes, points, "FramePredictor.push")
         self.frame += 1
-        cols = self.builder.push(boxes, visible, cubes, points)
+        cols = self.builder.push(f)
         for col in cols:
             self._feed(col)
         belief = self.predictor.beliefs[-1] if self.predictor.beliefs else None

@@ -1,0 +1,213 @@
+"""The ESEC and SEC matrices: data model, JSON form and text layout.
+
+An ESEC has 30 rows — ten fundamental-object pairs times three aspects (touch, static,
+dynamic) — in the thesis order (thesis §4.3, Fig. 5.19-5.28) and a column for every event:
+a frame at which any of the 30 values changes. A SEC is the ten touch rows alone with their
+own event columns (thesis §4.2).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Final
+
+import numpy as np
+import numpy.typing as npt
+
+from esec.errors import ChainError
+from esec.symbols import Aspect, Symbol, allowed, spell
+
+#: The five fundamental roles (thesis §4.3, Table 1).
+ROLES: Final = ("H", "1", "2", "3", "G")
+#: The ten pairs in the thesis' row order.
+PAIRS: Final[tuple[tuple[str, str], ...]] = (
+    ("H", "1"), ("H", "2"), ("H", "3"), ("H", "G"),
+    ("1", "2"), ("1", "3"), ("1", "G"),
+    ("2", "3"), ("2", "G"),
+    ("3", "G"),
+)
+N_PAIRS: Final = len(PAIRS)
+N_ROWS: Final = 3 * N_PAIRS
+ASPECT_PREFIX: Final = {Aspect.TOUCH: "tn", Aspect.STATIC: "ssr", Aspect.DYNAMIC: "dsr"}
+#: Row labels as in the JSON form: "tn:H,1", ..., "ssr:1,G", ..., "dsr:3,G".
+ROW_LABELS: Final[tuple[str, ...]] = tuple(
+    f"{ASPECT_PREFIX[aspect]}:{a},{b}" for aspect in Aspect for a, b in PAIRS
+)
+_ROW_ALPHABET: Final = tuple(
+    frozenset(int(s) for s in allowed(Aspect(r // N_PAIRS))) for r in range(N_ROWS)
+)
+
+Matrix = npt.NDArray[np.int8]
+
+
+def row_index(aspect: Aspect, pair: tuple[str, str]) -> int:
+    """Row of ``pair`` in the block of ``aspect`` (0-based)."""
+    return int(aspect) * N_PAIRS + PAIRS.index(pair)
+
+
+def dedupe_columns(matrix: Matrix) -> npt.NDArray[np.intp]:
+    """Indices of the columns that differ from the column before (the first always counts)."""
+    if matrix.shape[1] == 0:
+        return np.zeros(0, dtype=np.intp)
+    changed = np.any(matrix[:, 1:] != matrix[:, :-1], axis=0)
+    return np.concatenate(([0], np.flatnonzero(changed) + 1)).astype(np.intp)
+
+
+@dataclass(frozen=True, eq=False)
+class Chain:
+    """An event chain: ``matrix[row, column]`` holds a :class:`Symbol` code.
+
+    ``frames[c]`` is the frame at which column ``c`` starts (the first frame of the change);
+    ``accepted_frames[c]`` is the frame at which the temporal filter accepted it (equal to
+    ``frames`` when the filter is off). ``roles`` maps "hand", "ground", "1", "2", "3" to
+    object ids (``None`` where the role never got an object). ``rows`` is 30 for an ESEC and
+    10 for a SEC.
+    """
+
+    matrix: Matrix
+    frames: tuple[int, ...] = ()
+    accepted_frames: tuple[int, ...] = ()
+    roles: Mapping[str, str | None] = field(default_factory=dict)
+    name: str = ""
+    sec: bool = False
+
+    def __post_init__(self) -> None:
+        m = np.asarray(self.matrix)
+        n_rows = N_PAIRS if self.sec else N_ROWS
+        if m.ndim != 2 or m.shape[0] != n_rows:
+            raise ChainError(f"chain {self.name!r}: expected {n_rows} rows, got shape {m.shape}")
+        m = m.astype(np.int8, copy=True)
+        m.setflags(write=False)
+        object.__setattr__(self, "matrix", m)
+        n = m.shape[1]
+        frames = tuple(int(f) for f in self.frames) if self.frames else tuple(range(n))
+        accepted = tuple(int(f) for f in self.accepted_frames) if self.accepted_frames else frames
+        if len(frames) != n or len(accepted) != n:
+            raise ChainError(
+                f"chain {self.name!r}: {n} columns but {len(frames)} frames and "
+                f"{len(accepted)} accepted frames"
+            )
+        object.__setattr__(self, "frames", frames)
+        object.__setattr__(self, "accepted_frames", accepted)
+        object.__setattr__(self, "roles", dict(self.roles))
+
+    @property
+    def n_columns(self) -> int:
+        return int(self.matrix.shape[1])
+
+    @property
+    def row_labels(self) -> tuple[str, ...]:
+        return ROW_LABELS[:N_PAIRS] if self.sec else ROW_LABELS
+
+    def column(self, c: int) -> tuple[str, ...]:
+        return tuple(spell(v) for v in self.matrix[:, c])
+
+    def prefix(self, n_columns: int) -> Chain:
+        """The first ``n_columns`` columns (what an observer has seen so far)."""
+        n = max(0, min(n_columns, self.n_columns))
+        return Chain(
+            self.matrix[:, :n], self.frames[:n], self.accepted_frames[:n],
+            self.roles, self.name, self.sec,
+        )
+
+    def invalid_cells(self) -> list[tuple[int, int]]:
+        """(row, column) of every cell whose symbol is outside its aspect's alphabet."""
+        bad: list[tuple[int, int]] = []
+        for r in range(self.matrix.shape[0]):
+            alphabet = _ROW_ALPHABET[r]
+            for c in range(self.n_columns):
+                if int(self.matrix[r, c]) not in alphabet:
+                    bad.append((r, c))
+        return bad
+
+    def equals(self, other: Chain) -> bool:
+        """Same shape and symbols (frames and roles are not compared)."""
+        return self.matrix.shape == other.matrix.shape and bool(
+            np.array_equal(self.matrix, other.matrix)
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``esec.chain/1`` JSON form (issue 2)."""
+        return {
+            "format": "esec.chain/1",
+            "name": self.name,
+            "sec": self.sec,
+            "rows": list(self.row_labels),
+            "columns": [list(self.column(c)) for c in range(self.n_columns)],
+            "frames": list(self.frames),
+            "accepted_frames": list(self.accepted_frames),
+            "roles": {k: self.roles.get(k) for k in ("hand", "ground", "1", "2", "3")},
+        }
+
+    def to_table(self) -> str:
+        """Text layout like the thesis' figures: row labels left, column numbers below."""
+        labels = [lab.replace(":", " ") for lab in self.row_labels]
+        cells = [[spell(v) for v in self.matrix[r]] for r in range(self.matrix.shape[0])]
+        width = max([3, *(len(c) for row in cells for c in row), len(str(self.n_columns))])
+        lw = max(len(lab) for lab in labels)
+        lines: list[str] = []
+        for r, lab in enumerate(labels):
+            if r and r % N_PAIRS == 0:
+                lines.append("")
+            lines.append(f"{lab:<{lw}}  " + " ".join(f"{c:<{width}}" for c in cells[r]).rstrip())
+        lines.append(
+            f"{'':<{lw}}  " + " ".join(f"{c + 1:<{width}}" for c in range(self.n_columns)).rstrip()
+        )
+        return "\n".join(lines)
+
+
+def sec_from_chain(chain: Chain) -> Chain:
+    """The SEC of an ESEC: its ten touch rows with repeated columns removed (thesis §4.2)."""
+    if chain.sec:
+        return chain
+    touch = chain.matrix[:N_PAIRS]
+    keep = dedupe_columns(touch)
+    return Chain(
+        touch[:, keep],
+        tuple(chain.frames[i] for i in keep),
+        tuple(chain.accepted_frames[i] for i in keep),
+        chain.roles,
+        chain.name,
+        sec=True,
+    )
+
+
+def chain_from_json(doc: Mapping[str, Any], source: str = "<json>") -> Chain:
+    """Parse the ``esec.chain/1`` JSON form; errors name ``source`` and the JSON path."""
+    from esec.symbols import parse_symbol
+
+    if doc.get("format") != "esec.chain/1":
+        raise ChainError(f"{source}: format: expected 'esec.chain/1', got {doc.get('format')!r}")
+    sec = bool(doc.get("sec", False))
+    rows = doc.get("rows")
+    expected = list(ROW_LABELS[:N_PAIRS] if sec else ROW_LABELS)
+    if rows != expected:
+        raise ChainError(f"{source}: rows: expected the {len(expected)} labels in thesis order")
+    columns = doc.get("columns")
+    if not isinstance(columns, Sequence):
+        raise ChainError(f"{source}: columns: expected a list of columns")
+    matrix = np.zeros((len(expected), len(columns)), dtype=np.int8)
+    for c, col in enumerate(columns):
+        if not isinstance(col, Sequence) or len(col) != len(expected):
+            raise ChainError(f"{source}: columns[{c}]: expected {len(expected)} symbols")
+        for r, text in enumerate(col):
+            try:
+                matrix[r, c] = parse_symbol(str(text))
+            except KeyError:
+                raise ChainError(
+                    f"{source}: columns[{c}][{r}]: unknown symbol {text!r}"
+                ) from None
+    roles = doc.get("roles") or {}
+    return Chain(
+        matrix,
+        tuple(doc.get("frames") or ()),
+        tuple(doc.get("accepted_frames") or ()),
+        {str(k): (None if v is None else str(v)) for k, v in roles.items()},
+        str(doc.get("name", "")),
+        sec,
+    )
+
+
+def _symbols_matrix(columns: Sequence[Sequence[Symbol | int]]) -> Matrix:
+    return np.array(columns, dtype=np.int8).T

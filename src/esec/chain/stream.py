@@ -1,0 +1,336 @@
+"""Streaming ESEC assembly: roles, rows and event columns one frame at a time (thesis
+§4.2-4.3). The batch path (``esec.chain.batch``) runs the same classes over a whole
+recording."""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Mapping, Sequence
+from typing import Final, NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from esec.chain.filters import (
+    Bools,
+    Codes,
+    EventGrouper,
+    HoldFilter,
+    _pack,
+    _unpack,
+)
+from esec.chain.model import (
+    N_PAIRS,
+    N_ROWS,
+    PAIRS,
+    Chain,
+)
+from esec.errors import ChainError
+from esec.params import Params
+from esec.recording.model import Frame
+from esec.relations import RelationTracker, converse
+from esec.roles import (
+    ObjectLike,
+    RoleAssignment,
+    RoleTracker,
+    declared_roles_from_objects,
+    ground_from_frame,
+    pair_lookup,
+    parent_indices,
+)
+from esec.symbols import Symbol
+
+_ROLE_KEY: Final = {"H": "hand", "G": "ground", "1": "1", "2": "2", "3": "3"}
+
+
+class Column(NamedTuple):
+    """One ESEC column: 30 symbol codes, the frame where its change began and the frame
+    where the temporal filter accepted it (the same when the filter is off)."""
+
+    symbols: Codes
+    frame: int
+    accepted_frame: int
+
+
+
+
+def _role_pair_columns(roles: RoleAssignment) -> list[tuple[int, int, bool] | None]:
+    """Per thesis pair (in ``PAIRS`` order): ``(pair column, start frame, converse?)`` or
+    ``None`` while a role is missing. A pair's static code is stored from the lower object
+    index's point of view, so a role pair whose first object has the higher index is read
+    through the converse (Ab<->Be, To<->Bo, In<->Sa)."""
+    lut = pair_lookup(len(roles.ids))
+    out: list[tuple[int, int, bool] | None] = []
+    for a, b in PAIRS:
+        oa, ob = roles.index(_ROLE_KEY[a]), roles.index(_ROLE_KEY[b])
+        if oa is None or ob is None or oa == ob:
+            out.append(None)
+            continue
+        start = max(roles.starts.get(_ROLE_KEY[a], 0), roles.starts.get(_ROLE_KEY[b], 0))
+        out.append((int(lut[oa, ob]), start, oa > ob))
+    return out
+
+
+
+
+#: Hand index, Ground index, and how each was decided (an empty ``how``: still to infer).
+Anchors = tuple[int | None, int | None, str, str]
+
+
+def _anchor_roles(
+    objects: Sequence[ObjectLike], roles: Mapping[str, str] | None, source: str
+) -> Anchors:
+    """Hand and Ground given by the caller (``roles``) or declared in the recording; an
+    empty ``how`` means "infer it"."""
+    hand, ground = declared_roles_from_objects(objects, source)
+    hand_how = "declared in the recording" if hand is not None else ""
+    ground_how = "declared in the recording" if ground is not None else ""
+    if roles:
+        index = {o.id: k for k, o in enumerate(objects)}
+        for key in roles:
+            if key not in ("hand", "ground"):
+                raise ChainError(f"{source}: roles: unknown role {key!r}; expected hand, ground")
+        for key, oid in roles.items():
+            if oid not in index:
+                raise ChainError(f"{source}: roles.{key}: unknown object id {oid!r}")
+        if "hand" in roles:
+            hand, hand_how = index[roles["hand"]], "given by the caller"
+        if "ground" in roles:
+            ground, ground_how = index[roles["ground"]], "given by the caller"
+    if hand is not None and hand == ground:
+        raise ChainError(f"{source}: roles: the hand and the ground are the same object")
+    return hand, ground, hand_how, ground_how
+
+
+class ChainCore:
+    """Streaming ESEC from per-frame relation codes (the pure core of :class:`ChainBuilder`).
+
+    ``push(touch, static, dynamic, visible, boxes)`` takes one frame's ``(P,)`` codes,
+    ``(N,)`` visibility and ``(N, 6)`` canonical boxes and returns the columns that became
+    final with it. Gives the same chain as :func:`esec_from_relations` (tested).
+    """
+
+    def __init__(
+        self,
+        objects: Sequence[ObjectLike],
+        params: Params | None = None,
+        roles: Mapping[str, str] | None = None,
+        name: str = "",
+        source: str = "<stream>",
+        fps: float | None = None,
+        *,
+        anchors: Anchors | None = None,
+    ) -> None:
+        self.objects = tuple(objects)
+        self.params = params if params is not None else Params()
+        self.name = name
+        self.source = source
+        n = len(self.objects)
+        self.n = n
+        if anchors is None:
+            anchors = _anchor_roles(self.objects, roles, source)
+        hand, ground, self._hand_how, self._ground_how = anchors
+        if hand is None:
+            raise ChainError(
+                f"{source}: streaming needs the hand: declare role 'hand' in the recording "
+                "or pass roles={'hand': id}"
+            )
+        self._hand = hand
+        self._ground = ground
+        m = self.params.min_hold_frames
+        self._filters = [HoldFilter(m) for _ in range(2)]  # pair triples, visibility
+        self._tracker: RoleTracker | None = None
+        self._columns: list[Column] = []
+        self._rows: tuple[npt.NDArray[np.intp], npt.NDArray[np.intp], Bools] | None = None
+        self._empty_rows = (
+            np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.bool_)
+        )
+        if self.params.event_window > 0 and fps is None:
+            raise ChainError(f"{source}: an event window needs the frame rate (fps)")
+        self._events = EventGrouper(self.params.event_frames(fps) if fps else 1)
+        self._f = 0
+        self._finished = False
+        self._parents = parent_indices(self.objects)
+
+    @property
+    def frame_count(self) -> int:
+        return self._f
+
+    @property
+    def finished(self) -> bool:
+        return self._finished
+
+    def push(
+        self,
+        touch: npt.ArrayLike,
+        static: npt.ArrayLike,
+        dynamic: npt.ArrayLike,
+        visible: npt.ArrayLike,
+        boxes: npt.ArrayLike | None = None,
+    ) -> list[Column]:
+        if self._finished:
+            raise ChainError(f"{self.source}: push after finish()")
+        f = self._f
+        t, s, d = _unpack(
+            self._filters[0].push(_pack(touch, static, dynamic)).astype(np.int16)
+        )
+        vis = self._filters[1].push(np.asarray(visible, dtype=np.int8)).astype(np.bool_)
+        bx = None if boxes is None else np.asarray(boxes, dtype=np.float64)
+        if self._tracker is None:
+            if self._ground is None and not self._ground_how:
+                if bx is None:
+                    raise ChainError(f"{self.source}: the ground is not declared and no boxes")
+                self._ground, self._ground_how = ground_from_frame(
+                    bx, vis, t, exclude=self._hand
+                )
+            self._tracker = RoleTracker(
+                [o.id for o in self.objects], self._parents, self._hand, self._ground
+            )
+        volume = (
+            np.zeros(self.n) if bx is None else np.prod(bx[:, 3:] - bx[:, :3], axis=-1)
+        )
+        if self._tracker.step(f, t, vis, volume) or self._rows is None:
+            self._update_rows()
+        column = np.full(N_ROWS, Symbol.U, dtype=np.int8)
+        rows, pcol, flip = self._rows if self._rows is not None else self._empty_rows
+        column[rows] = t[pcol]
+        st = s[pcol]
+        column[rows + N_PAIRS] = np.where(flip, converse(st), st)
+        column[rows + 2 * N_PAIRS] = d[pcol]
+        self._f += 1
+        event = self._events.push(column)
+        return [] if event is None else [self._append(event)]
+
+    def _append(self, event: tuple[int, int, Codes]) -> Column:
+        start, end, symbols = event
+        m = self.params.min_hold_frames
+        new = Column(symbols, start if start == 0 else start - (m - 1), end)
+        self._columns.append(new)
+        return new
+
+    def _update_rows(self) -> None:
+        """Cache which thesis rows are live and which pair column feeds each (roles only
+        change a few times per recording, so the per-frame work is three gathers)."""
+        specs = _role_pair_columns(self.roles)
+        live = [(k, sp) for k, sp in enumerate(specs) if sp is not None]
+        self._rows = (
+            np.array([k for k, _ in live], dtype=np.intp),
+            np.array([sp[0] for _, sp in live], dtype=np.intp),
+            np.array([sp[2] for _, sp in live], dtype=np.bool_),
+        )
+
+    @property
+    def roles(self) -> RoleAssignment:
+        if self._tracker is None:
+            return RoleTracker(
+                [o.id for o in self.objects], self._parents, self._hand, self._ground
+            ).assignment(self._ground_how, self._hand_how)
+        return self._tracker.assignment(self._ground_how, self._hand_how)
+
+    @property
+    def chain(self) -> Chain:
+        cols = self._columns
+        matrix = (
+            np.stack([c.symbols for c in cols], axis=1)
+            if cols else np.zeros((N_ROWS, 0), dtype=np.int8)
+        )
+        return Chain(
+            matrix,
+            tuple(c.frame for c in cols),
+            tuple(c.accepted_frame for c in cols),
+            self.roles.as_ids(),
+            self.name,
+        )
+
+    def finish(self) -> Chain:
+        """End of the stream: changes not yet held long enough are never accepted (as in
+        the batch path); returns the final chain."""
+        if not self._finished:
+            event = self._events.finish()
+            if event is not None:
+                self._append(event)
+        self._finished = True
+        return self.chain
+
+
+
+
+class ChainBuilder:
+    """Streaming ESEC: ``push(frame)`` one :class:`~esec.recording.Frame` at a time (boxes in
+    the recording's coordinates, visibility, oriented cubes and point clouds, exactly what
+    the batch path reads) returns the columns that became final with this frame; with the
+    temporal filter on, a column is returned ``min_hold_frames - 1`` frames after it began.
+    ``finish()`` ends the stream; ``.chain`` is the chain so far. Gives the same chain as
+    :func:`~esec.chain.batch.chain_from_recording` (tested with Hypothesis). The Hand must be
+    declared in ``objects`` or given in ``roles`` (its inference needs the whole recording);
+    the Ground is inferred from the first frame when not given, as in the batch path.
+    """
+
+    def __init__(
+        self,
+        objects: Sequence[ObjectLike],
+        fps: float,
+        up: str = "+z",
+        params: Params | None = None,
+        roles: Mapping[str, str] | None = None,
+        name: str = "",
+    ) -> None:
+        self.params = params if params is not None else Params()
+        self.up = up
+        self._tracker = RelationTracker(objects, fps, up, self.params)
+        self._core = ChainCore(objects, self.params, roles, name, fps=fps)
+
+    def push(
+        self,
+        frame: Frame | npt.ArrayLike,
+        visible: npt.ArrayLike | None = None,
+        cubes: npt.ArrayLike | None = None,
+        points: Mapping[int, npt.NDArray[np.float64] | None] | None = None,
+    ) -> list[Column]:
+        """The columns that became final with ``frame``. The old form ``push(boxes,
+        visible, cubes=None, points=None)`` still works but warns: it lets a caller drop
+        the cubes or clouds without a word."""
+        f = frame_of(frame, visible, cubes, points, "ChainBuilder.push")
+        if self._core.finished:
+            raise ChainError(f"{self._core.source}: push after finish()")
+        rel = self._tracker.push(f.boxes, f.visible, f.cubes, f.points)
+        # The tracker already holds this frame's canonical boxes (NaN where invisible).
+        return self._core.push(
+            rel.touch, rel.static, rel.dynamic, f.visible, self._tracker.canonical
+        )
+
+    def finish(self) -> Chain:
+        return self._core.finish()
+
+    @property
+    def chain(self) -> Chain:
+        return self._core.chain
+
+    @property
+    def roles(self) -> RoleAssignment:
+        return self._core.roles
+
+
+def frame_of(
+    frame: Frame | npt.ArrayLike,
+    visible: npt.ArrayLike | None,
+    cubes: npt.ArrayLike | None,
+    points: Mapping[int, npt.NDArray[np.float64] | None] | None,
+    where: str,
+) -> Frame:
+    """``frame`` itself, or a :class:`Frame` of the deprecated ``(boxes, visible, cubes,
+    points)`` form, with a :class:`DeprecationWarning`."""
+    if isinstance(frame, Frame):
+        if visible is not None or cubes is not None or points is not None:
+            raise TypeError(f"{where}: pass a Frame alone (it already holds all the geometry)")
+        return frame
+    if visible is None:
+        raise TypeError(f"{where}: expected a Frame (such as recording.frame(f))")
+    warnings.warn(
+        f"{where}(boxes, visible, cubes, points) is deprecated: push a Frame "
+        "(recording.frame(f)), which carries every kind of geometry",
+        DeprecationWarning,
+        stacklevel=3,
+    )
+    return Frame(math.nan, np.asarray(frame), np.asarray(visible), cubes, points)  # type: ignore[arg-type]

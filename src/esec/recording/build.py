@@ -1,0 +1,155 @@
+"""Recordings built from arrays in Python: boxes, or point clouds (kept for the kd-tree
+contact test, thesis §4.5)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import cast
+
+import numpy as np
+import numpy.typing as npt
+
+from esec.errors import RecordingError
+from esec.geometry import aabb_from_points
+from esec.recording.model import Recording
+from esec.recording.objects import (
+    _BIG,
+    _PYTHON,
+    FloatArray,
+    ObjectInfo,
+    Role,
+    Up,
+)
+from esec.recording.validate import (
+    _cloud,
+    _float_array,
+    _is_number,
+)
+
+
+def _objects_from_args(
+    ids: Sequence[str],
+    roles: Mapping[str, str] | None,
+    parents: Mapping[str, str] | None,
+    colors: Mapping[str, str] | None,
+    file: str,
+) -> tuple[ObjectInfo, ...]:
+    known = set(ids)
+    for name, mapping in (("roles", roles), ("parents", parents), ("colors", colors)):
+        for key in mapping or {}:
+            if key not in known:
+                raise RecordingError(file, f"{name}[{key!r}]", f"unknown object id {key!r}")
+    return tuple(
+        ObjectInfo(
+            i,
+            cast("Role | None", (roles or {}).get(i)),
+            (parents or {}).get(i),
+            (colors or {}).get(i),
+        )
+        for i in ids
+    )
+
+
+def _default_times(times: npt.ArrayLike | None, n_frames: int, fps: float) -> npt.ArrayLike:
+    if times is not None:
+        return times
+    if not _is_number(fps) or not 0 < fps <= _BIG:
+        return np.zeros(n_frames)  # the Recording check reports the bad fps
+    return np.arange(n_frames, dtype=np.float64) / float(fps)
+
+
+def recording_from_boxes(
+    ids: Sequence[str],
+    boxes: npt.ArrayLike,
+    visible: npt.ArrayLike | None = None,
+    fps: float = 30.0,
+    up: Up = "+z",
+    roles: Mapping[str, str] | None = None,
+    parents: Mapping[str, str] | None = None,
+    label: str | None = None,
+    colors: Mapping[str, str] | None = None,
+    *,
+    times: npt.ArrayLike | None = None,
+    source: str = _PYTHON,
+) -> Recording:
+    """A recording from an (F, N, 6) array of boxes in the order of ``ids``.
+
+    ``visible`` (F, N) defaults to "the box has no NaN"; ``times`` to ``f / fps``; ``roles``,
+    ``parents`` and ``colors`` map ids to the ``objects[]`` fields of the format.
+    """
+    arr = _float_array(boxes, "boxes", source)
+    if arr.ndim != 3 or arr.shape[1:] != (len(ids), 6):
+        raise RecordingError(source, "boxes", f"expected shape (F, {len(ids)}, 6), got {arr.shape}")
+    vis = ~np.any(np.isnan(arr), axis=-1) if visible is None else np.asarray(visible)
+    if vis.dtype != np.bool_:
+        raise RecordingError(source, "visible", f"expected a boolean array, got dtype {vis.dtype}")
+    return Recording(
+        objects=_objects_from_args(ids, roles, parents, colors, source),
+        times=_default_times(times, arr.shape[0], fps),  # type: ignore[arg-type]
+        boxes=arr,
+        visible=vis,
+        fps=fps,
+        up=up,
+        label=label,
+        source=source,
+    )
+
+
+def recording_from_points(
+    ids: Sequence[str],
+    points: Sequence[Sequence[npt.ArrayLike | None]] | Mapping[str, Sequence[npt.ArrayLike | None]],
+    fps: float = 30.0,
+    up: Up = "+z",
+    roles: Mapping[str, str] | None = None,
+    parents: Mapping[str, str] | None = None,
+    label: str | None = None,
+    colors: Mapping[str, str] | None = None,
+    *,
+    times: npt.ArrayLike | None = None,
+    source: str = _PYTHON,
+) -> Recording:
+    """A recording from point clouds: ``points[obj][frame]`` is an (M, 3) array, or ``None``
+    where the object is not visible; ``obj`` is a position in ``ids`` or, for a mapping, an
+    id. Boxes are the clouds' AABBs; the clouds are kept in :attr:`Recording.points` for the
+    kd-tree contact test (thesis §4.5: collisions between point clouds)."""
+    if isinstance(points, Mapping):
+        missing = [i for i in ids if i not in points]
+        extra = [k for k in points if k not in set(ids)]
+        if missing or extra:
+            what = f"no clouds for {missing[0]!r}" if missing else f"unknown object id {extra[0]!r}"
+            raise RecordingError(source, "points", what)
+        per_object = [points[i] for i in ids]
+    else:
+        per_object = list(points)
+    if len(per_object) != len(ids):
+        raise RecordingError(
+            source, "points", f"expected {len(ids)} objects, got {len(per_object)}"
+        )
+    n_frames = len(per_object[0]) if per_object else 0
+    boxes = np.full((n_frames, len(ids), 6), np.nan)
+    clouds: dict[int, tuple[FloatArray | None, ...]] = {}
+    for i, seq in enumerate(per_object):
+        if len(seq) != n_frames:
+            raise RecordingError(
+                source, f"points[{i}]", f"expected {n_frames} frames, got {len(seq)}"
+            )
+        frozen: list[FloatArray | None] = []
+        for f, cloud in enumerate(seq):
+            if cloud is None:
+                frozen.append(None)
+                continue
+            c = _cloud(cloud, source, f"points[{i}][{f}]")
+            boxes[f, i] = aabb_from_points(c)
+            frozen.append(c)
+        clouds[i] = tuple(frozen)
+    return Recording(
+        objects=_objects_from_args(ids, roles, parents, colors, source),
+        times=_default_times(times, n_frames, fps),  # type: ignore[arg-type]
+        boxes=boxes,
+        visible=~np.isnan(boxes[..., 0]),
+        points=clouds,
+        fps=fps,
+        up=up,
+        label=label,
+        source=source,
+    )

@@ -1,0 +1,46 @@
+"""The vocabulary of the recording format: format string, roles, up axes, and one object's
+declared fields."""
+
+from __future__ import annotations
+
+import re
+import sys
+from dataclasses import dataclass
+from typing import Final, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+
+#: The ``format`` string of version 1.
+FORMAT: Final = "esec.recording/1"
+Role = Literal["hand", "ground"]
+Up = Literal["+x", "-x", "+y", "-y", "+z", "-z"]
+#: The declared roles an object may carry.
+ROLES: Final[tuple[Role, ...]] = ("hand", "ground")
+#: The six values of ``up``.
+UP_AXES: Final[tuple[Up, ...]] = ("+x", "-x", "+y", "-y", "+z", "-z")
+
+_LABEL: Final = re.compile(r"[a-z][a-z0-9_]*\Z")
+_COLOR: Final = re.compile(r"#[0-9a-fA-F]{6}\Z")
+_PLAIN_KEY: Final = re.compile(r"[A-Za-z_][A-Za-z0-9_-]*\Z")
+_GZIP_MAGIC: Final = b"\x1f\x8b"
+_BOX_NAMES: Final = ("xmin", "ymin", "zmin", "xmax", "ymax", "zmax")
+_PYTHON: Final = "<python>"
+#: The largest finite float: a JSON integer above it is not a finite number.
+_BIG: Final = sys.float_info.max
+
+
+
+
+@dataclass(frozen=True, slots=True)
+class ObjectInfo:
+    """One object of a recording: its ``id``, declared ``role`` (``None`` where the file
+    leaves it to inference), the ``parent`` it is a fragment of, and a display ``color``."""
+
+    id: str
+    role: Role | None = None
+    parent: str | None = None
+    color: str | None = None

@@ -1,0 +1,290 @@
+"""Checks shared by every way of building a recording: each violation raises
+:class:`~esec.errors.RecordingError` naming the file, the path and what was expected."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from types import MappingProxyType
+from typing import cast
+
+import numpy as np
+
+from esec.errors import RecordingError
+from esec.recording.objects import (
+    _BIG,
+    _BOX_NAMES,
+    _COLOR,
+    _LABEL,
+    _PLAIN_KEY,
+    FORMAT,
+    ROLES,
+    UP_AXES,
+    BoolArray,
+    FloatArray,
+    ObjectInfo,
+)
+
+
+def _kind(value: object) -> str:
+    """How a JSON value is named in messages."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, int | float):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, Mapping):
+        return "an object"
+    if isinstance(value, list | tuple):
+        return "a list"
+    if isinstance(value, _NonFinite):
+        return value.text
+    return type(value).__name__
+
+
+def _show(value: object) -> str:
+    """A short rendering of a bad value for a message."""
+    if isinstance(value, str):
+        text = json.dumps(value)
+        return text if len(text) <= 40 else text[:37] + '..."'
+    if isinstance(value, bool) or value is None:
+        return json.dumps(value)
+    if isinstance(value, int | float | _NonFinite):
+        text = value.text if isinstance(value, _NonFinite) else json.dumps(value)  # NaN, not nan
+        return text if len(text) <= 40 else text[:20] + "..." + text[-8:]
+    return _kind(value)
+
+
+def _key(base: str, key: str) -> str:
+    """JSON path of ``base``'s member ``key``: ``a.b`` or ``a["odd key"]``."""
+    if _PLAIN_KEY.match(key):
+        return f"{base}.{key}" if base else key
+    return f"{base}[{json.dumps(key)}]"
+
+
+def _is_number(value: object) -> bool:
+    # bool is an int subclass in Python but not a number in JSON.
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _finite(value: object, file: str, path: str, what: str = "a finite number") -> float:
+    if not _is_number(value):
+        raise RecordingError(file, path, f"expected {what}, got {_show(value)}")
+    x = cast(float, value)
+    if not -_BIG <= x <= _BIG:  # NaN fails both comparisons; huge ints fail without overflow
+        raise RecordingError(file, path, f"expected {what}, got {_show(value)}")
+    return float(x)
+
+
+def _number_list(value: object, n: int, file: str, path: str, layout: str) -> list[float]:
+    if not isinstance(value, list | tuple):
+        raise RecordingError(
+            file, path, f"expected a list of {n} numbers {layout}, got {_kind(value)}"
+        )
+    if len(value) != n:
+        raise RecordingError(
+            file, path, f"expected a list of {n} numbers {layout}, got {len(value)} values"
+        )
+    return [_finite(v, file, f"{path}[{k}]") for k, v in enumerate(value)]
+
+
+def _check_header(fps: object, units: object, up: object, label: object, file: str) -> None:
+    """The recording-level fields (format spec, table "Shape")."""
+    if not _is_number(fps) or not 0 < cast(float, fps) <= _BIG:
+        raise RecordingError(file, "fps", f"expected a positive finite number, got {_show(fps)}")
+    if units != "m":
+        raise RecordingError(
+            file, "units", f'expected "m" (metres, the only unit of {FORMAT}), got {_show(units)}'
+        )
+    if up not in UP_AXES:
+        raise RecordingError(file, "up", f"expected one of {' '.join(UP_AXES)}, got {_show(up)}")
+    if label is not None and not (isinstance(label, str) and _LABEL.match(label)):
+        raise RecordingError(
+            file,
+            "label",
+            f'expected a lower-case identifier such as "put_on_top", got {_show(label)}',
+        )
+
+
+def _check_objects(objects: Sequence[ObjectInfo], file: str) -> None:
+    """Ids unique and non-empty, at most one hand and one ground, parents known and acyclic."""
+    first: dict[str, int] = {}
+    role_of: dict[str, int] = {}
+    for i, o in enumerate(objects):
+        where = f"objects[{i}]"
+        if not isinstance(o, ObjectInfo):
+            raise RecordingError(file, where, f"expected an ObjectInfo, got {type(o).__name__}")
+        if not isinstance(o.id, str) or not o.id:
+            raise RecordingError(
+                file, f"{where}.id", f"expected a non-empty string, got {_show(o.id)}"
+            )
+        if o.id in first:
+            raise RecordingError(
+                file, f"{where}.id", f"duplicate id {_show(o.id)} (also objects[{first[o.id]}])"
+            )
+        first[o.id] = i
+        if o.role is not None:
+            if o.role not in ROLES:
+                raise RecordingError(
+                    file, f"{where}.role", f'expected "hand" or "ground", got {_show(o.role)}'
+                )
+            if o.role in role_of:
+                raise RecordingError(
+                    file,
+                    f"{where}.role",
+                    f"a second {o.role} (objects[{role_of[o.role]}] is already the {o.role}); "
+                    f'at most one object has role "{o.role}"',
+                )
+            role_of[o.role] = i
+        if o.color is not None and not (isinstance(o.color, str) and _COLOR.match(o.color)):
+            raise RecordingError(
+                file, f"{where}.color", f'expected "#rrggbb", got {_show(o.color)}'
+            )
+    parent_of: dict[str, str] = {}
+    for i, o in enumerate(objects):
+        if o.parent is None:
+            continue
+        where = f"objects[{i}].parent"
+        if not isinstance(o.parent, str):
+            raise RecordingError(file, where, f"expected an object id, got {_show(o.parent)}")
+        if o.parent == o.id:
+            raise RecordingError(file, where, f"object {_show(o.id)} cannot be its own parent")
+        if o.parent not in first:
+            raise RecordingError(file, where, f"unknown object id {_show(o.parent)}")
+        parent_of[o.id] = o.parent
+    for i, o in enumerate(objects):
+        # Follow the parent links; returning to o.id means a cycle (a fragment of itself).
+        seen = [o.id]
+        cur = parent_of.get(o.id)
+        while cur is not None and cur not in seen:
+            seen.append(cur)
+            cur = parent_of.get(cur)
+        if cur == o.id:
+            loop = " -> ".join([*seen, o.id])
+            raise RecordingError(file, f"objects[{i}].parent", f"parent cycle {loop}")
+
+
+def _float_array(value: object, name: str, file: str) -> FloatArray:
+    try:
+        return np.array(value, dtype=np.float64, copy=True)
+    except (TypeError, ValueError, OverflowError):
+        raise RecordingError(file, name, "expected an array of numbers") from None
+
+
+def _check_box_values(boxes: FloatArray, visible: BoolArray, file: str) -> None:
+    """Visible boxes finite with min <= max per axis (format spec, geometry ``box``)."""
+    bad = visible & ~np.all(np.isfinite(boxes), axis=-1)
+    if np.any(bad):
+        f, n = (int(v) for v in np.argwhere(bad)[0])
+        k = int(np.flatnonzero(~np.isfinite(boxes[f, n]))[0])
+        raise RecordingError(
+            file,
+            f"boxes[{f}, {n}, {k}]",
+            f"expected a finite number for a visible object, got {boxes[f, n, k]}",
+        )
+    inverted = visible[..., None] & (boxes[..., 3:] < boxes[..., :3])
+    if np.any(inverted):
+        f, n, a = (int(v) for v in np.argwhere(inverted)[0])
+        raise RecordingError(
+            file,
+            f"boxes[{f}, {n}, {a + 3}]",
+            f"{_BOX_NAMES[a + 3]} {boxes[f, n, a + 3]!r} is below {_BOX_NAMES[a]} "
+            f"{boxes[f, n, a]!r}; expected min <= max on each axis",
+        )
+
+
+def _check_cube_values(cubes: FloatArray, has: BoolArray, file: str) -> None:
+    """Finite cubes with positive sizes and unit quaternions."""
+    c = cubes[has]
+    where = np.argwhere(has)
+    bad = ~np.all(np.isfinite(c), axis=-1) | np.any(c[:, 3:6] <= 0, axis=-1)
+    bad |= np.abs(np.linalg.norm(c[:, 6:], axis=-1) - 1.0) > 1e-9
+    if np.any(bad):
+        f, n = (int(v) for v in where[int(np.flatnonzero(bad)[0])])
+        raise RecordingError(
+            file,
+            f"cubes[{f}, {n}]",
+            "expected finite centre, positive size and a unit quaternion, got "
+            f"{cubes[f, n].tolist()}",
+        )
+
+
+def _freeze_points(
+    points: Mapping[int, Sequence[object]], visible: BoolArray, file: str
+) -> Mapping[int, Sequence[FloatArray | None]]:
+    """Read-only clouds per object index; a cloud exactly where the object is visible."""
+    n_frames, n = visible.shape
+    frozen: dict[int, tuple[FloatArray | None, ...]] = {}
+    for i, seq in points.items():
+        if not isinstance(i, int) or not 0 <= i < n:
+            raise RecordingError(file, f"points[{i!r}]", f"expected an object index 0..{n - 1}")
+        if len(seq) != n_frames:
+            raise RecordingError(
+                file, f"points[{i}]", f"expected {n_frames} frames, got {len(seq)}"
+            )
+        clouds: list[FloatArray | None] = []
+        for f, cloud in enumerate(seq):
+            if (cloud is not None) != bool(visible[f, i]):
+                state = "visible" if visible[f, i] else "not visible"
+                raise RecordingError(
+                    file,
+                    f"points[{i}][{f}]",
+                    f"the object is {state} in this frame; expected "
+                    + ("a cloud" if visible[f, i] else "None"),
+                )
+            clouds.append(None if cloud is None else _cloud(cloud, file, f"points[{i}][{f}]"))
+        frozen[i] = tuple(clouds)
+    return MappingProxyType(frozen)
+
+
+def _cloud(value: object, file: str, path: str) -> FloatArray:
+    if (
+        isinstance(value, np.ndarray)
+        and value.dtype == np.float64
+        and value.ndim == 2
+        and value.shape[1] == 3
+        and not value.flags.writeable
+        and value.flags.owndata
+    ):
+        return value  # already one of our frozen clouds: nobody can change it
+    arr = _float_array(value, path, file)
+    if arr.ndim != 2 or arr.shape[1] != 3 or arr.shape[0] < 1:
+        raise RecordingError(
+            file,
+            path,
+            f"expected an (M, 3) array with M >= 1 (None when not visible), got {arr.shape}",
+        )
+    if not np.all(np.isfinite(arr)):
+        raise RecordingError(file, path, "expected finite coordinates")
+    arr.setflags(write=False)
+    return arr
+
+
+# --------------------------------------------------------------------------- geometry
+
+
+def _normalise(quat: FloatArray) -> FloatArray:
+    """Unit quaternions; already-unit ones are kept bit for bit so that writing and reading
+    again gives the same numbers."""
+    norm = np.linalg.norm(quat, axis=-1, keepdims=True)
+    unit = np.abs(norm - 1.0) <= 4 * np.finfo(np.float64).eps
+    return np.where(unit, quat, quat / norm)
+
+
+
+
+
+
+class _NonFinite:
+    """What the JSON parser gives for NaN/Infinity literals, so the reader can name the path."""
+
+    __slots__ = ("text",)
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+
+    def __repr__(self) -> str:
+        return self.text
