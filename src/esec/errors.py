@@ -10,6 +10,7 @@ __all__ = [
     "EsecError",
     "ParameterError",
     "RecordingError",
+    "StudyError",
 ]
 
 
@@ -39,3 +40,15 @@ class ChainError(EsecError, ValueError):
 
 class DatasetError(EsecError, ValueError):
     """A data set folder cannot be used (empty, unlabelled recordings, ...)."""
+
+
+class StudyError(EsecError, ValueError):
+    """A study results file, scene folder or database cannot be used. ``file`` and
+    ``line`` (1-based, 0 when the whole file is meant) say where."""
+
+    def __init__(self, file: str, line: int, message: str) -> None:
+        self.file = file
+        self.line = line
+        self.message = message
+        where = f"{file}:{line}: " if line else f"{file}: "
+        super().__init__(f"{where}{message}")
