@@ -20,7 +20,7 @@ CUBE = 0.06
 def scene_doc(label: str, duration: float, fps: float = 10.0, shift: float = 0.0) -> dict[str, Any]:
     """A recording of ``duration`` seconds: the hand reaches the cube by 30 % of the scene,
     moves it along x until 70 %, then rises away. ``shift`` moves the whole scene."""
-    n = int(round(duration * fps)) + 1
+    n = round(duration * fps) + 1
     frames = []
     for f in range(n):
         u = f / (n - 1)

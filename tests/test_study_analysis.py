@@ -7,7 +7,6 @@ import math
 from pathlib import Path
 
 import pytest
-from study_helpers import write_scene
 
 from esec.chain import chain_from_recording
 from esec.errors import ParameterError
@@ -20,6 +19,7 @@ from esec.study.analysis import (
     predictability,
 )
 from esec.viz import column_times, timed_prediction, train_classifier
+from study_helpers import write_scene
 
 # Scene lengths: the chop scenes last 10 s, the push scenes 20 s (fps 10: 101 and 201 frames).
 SCENES = {"chop/a.json": ("chop", 10.0), "chop/b.json": ("chop", 10.0),

@@ -5,11 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from study_helpers import write_scene
 
 from esec.errors import StudyError
 from esec.study import SceneCatalogue, action_key, display_name, read_results_dir
 from esec.study.results import format_line, parse_line
+from study_helpers import write_scene
 
 
 @pytest.fixture()

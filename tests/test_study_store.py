@@ -6,11 +6,11 @@ from pathlib import Path
 
 import pytest
 from starlette.testclient import TestClient
-from study_helpers import write_scene
 
 from esec.errors import StudyError
 from esec.study import SceneCatalogue, StudyStore, order_for
 from esec.study.server import study_app
+from study_helpers import write_scene
 
 
 @pytest.fixture()

@@ -116,6 +116,9 @@
     play(data, function (now) { start = now; phase("test"); });
   }
 
+  // For scripted checks: how many objects are drawn right now.
+  window.esecStudy = { visibleObjects: function () { return player ? player.visibleCount() : 0; } };
+
   import("/static/three.module.js").then(function (mod) {
     THREE = mod;
     return api("/state");
