@@ -30,10 +30,7 @@ from esec.study.scenes import SceneCatalogue, display_name
 from esec.study.store import StudyStore
 from esec.viz.page import THREE_FILES, json_for_script, static_bytes
 
-__all__ = ["LOOPBACK", "study_app"]
-
-#: Hosts the server binds to unless told otherwise.
-LOOPBACK: Final = "127.0.0.1"
+__all__ = ["study_app"]
 _STUDY_STATIC: Final = ("study.js", "study.css", "study.html", "researcher.html", "start.html")
 _VIZ_STATIC: Final = (*THREE_FILES, "player.js")
 
