@@ -39,6 +39,7 @@ __all__ = [
     "OnlinePredictor",
     "Prediction",
     "PredictionStream",
+    "prediction_from_chain",
     "prediction_from_stream",
     "prediction_power",
 ]
@@ -130,16 +131,11 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         ``first``/``last`` are the frames the hand enters and leaves (eq. 7; default:
         the chain's first and last column)."""
         check_is_fitted(self)
-        if self.sec and not chain.sec:
-            chain = sec_from_chain(chain)
-        stream = self.stream()
-        for c in range(chain.n_columns):
-            stream.push(chain.matrix[:, c], chain.accepted_frames[c])
         if first is None:
             first = chain.frames[0] if chain.n_columns else 0
         if last is None:
             last = chain.accepted_frames[-1] if chain.n_columns else 0
-        return prediction_from_stream(stream, first, last)
+        return prediction_from_chain(self.classifier_, chain, first, last, self.params)
 
     def predict(self, X: Sequence[Chain]) -> Labels:
         """The label the online decision settles on, for every chain of ``X``."""
@@ -249,6 +245,19 @@ class PredictionStream:
                 raise ChainError("predictor: no column was observed")
             self.decision = Decision(self.beliefs[-1].label, self.n_columns, int(frame), "end")
         return self.decision
+
+
+def prediction_from_chain(
+    model: ChainClassifier, chain: Chain, first: int, last: int, params: Params | None = None
+) -> Prediction:
+    """The thesis' rule run over a finished chain's columns, one by one, as a stream would
+    deliver them, against a fitted classifier (SEC columns when ``model.sec``)."""
+    if model.sec and not chain.sec:
+        chain = sec_from_chain(chain)
+    stream = PredictionStream(model, params)
+    for c in range(chain.n_columns):
+        stream.push(chain.matrix[:, c], chain.accepted_frames[c])
+    return prediction_from_stream(stream, first, last)
 
 
 def prediction_from_stream(stream: PredictionStream, first: int, last: int) -> Prediction:

@@ -63,4 +63,4 @@ def timed_prediction(
         BeliefPoint(b.columns, at(b.frame), b.label, dict(b.scores)) for b in pred.beliefs
     )
     return TimedPrediction(pred.label, pred.decision_column, at(pred.decision_frame),
-                           pred.method, points)
+                           pred.rule, points)
