@@ -157,3 +157,20 @@ def test_classes_option(data: Path, tmp_path: Path, capsys: pytest.CaptureFixtur
     good.write_text(json.dumps(["bowl", "bottle", "cup"]))
     assert main(["episodes", str(take), "--classes", str(good), "--json"]) == 0
     assert len(json.loads(capsys.readouterr().out)) == 3
+
+
+def test_json_keys_of_episodes_and_take_evaluation(data: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    """The keys scripts read, written out by hand."""
+    take = data / "takes" / "subject_1" / "take_0"
+    assert main(["episodes", str(take), "--json"]) == 0
+    for d in json.loads(capsys.readouterr().out):
+        assert set(d) == {"hand", "start_frame", "end_frame", "label", "true_label",
+                          "decision_frame", "prediction_power", "touch_frame",
+                          "release_frame", "objects", "predicted_label", "model_label",
+                          "similarity", "columns"}
+    assert main(["evaluate", str(data / "takes"), "--from", "kit-bimanual",
+                 "--ground-truth", str(data / "gt"), "--library", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert set(doc) == {"takes", "setup", "episodes", "accuracy", "predicted_correctly",
+                        "unmatched_episodes", "per_class"}

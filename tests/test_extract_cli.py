@@ -78,7 +78,7 @@ def test_filter_option_and_role_override(capsys: pytest.CaptureFixture[str]) -> 
         ('{"format": "esec.recording/2"}', [], "format"),
         (None, ["--hand", "nobody"], "unknown object id 'nobody'"),
         (None, ["--min-hold", "0"], "--min-hold"),
-        (None, ["--min-hold", "x"], "invalid int value"),
+        (None, ["--min-hold", "x"], "is not a valid integer"),
     ],
 )
 def test_bad_input_is_one_line_and_status_2(
@@ -91,10 +91,7 @@ def test_bad_input_is_one_line_and_status_2(
     target = str(path) if content is not None or not argv_extra else str(EXAMPLE)
     if content is None and not argv_extra:
         target = str(tmp_path / "missing.json")
-    try:
-        code = main(["extract", target, *argv_extra])
-    except SystemExit as exc:  # argparse rejects the option before any work
-        code = int(exc.code or 0)
+    code = main(["extract", target, *argv_extra])  # usage errors too return 2
     out, err = capsys.readouterr()
     assert code == 2 and out == ""
     assert len(err.strip().splitlines()) == 1 and needle in err

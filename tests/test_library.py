@@ -433,6 +433,6 @@ def test_cli_errors(cli: object, capsys: pytest.CaptureFixture[str], tmp_path: P
     assert "Push/Pull" in capsys.readouterr().out
     assert esec.cli.main(["library", "show", "lay", "--library", str(folder)]) == 2
     assert "unknown library action 'lay'; expected one of push" in capsys.readouterr().err
-    with pytest.raises(SystemExit) as info:
-        esec.cli.main(["library", "frobnicate"])
-    assert info.value.code == 2
+    assert esec.cli.main(["library", "frobnicate"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "frobnicate" in err

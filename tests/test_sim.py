@@ -486,7 +486,7 @@ def test_cli_points_sidecar(tmp_path: Path) -> None:
         (["--actions", "push,jump"], "unknown action 'jump'"),
         (["--per-class", "0"], "--per-class"),
         (["--seed", "-3"], "--seed"),
-        (["--noise", "medium"], "invalid choice"),
+        (["--noise", "medium"], "'medium' is not one of"),
         (["--fps", "1"], "fps"),
     ],
 )
@@ -494,9 +494,8 @@ def test_cli_errors_are_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], needle: str
 ) -> None:
     out = tmp_path / "ds"
-    with pytest.raises(SystemExit) if needle == "invalid choice" else _NoRaise():
-        code = main(["simulate", "--out", str(out), *argv])
-        assert code == 2
+    code = main(["simulate", "--out", str(out), *argv])
+    assert code == 2
     err = capsys.readouterr().err
     assert needle in err and err.count("\n") == 1
     assert not out.exists() or not any(out.rglob("*.json"))
@@ -507,14 +506,6 @@ def test_cli_out_is_a_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     f.write_text("x")
     assert main(["simulate", "--out", str(f), "--per-class", "1"]) == 2
     assert "expected a folder" in capsys.readouterr().err
-
-
-class _NoRaise:
-    def __enter__(self) -> None:
-        return None
-
-    def __exit__(self, *exc: object) -> None:
-        return None
 
 
 def test_errors_are_esec_errors() -> None:

@@ -109,10 +109,10 @@ def test_theory_writes_the_report(capsys: pytest.CaptureFixture[str], tmp_path: 
 
 
 @pytest.mark.parametrize("argv", [
-    ["tree", "--library", "/no/such/folder"],
+    ["tree", "--library-dir", "/no/such/folder"],
     ["cluster", "--cut", "0"],
-    ["grammar", "--library", "/no/such/folder"],
-    ["theory", "--library", "/no/such/folder", "--out", "-"],
+    ["grammar", "--library-dir", "/no/such/folder"],
+    ["theory", "--library-dir", "/no/such/folder", "--out", "-"],
 ])
 def test_errors_are_one_line_exit_2(capsys: pytest.CaptureFixture[str],
                                     argv: list[str]) -> None:
@@ -120,6 +120,17 @@ def test_errors_are_one_line_exit_2(capsys: pytest.CaptureFixture[str],
     assert code == 2
     assert out == ""
     assert err.startswith("esec: error:") and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("command", ["tree", "grammar", "cluster"])
+def test_old_library_folder_spelling_warns_then_works(
+        capsys: pytest.CaptureFixture[str], command: str) -> None:
+    code, out, err = run(capsys, command, "--library", "/no/such/folder")
+    assert code == 2 and out == ""
+    assert err.splitlines()[0] == (
+        "esec: warning: --library DIR is deprecated; use --library-dir DIR")
+    assert err.splitlines()[1].startswith("esec: error:") and "/no/such/folder" in err
+    assert err.count("\n") == 2
 
 
 def test_bad_library_file_names_the_file(capsys: pytest.CaptureFixture[str],

@@ -1,21 +1,34 @@
-"""The ``esec`` command line: a thin layer over library functions.
+"""The ``esec`` command line: a thin layer of typed click commands over library functions.
 
-Each command lives in its own module with ``register(subparsers)``; the module sets
-``func`` on its parser. Every :class:`~esec.errors.EsecError` becomes one line on stderr and
-exit status 2; no traceback reaches the user.
+Adding a command
+----------------
+Write a module ``esec/cli/<name>.py`` with a module docstring and a function
+``register(group: click.Group) -> None`` that adds its command(s) with
+``@group.command(...)``; give every command a docstring (its ``--help`` description).
+Then add the module's name to :data:`COMMAND_MODULES` below: that tuple is the only place
+where commands are registered, and its order is the order of ``esec --help``. Command
+modules never import each other; what they share lives in :mod:`esec.cli._common`.
+
+Errors
+------
+Every :class:`~esec.errors.EsecError` and every usage error (unknown option, missing
+argument, bad choice) becomes ONE line ``esec: error: ...`` on stderr and exit status 2;
+no traceback and no usage block reach the user. Warnings are lines ``esec: warning: ...``
+on stderr.
 """
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import sys
 from collections.abc import Sequence
-from typing import NoReturn
 
+import click
+
+from esec import __version__
 from esec.errors import EsecError
 
-__all__ = ["COMMAND_MODULES", "main"]
+__all__ = ["COMMAND_MODULES", "build_cli", "main"]
 
 #: Modules that register sub-commands, in the order shown by ``esec --help``.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -30,37 +43,57 @@ COMMAND_MODULES: tuple[str, ...] = (
     "esec.cli.demo",
 )
 
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        # One line, not a usage block: the user asked for one clear error line.
-        self.exit(2, f"{self.prog}: error: {message}\n")
+_CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
-        prog="esec",
-        description="Enriched Semantic Event Chains: recognise and predict manipulation "
-        "actions from how tracked objects relate in space and time.",
-    )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    sub.required = True
-    for name in COMMAND_MODULES:
-        importlib.import_module(name).register(sub)
-    return parser
+class _Group(click.Group):
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return list(self.commands)  # registration order, not alphabetical
+
+
+def build_cli(modules: Sequence[str] | None = None) -> click.Group:
+    """The ``esec`` group with the commands of ``modules`` (default
+    :data:`COMMAND_MODULES`)."""
+
+    @click.group(cls=_Group, context_settings=_CONTEXT)
+    @click.version_option(__version__, "--version", prog_name="esec",
+                          message="%(prog)s %(version)s")
+    def esec() -> None:
+        """Enriched Semantic Event Chains: recognise and predict manipulation actions from
+        how tracked objects relate in space and time."""
+
+    for name in COMMAND_MODULES if modules is None else modules:
+        importlib.import_module(name).register(esec)
+    return esec
+
+
+def _one_line(text: str) -> str:
+    return " ".join(part.strip() for part in text.splitlines() if part.strip())
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    """Run ``esec`` with ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    cli = build_cli()
     try:
-        code = args.func(args)
+        if not args:
+            raise click.UsageError("expected a command; see 'esec --help'")
+        code = cli.main(args=args, prog_name="esec", standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        return int(exc.exit_code)
+    except click.UsageError as exc:
+        where = exc.ctx.command_path if exc.ctx is not None else "esec"
+        print(f"{where}: error: {_one_line(exc.format_message())}", file=sys.stderr)
+        return 2
+    except click.ClickException as exc:
+        print(f"esec: error: {_one_line(exc.format_message())}", file=sys.stderr)
+        return 2
     except EsecError as exc:
-        print(f"esec: error: {exc}", file=sys.stderr)
+        print(f"esec: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
     except BrokenPipeError:
         return 0
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, click.Abort):
         print("esec: interrupted", file=sys.stderr)
         return 130
     return int(code or 0)

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
+from typing import Any
 
-from esec.cli.options import add_param_options, params_from_args
+import click
+
+from esec.cli._common import Tuning, terminal_progress, tuning_options
 from esec.errors import ParameterError
 from esec.report.experiment import ExperimentConfig, run_experiment
 
@@ -23,18 +25,6 @@ def _levels(text: str) -> tuple[str, ...]:
     return levels
 
 
-def run(args: argparse.Namespace) -> int:
-    start = time.monotonic()
-    cfg = ExperimentConfig(Path(args.out), per_class=args.per_class,
-                           noise_levels=_levels(args.noise), cv=args.cv, seed=args.seed,
-                           denoisers=args.denoisers, workers=args.workers,
-                           params=params_from_args(args))
-    index, summary = run_experiment(cfg)
-    print(summary)
-    print(f"\nreport: {index}  ({time.monotonic() - start:.0f} s)")
-    return 0
-
-
 #: The two commands differ only in their defaults: a quick demo, and the full run behind
 #: docs/experiments.
 _COMMANDS = (
@@ -45,14 +35,39 @@ _COMMANDS = (
 )
 
 
-def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    for name, help_text, out, per_class, noise, cv, denoisers in _COMMANDS:
-        p = subparsers.add_parser(name, help=help_text)
-        p.add_argument("--out", default=out, metavar="DIR")
-        p.add_argument("--per-class", type=int, default=per_class, metavar="N")
-        p.add_argument("--noise", default=noise, metavar="LEVELS")
-        p.add_argument("--cv", type=int, default=cv, metavar="N")
-        p.add_argument("--seed", type=int, default=0)
-        p.add_argument("--workers", type=int, default=None, metavar="N")
-        add_param_options(p, profile="mavre")
-        p.set_defaults(func=run, denoisers=denoisers)
+def _command(name: str, help_text: str, out: str, per_class: int, noise: str, cv: int,
+             denoisers: tuple[str, ...]) -> click.Command:
+    @click.option("--out", default=out, metavar="DIR", show_default=True,
+                  help="folder of the report, its figures and the simulated data")
+    @click.option("--per-class", type=int, default=per_class, metavar="N", show_default=True,
+                  help="simulated recordings per action")
+    @click.option("--noise", default=noise, metavar="LEVELS", show_default=True,
+                  help="comma-separated noise levels: none, low, high")
+    @click.option("--cv", type=int, default=cv, metavar="N", show_default=True,
+                  help="Monte Carlo repetitions")
+    @click.option("--seed", type=int, default=0, show_default=True, help="random seed")
+    @click.option("--workers", type=int, default=None, metavar="N",
+                  help="processes for extraction (default: number of cores)")
+    @tuning_options(profile="mavre")
+    def run(out: str, per_class: int, noise: str, cv: int, seed: int, workers: int | None,
+            tuning: Tuning) -> int:
+        start = time.monotonic()
+        cfg = ExperimentConfig(Path(out), per_class=per_class, noise_levels=_levels(noise),
+                               cv=cv, seed=seed, denoisers=denoisers, workers=workers,
+                               params=tuning.params())
+        with terminal_progress():
+            index, summary = run_experiment(cfg)
+        print(summary)
+        print(f"\nreport: {index}  ({time.monotonic() - start:.0f} s)")
+        return 0
+
+    run.__doc__ = (f"{help_text[0].upper()}{help_text[1:]}: simulate the thesis' VR cube "
+                   "scenes with tracker noise, evaluate every method across noise levels "
+                   "and write a Markdown report with figures to --out.")
+    cmd: Any = click.command(name, short_help=help_text)(run)
+    return cmd  # type: ignore[no-any-return]
+
+
+def register(group: click.Group) -> None:
+    for spec in _COMMANDS:
+        group.add_command(_command(*spec))

@@ -6,14 +6,14 @@ followed by the roles and how each was decided; ``--json`` prints the ``esec.cha
 
 from __future__ import annotations
 
-import argparse
-import json
+from dataclasses import replace
+
+import click
 
 from esec.chain import Extraction, extraction_from_recording, sec_from_chain
-from esec.cli.options import add_param_options, params_from_args
-from esec.recording import read_recording
+from esec.cli._common import Source, Tuning, emit_json, json_option, source_options, tuning_options
 
-__all__ = ["register", "run", "text_from_extraction"]
+__all__ = ["register", "text_from_extraction"]
 
 
 def text_from_extraction(ex: Extraction, sec: bool = False, source: str = "") -> str:
@@ -28,54 +28,47 @@ def text_from_extraction(ex: Extraction, sec: bool = False, source: str = "") ->
     )
 
 
-def run(args: argparse.Namespace) -> int:
+@click.command("extract", short_help="print the ESEC (or SEC) of a recording")
+@click.argument("recording", metavar="RECORDING")
+@json_option("print the esec.chain/1 JSON form")
+@click.option("--sec", is_flag=True, help="the SEC (touch rows only)")
+@tuning_options()
+@click.option("--hand", metavar="ID", help="the hand's object id (overrides the file); "
+              "with --from: right, left or an object id")
+@click.option("--ground", metavar="ID", help="the ground's object id")
+@source_options(hand=False)
+def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: str | None,
+            hand: str | None, source: Source) -> int:
+    """Compute the relations of every object pair, the fundamental objects (Hand, Ground,
+    1, 2, 3) and the ESEC matrix of a recording (.json or .json.gz), or of a take folder
+    with --from."""
     take = None
-    if args.source_format:
-        from esec.cli.convert import recording_from_args
-
-        # A take folder (issue 8): --hand picks the side; the Ground is the inferred plane.
-        take, rec = recording_from_args(args.recording, args)
-        roles = {"ground": args.ground} if args.ground else {}
+    params = tuning.params()
+    if source.fmt:
+        # A take folder: --hand picks the side; the Ground is the inferred plane.
+        take, rec = replace(source, hand=hand).recording(recording)
+        roles = {"ground": ground} if ground else {}
     else:
-        rec = read_recording(args.recording)
-        roles = {k: v for k, v in (("hand", args.hand), ("ground", args.ground)) if v is not None}
-    ex = extraction_from_recording(rec, params_from_args(args), roles or None)
-    if take is not None and take.ground is not None and not args.ground:
-        from dataclasses import replace
+        from esec.recording import read_recording
 
+        rec = read_recording(recording)
+        roles = {k: v for k, v in (("hand", hand), ("ground", ground)) if v is not None}
+    ex = extraction_from_recording(rec, params, roles or None)
+    if take is not None and take.ground is not None and not ground:
         how = {**ex.roles.how, "ground": take.ground.how}
         ex = Extraction(ex.chain, replace(ex.roles, how=how))
-    if take is not None and not take.hands and not args.hand:
-        from dataclasses import replace
-
+    if take is not None and not take.hands and not hand:
         how = {**ex.roles.how, "hand": "inferred from the whole take (thesis Table 1)"}
         ex = Extraction(ex.chain, replace(ex.roles, how=how))
-    if args.json:
-        chain = sec_from_chain(ex.chain) if args.sec else ex.chain
+    if as_json:
+        chain = sec_from_chain(ex.chain) if sec else ex.chain
         doc = chain.to_json()
         doc["how"] = {k: ex.roles.how.get(k) for k in ("hand", "ground", "1", "2", "3")}
-        print(json.dumps(doc))
+        emit_json(doc)
     else:
-        print(text_from_extraction(ex, args.sec, rec.source))
+        print(text_from_extraction(ex, sec, rec.source))
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    parser = subparsers.add_parser(
-        "extract",
-        help="print the ESEC (or SEC) of a recording",
-        description=(
-            "Compute the relations of every object pair, the fundamental objects (Hand, "
-            "Ground, 1, 2, 3) and the ESEC matrix of a recording (.json or .json.gz)."
-        ),
-    )
-    parser.add_argument("recording", metavar="RECORDING", help="recording file")
-    parser.add_argument("--json", action="store_true", help="print the esec.chain/1 JSON form")
-    parser.add_argument("--sec", action="store_true", help="the SEC (touch rows only)")
-    add_param_options(parser)
-    parser.add_argument("--hand", metavar="ID", help="the hand's object id (overrides the file)")
-    parser.add_argument("--ground", metavar="ID", help="the ground's object id")
-    from esec.cli.convert import add_source_options
-
-    add_source_options(parser, hand=False)
-    parser.set_defaults(func=run)
+def register(group: click.Group) -> None:
+    group.add_command(extract)

@@ -3,10 +3,9 @@ transition probabilities beside the thesis' Table 3."""
 
 from __future__ import annotations
 
-import argparse
-import json
+import click
 
-from esec.cli.tree import add_library_option, chains_from_args
+from esec.cli._common import LibrarySource, emit_json, json_option, library_folder_option
 from esec.grammar import Grammar, table3_comparison, thesis_alphabet_from_chain
 
 __all__ = ["register", "table_text"]
@@ -28,34 +27,31 @@ def table_text(grammar: Grammar) -> str:
     return "\n".join(lines)
 
 
-def _run(args: argparse.Namespace) -> int:
-    chains = chains_from_args(args)
-    if args.thesis_alphabet:
+@click.command("grammar",
+               short_help="transition grammar (CFG/PCFG) learned from the library, beside "
+               "Table 3")
+@click.option("--thesis-alphabet", is_flag=True,
+              help="count To, Bo, ArT as Ab, Be, Ar (the alphabet of Table 3)")
+@json_option("print rules, counts, probabilities and Table 3 as JSON")
+@library_folder_option
+def grammar(thesis_alphabet: bool, as_json: bool, library: LibrarySource) -> int:
+    """Learn the row-wise column-to-column transition rules and their probabilities from
+    the library (thesis Appendix A) and print them beside the thesis' Table 3."""
+    chains = library.chains()
+    if thesis_alphabet:
         chains = [thesis_alphabet_from_chain(c) for c in chains]
-    grammar = Grammar().fit(chains)
-    if args.json:
-        print(json.dumps(grammar.to_json(), indent=1))
+    learned = Grammar().fit(chains)
+    if as_json:
+        emit_json(learned.to_json(), indent=1)
         return 0
-    doc = grammar.to_json()
-    print(f"grammar of {grammar.n_chains_} chains (thesis Appendix A)")
+    doc = learned.to_json()
+    print(f"grammar of {learned.n_chains_} chains (thesis Appendix A)")
     for aspect, symbols in doc["start"].items():
         print(f"  start rule, {aspect} rows: st -> {' | '.join(symbols)}")
     print()
-    print(table_text(grammar))
+    print(table_text(learned))
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    parser = subparsers.add_parser(
-        "grammar",
-        help="transition grammar (CFG/PCFG) learned from the library, beside Table 3",
-        description="Learn the row-wise column-to-column transition rules and their "
-        "probabilities from the library (thesis Appendix A) and print them beside the "
-        "thesis' Table 3.",
-    )
-    parser.add_argument("--thesis-alphabet", action="store_true",
-                        help="count To, Bo, ArT as Ab, Be, Ar (the alphabet of Table 3)")
-    parser.add_argument("--json", action="store_true",
-                        help="print rules, counts, probabilities and Table 3 as JSON")
-    add_library_option(parser)
-    parser.set_defaults(func=_run)
+def register(group: click.Group) -> None:
+    group.add_command(grammar)

@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
-import argparse
-import json
 from pathlib import Path
 from typing import Any
 
+import click
+
+from esec.cli._common import (
+    LibrarySource,
+    emit_json,
+    json_option,
+    library_folder_option,
+    print_table,
+)
 from esec.errors import ChainError
-from esec.library import LibraryAction, action, load_library, read_action, read_library
+from esec.library import LibraryAction, action, read_action, read_library
 
 __all__ = ["action_to_json", "register"]
 
@@ -29,40 +36,46 @@ def action_to_json(act: LibraryAction) -> dict[str, Any]:
     return doc
 
 
-def _library(args: argparse.Namespace) -> dict[str, LibraryAction]:
-    """The packaged library, or the user's folder given with ``--library``."""
-    return read_library(args.library) if args.library else load_library()
+@click.group("library", short_help="the theoretical library of 35 ideal action chains")
+def library_group() -> None:
+    """List, show or check the ideal ESECs of the thesis' 35 actions (or of a folder of
+    your own .esec files)."""
 
 
-def _list(args: argparse.Namespace) -> int:
-    lib = _library(args)
-    if args.json:
-        print(json.dumps(list(lib)))
+@library_group.command("list", short_help="list the actions (number, name, group, columns)")
+@json_option("print a JSON list of the names")
+@library_folder_option
+def list_actions(as_json: bool, library: LibrarySource) -> int:
+    """List the library's actions: number, name, group/subgroup, columns and title."""
+    lib = library.actions()
+    if as_json:
+        emit_json(list(lib))
         return 0
-    width = max(len(n) for n in lib)
-    print(f"{'no':>2}  {'name':<{width}}  {'group/subgroup':<29}  {'cols':>4}  title")
-    for act in lib.values():
-        kind = f"{act.group}/{act.subgroup}"
-        print(
-            f"{act.number:>2}  {act.name:<{width}}  {kind:<29}  {act.chain.n_columns:>4}  "
-            f"{act.title}"
-        )
+    print_table(("no", "name", "group/subgroup", "cols", "title"),
+                [(a.number, a.name, f"{a.group}/{a.subgroup}", a.chain.n_columns, a.title)
+                 for a in lib.values()])
     return 0
 
 
-def _show(args: argparse.Namespace) -> int:
-    if args.library:
-        lib = _library(args)
-        if args.name not in lib:
+@library_group.command("show", short_help="print one action's chain and event sentences")
+@click.argument("name", metavar="NAME")
+@json_option("print the esec.chain/1 JSON (as 'esec extract') plus metadata")
+@library_folder_option
+def show(name: str, as_json: bool, library: LibrarySource) -> int:
+    """Print one action's ideal chain (see 'esec library list' for the names) and the
+    thesis' sentence for each of its events."""
+    if library.folder is not None:
+        lib = library.actions()
+        if name not in lib:
             raise ChainError(
-                f"{args.library}: unknown library action {args.name!r}; expected one of "
+                f"{library.folder}: unknown library action {name!r}; expected one of "
                 f"{', '.join(lib)}"
             )
-        act = lib[args.name]
+        act = lib[name]
     else:
-        act = action(args.name)
-    if args.json:
-        print(json.dumps(action_to_json(act), indent=1))
+        act = action(name)
+    if as_json:
+        emit_json(action_to_json(act), indent=1)
         return 0
     print(
         f"{act.number}. {act.title} ({act.name}) — {act.group}/{act.subgroup}, "
@@ -77,9 +90,12 @@ def _show(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check(args: argparse.Namespace) -> int:
+@library_group.command("check", short_help="parse and validate user library files or folders")
+@click.argument("paths", nargs=-1, required=True, metavar="PATH...")
+def check(paths: tuple[str, ...]) -> int:
+    """Parse and validate .esec files, or every .esec file of a folder."""
     count = 0
-    for path in args.paths:
+    for path in paths:
         p = Path(path)
         if p.is_dir():
             count += len(read_library(p))
@@ -92,27 +108,5 @@ def _check(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    parser = subparsers.add_parser(
-        "library",
-        help="the theoretical library of 35 ideal action chains",
-        description="List, show or check the ideal ESECs of the thesis' 35 actions.",
-    )
-    sub = parser.add_subparsers(dest="library_command", metavar="ACTION", parser_class=type(parser))
-    sub.required = True
-    p_list = sub.add_parser("list", help="list the actions (number, name, group, columns)")
-    p_list.add_argument("--json", action="store_true", help="print a JSON list of the names")
-    p_list.set_defaults(func=_list)
-    p_list.add_argument("--library", metavar="DIR", help="a folder of .esec files instead")
-    p_show = sub.add_parser("show", help="print one action's chain and event sentences")
-    p_show.add_argument("name", metavar="NAME", help="action name (see 'esec library list')")
-    p_show.add_argument(
-        "--json",
-        action="store_true",
-        help="print the esec.chain/1 JSON (as 'esec extract') plus metadata",
-    )
-    p_show.add_argument("--library", metavar="DIR", help="a folder of .esec files instead")
-    p_show.set_defaults(func=_show)
-    p_check = sub.add_parser("check", help="parse and validate user library files or folders")
-    p_check.add_argument("paths", nargs="+", metavar="PATH", help=".esec file or folder")
-    p_check.set_defaults(func=_check)
+def register(group: click.Group) -> None:
+    group.add_command(library_group)

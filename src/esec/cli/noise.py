@@ -3,11 +3,18 @@ the errors of noisy chains whose clean chain is known (thesis §5.1, Table 2).""
 
 from __future__ import annotations
 
-import argparse
-import json
 from pathlib import Path
 
-from esec.cli.options import add_param_options, params_from_args
+import click
+
+from esec.cli._common import (
+    Tuning,
+    emit_json,
+    json_option,
+    terminal_progress,
+    tuning_options,
+    workers_option,
+)
 from esec.errors import DatasetError, ParameterError
 from esec.learn.evaluate import library_grammar
 from esec.learn.noise import NoiseRates, noise_rates, total_rates
@@ -21,65 +28,72 @@ def _pct(x: float | None) -> str:
     return "–" if x is None else f"{100 * x:.2f}%"
 
 
-def run(args: argparse.Namespace) -> int:
-    methods = [m.strip() for m in args.denoise.split(",") if m.strip()]
+@click.command("noise",
+               short_help="detection and correction rates of denoising (clean data known)")
+@click.option("--clean", required=True, metavar="DIR", help="the data set without noise")
+@click.option("--noisy", required=True, metavar="DIR",
+              help="the same scenes with noise (same relative paths)")
+@click.option("--denoise", default="greedy,viterbi", metavar="LIST",
+              help="comma-separated denoisers: greedy and/or viterbi")
+@workers_option
+@json_option()
+@tuning_options()
+def noise(clean: str, noisy: str, denoise: str, workers: int | None, as_json: bool,
+          tuning: Tuning) -> int:
+    """Pair each recording of --noisy with the recording of the same relative path in
+    --clean (the same scene without noise) and measure how many errors of the noisy chain
+    the grammar detects and corrects (thesis §5.1, Table 2). Rates are fractions."""
+    methods = [m.strip() for m in denoise.split(",") if m.strip()]
     for m in methods:
         if m not in ("greedy", "viterbi"):
             raise ParameterError(f"--denoise: expected greedy and/or viterbi, got {m!r}")
-    clean_root, noisy_root = Path(args.clean), Path(args.noisy)
+    clean_root, noisy_root = Path(clean), Path(noisy)
     clean_paths = {p.relative_to(clean_root): p for p in dataset_paths(clean_root)}
     noisy_paths = {p.relative_to(noisy_root): p for p in dataset_paths(noisy_root)}
     common = sorted(set(clean_paths) & set(noisy_paths))
     if not common:
         raise DatasetError(f"{noisy_root}: no recording has a counterpart of the same "
                            f"relative path in {clean_root}")
-    params = params_from_args(args)
-    clean = samples_from_paths([clean_paths[k] for k in common], clean_root, params,
-                               workers=args.workers or 1, label="extracting clean")
-    noisy = samples_from_paths([noisy_paths[k] for k in common], noisy_root, params,
-                               workers=args.workers or 1, label="extracting noisy")
+    params = tuning.params()
+    with terminal_progress():
+        clean_s = samples_from_paths([clean_paths[k] for k in common], clean_root, params,
+                                     workers=workers or 1, label="extracting clean")
+        noisy_s = samples_from_paths([noisy_paths[k] for k in common], noisy_root, params,
+                                     workers=workers or 1, label="extracting noisy")
     grammar = library_grammar()
-    doc: dict[str, object] = {"recordings": len(common), "methods": {}}
+    per_method: dict[str, dict[str, object]] = {}
     for m in methods:
         per_class: dict[str, list[NoiseRates]] = {}
-        for c, n in zip(clean, noisy, strict=True):
+        for c, n in zip(clean_s, noisy_s, strict=True):
             frames = min(c.n_frames, n.n_frames)
             per_class.setdefault(n.label, []).append(
-                noise_rates(n.chain, c.chain, frames, grammar, m)
+                noise_rates(n.chain, c.chain, frames, grammar, m)  # type: ignore[arg-type]
             )
         total = total_rates([r for v in per_class.values() for r in v])
-        doc["methods"][m] = {  # type: ignore[index]
+        per_method[m] = {
             **total.to_json(),
             "per_class": {k: total_rates(v).to_json() for k, v in sorted(per_class.items())},
         }
-    if args.json:
-        print(json.dumps(doc))
+    doc: dict[str, object] = {"recordings": len(common), "methods": per_method}
+    if as_json:
+        emit_json(doc)
         return 0
     print(f"{len(common)} recording pairs; thesis Table 2: 749 false events, 52.75% detected, "
           "64.12% of those corrected, FPR 0%")
-    for m, r in doc["methods"].items():  # type: ignore[attr-defined]
+    for m, r in per_method.items():
+        pc: dict[str, dict[str, object]] = r["per_class"]  # type: ignore[assignment]
         print(f"\n{m}: {r['false_events']} false events of {r['events']}, "
-              f"{_pct(r['detection_rate'])} detected, {_pct(r['correction_rate'])} of those "
+              f"{_pct(r['detection_rate'])} detected, "  # type: ignore[arg-type]
+              f"{_pct(r['correction_rate'])} of those "  # type: ignore[arg-type]
               f"corrected; {r['false_alarms']} false alarms among {r['flagged']} flagged cells; "
               f"cell-frames unlike the clean chain {r['wrong_frames_before']} -> "
               f"{r['wrong_frames_after']}")
-        for k, v in r["per_class"].items():
+        for k, v in pc.items():
             print(f"  {k:<12} false events {v['false_events']:>4}  detected "
-                  f"{_pct(v['detection_rate']):>8}  corrected {_pct(v['correction_rate']):>8}")
+                  f"{_pct(v['detection_rate']):>8}  "  # type: ignore[arg-type]
+                  f"corrected {_pct(v['correction_rate']):>8}")  # type: ignore[arg-type]
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = subparsers.add_parser(
-        "noise", help="detection and correction rates of denoising (clean data known)",
-        description="Pair each recording of --noisy with the recording of the same relative "
-        "path in --clean (the same scene without noise) and measure how many errors of the "
-        "noisy chain the grammar detects and corrects (thesis §5.1, Table 2).",
-    )
-    p.add_argument("--clean", required=True, metavar="DIR")
-    p.add_argument("--noisy", required=True, metavar="DIR")
-    p.add_argument("--denoise", default="greedy,viterbi", metavar="LIST")
-    p.add_argument("--workers", type=int, default=None, metavar="N")
-    p.add_argument("--json", action="store_true")
-    add_param_options(p)
-    p.set_defaults(func=run)
+def register(group: click.Group) -> None:
+    group.add_command(noise)

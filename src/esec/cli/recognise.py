@@ -3,217 +3,294 @@ actions from recordings (thesis §4.9, §4.10, §5.3-5.4; chapter 5)."""
 
 from __future__ import annotations
 
-import argparse
-import json
+from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import esec.baselines  # noqa: F401  (registers the "hmm" method)
-from esec.cli.options import add_param_options, params_from_args
-from esec.errors import DatasetError, ParameterError
-from esec.learn.evaluate import (
-    ChainMethod,
-    chain_method,
-    evaluate_methods,
-    library_samples,
-    monte_carlo_splits,
+import click
+
+from esec.cli._common import (
+    Source,
+    Tuning,
+    chain_model,
+    emit_json,
+    fail_unless_applies,
+    given,
+    ground_truth_path,
+    json_option,
+    params_setup,
+    refuse_reader_options,
+    source_options,
+    split_list,
+    take_folders,
+    terminal_progress,
+    training_samples,
+    tuning_options,
+    workers_option,
 )
-from esec.learn.samples import Sample, sample_from_recording, samples_from_dataset
+from esec.errors import DatasetError, ParameterError
 from esec.params import Params
-from esec.recording import read_recording
 
 __all__ = ["register"]
 
-
-def _params(args: argparse.Namespace) -> Params:
-    return params_from_args(args)
+F = Callable[..., Any]
 
 
-def _training(args: argparse.Namespace) -> list[Sample]:
-    train: list[Sample] = []
-    if args.train:
-        train.extend(samples_from_dataset(args.train, _params(args), args.workers))
-    if args.library:
-        train.extend(library_samples())
-    if not train:
-        raise ParameterError("expected training data: --train DIR, --library, or both")
-    return train
+def _query(path: str, params: Params, source: Source) -> Any:
+    from esec.learn.samples import sample_from_recording
 
-
-def _query(path: str, params: Params, args: argparse.Namespace | None = None) -> Sample:
-    if args is not None and getattr(args, "source_format", None):
-        from dataclasses import replace as _replace
-
-        from esec.cli.convert import recording_from_args
-
-        # A take folder (issue 8). A query's label is never used; "?" is not a valid label.
-        rec = _replace(recording_from_args(path, args, params)[1], label="unlabelled")
+    if source.fmt:
+        # A query's label is never used; "?" is not a valid label.
+        rec = replace(source.recording(path, params)[1], label="unlabelled")
     else:
+        from esec.recording import read_recording
+
         rec = read_recording(path)
     if rec.label is None:
-        from dataclasses import replace
-
         rec = replace(rec, label="unlabelled")
     return sample_from_recording(rec, params)
 
 
-def _model(args: argparse.Namespace) -> ChainMethod:
-    return chain_method("sec" if args.sec else "esec", args.denoise, _params(args)).fit(
-        _training(args)
-    )
+def _recogniser_options(f: F) -> F:
+    """The options classify and predict share."""
+    for opt in reversed([
+        click.option("--train", metavar="DIR", help="data set folder of labelled recordings"),
+        click.option("--library", is_flag=True,
+                     help="also train on the packaged library's 35 ideal chains"),
+        click.option("--library-dir", metavar="DIR",
+                     help="also train on the ideal chains of a folder of .esec files"),
+        click.option("--sec", is_flag=True, help="use the SEC (touch rows only)"),
+        click.option("--denoise", default="none", metavar="M",
+                     help="grammar denoising: none, greedy (thesis) or viterbi"),
+        tuning_options(),
+        workers_option,
+        json_option(),
+        source_options(),
+    ]):
+        f = opt(f)
+    return f
 
 
-def run_classify(args: argparse.Namespace) -> int:
-    model = _model(args)
-    out: list[dict[str, Any]] = []
-    for path in args.recordings:
-        result = model.classification(_query(path, _params(args), args))
-        out.append({
-            "file": path,
-            "label": result.label,
-            "similarity": round(result.similarity, 4),
-            "scores": {k: round(v, 4) for k, v in result.scores.items()},
-        })
-    if args.json:
-        print(json.dumps(out))
+@click.command("classify", short_help="classify recordings by their nearest chain")
+@click.argument("recordings", nargs=-1, required=True, metavar="RECORDING...")
+@_recogniser_options
+def classify(recordings: tuple[str, ...], train: str | None, library: bool,
+             library_dir: str | None, sec: bool, denoise: str, tuning: Tuning,
+             workers: int | None, as_json: bool, source: Source) -> int:
+    """Classify each recording (or take folder, with --from) as the action whose chain is
+    most similar to its own: the chains of --train DIR's labelled recordings and/or the
+    ideal chains of the library (thesis §4.9). JSON: one object per recording with the
+    best label, its similarity and the similarity to every class (percent)."""
+    refuse_reader_options(source)
+    params = tuning.params()
+    with terminal_progress():
+        model = chain_model(sec, denoise, params,
+                            training_samples(train, library, library_dir, params, workers))
+        out: list[dict[str, Any]] = []
+        for path in recordings:
+            result = model.classification(_query(path, params, source))
+            out.append({
+                "file": path,
+                "label": result.label,
+                "similarity": round(result.similarity, 4),
+                "scores": {k: round(v, 4) for k, v in result.scores.items()},
+            })
+    if as_json:
+        emit_json(out)
     else:
         for row in out:
             print(f"{row['file']}: {row['label']} ({row['similarity']:.1f}% similar)")
     return 0
 
 
-def run_predict(args: argparse.Namespace) -> int:
-    model = _model(args)
-    s = _query(args.recording, _params(args), args)
-    p = model.prediction(s)
-    doc = {
-        "file": args.recording,
-        "label": p.label,
-        "decision_frame": p.decision_frame,
-        "decision_column": p.decision_column,
-        "prediction_power": round(p.prediction_power, 4),
-        "event_prediction_power": round(p.event_prediction_power, 4),
-        "stable_from_frame": p.stable_from_frame,
-        "rule": p.method,
-        "first_frame": s.first,
-        "last_frame": s.last,
-    }
-    if args.json:
-        print(json.dumps(doc))
-    else:
+@click.command("predict", short_help="predict recordings' actions online, as early as possible")
+@click.argument("recordings", nargs=-1, required=True, metavar="RECORDING...")
+@_recogniser_options
+def predict(recordings: tuple[str, ...], train: str | None, library: bool,
+            library_dir: str | None, sec: bool, denoise: str, tuning: Tuning,
+            workers: int | None, as_json: bool, source: Source) -> int:
+    """Replay each recording frame by frame and name its action as soon as the chain so
+    far leaves one candidate (thesis §4.10): the decision frame and column, the
+    prediction power P_F (eq. 7) and the frame from which the answer no longer changed.
+    JSON: one object for one recording (as before), a list of them for several."""
+    refuse_reader_options(source)
+    params = tuning.params()
+    docs = []
+    with terminal_progress():
+        model = chain_model(sec, denoise, params,
+                            training_samples(train, library, library_dir, params, workers))
+        for path in recordings:
+            s = _query(path, params, source)
+            p = model.prediction(s)
+            docs.append({
+                "file": path,
+                "label": p.label,
+                "decision_frame": p.decision_frame,
+                "decision_column": p.decision_column,
+                "prediction_power": round(p.prediction_power, 4),
+                "event_prediction_power": round(p.event_prediction_power, 4),
+                "stable_from_frame": p.stable_from_frame,
+                "rule": p.method,
+                "first_frame": s.first,
+                "last_frame": s.last,
+            })
+    if as_json:
+        emit_json(docs[0] if len(docs) == 1 else docs)
+        return 0
+    for d in docs:
         print(
-            f"{args.recording}: {p.label} at frame {p.decision_frame} (event column "
-            f"{p.decision_column}, by {p.method}); prediction power "
-            f"{p.prediction_power:.1f}%; stable from frame {p.stable_from_frame}"
+            f"{d['file']}: {d['label']} at frame {d['decision_frame']} (event column "
+            f"{d['decision_column']}, by {d['rule']}); prediction power "
+            f"{d['prediction_power']:.1f}%; stable from frame {d['stable_from_frame']}"
         )
     return 0
 
 
-def _split_list(text: str, what: str) -> list[str]:
-    items = [t.strip() for t in text.split(",") if t.strip()]
-    if not items:
-        raise ParameterError(f"{what}: expected a comma-separated list, got {text!r}")
-    return items
+def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
+                    library: bool, library_dir: str | None, ground_truth: str | None,
+                    tuning: Tuning, workers: int | None, as_json: bool,
+                    source: Source) -> int:
+    """A folder of takes: the episodes of every take, their accuracy and prediction power
+    per true class; without a model, leave-one-take-out on the takes' ground truth."""
+    from esec.episodes import evaluation_from_results, results_from_takes
+    from esec.fileio import Progress
+    from esec.readers.kit import read_kit_ground_truth
+
+    if source.fmt != "kit-bimanual":
+        raise ParameterError("evaluate --from: takes are evaluated for kit-bimanual only")
+    if not dataset:
+        raise ParameterError("evaluate --from kit-bimanual: expected a folder of takes")
+    if not ground_truth:
+        raise ParameterError("evaluate --from kit-bimanual: expected --ground-truth DIR")
+    if test:
+        raise ParameterError("evaluate --from kit-bimanual: --test is not used (give TAKES)")
+    params = tuning.params()
+    root = Path(dataset)
+    folders = take_folders(root, source.fmt)
+    takes = []
+    with terminal_progress():
+        bar = Progress(len(folders), "reading takes")
+        for folder in folders:
+            take = source.take(folder, params)
+            truth = read_kit_ground_truth(ground_truth_path(ground_truth, folder, root))
+            takes.append((take, truth))
+            bar.advance()
+        loto = not train and not library and not library_dir
+        model = None if loto else chain_model(
+            False, "none", params,
+            training_samples(train, library, library_dir, params, workers))
+        results = results_from_takes(takes, model, params=params,
+                                     exclude_other_hand=source.exclude_other_hand)
+    ev = evaluation_from_results(results)
+    setup = ("leave-one-take-out (trained on the other takes' ground-truth episodes)" if loto
+             else "trained on " + " and ".join(
+                 ([f"--train {train}"] if train else [])
+                 + (["the theoretical library"] if library else [])
+                 + ([f"--library-dir {library_dir}"] if library_dir else [])))
+    doc: dict[str, Any] = {"takes": len(folders), "setup": setup, **ev.to_json()}
+    if as_json:
+        emit_json(doc)
+    else:
+        print(f"{len(folders)} take(s), {len(results)} detected episode(s); {setup}")
+        print(ev.to_text())
+    return 0
 
 
-def run_evaluate(args: argparse.Namespace) -> int:
+@click.command("evaluate",
+               short_help="cross-validate recognition and prediction on a data set")
+@click.argument("dataset", required=False, metavar="DATASET")
+@click.option("--train", metavar="DIR", help="training data set folder (with --test)")
+@click.option("--test", metavar="DIR", help="test data set folder (with --train)")
+@click.option("--cv", type=int, default=20, metavar="N", help="repetitions (default 20)")
+@click.option("--train-fraction", type=float, default=2 / 3, metavar="F",
+              help="share of each class used for training (default 2/3)")
+@click.option("--seed", type=int, default=0, help="seed of the random splits")
+@click.option("--method", default="esec", metavar="LIST",
+              help="comma-separated methods: esec, sec, hmm")
+@click.option("--denoise", default="none", metavar="LIST",
+              help="comma-separated: none, greedy, viterbi (for esec and sec)")
+@tuning_options()
+@workers_option
+@click.option("--report", metavar="FILE.md", help="write a markdown report with plots")
+@click.option("--ground-truth", metavar="DIR",
+              help="with --from kit-bimanual: the ground-truth folder of the takes")
+@click.option("--library", is_flag=True,
+              help="with --from kit-bimanual: classify against the packaged library "
+              "(without --train, --library or --library-dir: leave-one-take-out)")
+@click.option("--library-dir", metavar="DIR",
+              help="with --from kit-bimanual: classify against a folder of .esec chains")
+@source_options(hand=False)
+@json_option()
+def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
+             train_fraction: float, seed: int, method: str, denoise: str, tuning: Tuning,
+             workers: int | None, report: str | None, ground_truth: str | None,
+             library: bool, library_dir: str | None, source: Source, as_json: bool) -> int:
+    """Monte Carlo cross-validation on DATASET (one sub-folder per class), or --train DIR
+    --test DIR. Reports accuracy, share predicted correctly and the frame-based prediction
+    power P_F (thesis eq. 7) per class. With --from kit-bimanual, DATASET is a folder of
+    takes evaluated episode by episode against --ground-truth."""
+    import esec.baselines  # noqa: F401  (registers the "hmm" method)
+
+    if source.fmt:
+        for name, opt in (("cv", "--cv"), ("train_fraction", "--train-fraction"),
+                          ("seed", "--seed"), ("method", "--method"), ("denoise", "--denoise"),
+                          ("report", "--report")):
+            fail_unless_applies(given(name), opt, False, "without --from")
+        return _evaluate_takes(dataset, train, test, library, library_dir, ground_truth,
+                               tuning, workers, as_json, source)
+    for name, opt in (("ground_truth", "--ground-truth"), ("library", "--library"),
+                      ("library_dir", "--library-dir")):
+        fail_unless_applies(given(name), opt, False, "with --from kit-bimanual")
+    refuse_reader_options(source, include_hand=False)
+    from esec.learn.evaluate import evaluate_methods, monte_carlo_splits
+    from esec.learn.samples import samples_from_dataset
     from esec.report.evaluation import summary_table, write_report
 
-    if getattr(args, "source_format", None):
-        from esec.cli.episodes import run_evaluate_takes
-
-        return run_evaluate_takes(args)  # a folder of takes, per-hand episodes (issue 8)
-    params = _params(args)
-    methods = _split_list(args.method, "--method")
-    denoisers = _split_list(args.denoise, "--denoise")
-    if args.dataset and (args.train or args.test):
+    params = tuning.params()
+    methods = split_list(method, "--method")
+    denoisers = split_list(denoise, "--denoise")
+    if dataset and (train or test):
         raise ParameterError("give either DATASET (cross-validation) or --train and --test")
-    if args.dataset:
-        samples = samples_from_dataset(args.dataset, params, args.workers)
-        splits = monte_carlo_splits(
-            [s.label for s in samples], args.cv, args.train_fraction, args.seed
-        )
-        setup = {"dataset": args.dataset, "cv": args.cv, "train_fraction": args.train_fraction,
-                 "seed": args.seed}
-    elif args.train and args.test:
-        import numpy as np
+    setup: dict[str, Any]
+    with terminal_progress():
+        if dataset:
+            samples = samples_from_dataset(dataset, params, workers)
+            splits = monte_carlo_splits([s.label for s in samples], cv, train_fraction, seed)
+            setup = {"dataset": dataset, "cv": cv, "train_fraction": train_fraction,
+                     "seed": seed}
+        elif train and test:
+            import numpy as np
 
-        train = samples_from_dataset(args.train, params, args.workers)
-        test = samples_from_dataset(args.test, params, args.workers)
-        samples = train + test
-        splits = [(np.arange(len(train)), np.arange(len(train), len(samples)))]
-        setup = {"train": args.train, "test": args.test}
-    else:
-        raise ParameterError("expected a DATASET folder, or both --train DIR and --test DIR")
-    if not samples:
-        raise DatasetError("no recordings to evaluate")
-    doc = {**evaluate_methods(samples, splits, methods, denoisers, params), "setup": setup}
-    if args.report:
-        write_report(Path(args.report), doc, samples)
-    if args.json:
-        print(json.dumps(doc))
+            fail_unless_applies(given("cv"), "--cv", False, "with DATASET")
+            fail_unless_applies(given("train_fraction"), "--train-fraction", False,
+                                "with DATASET")
+            fail_unless_applies(given("seed"), "--seed", False, "with DATASET")
+            tr = samples_from_dataset(train, params, workers)
+            te = samples_from_dataset(test, params, workers)
+            samples = tr + te
+            splits = [(np.arange(len(tr)), np.arange(len(tr), len(samples)))]
+            setup = {"train": train, "test": test}
+        else:
+            raise ParameterError(
+                "expected a DATASET folder, or both --train DIR and --test DIR"
+            )
+        if not samples:
+            raise DatasetError("no recordings to evaluate")
+        setup.update(params_setup(tuning.profile, params))
+        doc = {**evaluate_methods(samples, splits, methods, denoisers, params), "setup": setup}
+        if report:
+            write_report(Path(report), doc, samples)
+    if as_json:
+        emit_json(doc)
     else:
         print(summary_table(doc))
-        if args.report:
-            print(f"\nreport: {args.report}")
+        if report:
+            print(f"\nreport: {report}")
     return 0
 
 
-def _common(p: argparse.ArgumentParser, train: bool = True) -> None:
-    if train:
-        p.add_argument("--train", metavar="DIR", help="data set folder of labelled recordings")
-        p.add_argument("--library", action="store_true",
-                       help="also train on the theoretical library's ideal chains")
-    p.add_argument("--sec", action="store_true", help="use the SEC (touch rows only)")
-    p.add_argument("--denoise", default="none", metavar="M",
-                   help="grammar denoising: none, greedy (thesis) or viterbi")
-    add_param_options(p)
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="processes for extraction (default: number of cores)")
-    p.add_argument("--json", action="store_true", help="print JSON")
-    from esec.cli.convert import add_source_options
-
-    add_source_options(p)
-
-
-def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = subparsers.add_parser("classify", help="classify recordings by their nearest chain")
-    p.add_argument("recordings", nargs="+", metavar="RECORDING")
-    _common(p)
-    p.set_defaults(func=run_classify)
-
-    p = subparsers.add_parser("predict", help="predict a recording's action online")
-    p.add_argument("recording", metavar="RECORDING")
-    _common(p)
-    p.set_defaults(func=run_predict)
-
-    p = subparsers.add_parser(
-        "evaluate", help="cross-validate recognition and prediction on a data set",
-        description="Monte Carlo cross-validation on DATASET (one sub-folder per class), "
-        "or --train DIR --test DIR. Reports accuracy, share predicted correctly and the "
-        "frame-based prediction power P_F (thesis eq. 7) per class.",
-    )
-    p.add_argument("dataset", nargs="?", metavar="DATASET")
-    p.add_argument("--train", metavar="DIR")
-    p.add_argument("--test", metavar="DIR")
-    p.add_argument("--cv", type=int, default=20, metavar="N", help="repetitions (default 20)")
-    p.add_argument("--train-fraction", type=float, default=2 / 3, metavar="F",
-                   help="share of each class used for training (default 2/3)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random splits")
-    p.add_argument("--method", default="esec", metavar="LIST",
-                   help="comma-separated methods: esec, sec, hmm")
-    p.add_argument("--denoise", default="none", metavar="LIST",
-                   help="comma-separated: none, greedy, viterbi (for esec and sec)")
-    add_param_options(p)
-    p.add_argument("--workers", type=int, default=None, metavar="N")
-    p.add_argument("--report", metavar="FILE.md", help="write a markdown report with plots")
-    p.add_argument("--ground-truth", metavar="DIR",
-                   help="with --from kit-bimanual: the ground-truth folder of the takes")
-    p.add_argument("--library", action="store_true",
-                   help="with --from kit-bimanual: classify against the theoretical library "
-                   "(without --train or --library: leave-one-take-out)")
-    from esec.cli.convert import add_source_options
-
-    add_source_options(p, hand=False)
-    p.add_argument("--json", action="store_true", help="print JSON")
-    p.set_defaults(func=run_evaluate)
+def register(group: click.Group) -> None:
+    group.add_command(classify)
+    group.add_command(predict)
+    group.add_command(evaluate)

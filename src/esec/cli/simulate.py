@@ -8,62 +8,46 @@ The same seed gives the same files byte for byte.
 
 from __future__ import annotations
 
-import argparse
+import click
 
+from esec.cli._common import terminal_progress
 from esec.errors import ParameterError
 from esec.sim import ACTIONS, actions_from_text, simulate_dataset
 from esec.sim.noise import NoiseLevel
 
-__all__ = ["register", "run"]
+__all__ = ["register"]
 
 
-def run(args: argparse.Namespace) -> int:
-    if args.per_class < 1:
-        raise ParameterError(f"--per-class: expected a whole number >= 1, got {args.per_class}")
-    if args.seed < 0:
-        raise ParameterError(f"--seed: expected a whole number >= 0, got {args.seed}")
-    actions = actions_from_text(args.actions) if args.actions is not None else ACTIONS
-    options = {} if args.fps is None else {"fps": args.fps}
-    paths = simulate_dataset(
-        args.out, args.per_class, args.seed, args.noise, actions, args.points, **options
-    )
-    print(f"wrote {len(paths)} recordings to {args.out}")
+@click.command("simulate", short_help="write simulated recordings of the ten VR cube actions")
+@click.option("--out", required=True, metavar="DIR", help="output folder")
+@click.option("--per-class", type=int, default=30, metavar="N",
+              help="recordings per action (default 30, as in thesis ch. 5)")
+@click.option("--seed", type=int, default=0, metavar="S", help="random seed")
+@click.option("--noise", type=click.Choice([v.value for v in NoiseLevel]), default="none",
+              help="noise level (default none)")
+@click.option("--actions", metavar="A,B", default=None,
+              help=f"comma-separated actions (default all: {','.join(ACTIONS)})")
+@click.option("--points", is_flag=True,
+              help="also write point clouds (.npz beside each recording)")
+@click.option("--fps", type=float, default=None, help="frames per second (default 30)")
+def simulate(out: str, per_class: int, seed: int, noise: str, actions: str | None,
+             points: bool, fps: float | None) -> int:
+    """Simulate the thesis' virtual-reality cube scenes (chop, cut, hide, uncover,
+    put_on_top, take_down, lay, push, shake, stir): a red hand cube, a table and coloured
+    cubes, with optional tracker noise and point clouds."""
+    if per_class < 1:
+        raise ParameterError(f"--per-class: expected a whole number >= 1, got {per_class}")
+    if seed < 0:
+        raise ParameterError(f"--seed: expected a whole number >= 0, got {seed}")
+    chosen = actions_from_text(actions) if actions is not None else ACTIONS
+    with terminal_progress():
+        if fps is None:
+            paths = simulate_dataset(out, per_class, seed, noise, chosen, points)
+        else:
+            paths = simulate_dataset(out, per_class, seed, noise, chosen, points, fps=fps)
+    print(f"wrote {len(paths)} recordings to {out}")
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    parser = subparsers.add_parser(
-        "simulate",
-        help="write simulated recordings of the ten VR cube actions",
-        description=(
-            "Simulate the thesis' virtual-reality cube scenes (chop, cut, hide, uncover, "
-            "put_on_top, take_down, lay, push, shake, stir): a red hand cube, a table and "
-            "coloured cubes, with optional tracker noise and point clouds."
-        ),
-    )
-    parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    parser.add_argument(
-        "--per-class",
-        type=int,
-        default=30,
-        metavar="N",
-        help="recordings per action (default 30, as in thesis ch. 5)",
-    )
-    parser.add_argument("--seed", type=int, default=0, metavar="S", help="random seed")
-    parser.add_argument(
-        "--noise",
-        choices=[v.value for v in NoiseLevel],
-        default="none",
-        help="noise level (default none)",
-    )
-    parser.add_argument(
-        "--actions",
-        metavar="A,B",
-        default=None,
-        help=f"comma-separated actions (default all: {','.join(ACTIONS)})",
-    )
-    parser.add_argument(
-        "--points", action="store_true", help="also write point clouds (.npz beside each recording)"
-    )
-    parser.add_argument("--fps", type=float, default=None, help="frames per second (default 30)")
-    parser.set_defaults(func=run)
+def register(group: click.Group) -> None:
+    group.add_command(simulate)

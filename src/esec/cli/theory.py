@@ -3,42 +3,33 @@ the thesis' numbers."""
 
 from __future__ import annotations
 
-import argparse
 import sys
 
-from esec.cli.tree import add_library_option
+import click
+
+from esec.cli._common import LibrarySource, library_folder_option
 from esec.report.theory import theory_markdown, write_theory
 
 __all__ = ["register"]
 
 
-def _run(args: argparse.Namespace) -> int:
-    from esec.library import load_library, read_library
-
-    if args.library is None:
-        lib = load_library()
-        source = "the packaged library"
-    else:
-        lib = read_library(args.library)
-        source = f"`{args.library}`"
-    actions = list(lib.values())
-    if args.out == "-":
+@click.command("theory",
+               short_help="write docs/theory.md: library analyses beside the thesis' numbers")
+@click.option("--out", metavar="FILE.md", default="docs/theory.md",
+              help="where to write (default docs/theory.md; '-' for stdout)")
+@library_folder_option
+def theory(out: str, library: LibrarySource) -> int:
+    """Recompute the thesis' analyses of its 35 ideal chains (prediction tree, clustering,
+    grammar) from the library and write them beside the printed figures as Markdown."""
+    actions = list(library.actions().values())
+    source = library.describe()
+    if out == "-":
         sys.stdout.write(theory_markdown(actions, source))
         return 0
-    write_theory(args.out, actions, source)
-    print(f"wrote {args.out}")
+    write_theory(out, actions, source)
+    print(f"wrote {out}")
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    parser = subparsers.add_parser(
-        "theory",
-        help="write docs/theory.md: library analyses beside the thesis' numbers",
-        description="Recompute the thesis' analyses of its 35 ideal chains (prediction "
-        "tree, clustering, grammar) from the library and write them beside the printed "
-        "figures as Markdown.",
-    )
-    parser.add_argument("--out", metavar="FILE.md", default="docs/theory.md",
-                        help="where to write (default docs/theory.md; '-' for stdout)")
-    add_library_option(parser)
-    parser.set_defaults(func=_run)
+def register(group: click.Group) -> None:
+    group.add_command(theory)

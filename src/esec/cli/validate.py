@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
+
+import click
 
 from esec.errors import EsecError
 from esec.recording import Recording, read_recording
 
-__all__ = ["register", "run", "summary_from_recording"]
+__all__ = ["register", "summary_from_recording"]
 
 
 def summary_from_recording(rec: Recording) -> str:
@@ -18,10 +19,13 @@ def summary_from_recording(rec: Recording) -> str:
     return f"{rec.source}: ok ({rec.n_frames} {frames}, {rec.n_objects} {objects}, {rec.fps:g} fps)"
 
 
-def run(args: argparse.Namespace) -> int:
-    """Check every file; a bad one prints its one-line error on stderr and the status is 2."""
+@click.command("validate", short_help="check recordings against the esec.recording/1 format")
+@click.argument("recordings", nargs=-1, required=True, metavar="RECORDING...")
+def validate(recordings: tuple[str, ...]) -> int:
+    """Read each recording (.json or .json.gz) and print 'FILE: ok (...)', or one error
+    line naming the file and the JSON path; exit status 2 if any is bad."""
     status = 0
-    for path in args.recordings:
+    for path in recordings:
         try:
             rec = read_recording(path)
         except EsecError as exc:
@@ -32,14 +36,5 @@ def run(args: argparse.Namespace) -> int:
     return status
 
 
-def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    parser = subparsers.add_parser(
-        "validate",
-        help="check recordings against the esec.recording/1 format",
-        description=(
-            "Read each recording (.json or .json.gz) and print 'FILE: ok (...)', or one "
-            "error line naming the file and the JSON path; exit status 2 if any is bad."
-        ),
-    )
-    parser.add_argument("recordings", nargs="+", metavar="RECORDING", help="recording file")
-    parser.set_defaults(func=run)
+def register(group: click.Group) -> None:
+    group.add_command(validate)

@@ -1,0 +1,544 @@
+"""What the command modules share: option groups, reading inputs, output and progress.
+
+Command modules import from here and never from each other. Option groups are decorators
+that add a few click options and hand the command one typed value instead of loose
+keyword arguments (``tuning: Tuning``, ``source: Source``, ``library: LibrarySource``).
+Terminal niceties (rich progress and tables) are used only when the stream is a terminal,
+so output in pipes stays plain and machine-readable.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import json
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+from typing import Any, TypeVar
+
+import click
+
+from esec.errors import DatasetError, ParameterError
+from esec.fileio import ProgressCallback, progress_to
+from esec.params import PROFILES, Params
+
+__all__ = [
+    "LibrarySource",
+    "Source",
+    "Tuning",
+    "chain_model",
+    "emit_json",
+    "fail_unless_applies",
+    "given",
+    "json_option",
+    "library_folder_option",
+    "params_setup",
+    "plot_path",
+    "print_table",
+    "refuse_reader_options",
+    "source_options",
+    "split_list",
+    "take_folders",
+    "terminal_progress",
+    "training_samples",
+    "tuning_options",
+    "warn",
+    "workers_option",
+]
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+# ---------------------------------------------------------------- messages and output
+
+
+def warn(message: str) -> None:
+    """One warning line on stderr (never on stdout, which may be piped JSON)."""
+    print(f"esec: warning: {message}", file=sys.stderr, flush=True)
+
+
+def deprecated(old: str, new: str) -> None:
+    warn(f"{old} is deprecated; use {new}")
+
+
+def emit_json(doc: object, indent: int | None = None) -> None:
+    print(json.dumps(doc, indent=indent), flush=True)
+
+
+def is_terminal(stream: Any) -> bool:
+    return bool(getattr(stream, "isatty", lambda: False)())
+
+
+def print_table(header: Sequence[str], rows: Sequence[Sequence[object]],
+                title: str | None = None) -> None:
+    """A table on stdout: rich on a terminal, plain aligned columns in a pipe (so that
+    scripts can split lines on whitespace)."""
+    if is_terminal(sys.stdout):
+        from rich.console import Console
+        from rich.table import Table
+
+        table = Table(*header, title=title, title_justify="left")
+        for row in rows:
+            table.add_row(*(str(c) for c in row))
+        Console().print(table)
+        return
+    cells = [list(header), *[[str(c) for c in row] for row in rows]]
+    widths = [max(len(r[k]) for r in cells) for k in range(len(header))]
+    if title:
+        print(title)
+    for r in cells:
+        print("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip())
+
+
+def split_list(text: str, what: str) -> list[str]:
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items:
+        raise ParameterError(f"{what}: expected a comma-separated list, got {text!r}")
+    return items
+
+
+def plot_path(path: str, option: str = "--plot") -> str:
+    """``path`` if its extension names a figure format we write (png, pdf, svg); else
+    the one-line error, before any work is done."""
+    from esec.report.figures import figure_format
+
+    figure_format(path, option)
+    return path
+
+
+def given(name: str) -> bool:
+    """Whether the user gave option ``name`` (its parameter name) on the command line,
+    as opposed to its default."""
+    from click.core import ParameterSource
+
+    ctx = click.get_current_context(silent=True)
+    return ctx is not None and ctx.get_parameter_source(name) is ParameterSource.COMMANDLINE
+
+
+def source_given(source: Source, include_hand: bool = False) -> list[str]:
+    """The reader options given on the command line (for refusing them without --from)."""
+    names = [("fps", "--fps"), ("units", "--units"), ("up", "--up"), ("classes", "--classes"),
+             ("exclude_other_hand", "--exclude-other-hand")]
+    if include_hand:
+        names.append(("hand", "--hand"))
+    return [opt for name, opt in names if given(name)]
+
+
+def refuse_reader_options(source: Source, include_hand: bool = True) -> None:
+    """Reader options without ``--from`` are an error (they would be ignored)."""
+    if source.fmt is None:
+        opts = source_given(source, include_hand)
+        if opts:
+            raise ParameterError(f"{opts[0]} applies only with --from (a take folder)")
+
+
+def fail_unless_applies(given: bool, option: str, applies: bool, when: str) -> None:
+    """An option the user gave that this invocation does not use is an error, not
+    silently ignored."""
+    if given and not applies:
+        raise ParameterError(f"{option} applies only {when}")
+
+
+# ---------------------------------------------------------------- progress
+
+
+@contextlib.contextmanager
+def terminal_progress() -> Iterator[ProgressCallback | None]:
+    """A progress callback that draws rich bars (with elapsed time and an estimate of the
+    time left) on stderr when stderr is a terminal; ``None`` otherwise. Library loops that
+    were given no callback report to it too (:func:`esec.fileio.progress_to`)."""
+    if not is_terminal(sys.stderr):
+        with progress_to(None):
+            yield None
+        return
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TaskID,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    bars = Progress(
+        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+        TextColumn("elapsed"), TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(),
+        console=Console(stderr=True), transient=True,
+    )
+    tasks: dict[str, TaskID] = {}
+
+    def callback(label: str, done: int, total: int) -> None:
+        if label not in tasks:
+            tasks[label] = bars.add_task(label, total=total)
+        bars.update(tasks[label], completed=done, total=total)
+
+    start = time.monotonic()
+    with bars, progress_to(callback):
+        yield callback
+    del start
+
+
+# ---------------------------------------------------------------- common options
+
+
+def json_option(help_text: str = "print JSON") -> Callable[[F], F]:
+    return click.option("--json", "as_json", is_flag=True, help=help_text)
+
+
+def workers_option(f: F) -> F:
+    return click.option("--workers", type=int, default=None, metavar="N",
+                        help="processes for extraction (default: number of cores)")(f)
+
+
+@dataclass(frozen=True)
+class Tuning:
+    """The parameter profile and the overrides given on the command line."""
+
+    profile: str = "thesis"
+    overrides: tuple[str, ...] = ()
+    min_hold: int | None = None
+
+    def params(self) -> Params:
+        """The profile, then ``--min-hold``, then every ``--param`` (unknown names and bad
+        values are errors naming the option)."""
+        if self.profile not in PROFILES:
+            raise ParameterError(
+                f"--profile: expected one of {', '.join(PROFILES)}, got {self.profile!r}"
+            )
+        params = PROFILES[self.profile]
+        if self.min_hold is not None:
+            if self.min_hold < 1:
+                raise ParameterError(
+                    f"--min-hold: expected an integer >= 1, got {self.min_hold}"
+                )
+            params = params.with_(min_hold_frames=self.min_hold)
+        types = {f.name: f.type for f in fields(Params)}
+        changes: dict[str, object] = {}
+        for item in self.overrides:
+            key, sep, text = item.partition("=")
+            key = key.strip()
+            if not sep or not key:
+                raise ParameterError(f"--param: expected NAME=VALUE, got {item!r}")
+            if key not in types:
+                raise ParameterError(
+                    f"--param: unknown parameter {key!r}; expected one of "
+                    f"{', '.join(sorted(types))}"
+                )
+            kind = str(types[key])
+            try:
+                value: object = (int(text) if kind == "int" else float(text)
+                                 if kind == "float" else text)
+            except ValueError:
+                raise ParameterError(
+                    f"--param {key}: expected a {kind}, got {text!r}"
+                ) from None
+            changes[key] = value
+        return params.with_(**changes) if changes else params
+
+
+def params_setup(profile: str, params: Params) -> dict[str, object]:
+    """What a report records about its parameters: the profile's name and every parameter
+    whose value differs from the default (``Params()``), with its value."""
+    default = Params()
+    changed = {f.name: getattr(params, f.name) for f in fields(Params)
+               if getattr(params, f.name) != getattr(default, f.name)}
+    return {"profile": profile, "parameters": changed}
+
+
+def tuning_options(min_hold: bool = True, profile: str = "thesis") -> Callable[[F], F]:
+    """``--profile NAME``, ``--param NAME=VALUE`` (repeatable) and ``--min-hold N``; the
+    command receives them as ``tuning: Tuning``."""
+
+    def decorate(f: F) -> F:
+        @functools.wraps(f)
+        def wrapper(*args: Any, **kw: Any) -> Any:
+            kw["tuning"] = Tuning(kw.pop("profile"), tuple(kw.pop("param")),
+                                  kw.pop("min_hold", None))
+            return f(*args, **kw)
+
+        opts = [
+            click.option("--profile", default=profile, metavar="NAME", show_default=True,
+                         help=f"parameter profile: {', '.join(PROFILES)}"),
+            click.option("--param", multiple=True, metavar="NAME=VALUE",
+                         help="override one threshold of the profile, e.g. "
+                         "contact_tolerance=0.01 (repeatable)"),
+        ]
+        if min_hold:
+            opts.append(click.option(
+                "--min-hold", type=int, default=None, metavar="N",
+                help="temporal filter: accept a relation change once it held N frames"))
+        out: Any = wrapper
+        for opt in reversed(opts):
+            out = opt(out)
+        return out  # type: ignore[no-any-return]
+
+    return decorate
+
+
+# ---------------------------------------------------------------- the action library
+
+
+@dataclass(frozen=True)
+class LibrarySource:
+    """Which library of ideal chains a command uses: the packaged 35 actions (``folder``
+    None) or a folder of ``.esec`` files."""
+
+    folder: str | None = None
+
+    def actions(self) -> dict[str, Any]:
+        from esec.library import load_library, read_library
+
+        return load_library() if self.folder is None else read_library(self.folder)
+
+    def chains(self) -> list[Any]:
+        """The chains in library (number) order."""
+        return [a.chain for a in self.actions().values()]
+
+    def describe(self) -> str:
+        return "the packaged library" if self.folder is None else f"`{self.folder}`"
+
+
+_BUILTIN = "\0builtin"
+
+
+def library_folder_option(f: F) -> F:
+    """``--library-dir DIR`` (a folder of ``.esec`` files) and ``--library`` (the packaged
+    35 actions, the default). The old spelling ``--library DIR`` still works, with a
+    deprecation warning. The command receives ``library: LibrarySource``."""
+
+    @functools.wraps(f)
+    def wrapper(*args: Any, **kw: Any) -> Any:
+        old, folder = kw.pop("library"), kw.pop("library_dir")
+        if old not in (None, _BUILTIN):
+            deprecated("--library DIR", "--library-dir DIR")
+            if folder is not None:
+                raise ParameterError("give either --library-dir DIR or --library, not both")
+            folder = old
+        elif old == _BUILTIN and folder is not None:
+            raise ParameterError("give either --library-dir DIR or --library, not both")
+        kw["library"] = LibrarySource(folder)
+        return f(*args, **kw)
+
+    out: Any = click.option(
+        "--library-dir", metavar="DIR", default=None,
+        help="folder of .esec action files instead of the packaged library of 35 actions")(
+            wrapper)
+    out = click.option(
+        "--library", is_flag=False, flag_value=_BUILTIN, default=None, metavar="",
+        help="the packaged library of 35 actions (the default)")(out)
+    return out  # type: ignore[no-any-return]
+
+
+# ---------------------------------------------------------------- real tracker output
+
+
+@dataclass(frozen=True)
+class Source:
+    """How to read input that is not a recording file: a take folder of a real data set
+    (``--from``) and the reader's options."""
+
+    fmt: str | None = None
+    fps: float = 30.0
+    units: str = "auto"
+    up: str = "-y"
+    classes: str | None = None
+    hand: str | None = None
+    exclude_other_hand: bool = False
+
+    def class_names(self) -> tuple[str, ...] | None:
+        if not self.classes:
+            return None
+        path = Path(self.classes)
+        try:
+            doc = json.loads(path.read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise ParameterError(f"--classes {path}: cannot read: {exc.strerror}") from None
+        except json.JSONDecodeError as exc:
+            raise ParameterError(
+                f"--classes {path}: line {exc.lineno}, column {exc.colno}: invalid JSON: "
+                f"{exc.msg}"
+            ) from None
+        if not isinstance(doc, list) or not all(isinstance(c, str) and c for c in doc):
+            raise ParameterError(f"--classes {path}: expected a JSON list of class names")
+        return tuple(doc)
+
+    def take(self, path: str | Path, params: Params | None = None) -> Any:
+        """Read the take at ``path`` with the reader named by ``--from``."""
+        from esec.readers import FORMATS
+
+        classes = self.class_names()
+        if self.fmt == "kit-bimanual":
+            from esec.readers.kit import KIT_CLASSES, read_kit_take
+
+            return read_kit_take(path, fps=self.fps, units=self.units, up=self.up,
+                                 classes=classes or KIT_CLASSES, params=params)
+        if self.fmt == "maniac":
+            from esec.readers.maniac import read_maniac_take
+
+            return read_maniac_take(path, fps=self.fps, units=self.units, up=self.up,
+                                    params=params)
+        raise ParameterError(f"--from: expected one of {', '.join(FORMATS)}, got {self.fmt!r}")
+
+    def hand_id(self, take: Any, params: Params | None) -> str:
+        from esec.episodes import hands_of_take
+
+        hands: dict[str, str] = hands_of_take(take, params)
+        if self.hand is None:
+            return hands.get("right", next(iter(hands.values())))
+        if self.hand in hands:
+            return hands[self.hand]
+        if self.hand in take.recording.ids:
+            return self.hand
+        raise ParameterError(
+            f"--hand {self.hand!r}: expected {', '.join(hands)} or an object id of "
+            f"{take.source}"
+        )
+
+    def recording(self, path: str | Path, params: Params | None = None) -> tuple[Any, Any]:
+        """The take at ``path`` as one recording whose Hand is ``--hand`` (default the
+        right hand); the other hand is an ordinary object unless ``--exclude-other-hand``.
+        Returns ``(take, recording)``."""
+        from esec.episodes import episode_recording
+
+        take = self.take(path, params)
+        hid = self.hand_id(take, params)
+        drop = ([h for h in take.hands.values() if h != hid] if self.exclude_other_hand
+                else [])
+        rec = take.recording
+        sub = episode_recording(rec, hid, 0, rec.n_frames - 1, drop=drop)
+        return take, replace(sub, source=rec.source)
+
+
+def source_options(hand: bool = True) -> Callable[[F], F]:
+    """The options of the real-data readers (``--from`` and how to read it); the command
+    receives ``source: Source``. With ``hand=False`` the command declares ``--hand``
+    itself (and passes it on as it sees fit)."""
+    from esec.readers import FORMATS
+
+    def decorate(f: F) -> F:
+        @functools.wraps(f)
+        def wrapper(*args: Any, **kw: Any) -> Any:
+            kw["source"] = Source(
+                kw.pop("source_format"), kw.pop("fps"), kw.pop("units"), kw.pop("up"),
+                kw.pop("classes"), kw.pop("hand") if hand else kw.get("hand"),
+                kw.pop("exclude_other_hand"),
+            )
+            return f(*args, **kw)
+
+        opts = [
+            click.option("--from", "source_format", type=click.Choice(FORMATS), default=None,
+                         help="read a take folder of this layout instead of a recording file"),
+            click.option("--fps", type=float, default=30.0, show_default=True,
+                         help="frame rate of the take"),
+            click.option("--units", type=click.Choice(("auto", "m", "mm")), default="auto",
+                         help="units of the take's coordinates (auto: millimetres by "
+                         "magnitude)"),
+            click.option("--up", default="-y", metavar="AXIS",
+                         help="up axis of the take (-y: camera frame, the default; or auto)"),
+            click.option("--classes", metavar="FILE",
+                         help="JSON list of class names by class index (KIT variants differ)"),
+        ]
+        if hand:
+            opts.append(click.option("--hand", metavar="SIDE|ID",
+                                     help="the hand of a take: right, left or an object id"))
+        opts.append(click.option("--exclude-other-hand", is_flag=True,
+                                 help="leave the other hand out instead of treating it as "
+                                 "an object"))
+        out: Any = wrapper
+        for opt in reversed(opts):
+            out = opt(out)
+        return out  # type: ignore[no-any-return]
+
+    return decorate
+
+
+def take_folders(src: str | Path, fmt: str) -> list[Path]:
+    """The take folders under ``src``: ``src`` itself when it is a take, else every folder
+    below it that is one (KIT: has ``3d_objects/``; MANIAC: has ``*_pc.pcd`` files)."""
+    root = Path(src)
+    if not root.is_dir():
+        what = "no such folder" if not root.exists() else "not a folder"
+        raise DatasetError(f"{root}: {what}; expected a take folder or a folder of takes")
+
+    def is_take(p: Path) -> bool:
+        if fmt == "kit-bimanual":
+            return (p / "3d_objects").is_dir() or any(p.glob("frame_*.json"))
+        return any(p.glob("*_pc.pcd"))
+
+    if is_take(root):
+        return [root]
+    found = sorted(p for p in root.rglob("*") if p.is_dir() and p.name != "3d_objects"
+                   and is_take(p))
+    if not found:
+        raise DatasetError(f"{root}: no {fmt} take folders in it")
+    return found
+
+
+def ground_truth_path(gt: str | Path, take: Path, root: Path) -> Path:
+    """The ground-truth file of ``take``: ``gt`` itself when it is a file, else
+    ``gt/<the take's path>.json`` for the longest tail of the take's path that exists (the
+    data set mirrors ``subject_1/task_1_k_cooking/take_0`` in both trees), so that ``gt``
+    may be the ground-truth root or any folder below it."""
+    g = Path(gt)
+    if g.is_file():
+        return g
+    if not g.is_dir():
+        raise DatasetError(f"{g}: no such file or folder; expected a ground-truth file or folder")
+    parts = take.resolve().parts[1:]
+    for k in range(len(parts), 0, -1):
+        cand = g.joinpath(*parts[-k:-1], parts[-1] + ".json")
+        if cand.is_file():
+            return cand
+    rel = take.relative_to(root) if take != root else Path(take.name)
+    raise DatasetError(f"{take}: no ground-truth file {g / rel}.json (or a shorter tail) in {g}")
+
+
+# ---------------------------------------------------------------- training data
+
+
+def training_samples(train: str | None, library: bool, library_dir: str | None,
+                     params: Params, workers: int | None) -> list[Any]:
+    """Samples to train a nearest-chain model on: the labelled recordings of ``--train
+    DIR``, the packaged library's ideal chains (``--library``) and/or a folder of ``.esec``
+    chains (``--library-dir DIR``)."""
+    from esec.learn.evaluate import library_samples
+    from esec.learn.samples import samples_from_dataset
+
+    out: list[Any] = []
+    if train:
+        out.extend(samples_from_dataset(train, params, workers))
+    if library:
+        out.extend(library_samples())
+    if library_dir:
+        out.extend(folder_library_samples(library_dir))
+    return out
+
+
+def chain_model(sec: bool, denoise: str, params: Params, samples: Sequence[Any]) -> Any:
+    """The nearest-chain recogniser (ESEC or SEC, with a grammar denoiser) fitted on
+    ``samples``; an error when there are none."""
+    from esec.learn.evaluate import chain_method
+
+    if not samples:
+        raise ParameterError(
+            "expected training data: --train DIR, --library, --library-dir DIR, or several"
+        )
+    return chain_method("sec" if sec else "esec", denoise, params).fit(list(samples))
+
+
+def folder_library_samples(folder: str) -> list[Any]:
+    """The ideal chains of a folder of ``.esec`` files as training samples (as
+    :func:`esec.learn.evaluate.library_samples` does for the packaged library)."""
+    from esec.learn.samples import Sample
+    from esec.library import read_library
+
+    out = []
+    for name, act in read_library(folder).items():
+        n = act.chain.n_columns
+        out.append(Sample(f"library:{name}", name, act.chain, 0, max(0, n - 1), n, 1.0))
+    return out

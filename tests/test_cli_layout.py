@@ -1,0 +1,100 @@
+"""The shape of the command line: one registration list, no command module importing
+another, a description for every command, ``--version``, one-line usage errors."""
+
+from __future__ import annotations
+
+import ast
+import importlib
+from pathlib import Path
+
+import click
+import pytest
+
+import esec
+from esec.cli import COMMAND_MODULES, build_cli, main
+
+CLI = Path(esec.__file__).parent / "cli"
+
+
+def test_every_command_module_is_registered_and_imports_no_other() -> None:
+    modules = {p.stem for p in CLI.glob("*.py") if not p.stem.startswith("_")}
+    assert {m.rsplit(".", 1)[1] for m in COMMAND_MODULES} == modules
+    for path in CLI.glob("*.py"):
+        if path.stem == "__init__":
+            continue
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            names = ([node.module or ""] if isinstance(node, ast.ImportFrom)
+                     else [a.name for a in node.names] if isinstance(node, ast.Import) else [])
+            for name in names:
+                if name.startswith("esec.cli"):
+                    assert name == "esec.cli._common", f"{path.name} imports {name}"
+
+
+def _commands(group: click.Group, prefix: str = "esec") -> list[tuple[str, click.Command]]:
+    out = []
+    for name, cmd in group.commands.items():
+        out.append((f"{prefix} {name}", cmd))
+        if isinstance(cmd, click.Group):
+            out.extend(_commands(cmd, f"{prefix} {name}"))
+    return out
+
+
+def test_every_command_has_a_description() -> None:
+    commands = _commands(build_cli())
+    assert len(commands) >= 17
+    for path, cmd in commands:
+        assert cmd.help and len(cmd.help.split()) >= 6, path
+        assert cmd.short_help, path
+        for p in cmd.params:
+            if isinstance(p, click.Option) and p.name != "help":
+                assert p.help, f"{path} {p.opts[0]} has no help"
+
+
+def test_register_adds_to_the_group() -> None:
+    group = build_cli(["esec.cli.tree"])
+    assert list(group.commands) == ["tree"]
+    importlib.import_module("esec.cli.grammar").register(group)
+    assert list(group.commands) == ["tree", "grammar"]
+
+
+def test_version(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out == f"esec {esec.__version__}\n"
+
+
+@pytest.mark.parametrize(("argv", "needle"), [
+    (["frobnicate"], "frobnicate"),
+    (["tree", "--bogus"], "--bogus"),
+    (["simulate"], "--out"),
+    (["cluster", "--cut", "abc"], "--cut"),
+    ([], "expected a command"),
+])
+def test_usage_errors_are_one_line(capsys: pytest.CaptureFixture[str], argv: list[str],
+                                   needle: str) -> None:
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and "error:" in err and needle in err
+    assert "Usage:" not in err and "Traceback" not in err
+
+
+def test_help_exits_zero(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["classify", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "Classify each recording" in out and "--library-dir" in out
+
+
+@pytest.mark.parametrize(("argv", "needle"), [
+    (["evaluate", "somewhere", "--library"], "--library applies only with --from"),
+    (["evaluate", "somewhere", "--ground-truth", "gt"], "--ground-truth applies only"),
+    (["cluster", "--online", "--cut", "0.3"], "--cut applies only without --online"),
+    (["cluster", "--threshold", "50"], "--threshold applies only with --online"),
+    (["classify", "r.json", "--library", "--units", "mm"], "--units applies only with --from"),
+    (["predict", "r.json", "--library", "--hand", "left"], "--hand applies only with --from"),
+    (["evaluate", "t", "--from", "kit-bimanual", "--cv", "3"], "--cv applies only"),
+])
+def test_an_option_that_does_not_apply_is_an_error(
+        capsys: pytest.CaptureFixture[str], argv: list[str], needle: str) -> None:
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and needle in err
