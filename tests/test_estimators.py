@@ -160,10 +160,11 @@ def test_splits_are_seeded_and_differ_between_repetitions() -> None:
 
 def test_evaluate_reports_progress_and_prints_nothing(capsys: pytest.CaptureFixture[str]) -> None:
     samples = _samples()
-    calls: list[tuple[int, int]] = []
+    calls: list[tuple[str, int, int]] = []
     splits = [(np.array([0, 2]), np.array([1, 3])), (np.array([1, 3]), np.array([0, 2]))]
-    ev = evaluate(samples, method_factory("esec"), splits, lambda d, t: calls.append((d, t)))
-    assert calls == [(1, 4), (2, 4), (3, 4), (4, 4)]
+    ev = evaluate(samples, method_factory("esec"), splits,
+                  lambda label, d, t: calls.append((label, d, t)), "ev")
+    assert calls == [("ev", k, 4) for k in range(5)]
     assert capsys.readouterr() == ("", "")
     # Confusion rows are true classes, columns predicted, pooled over both splits.
     assert ev.confusion.sum() == 4

@@ -19,7 +19,7 @@ import numpy.typing as npt
 from sklearn.metrics import confusion_matrix
 
 from esec.errors import DatasetError
-from esec.learn.progress import ProgressCallback, no_progress
+from esec.fileio import Progress, ProgressCallback
 from esec.learn.recogniser import Recogniser
 from esec.learn.registry import METHODS, method_factory
 from esec.learn.samples import Sample
@@ -104,17 +104,18 @@ def evaluate(
     method: Callable[[], Recogniser],
     splits: Sequence[Split],
     progress: ProgressCallback | None = None,
+    label: str = "evaluating",
 ) -> Evaluation:
     """Fit a fresh method on each split's training samples; classify and predict its test
-    samples. ``progress(done, total)`` is called after each test sample."""
+    samples. Progress (one step per test sample) goes to ``progress`` (:mod:`esec.fileio`
+    protocol, under ``label``)."""
     if not samples:
         raise DatasetError("evaluate: expected at least one recording, got none")
-    report = progress if progress is not None else no_progress
     classes = tuple(sorted({s.label for s in samples}))
     known = set(classes)
     confusion = np.zeros((len(classes), len(classes)), dtype=np.int64)
     results: list[TestResult] = []
-    total = sum(len(test) for _, test in splits)
+    bar = Progress(sum(len(test) for _, test in splits), label, progress)
     name = ""
     for k, (train, test) in enumerate(splits):
         model = method().fit([samples[i] for i in train])
@@ -129,7 +130,7 @@ def evaluate(
                 s.name, k, s.label, label, early.label, int(early.decision_frame),
                 float(early.prediction_power),
             ))
-            report(len(results), total)
+            bar.advance()
         if tests:
             confusion += confusion_matrix(
                 [s.label for s in tests], labels, labels=list(classes)
@@ -145,22 +146,14 @@ def evaluate_methods(
     params: Params | None = None,
     progress: ProgressCallback | None = None,
 ) -> tuple[Evaluation, ...]:
-    """Every named method on the same splits, the denoisable ones once per denoiser.
-    ``progress(done, total)`` counts test samples over all methods."""
+    """Every named method on the same splits, the denoisable ones once per denoiser; one
+    progress label per method ("evaluating esec+greedy")."""
     factories = [
-        method_factory(m, d, params)
+        (m if d == "none" else f"{m}+{d}", method_factory(m, d, params))
         for m in methods
         for d in (denoisers if m in METHODS and METHODS[m].denoisable else ("none",))
     ]  # built first, so that a wrong name fails before any work
-    per_method = sum(len(test) for _, test in splits)
-    total = per_method * len(factories)
-    out: list[Evaluation] = []
-    for i, factory in enumerate(factories):
-        offset = i * per_method
-
-        def step(done: int, _: int, offset: int = offset) -> None:
-            if progress is not None:
-                progress(offset + done, total)
-
-        out.append(evaluate(samples, factory, splits, step))
-    return tuple(out)
+    return tuple(
+        evaluate(samples, factory, splits, progress, f"evaluating {name}")
+        for name, factory in factories
+    )

@@ -20,8 +20,8 @@ import numpy.typing as npt
 
 from esec.chain import Chain, extraction_from_recording, row_index
 from esec.errors import DatasetError
+from esec.fileio import Progress, ProgressCallback
 from esec.geometry import canonical_boxes
-from esec.learn.progress import ProgressCallback, no_progress
 from esec.params import Params
 from esec.recording import Recording, dataset_paths, labelled_recording
 from esec.symbols import Aspect, Symbol
@@ -97,23 +97,24 @@ def _sample_job(args: tuple[str, str, Params]) -> Sample:
 
 def samples_from_paths(
     paths: Sequence[Path], root: Path, params: Params | None = None, workers: int = 1,
-    progress: ProgressCallback | None = None,
+    label: str = "", progress: ProgressCallback | None = None,
 ) -> list[Sample]:
     """Samples of the given recordings of data set ``root`` (in the given order);
-    ``workers > 1`` extracts in that many processes; ``progress(done, total)`` after each."""
+    ``workers > 1`` extracts in that many processes. Progress goes to ``progress``
+    (:mod:`esec.fileio` protocol), never to the terminal."""
     p = params if params is not None else Params()
-    report = progress if progress is not None else no_progress
     jobs = [(str(path), str(root), p) for path in paths]
+    bar = Progress(len(jobs), label or f"extracting {root}", progress)
     out: list[Sample] = []
     if workers <= 1 or len(jobs) < 4:
         for job in jobs:
             out.append(_sample_job(job))
-            report(len(out), len(jobs))
+            bar.advance()
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             for sample in pool.map(_sample_job, jobs, chunksize=4):
                 out.append(sample)
-                report(len(out), len(jobs))
+                bar.advance()
     return out
 
 
@@ -126,7 +127,7 @@ def samples_from_dataset(
     root = Path(folder)
     paths = dataset_paths(root)
     n = workers if workers is not None else (os.cpu_count() or 1)
-    return samples_from_paths(paths, root, params, n, progress)
+    return samples_from_paths(paths, root, params, n, progress=progress)
 
 
 def library_samples(names: Sequence[str] | None = None) -> list[Sample]:
