@@ -23,9 +23,8 @@ def run(args: argparse.Namespace) -> int:
     if args.seed < 0:
         raise ParameterError(f"--seed: expected a whole number >= 0, got {args.seed}")
     actions = actions_from_text(args.actions) if args.actions is not None else ACTIONS
-    options = {} if args.fps is None else {"fps": args.fps}
     paths = simulate_dataset(
-        args.out, args.per_class, args.seed, args.noise, actions, args.points, **options
+        args.out, args.per_class, args.seed, args.noise, actions, args.points, fps=args.fps
     )
     print(f"wrote {len(paths)} recordings to {args.out}")
     return 0
@@ -65,5 +64,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.add_argument(
         "--points", action="store_true", help="also write point clouds (.npz beside each recording)"
     )
-    parser.add_argument("--fps", type=float, default=None, help="frames per second (default 30)")
+    parser.add_argument(
+        "--fps",
+        type=float,
+        default=None,
+        help="frames per second (default: drawn per scene from 15, 30, 60, 90)",
+    )
     parser.set_defaults(func=run)

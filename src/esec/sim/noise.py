@@ -18,9 +18,15 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.errors import ParameterError
-from esec.params import Params
 
-__all__ = ["NOISE_LEVELS", "NoiseLevel", "NoiseModel", "noise_model", "noisy_boxes"]
+__all__ = [
+    "FLICKER_SHIFT",
+    "NOISE_LEVELS",
+    "NoiseLevel",
+    "NoiseModel",
+    "noise_model",
+    "noisy_boxes",
+]
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
@@ -71,6 +77,10 @@ class NoiseModel:
         return self.jitter == 0 and self.drop == 0 and self.flicker == 0 and self.depth_noise == 0
 
 
+#: How far a flickering hand box jumps near a contact: a tracker's centimetre error at the
+#: moment two segments merge or separate.
+FLICKER_SHIFT: Final = 0.007
+
 NOISE_LEVELS: Final[dict[NoiseLevel, NoiseModel]] = {
     NoiseLevel.NONE: NoiseModel(),
     NoiseLevel.LOW: NoiseModel(
@@ -99,7 +109,7 @@ def noisy_boxes(
     boxes: FloatArray,
     visible: BoolArray,
     centres: FloatArray,
-    grasps: tuple[tuple[int, int], ...],
+    changes: tuple[tuple[int, int, bool], ...],
     model: NoiseModel,
     rng: np.random.Generator,
     hand: int = 0,
@@ -108,9 +118,9 @@ def noisy_boxes(
     """Apply ``model`` to boxes ``(F, N, 6)``; returns new boxes, visibility and centres
     (centres move with the jitter, for objects written as oriented cubes).
 
-    Flicker moves the whole hand box by the contact tolerance plus 2 mm, away from the
-    object it touches or towards one it nearly touches, in random frames near each grasp
-    and release (``grasps``: (frame, object) where the clean contact changes).
+    Flicker moves the whole hand box by ``FLICKER_SHIFT``, away from the object it touches
+    or towards the one it is about to touch or has just let go, in random frames near each
+    grasp and release (``changes``: (frame, object, a touch begins)).
     """
     out = boxes.copy()
     vis = visible.copy()
@@ -126,8 +136,7 @@ def noisy_boxes(
         cen = cen + 0.5 * (face[..., :3] + face[..., 3:])
         out = np.concatenate((lo, hi), axis=-1)
     if model.flicker > 0 and model.flicker_frames > 0:
-        tol = Params().contact_tolerance
-        for frame, obj in grasps:
+        for frame, obj, begins in changes:
             lo_f = max(0, frame - model.flicker_frames)
             hi_f = min(n_frames, frame + model.flicker_frames + 1)
             for f in range(lo_f, hi_f):
@@ -136,9 +145,9 @@ def noisy_boxes(
                 d = cen[f, hand] - cen[f, obj]
                 axis = int(np.argmax(np.abs(d)))
                 step = np.zeros(3)
-                touching = f >= frame if _starts_touch(grasps, frame, obj, f) else f < frame
+                touching = f >= frame if begins else f < frame
                 sign = 1.0 if touching else -1.0
-                step[axis] = sign * np.sign(d[axis]) * (tol + 0.002)
+                step[axis] = sign * np.sign(d[axis]) * FLICKER_SHIFT
                 out[f, hand, :3] += step
                 out[f, hand, 3:] += step
                 cen[f, hand] += step
@@ -148,10 +157,3 @@ def noisy_boxes(
         vis &= ~miss
     out[~vis] = np.nan
     return out, vis, cen
-
-
-def _starts_touch(grasps: tuple[tuple[int, int], ...], frame: int, obj: int, f: int) -> bool:
-    """Whether the contact change at ``frame`` is a grasp (touch begins) rather than a
-    release: grasps and releases of one object alternate, beginning with a grasp."""
-    changes = [g for g, o in grasps if o == obj]
-    return changes.index(frame) % 2 == 0

@@ -1,0 +1,188 @@
+"""Actions with a tool on a target: chop, cut (the target falls apart in two pieces) and
+stir (a spoon in a container), thesis ch. 5."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from esec.sim import primitives as p
+from esec.sim.actions.common import grip_face, side_overlap
+from esec.sim.build import UP, Build, Retry, side
+from esec.sim.layout import spot_near, work_spot
+from esec.sim.model import Cast
+
+__all__ = ["chop", "cut", "stir"]
+
+
+def _knife_and_target(b: Build) -> tuple[int, int, int]:
+    """A board-like target and a thin knife, both on the table; the cut axis is the
+    knife's thin one."""
+    lo, hi = b.style.size
+    t_size = [
+        max(0.06, b.u((1.4 * lo, 1.8 * hi))),
+        max(0.06, b.u((1.4 * lo, 1.8 * hi))),
+        b.u((0.025, 0.06)),
+    ]
+    target = b.add(Cast.TARGET, t_size)
+    cut_axis = int(b.rng.integers(0, 2))
+    k = np.zeros(3)
+    k[cut_axis] = b.u((0.01, 0.02))
+    k[1 - cut_axis] = b.u((0.03, 0.06))
+    k[2] = float(b.tl.size[target][2]) + b.u((0.05, 0.09))
+    knife = b.add(Cast.TOOL, k)
+    b.allowed.add(frozenset((knife, target)))
+    b.put(knife, work_spot(b, knife))
+    b.put(target, work_spot(b, target, [knife], room=0.12))
+    return knife, target, cut_axis
+
+
+def _over_target(b: Build, knife: int, target: int, cut_axis: int) -> np.ndarray:
+    """Where the knife goes down: off the target's middle along the cut axis (one piece
+    larger than the other), inside its footprint along the blade."""
+    half_t = b.tl.half(target)
+    half_k = b.tl.half(knife)
+    xy = b.tl.pos[target][:2].copy()
+    lim = half_t[cut_axis] - half_k[cut_axis] - 0.012
+    if lim <= 0.01:
+        raise Retry
+    xy[cut_axis] += (1.0 if b.chance(0.5) else -1.0) * b.u((0.01, lim))
+    blade = 1 - cut_axis
+    room = max(half_t[blade] - half_k[blade] - 0.01, 0.0)
+    xy[blade] += b.u((-room, room))
+    return xy
+
+
+def _split(b: Build, knife: int, target: int, cut_axis: int) -> None:
+    """The target falls apart at the knife into two pieces; the smaller slides away a
+    little."""
+    c = b.tl.pos[target]
+    lo = c[cut_axis] - b.tl.half(target)[cut_axis]
+    hi = c[cut_axis] + b.tl.half(target)[cut_axis]
+    cut = float(b.tl.pos[knife][cut_axis])
+    pieces = []
+    for a, z in ((lo, cut), (cut, hi)):
+        size = b.tl.size[target].copy()
+        size[cut_axis] = z - a
+        centre = c.copy()
+        centre[cut_axis] = 0.5 * (a + z)
+        i = b.add(Cast.PIECE, size, centre, visible=False, parent=target)
+        pieces.append(i)
+    small = (
+        pieces[0] if b.tl.size[pieces[0]][cut_axis] < b.tl.size[pieces[1]][cut_axis] else pieces[1]
+    )
+    away = -1.0 if small == pieces[0] else 1.0
+    b.tl.place(small, b.tl.pos[small] + side(cut_axis, away) * b.u((0.003, 0.015)))
+    for i in pieces:
+        b.allowed.add(frozenset((knife, i)))
+        b.tl.show(i, True)
+    b.tl.show(target, False)
+
+
+def _take_knife(b: Build, knife: int, target: int, sink: float) -> None:
+    axis, sign = grip_face(b, knife, [target])
+    p.grasp(b, knife, axis, sign, side_overlap(b, knife, below=sink))
+
+
+def _put_aside(b: Build, knife: int, ref: int) -> None:
+    hand = b.tl.pos[b.hand]
+    rise = max(0.0, b.tl.top(ref) - b.tl.bottom(knife)) + b.u((0.01, 0.04))
+    p.fine_move(b, hand + UP * rise)
+    spot = spot_near(
+        b,
+        knife,
+        ref,
+        (0.04, 0.15),
+        [i for i in range(len(b.objects)) if b.objects[i].cast == Cast.PIECE],
+    )
+    p.carry_to(b, knife, b.rest_on(knife, spot))
+    p.let_go(b, knife)
+    p.retreat(b, knife)
+
+
+def chop(b: Build) -> None:
+    """Chop: the knife comes down onto the target and strikes through it to the table;
+    the target falls apart; a few more strokes; the knife is put aside."""
+    knife, target, cut_axis = _knife_and_target(b)
+    p.enter(b, [knife, target])
+    _take_knife(b, knife, target, float(b.tl.size[target][2]))
+    xy = _over_target(b, knife, target, cut_axis)
+    on_top = b.rest_on(knife, xy, on=target)
+    p.carry_to(b, knife, on_top)
+    b.tl.hold(b.u((0.05, 0.3)))
+    depth = float(b.tl.size[target][2])
+    p.strokes(b, depth, 1, at_bottom=lambda: _split(b, knife, target, cut_axis))
+    n = int(b.rng.integers(0, 3))
+    if n:
+        b.tl.hold(b.u((0.05, 0.3)))
+        p.strokes(b, depth, n)
+    _put_aside(b, knife, target)
+
+
+def cut(b: Build) -> None:
+    """Cut: the knife saws its way down into the target, which falls apart; the knife is
+    lifted out and put aside."""
+    knife, target, cut_axis = _knife_and_target(b)
+    depth = float(b.tl.size[target][2]) * b.u((0.4, 0.7))
+    p.enter(b, [knife, target])
+    _take_knife(b, knife, target, depth)
+    xy = _over_target(b, knife, target, cut_axis)
+    hover = b.u((0.01, 0.03))
+    p.carry_to(b, knife, b.rest_on(knife, xy, on=target) + UP * hover, hover=b.u((0.01, 0.03)))
+    blade = side(1 - cut_axis, 1.0)
+    amp = min(b.u(b.style.loop_amp), float(b.tl.half(target)[1 - cut_axis]) * 0.5)
+    freq = b.u(b.style.loop_freq) * 0.6
+    t = b.u((1.2, 2.5))
+    p.loops(
+        b,
+        blade * amp,
+        UP * 0.002,
+        cycles=max(1.0, round(t * freq)),
+        freq=freq,
+        drift=-UP * (hover + depth),
+    )
+    _split(b, knife, target, cut_axis)
+    b.tl.hold(b.u((0.05, 0.3)))
+    _put_aside(b, knife, target)
+
+
+def stir(b: Build) -> None:
+    """Stir: a spoon is put into a container, goes round in it and is put aside."""
+    lo, hi = b.style.size
+    cont = b.add(
+        Cast.TARGET,
+        [
+            b.u((max(0.08, 1.5 * lo), max(0.1, 1.6 * hi))),
+            b.u((max(0.08, 1.5 * lo), max(0.1, 1.6 * hi))),
+            b.u((0.04, 0.09)),
+        ],
+    )
+    depth = b.u((0.015, float(b.tl.size[cont][2]) - 0.01))
+    spoon = b.add(
+        Cast.TOOL,
+        [b.u((0.012, 0.025)), b.u((0.012, 0.025)), float(b.tl.size[cont][2]) + b.u((0.06, 0.1))],
+    )
+    b.allowed.add(frozenset((spoon, cont)))
+    b.put(spoon, work_spot(b, spoon))
+    b.put(cont, work_spot(b, cont, [spoon], room=0.12))
+    p.enter(b, [spoon, cont])
+    axis, sign = grip_face(b, spoon, [cont])
+    p.grasp(b, spoon, axis, sign, side_overlap(b, spoon, below=depth))
+    room = b.tl.half(cont)[:2] - b.tl.half(spoon)[:2] - 0.004
+    radius = min(b.u(b.style.loop_amp), 0.45 * float(np.min(room)))
+    if radius < 0.004:
+        raise Retry
+    ang = b.u((0.0, 2.0 * np.pi))
+    u = np.array([np.cos(ang), np.sin(ang), 0.0])
+    v = np.cross(UP, u)
+    # The loop sweeps ±radius along u and [0, 2 radius] along v from where it starts.
+    start = b.tl.pos[cont][:2] - v[:2] * radius
+    rest = np.array([*start, b.tl.top(cont) - depth + b.tl.half(spoon)[2]])
+    p.carry_to(b, spoon, rest, hover=depth + b.u((0.02, 0.04)))
+    p.loops(
+        b,
+        u * radius,
+        v * radius,
+        cycles=float(b.rng.integers(2, 5)),
+        freq=b.u(b.style.loop_freq) * 0.5,
+    )
+    _put_aside(b, spoon, cont)

@@ -1,0 +1,303 @@
+"""The shared pool of hand motions every action is made of.
+
+Free moves follow the minimum-jerk profile (Flash & Hogan 1985) along a path that bulges to
+a random side; the peak speed ``v`` of a move of length ``L`` gives its duration
+``T = 1.875 L / v`` (the profile's peak speed is 1.875 times its mean). A grasp is a free
+move to a pre-grasp point beside the object, perhaps a hesitation, and a slow final
+approach to contact; now and then the hand lets go and grasps again. Carrying lifts the
+object clear of everything on a smooth arc and sets it down, either in one move or with a
+slow last descent. A retreat backs off and moves away; sometimes the hand leaves the
+tracked area. All parameters come from the scene's :class:`~esec.sim.style.Style`, the same
+ranges for every action.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from math import comb
+
+import numpy as np
+import numpy.typing as npt
+
+from esec.sim.build import UP, Build, Retry, side
+from esec.sim.motion import loop_offsets, minimum_jerk, quat_about_axis, rotate
+from esec.sim.timeline import PathFn
+
+__all__ = [
+    "carry_to",
+    "enter",
+    "fine_move",
+    "free_move",
+    "grasp",
+    "grasp_centre",
+    "let_go",
+    "loops",
+    "pause",
+    "retreat",
+    "strokes",
+    "tip_over",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: How far a grasping hand presses into the object's box (a hand closing on an object).
+_SQUEEZE = (0.0, 0.002)
+#: Shortest move the engine makes (s).
+_MIN_T = 0.12
+
+
+def _bezier(points: Sequence[FloatArray]) -> PathFn:
+    """The Bézier curve through control ``points`` under the minimum-jerk time scaling."""
+    pts = np.array(points, dtype=np.float64)
+    n = pts.shape[0] - 1
+    coef = np.array([comb(n, k) for k in range(n + 1)], dtype=np.float64)
+
+    def path(tau: FloatArray) -> FloatArray:
+        s = minimum_jerk(tau)[:, None]
+        k = np.arange(n + 1)[None, :]
+        basis = coef * s**k * (1.0 - s) ** (n - k)
+        out: FloatArray = basis @ pts
+        return out
+
+    return path
+
+
+def _length(path: PathFn) -> float:
+    p = path(np.linspace(0.0, 1.0, 65))
+    return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+
+
+def _timed(b: Build, path: PathFn, speed: float) -> None:
+    b.tl.move(path, max(_MIN_T, 1.875 * _length(path) / speed))
+
+
+def free_move(b: Build, goal: npt.ArrayLike, lift: float = 0.0, slow: float = 1.0) -> None:
+    """A free move of the hand to ``goal``, bulging sideways by the style's curvature and
+    up by ``lift``; ``slow`` divides the peak speed (carrying)."""
+    p0 = b.tl.pos[b.hand].copy()
+    p1 = np.asarray(goal, dtype=np.float64)
+    d = p1 - p0
+    length = float(np.linalg.norm(d))
+    if length < 1e-6:
+        return
+    lateral = np.cross(d, UP)
+    norm = float(np.linalg.norm(lateral))
+    lateral = lateral / norm if norm > 1e-9 else side(0, 1.0)
+    bulge = b.u(b.style.curvature) * length * (1.0 if b.chance(0.5) else -1.0)
+    control = 0.5 * (p0 + p1) + lateral * bulge + UP * (2.0 * lift)
+    _timed(b, _bezier([p0, control, p1]), b.u(b.style.peak_speed) / slow)
+
+
+def fine_move(b: Build, goal: npt.ArrayLike) -> None:
+    """A short straight move at the style's fine speed (approach, set down, push)."""
+    p0 = b.tl.pos[b.hand].copy()
+    _timed(b, _bezier([p0, np.asarray(goal, dtype=np.float64)]), b.u(b.style.fine_speed))
+
+
+def pause(b: Build) -> None:
+    b.tl.hold(b.u(b.style.pause))
+
+
+def _hesitate(b: Build) -> None:
+    if b.chance(b.style.hesitate_p):
+        b.tl.hold(b.u(b.style.hesitation))
+
+
+def enter(b: Build, near: Sequence[int]) -> None:
+    """Start the hand at rest beside the person, beyond arm's reach of the objects ``near``
+    and of the table's centre (1.05-1.5 m): the thesis' VR scenes start with the hand
+    away from the blocks (thesis ch. 5)."""
+    centre = b.tl.pos[b.table]
+    for _ in range(100):
+        ang = b.u((0.0, 2.0 * np.pi))
+        r = b.u((1.05, 1.5))
+        xy = centre[:2] + r * np.array([np.cos(ang), np.sin(ang)])
+        z = b.table_top + b.u((0.08, 0.45))
+        p = np.array([xy[0], xy[1], z])
+        if all(np.linalg.norm(p - b.tl.pos[i]) > 1.05 for i in near):
+            b.tl.place(b.hand, p)
+            b.tl.pos[b.hand] = p
+            b.tl.hold(b.u(b.style.pause))
+            return
+    raise Retry
+
+
+def grasp_centre(b: Build, obj: int, axis: int, sign: float, overlap: float) -> FloatArray:
+    """Hand centre with a hand face on the ``sign``·``axis`` face of ``obj`` (``axis`` 2 with
+    sign +1: on top), reaching ``overlap`` below the object's top for a side grasp."""
+    h = b.tl.half(b.hand)
+    c = b.tl.pos[obj].copy()
+    squeeze = b.u(_SQUEEZE)
+    if axis == 2:
+        c[2] = b.tl.top(obj) + h[2] - squeeze
+        return c
+    c[axis] += sign * (b.tl.half(obj)[axis] + h[axis] - squeeze)
+    c[2] = b.tl.top(obj) - overlap + h[2]
+    return c
+
+
+def grasp(b: Build, obj: int, axis: int, sign: float, overlap: float, carry: bool = True) -> None:
+    """Reach ``obj`` on its ``sign``·``axis`` face and take hold of it (``carry``: rigidly;
+    otherwise the hand only touches it): a free move to a pre-grasp point off the face, a
+    hesitation now and then, the slow last part, and sometimes a regrasp."""
+    goal = grasp_centre(b, obj, axis, sign, overlap)
+    out = side(axis, sign)
+    pre = goal + out * b.u(b.style.standoff) + UP * b.u((0.0, 0.04))
+    free_move(b, pre, lift=b.u((0.0, 0.08)))
+    _hesitate(b)
+    fine_move(b, goal)
+    _take(b, obj, carry)
+    if b.chance(b.style.regrasp_p):
+        b.tl.hold(b.u((0.1, 0.3)))
+        b.tl.release(obj)
+        fine_move(b, goal + out * b.u((0.01, 0.03)) + UP * b.u((0.0, 0.01)))
+        b.tl.hold(b.u((0.1, 0.4)))
+        fine_move(b, goal)
+        _take(b, obj, carry)
+    pause(b)
+
+
+def _take(b: Build, obj: int, carry: bool) -> None:
+    if carry:
+        b.tl.grip(obj)
+    else:
+        b.tl.touch(obj)
+
+
+def _clearance(b: Build, obj: int, xy0: FloatArray, xy1: FloatArray) -> float:
+    """The height of the highest object top near the straight line from ``xy0`` to ``xy1``."""
+    top = b.table_top
+    d = xy1 - xy0
+    for i in range(len(b.objects)):
+        if i in (b.hand, b.table, obj) or not b.tl.is_shown(i) or i in b.tl.held_objects():
+            continue
+        p = b.tl.pos[i][:2]
+        s = float(np.clip((p - xy0) @ d / max(float(d @ d), 1e-12), 0.0, 1.0))
+        reach = float(np.max(b.tl.half(i)[:2])) + float(np.max(b.tl.half(obj)[:2])) + 0.05
+        if np.linalg.norm(xy0 + s * d - p) < reach:
+            top = max(top, b.tl.top(i))
+    return top
+
+
+def carry_to(
+    b: Build, obj: int, rest: npt.ArrayLike, lift: float | None = None, hover: float = 0.0
+) -> None:
+    """Carry the held ``obj`` so that its centre ends at ``rest``: a smooth arc that
+    clears everything on the way by at least the style's lift (``lift`` overrides it),
+    ending on the spot in one move, or (half the time, or when ``hover`` > 0) above it,
+    then down slowly."""
+    start = b.tl.pos[obj].copy()
+    goal = np.asarray(rest, dtype=np.float64)
+    hand_off = b.tl.pos[b.hand] - start
+    clear = _clearance(b, obj, start[:2], goal[:2])
+    up = b.u(b.style.lift) if lift is None else lift
+    two_stage = hover > 0 or b.chance(0.5)
+    over = goal + UP * (hover if hover > 0 else b.u((0.01, 0.04))) if two_stage else goal
+    p0 = start + hand_off
+    p3 = over + hand_off
+    half = float(b.tl.half(obj)[2])
+    # The arc's top clears the highest thing on the way by ``up``: the inner points of a
+    # cubic Bézier at height H above both ends lift its middle by 0.75 H.
+    low_end = max(start[2], over[2]) - half
+    rise = max(0.0, max(clear, goal[2] - half) + up - low_end) / 0.75
+    z_in = max(p0[2], p3[2]) + rise
+    path = _bezier([p0, np.array([p0[0], p0[1], z_in]), np.array([p3[0], p3[1], z_in]), p3])
+    _timed(b, path, b.u(b.style.peak_speed) * 0.7)
+    if two_stage:
+        _hesitate(b)
+        fine_move(b, goal + hand_off)
+
+
+def let_go(b: Build, obj: int) -> None:
+    """A pause, then the hand lets go of ``obj``."""
+    pause(b)
+    b.tl.release(obj)
+
+
+def retreat(b: Build, last: int, upward: bool = False) -> None:
+    """Back off from ``last`` (up, or away from it and up) and move away to the style's
+    retreat distance; with the style's probability the hand then leaves the tracked area."""
+    hand = b.tl.pos[b.hand]
+    away = hand - b.tl.pos[last]
+    away[2] = 0.0
+    norm = float(np.linalg.norm(away))
+    away = away / norm if norm > 1e-6 else side(0, 1.0)
+    if upward:
+        back = hand + UP * b.u((0.03, 0.08))
+    else:
+        back = hand + away * b.u((0.02, 0.06)) + UP * b.u((0.0, 0.04))
+    fine_move(b, back)
+    ang = b.u((-1.0, 1.0))
+    rot = np.array([[np.cos(ang), -np.sin(ang), 0.0], [np.sin(ang), np.cos(ang), 0.0], [0, 0, 1]])
+    direction = rot @ away
+    dist = b.u(b.style.retreat)
+    far = b.tl.pos[last] + direction * dist
+    far[2] = b.table_top + b.u((0.15, 0.5))
+    free_move(b, far)
+    if b.chance(b.style.absent_p):
+        b.tl.hold(b.u((0.0, 0.1)))
+        b.tl.show(b.hand, False)
+        b.tl.hold(b.u((0.3, 0.8)))
+    else:
+        b.tl.hold(b.u((0.3, 1.0)))
+
+
+def loops(
+    b: Build,
+    u: FloatArray,
+    v: FloatArray,
+    cycles: float,
+    freq: float,
+    drift: npt.ArrayLike | None = None,
+) -> None:
+    """Loops of the hand (and what it holds) on the ellipse with axes ``u``, ``v`` at
+    ``freq`` loops per second, drifting by ``drift`` meanwhile (sawing down, stirring)."""
+    p0 = b.tl.pos[b.hand].copy()
+    dd = np.zeros(3) if drift is None else np.asarray(drift, dtype=np.float64)
+
+    def path(tau: FloatArray) -> FloatArray:
+        out: FloatArray = p0 + dd * minimum_jerk(tau)[:, None] + loop_offsets(tau, cycles, u, v)
+        return out
+
+    b.tl.move(path, max(_MIN_T, cycles / freq))
+
+
+def strokes(b: Build, depth: float, n: int, at_bottom: Callable[[], None] | None = None) -> None:
+    """``n`` quick strokes straight down by ``depth`` and back up (chopping);
+    ``at_bottom`` runs when the first stroke reaches the bottom (the target falls apart)."""
+    top = b.tl.pos[b.hand].copy()
+    for k in range(n):
+        _timed(b, _bezier([top, top - UP * depth]), b.u(b.style.peak_speed) * 0.6)
+        if k == 0 and at_bottom is not None:
+            at_bottom()
+        b.tl.hold(b.u((0.05, 0.3)))
+        _timed(b, _bezier([top - UP * depth, top]), b.u(b.style.peak_speed) * 0.5)
+        if k < n - 1:
+            b.tl.hold(b.u((0.05, 0.3)))
+
+
+def tip_over(b: Build, obj: int, axis: int, sign: float) -> None:
+    """Tip the touched ``obj`` by a quarter turn about its bottom edge away from the hand
+    (on the ``sign``·``axis`` side), the hand staying on the face it pushes."""
+    e = -side(axis, sign)
+    k = np.cross(UP, e)
+    half = b.tl.half(obj)
+    c0 = b.tl.pos[obj].copy()
+    pivot = c0 + e * half[axis] - UP * half[2]
+    rel_c = c0 - pivot
+    rel_h = b.tl.pos[b.hand] - pivot
+
+    def span(tau: FloatArray, hand: FloatArray) -> tuple[FloatArray, FloatArray]:
+        q = quat_about_axis(k, 0.5 * np.pi * minimum_jerk(tau))
+        return pivot + rotate(q, rel_c), q
+
+    def hand_path(tau: FloatArray) -> FloatArray:
+        q = quat_about_axis(k, 0.5 * np.pi * minimum_jerk(tau))
+        # The hand rides the pushed face, lifted off it so that it does not sink into the
+        # turned box.
+        lift = np.abs(rotate(q, -e)) @ b.tl.half(b.hand) - b.tl.half(b.hand)[axis]
+        out: FloatArray = pivot + rotate(q, rel_h) + rotate(q, -e) * lift[:, None]
+        return out
+
+    arc = 0.5 * np.pi * float(np.linalg.norm(rel_h))
+    b.tl.drive(obj, span, hand_path, max(_MIN_T, 1.875 * arc / b.u(b.style.peak_speed) * 1.5))
