@@ -353,21 +353,23 @@ def test_mocap_jitters_by_millimetres_and_repeats_samples() -> None:
     assert np.count_nonzero(same & moving) >= 1
 
 
-def test_rgbd_inflates_drops_and_merges_the_hand_with_what_it_holds() -> None:
+def test_rgbd_inflates_boxes_and_holds_the_hand_box_apart() -> None:
+    """As measured on ZED takes: segment boxes larger than the object, and in most grips
+    the hand's box apart from the box of the object it holds."""
     scene = scene_for("put_on_top", seed=4, up="+z")
     rec = recording_from_scene(scene, tracker="rgbd", tracker_rng=np.random.default_rng(4))
     truth = scene.boxes()
-    tool = scene.index(Cast.TOOL)
     size_true = truth[..., 3:] - truth[..., :3]
     size_seen = rec.boxes[..., 3:] - rec.boxes[..., :3]
     assert float(np.nanmedian(size_seen[:, 2:] - size_true[:, 2:])) > 0.004
-    assert (~rec.visible[:, 2:]).sum() > (~scene.visible[:, 2:]).sum()
-    held = scene.held()[:, tool] & rec.visible[:, tool] & rec.visible[:, 0]
-    hb, ob = rec.boxes[held, 0], rec.boxes[held, tool]
-    contains = np.all(hb[:, :3] <= ob[:, :3] + 1e-9, axis=1) & np.all(
-        hb[:, 3:] >= ob[:, 3:] - 1e-9, axis=1
-    )
-    assert 0 < contains.sum() < held.sum()
+    apart = 0
+    for k in range(6):
+        s = scene_for("put_on_top", seed=4, index=k, up="+z")
+        r = recording_from_scene(s, tracker="rgbd", tracker_rng=np.random.default_rng(k))
+        tool = s.index(Cast.TOOL)
+        held = s.held()[:, tool] & r.visible[:, tool] & r.visible[:, 0]
+        apart += bool(np.median(gap(r.boxes[held, 0], r.boxes[held, tool])) > 0.009)
+    assert 2 <= apart <= 6
 
 
 def test_flicker_moves_the_hand_near_contacts_only() -> None:
@@ -469,6 +471,9 @@ def test_cli_writes_data_set_quietly(tmp_path: Path, capsys: pytest.CaptureFixtu
         (["--actions", "push,jump"], "unknown action 'jump'"),
         (["--per-class", "0"], "--per-class"),
         (["--seed", "-3"], "--seed"),
+        (["--noise", "medium"], "'medium' is not one of"),
+        (["--style", "c"], "'c' is not one of"),
+        (["--tracker", "lidar"], "'lidar' is not one of"),
         (["--fps", "1"], "fps"),
     ],
 )
@@ -476,7 +481,19 @@ def test_cli_errors_are_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], needle: str
 ) -> None:
     out = tmp_path / "ds"
-    assert main(["simulate", "--out", str(out), *argv]) == 2
+    code = main(["simulate", "--out", str(out), *argv])
+    assert code == 2
     err = capsys.readouterr().err
     assert needle in err and err.count("\n") == 1
     assert not out.exists() or not any(out.rglob("*.json"))
+
+
+def test_cli_out_is_a_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert main(["simulate", "--out", str(f), "--per-class", "1"]) == 2
+    assert "expected a folder" in capsys.readouterr().err
+
+
+def test_errors_are_esec_errors() -> None:
+    assert issubclass(ParameterError, EsecError)

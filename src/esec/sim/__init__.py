@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.errors import ParameterError, RecordingError
-from esec.fileio import Progress, atomic_write_bytes
+from esec.fileio import Progress, ProgressCallback, atomic_write_bytes
 from esec.geometry import aabb_from_cube
 from esec.recording import ObjectInfo, Recording, Up, write_recording
 from esec.sim.actions import ACTIONS
@@ -377,12 +377,12 @@ def simulate_dataset(
     tracker: str | TrackerName | TrackerModel = TrackerName.VR,
     fps: float | None = None,
     up: str | None = None,
-    progress: Any = None,
+    progress: ProgressCallback | None = None,
 ) -> list[Path]:
     """Write ``per_class`` recordings of each action to ``out_dir/<action>/<action>_<k>.json``
     (``label`` set) and, with ``points``, a ``.npz`` sidecar beside each
-    (:func:`points_to_npz`). Returns the paths written. Progress shows on a terminal only,
-    or goes to ``progress(done, total)`` when given."""
+    (:func:`points_to_npz`). Returns the paths written. Progress goes to ``progress``
+    (``label, done, total``) or the ambient callback (:func:`esec.fileio.progress_to`)."""
     if isinstance(per_class, bool) or not isinstance(per_class, int) or per_class < 1:
         raise ParameterError(f"per-class: expected a whole number >= 1, got {per_class!r}")
     chosen = tuple(actions) if actions is not None else ACTIONS
@@ -400,7 +400,7 @@ def simulate_dataset(
         raise ParameterError(f"{root}: expected a folder for the data set, found a file")
     paths: list[Path] = []
     total = len(chosen) * per_class
-    bar = Progress(total, "simulate") if show_progress and progress is None else None
+    bar = Progress(total, "simulate", progress) if show_progress else None
     try:
         for a in chosen:
             for k in range(per_class):
@@ -414,8 +414,6 @@ def simulate_dataset(
                 paths.append(path)
                 if bar is not None:
                     bar.advance()
-                if progress is not None:
-                    progress(len(paths), total)
     finally:
         if bar is not None:
             bar.close()
