@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo study test lint bench clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PY) -m venv $(VENV) || python3 -m venv $(VENV)
@@ -14,6 +14,17 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/esec demo
+
+# The human prediction study (thesis ch. 5) in the browser, on simulated scenes: open the
+# printed address; /researcher shows progress. Scenes and database stay in $(STUDY_DIR).
+STUDY_DIR ?= study-run
+STUDY_PER_CLASS ?= 3
+STUDY_PORT ?= 8000
+study: $(STAMP)
+	@test -d $(STUDY_DIR)/scenes || $(BIN)/esec simulate --out $(STUDY_DIR)/scenes \
+		--per-class $(STUDY_PER_CLASS) --seed 5
+	$(BIN)/esec study serve --scenes $(STUDY_DIR)/scenes --db $(STUDY_DIR)/study.sqlite \
+		--port $(STUDY_PORT)
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
@@ -29,4 +40,4 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py
 
 clean:
-	rm -rf $(VENV) build src/*.egg-info .pytest_cache .mypy_cache .hypothesis
+	rm -rf $(VENV) build study-run src/*.egg-info .pytest_cache .mypy_cache .hypothesis

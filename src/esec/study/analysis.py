@@ -173,11 +173,11 @@ def analyse(
     params: AnalysisParams | None = None,
     model: ChainClassifier | None = None,
     chain_params: Params | None = None,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Callable[[str, int, int], None] | None = None,
 ) -> StudyAnalysis:
     """The study's figures from its trials (module docstring). ``model``, a classifier
-    trained on other recordings, adds ESEC's decisions; ``progress(done, total)`` is
-    called as scenes are extracted."""
+    trained on other recordings, adds ESEC's decisions; ``progress(label, done, total)``
+    is called as scenes are extracted."""
     p = params if params is not None else AnalysisParams()
     if not trials:
         raise StudyError(str(catalogue.root), 0, "no trials to analyse")
@@ -251,7 +251,7 @@ def analyse(
             tp = timed_prediction(model, rec, chain, chain_params)
             esec_scene[sid] = _EsecScene(tp.label, tp.column, tp.time)
         if progress is not None:
-            progress(i + 1, len(sids))
+            progress("extracting scenes", i + 1, len(sids))
     starts = {sid: column_times(c, catalogue.recording(sid)) for sid, c in chains.items()}
     columns: dict[str, dict[int, int]] = {}
     for a in actions:

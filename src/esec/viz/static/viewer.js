@@ -48,9 +48,11 @@
   }
 
   function buildBelief(svg, belief, duration) {
-    const W = 640, H = 160, pad = 30;
+    const W = 720, H = 180, pad = 30, legend = 110;  // legend: class names on the right
     svg.setAttribute("viewBox", "0 0 " + W + " " + H);
-    const x = function (t) { return pad + (W - 2 * pad) * (duration > 0 ? t / duration : 0); };
+    const x = function (t) {
+      return pad + (W - pad - legend) * (duration > 0 ? t / duration : 0);
+    };
     const y = function (s) { return H - pad - (H - 2 * pad) * s / 100; };
     const ns = "http://www.w3.org/2000/svg";
     const mk = function (tag, attrs) {
@@ -59,14 +61,17 @@
       svg.appendChild(e);
       return e;
     };
-    mk("line", { x1: pad, y1: y(0), x2: W - pad, y2: y(0), class: "axis" });
+    mk("line", { x1: pad, y1: y(0), x2: W - legend, y2: y(0), class: "axis" });
+    [0, 50, 100].forEach(function (v) {
+      mk("text", { x: 2, y: y(v) + 4, "font-size": 10, fill: "#666" }).textContent = v + "%";
+    });
     mk("line", { x1: pad, y1: y(0), x2: pad, y2: y(100), class: "axis" });
     const palette = ["#4477aa", "#ee6677", "#228833", "#ccbb44", "#66ccee", "#aa3377",
                      "#bbbbbb", "#000000", "#994455", "#997700"];
     const lines = belief.classes.map(function (cls, k) {
       const path = mk("polyline", { fill: "none", stroke: palette[k % palette.length],
                                     "stroke-width": 2, class: "belief-line" });
-      const t = mk("text", { x: W - pad + 2, y: 12 + 12 * k, fill: palette[k % palette.length],
+      const t = mk("text", { x: W - legend + 8, y: 14 + 13 * k, fill: palette[k % palette.length],
                              "font-size": 10 });
       t.textContent = cls;
       return path;
