@@ -40,6 +40,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "esec.cli.recognise",
     "esec.cli.noise",
     "esec.cli.convert", "esec.cli.episodes",
+    "esec.cli.view", "esec.cli.study",
     "esec.cli.demo",
 )
 

@@ -56,6 +56,7 @@ def run_app(
     except OSError as exc:
         sock.close()
         raise ParameterError(f"--host {host} --port {port}: cannot listen there: {exc}") from None
+    sock.listen(128)  # connections made right after the announcement wait in the backlog
     bound = sock.getsockname()[1]
     if announce is not None:
         if not _is_loopback(host):
