@@ -27,12 +27,18 @@
 
   function stop() { if (raf !== null) cancelAnimationFrame(raf); raf = null; }
 
-  // Plays from t = 0 in real time; onStart gets the time stamp of the first drawn frame.
+  // Plays from t = 0 in real time. The clock starts once the first frame has been drawn
+  // (the first draw compiles shaders and can take a while); onStart gets that time.
   function play(data, onStart) {
     let t0 = null;
     function step(now) {
-      if (t0 === null) { t0 = now; if (onStart) onStart(now); }
-      player.setTime(Math.min((now - t0) / 1000, data.duration));
+      if (t0 === null) {
+        player.setTime(0);
+        t0 = performance.now();
+        if (onStart) onStart(t0);
+      } else {
+        player.setTime(Math.min(Math.max(0, now - t0) / 1000, data.duration));
+      }
       raf = requestAnimationFrame(step);
     }
     raf = requestAnimationFrame(step);
@@ -65,6 +71,7 @@
   }
 
   async function show(state) {
+    phase("loading");  // until the scene's first frame is drawn
     stop();
     window.onkeydown = null;
     if (player) { player.dispose(); player = null; }
