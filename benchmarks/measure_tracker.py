@@ -6,7 +6,8 @@ frame, ``bounding_box`` x0..z1 in metres in camera axes, z the depth; ground tru
 hand as ``[frame, [action, object, target], frame, ...]``) and prints:
 
 - per-face jitter of resting objects: the normal-equivalent spread of a face,
-  ``1.4826 MAD(frame-to-frame change) / sqrt(2)``, per axis, and its value scaled to 1 m
+  ``1.4826 MAD(frame-to-frame change) / sqrt(2)``, per object and face, the median over
+  objects, and its value scaled to 1 m
   depth assuming growth with the square of the depth (the stereo error model);
 - box size spread of resting objects (standard deviation of each edge over a still
   stretch, relative to its median);
@@ -81,16 +82,11 @@ def _robust_sd(x: FloatArray) -> float:
     return float(1.4826 * np.median(np.abs(x - np.median(x)))) if x.size else float("nan")
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    ap.add_argument(
-        "root", type=Path, help="folder with zed_derived_data/ and zed_data_ground_truth/"
-    )
-    args = ap.parse_args()
-    takes = sorted(args.root.glob("zed_derived_data/subject_*/*/take_*"))
+def measure(root: Path) -> dict[str, float]:
+    """The statistics listed in the module docstring, of the takes under ``root``."""
+    takes = sorted(root.glob("zed_derived_data/subject_*/*/take_*"))
     if not takes:
-        print(f"{args.root}: no takes under zed_derived_data/subject_*/*/take_*", file=sys.stderr)
-        return 2
+        raise FileNotFoundError(f"{root}: no takes under zed_derived_data/subject_*/*/take_*")
     jit: list[FloatArray] = []
     depth: list[float] = []
     spread: list[FloatArray] = []
@@ -106,8 +102,8 @@ def main() -> int:
         names, boxes = _boxes(frames)
         n = len(frames)
         n_frames += n
-        rel = take.relative_to(args.root / "zed_derived_data")
-        gt_path = args.root / "zed_data_ground_truth" / rel.parent / f"{rel.name}.json"
+        rel = take.relative_to(root / "zed_derived_data")
+        gt_path = root / "zed_data_ground_truth" / rel.parent / f"{rel.name}.json"
         gt = json.loads(gt_path.read_text()) if gt_path.is_file() else {}
         seg = {h: _segments(gt, h, n) for h in _HANDS.values()}
         hands = {i for i, nm in enumerate(names) if nm.rsplit("_", 1)[0] in _HANDS}
@@ -196,45 +192,47 @@ def main() -> int:
                 elif act == 0:
                     idle_frames += 1
                     idle_overlap += int(any(v > 0 for v in ov))
-    d_all = np.concatenate(jit)
-    face = np.array([_robust_sd(d_all[:, k]) for k in range(6)]) / np.sqrt(2.0)
+    # Per resting object and face, then the median over objects.
+    per_object = np.array([[_robust_sd(d[:, k]) for k in range(6)] for d in jit]) / np.sqrt(2.0)
+    face = np.median(per_object, axis=0)
     z = float(np.median(depth))
-    axes = ["x0", "y0", "z0", "x1", "y1", "z1"]
-    print(f"takes {len(takes)}, frames {n_frames}, resting objects {len(jit)}")
-    print(
-        "face jitter (mm): "
-        + ", ".join(f"{a} {1000 * s:.2f}" for a, s in zip(axes, face, strict=True))
-    )
-    print(
-        f"median depth of resting objects {z:.2f} m; mean face jitter {1000 * face.mean():.2f} mm, "
-        f"at 1 m (depth squared) {1000 * face.mean() / z**2:.2f} mm"
-    )
     sp = np.nanmedian(np.array(spread), axis=0)
-    print(
-        "box size spread (sd / median): "
-        + ", ".join(f"{a} {100 * s:.1f}%" for a, s in zip("xyz", sp, strict=True))
-    )
-    print(
-        f"dropouts: {100 * missing / max(present + missing, 1):.3f}% of object-frames, "
-        f"mean run {missing / max(runs, 1):.1f} frames"
-    )
-    print(
-        f"jumps > 15 cm in one frame: {100 * jumps / max(moves, 1):.3f}% of object-frames, "
-        f"median frames until back {float(np.median(jump_runs)) if jump_runs else float('nan'):.0f}"
-    )
-    print(
-        f"hand acting on an object: boxes overlap in {100 * act_overlap / max(act_frames, 1):.1f}% "
-        f"of {act_frames} frames, median share of the object inside the hand's box "
-        f"{100 * float(np.median(inside)) if inside else float('nan'):.1f}%"
-    )
-    print(
-        f"hand acting, boxes apart: median gap {1000 * float(np.median(apart)):.1f} mm, "
-        f"90th percentile {1000 * float(np.percentile(apart, 90)):.1f} mm"
-    )
-    print(
-        f"idle hand: its box overlaps an object's in "
-        f"{100 * idle_overlap / max(idle_frames, 1):.1f}% of {idle_frames} frames"
-    )
+    out = {
+        "takes": float(len(takes)),
+        "frames": float(n_frames),
+        "resting_objects": float(len(jit)),
+        "median_depth_m": z,
+        "face_jitter_mm": 1000 * float(face.mean()),
+        "face_jitter_mm_at_1m": 1000 * float(face.mean()) / z**2,
+        "dropout_share": missing / max(present + missing, 1),
+        "dropout_run_frames": missing / max(runs, 1),
+        "jump_share": jumps / max(moves, 1),
+        "jump_back_frames": float(np.median(jump_runs)) if jump_runs else float("nan"),
+        "acting_frames": float(act_frames),
+        "acting_overlap_share": act_overlap / max(act_frames, 1),
+        "acting_inside_share": float(np.median(inside)) if inside else float("nan"),
+        "acting_gap_median_mm": 1000 * float(np.median(apart)) if apart else float("nan"),
+        "acting_gap_p90_mm": 1000 * float(np.percentile(apart, 90)) if apart else float("nan"),
+        "idle_overlap_share": idle_overlap / max(idle_frames, 1),
+    }
+    for k, a in enumerate(("x0", "y0", "z0", "x1", "y1", "z1")):
+        out[f"face_jitter_mm_{a}"] = 1000 * float(face[k])
+    for k, a in enumerate("xyz"):
+        out[f"size_spread_{a}"] = float(sp[k])
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("root", type=Path, help="folder with zed_derived_data/, zed_data_ground_truth/")
+    args = ap.parse_args()
+    try:
+        m = measure(args.root)
+    except FileNotFoundError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    for key, value in m.items():
+        print(f"{key:24s} {value:.5g}")
     return 0
 
 

@@ -125,7 +125,8 @@ def test_same_seed_style_noise_tracker_give_the_same_bytes(tmp_path: Path) -> No
 
 @pytest.mark.parametrize("tracker", ["vr", "mocap", "rgbd"])
 def test_written_files_are_valid_recordings(tmp_path: Path, tracker: str) -> None:
-    paths = simulate_dataset(tmp_path, 1, seed=1, tracker=tracker, show_progress=False)
+    fps = None if tracker == "vr" else 15.0  # small files for the other two
+    paths = simulate_dataset(tmp_path, 1, seed=1, tracker=tracker, fps=fps, show_progress=False)
     assert len(paths) == len(ACTIONS)
     assert sorted(r.label or "" for r in read_dataset(tmp_path)) == sorted(ACTIONS)
     for p in paths:
@@ -413,14 +414,14 @@ def test_quaternion_rotation() -> None:
 
 
 def test_points_api_and_npz_round_trip(tmp_path: Path) -> None:
-    rec = simulate_action("push", seed=1, points=True, noise="low")
+    rec = simulate_action("lay", seed=1, points=True, noise="low", style="a", fps=15)
     assert rec.points is not None
     ground = rec.ground_index
     assert ground is not None and ground not in rec.points
     for i, seq in rec.points.items():
         for f, cloud in enumerate(seq):
             assert (cloud is not None) == bool(rec.visible[f, i])
-    path = tmp_path / "push.npz"
+    path = tmp_path / "lay.npz"
     points_to_npz(rec, path)
     back = points_from_npz(path)
     assert sorted(back) == sorted(rec.points)

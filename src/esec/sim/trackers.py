@@ -87,11 +87,11 @@ class TrackerModel:
 #: Statistics measured on the ZED takes (``benchmarks/measure_tracker.py``; subjects 2
 #: and 3, task 1 "cooking", all takes). Per-face jitter is the median absolute
 #: frame-to-frame change of a face of a resting object divided by sqrt(2) and 0.6745 (the
-#: normal-equivalent spread of one face), reported at the objects' median depth.
+#: normal-equivalent spread of one face), the median over objects, scaled to 1 m depth.
 RGBD_MEASURED: Final[dict[str, float]] = {
     "takes": 20,
     "frames": 11821,
-    "face_jitter_mm_at_1m": 1.30,  # mean over faces; far (z1) face 3.47 mm, others 0.5-1.2
+    "face_jitter_mm_at_1m": 1.75,  # mean over faces; the far face (z1) 4.8 mm, others 0.5-1.7
     "median_depth_m": 1.02,
     "size_spread_x": 0.113,  # sd / median of the box edge of a resting object
     "size_spread_y": 0.070,
@@ -115,7 +115,7 @@ TRACKERS: Final[dict[TrackerName, TrackerModel]] = {
     TrackerName.MOCAP: TrackerModel("mocap", rigid_jitter=0.001, duplicate=0.06),
     TrackerName.RGBD: TrackerModel(
         "rgbd",
-        # The measured 1.3 mm at 1 m, times 1.5: the far face jitters 2.7 times as much.
+        # The measured 1.75 mm at 1 m, rounded up: the far face jitters 2.7 times as much.
         face_jitter=0.002,
         # Not observable without ground-truth positions: the ZED's published depth
         # accuracy (under 1 % at 1 m), growing with the square of the depth.
@@ -123,7 +123,7 @@ TRACKERS: Final[dict[TrackerName, TrackerModel]] = {
         # Segments bleed by a few millimetres to 2 cm per side: the measured size spread
         # (7-23 % of 5-20 cm edges) drawn as a per-object margin.
         inflate=(0.002, 0.02),
-        drop=0.00016 / 1.4,
+        drop=0.000155 / 1.4,
         drop_run=1.4,
         # 0.46 % of object-frames jump; a jump out and back is one switch (3 frames).
         switch=0.00462 / 2,
