@@ -90,7 +90,7 @@
     if (box.isEmpty()) box.set(new THREE.Vector3(-1, -1, -1), new THREE.Vector3(1, 1, 1));
     const centre = box.getCenter(new THREE.Vector3());
     const radius = Math.max(0.15, box.getSize(new THREE.Vector3()).length() / 2);
-    const dist = 1.3 * radius / Math.tan((camera.fov * Math.PI / 180) / 2);
+    const dist = 1.05 * radius / Math.tan((camera.fov * Math.PI / 180) / 2);
     const dir = new THREE.Vector3(0.55, 0.6, 1.0).normalize();
     camera.position.copy(centre).addScaledVector(dir, dist);
     camera.lookAt(centre);
