@@ -37,7 +37,7 @@ def assert_one_error_line(proc: subprocess.CompletedProcess[str], *fragments: st
 def test_validate_good_file() -> None:
     proc = esec("validate", GOOD)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout == f"{GOOD}: ok (3 frames, 5 objects, 30 fps)\n"
+    assert proc.stdout == f"{GOOD}: ok (3 frames, 5 objects, 2 fps)\n"
     assert proc.stderr == ""
 
 
@@ -68,7 +68,7 @@ def test_validate_many_files_reports_each(tmp_path: Path) -> None:
     proc = esec("validate", GOOD, missing, GOOD)
     line = assert_one_error_line(proc, str(missing), "no such file")
     assert line == f"esec: error: {missing}: no such file"
-    assert proc.stdout.splitlines() == [f"{GOOD}: ok (3 frames, 5 objects, 30 fps)"] * 2
+    assert proc.stdout.splitlines() == [f"{GOOD}: ok (3 frames, 5 objects, 2 fps)"] * 2
 
 
 def test_validate_directory_and_not_gzip(tmp_path: Path) -> None:

@@ -57,7 +57,7 @@ def test_fixture_reads_every_field() -> None:
     assert rec.objects[4] == ObjectInfo("c2a", None, "c2", None)
     assert (rec.hand_index, rec.ground_index) == (0, 1)
     assert (rec.n_frames, rec.n_objects) == (3, 5)
-    assert (rec.fps, rec.units, rec.up, rec.label) == (30.0, "m", "+z", "put_on_top")
+    assert (rec.fps, rec.units, rec.up, rec.label) == (2.0, "m", "+z", "put_on_top")
     assert rec.source == str(FIXTURES / "put_on_top.json")
     np.testing.assert_array_equal(rec.times, [0.0, 0.5, 1.0])
     np.testing.assert_array_equal(rec.boxes[0, 1], [-0.8, -0.6, -0.04, 0.8, 0.6, 0.0])

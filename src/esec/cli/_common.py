@@ -21,7 +21,7 @@ from typing import Any, TypeVar
 
 import click
 
-from esec.errors import DatasetError, ParameterError
+from esec.errors import DatasetError, EsecError, ParameterError, RecordingError
 from esec.fileio import ProgressCallback, progress_to
 from esec.params import PROFILES, Params
 
@@ -30,6 +30,7 @@ __all__ = [
     "Source",
     "Tuning",
     "chain_model",
+    "check_dataset",
     "emit_json",
     "fail_unless_applies",
     "given",
@@ -38,9 +39,12 @@ __all__ = [
     "params_setup",
     "plot_path",
     "print_table",
+    "read_checked",
     "refuse_reader_options",
+    "report_findings",
     "source_options",
     "split_list",
+    "strict_option",
     "take_folders",
     "terminal_progress",
     "training_samples",
@@ -140,6 +144,69 @@ def fail_unless_applies(given: bool, option: str, applies: bool, when: str) -> N
     silently ignored."""
     if given and not applies:
         raise ParameterError(f"{option} applies only {when}")
+
+
+# ---------------------------------------------------------------- reading recordings
+
+
+def strict_option(f: F) -> F:
+    return click.option("--strict", is_flag=True,
+                        help="treat plausibility warnings (units, up axis, fps, field-name "
+                        "typos) as errors: exit status 2")(f)
+
+
+def report_findings(findings: Sequence[Any], strict: bool) -> None:
+    """Show plausibility findings, each once, as warnings; with ``strict`` the first one
+    (and how many more) becomes the error."""
+    if not findings:
+        return
+    if strict:
+        more = len(findings) - 1
+        extra = f" (and {more} more warning{'s' if more > 1 else ''})" if more else ""
+        first = findings[0]
+        raise RecordingError(first.source, first.path, f"{first.message}{extra} [--strict]")
+    for w in findings:
+        warn(str(w))
+
+
+def read_checked(path: str, strict: bool = False) -> Any:
+    """Read a recording and show its plausibility warnings once (errors with
+    ``strict``)."""
+    from esec.recording.plausibility import read_recording_checked
+
+    rec, findings = read_recording_checked(path)
+    report_findings(findings, strict)
+    return rec
+
+
+def check_dataset(folder: str | None, strict: bool = False, limit: int = 5) -> None:
+    """Check every recording of a data set folder and show the warnings of the first
+    ``limit`` files that have any, then how many more files do (or, with ``strict``,
+    fail on the first)."""
+    if not folder:
+        return
+    from esec.recording import dataset_paths
+    from esec.recording.plausibility import read_recording_checked
+
+    try:
+        paths = dataset_paths(folder)
+    except EsecError:
+        return  # the command's own reading reports a bad folder
+    bad = 0
+    from esec.fileio import progress
+
+    for path in progress(paths, len(paths), f"checking {folder}"):
+        try:
+            _, findings = read_recording_checked(path)
+        except EsecError:
+            return  # the command's own reading reports the error
+        if findings:
+            bad += 1
+            if bad <= limit or strict:
+                report_findings(findings, strict)
+    if bad > limit:
+        warn(f"{folder}: {bad - limit} more recording(s) have warnings; see "
+             f"'esec validate {folder}'")
 
 
 # ---------------------------------------------------------------- progress
@@ -502,7 +569,8 @@ def ground_truth_path(gt: str | Path, take: Path, root: Path) -> Path:
 
 
 def training_samples(train: str | None, library: bool, library_dir: str | None,
-                     params: Params, workers: int | None) -> list[Any]:
+                     params: Params, workers: int | None, strict: bool = False
+                     ) -> list[Any]:
     """Samples to train a nearest-chain model on: the labelled recordings of ``--train
     DIR``, the packaged library's ideal chains (``--library``) and/or a folder of ``.esec``
     chains (``--library-dir DIR``)."""
@@ -511,6 +579,7 @@ def training_samples(train: str | None, library: bool, library_dir: str | None,
 
     out: list[Any] = []
     if train:
+        check_dataset(train, strict)
         out.extend(samples_from_dataset(train, params, workers))
     if library:
         out.extend(library_samples())

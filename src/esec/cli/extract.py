@@ -1,7 +1,11 @@
-"""``esec extract RECORDING [--json] [--sec]``: the ESEC (or SEC) of one recording.
+"""``esec extract RECORDING [--json] [--sec] [--explain]`` and ``esec explain RECORDING``:
+the ESEC (or SEC) of one recording, and what happens in it in words.
 
 The table is laid out like the thesis' figures (row labels left, column numbers below),
-followed by the roles and how each was decided; ``--json`` prints the ``esec.chain/1`` form.
+followed by a legend of its symbols, the roles and how each was decided; ``--json`` prints
+the ``esec.chain/1`` form plus ``how`` (how each role was decided) and ``changes`` (per
+column: the rows that changed into it and its sentence). ``--explain`` (or ``esec
+explain``) adds, per column, its frame, its sentence and the rows that changed.
 """
 
 from __future__ import annotations
@@ -11,21 +15,38 @@ from dataclasses import replace
 import click
 
 from esec.chain import Extraction, extraction_from_recording, sec_from_chain
-from esec.cli._common import Source, Tuning, emit_json, json_option, source_options, tuning_options
+from esec.cli._common import (
+    Source,
+    Tuning,
+    emit_json,
+    json_option,
+    read_checked,
+    source_options,
+    strict_option,
+    tuning_options,
+)
+from esec.symbols import Symbol
+from esec.vocabulary import column_changes, explanation_lines, legend_lines
 
 __all__ = ["register", "text_from_extraction"]
 
 
-def text_from_extraction(ex: Extraction, sec: bool = False, source: str = "") -> str:
-    """The table of the chain (or its SEC), its start frames and the role report."""
+def text_from_extraction(ex: Extraction, sec: bool = False, source: str = "",
+                         explain: bool = False) -> str:
+    """The table of the chain (or its SEC), its start frames, the legend of its symbols
+    and the role report; with ``explain`` a sentence and the changed rows per column."""
     chain = sec_from_chain(ex.chain) if sec else ex.chain
     kind = "SEC" if sec else "ESEC"
     head = f"{kind} of {source}" + (f" ({chain.name})" if chain.name else "")
     frames = " ".join(str(f) for f in chain.frames)
-    return (
+    text = (
         f"{head}: {chain.n_columns} columns\n\n{chain.to_table()}\n\n"
         f"column start frames: {frames}\n\nroles:\n{ex.roles.describe()}"
     )
+    if explain:
+        return text + "\n\n" + "\n".join(explanation_lines(chain))
+    used = sorted({Symbol(int(v)) for v in set(chain.matrix.ravel().tolist())})
+    return text + "\n\nlegend:\n" + "\n".join("  " + line for line in legend_lines(used))
 
 
 @click.command("extract", short_help="print the ESEC (or SEC) of a recording")
@@ -37,11 +58,15 @@ def text_from_extraction(ex: Extraction, sec: bool = False, source: str = "") ->
               "with --from: right, left or an object id")
 @click.option("--ground", metavar="ID", help="the ground's object id")
 @source_options(hand=False)
+@click.option("--explain", is_flag=True,
+              help="per column: its frame, a sentence and the rows that changed")
+@strict_option
 def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: str | None,
-            hand: str | None, source: Source) -> int:
+            hand: str | None, source: Source, explain: bool, strict: bool) -> int:
     """Compute the relations of every object pair, the fundamental objects (Hand, Ground,
     1, 2, 3) and the ESEC matrix of a recording (.json or .json.gz), or of a take folder
-    with --from."""
+    with --from. The JSON form carries, per column, the rows that changed and a sentence
+    ("changes")."""
     take = None
     params = tuning.params()
     if source.fmt:
@@ -49,9 +74,7 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
         take, rec = replace(source, hand=hand).recording(recording)
         roles = {"ground": ground} if ground else {}
     else:
-        from esec.recording import read_recording
-
-        rec = read_recording(recording)
+        rec = read_checked(recording, strict)
         roles = {k: v for k, v in (("hand", hand), ("ground", ground)) if v is not None}
     ex = extraction_from_recording(rec, params, roles or None)
     if take is not None and take.ground is not None and not ground:
@@ -64,11 +87,36 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
         chain = sec_from_chain(ex.chain) if sec else ex.chain
         doc = chain.to_json()
         doc["how"] = {k: ex.roles.how.get(k) for k in ("hand", "ground", "1", "2", "3")}
+        doc["changes"] = [c.to_json() for c in column_changes(chain)]
         emit_json(doc)
     else:
-        print(text_from_extraction(ex, sec, rec.source))
+        print(text_from_extraction(ex, sec, rec.source, explain))
+    return 0
+
+
+@click.command("explain", short_help="tell a recording's chain in words, column by column")
+@click.argument("recording", metavar="RECORDING")
+@click.option("--sec", is_flag=True, help="the SEC (touch rows only)")
+@tuning_options()
+@click.option("--hand", metavar="ID", help="the hand's object id (overrides the file)")
+@click.option("--ground", metavar="ID", help="the ground's object id")
+@strict_option
+def explain(recording: str, sec: bool, tuning: Tuning, hand: str | None,
+            ground: str | None, strict: bool) -> int:
+    """Extract the chain of a recording and tell it column by column: the frame where the
+    column starts, one sentence of what happened ("the hand lifts cube off table") and the
+    rows that changed (tn H,1 N→T), after a legend of the symbols and who the roles are."""
+    rec = read_checked(recording, strict)
+    roles = {k: v for k, v in (("hand", hand), ("ground", ground)) if v is not None}
+    ex = extraction_from_recording(rec, tuning.params(), roles or None)
+    chain = sec_from_chain(ex.chain) if sec else ex.chain
+    kind = "SEC" if sec else "ESEC"
+    print(f"{kind} of {rec.source}: {chain.n_columns} columns")
+    print()
+    print("\n".join(explanation_lines(chain)))
     return 0
 
 
 def register(group: click.Group) -> None:
     group.add_command(extract)
+    group.add_command(explain)

@@ -9,8 +9,10 @@ import click
 
 from esec.cli._common import (
     Tuning,
+    check_dataset,
     emit_json,
     json_option,
+    strict_option,
     terminal_progress,
     tuning_options,
     workers_option,
@@ -38,8 +40,9 @@ def _pct(x: float | None) -> str:
 @workers_option
 @json_option()
 @tuning_options()
+@strict_option
 def noise(clean: str, noisy: str, denoise: str, workers: int | None, as_json: bool,
-          tuning: Tuning) -> int:
+          tuning: Tuning, strict: bool) -> int:
     """Pair each recording of --noisy with the recording of the same relative path in
     --clean (the same scene without noise) and measure how many errors of the noisy chain
     the grammar detects and corrects (thesis §5.1, Table 2). Rates are fractions."""
@@ -56,6 +59,8 @@ def noise(clean: str, noisy: str, denoise: str, workers: int | None, as_json: bo
                            f"relative path in {clean_root}")
     params = tuning.params()
     with terminal_progress():
+        check_dataset(clean, strict)
+        check_dataset(noisy, strict)
         clean_s = samples_from_paths([clean_paths[k] for k in common], clean_root, params,
                                      workers=workers or 1, label="extracting clean")
         noisy_s = samples_from_paths([noisy_paths[k] for k in common], noisy_root, params,

@@ -14,15 +14,18 @@ from esec.cli._common import (
     Source,
     Tuning,
     chain_model,
+    check_dataset,
     emit_json,
     fail_unless_applies,
     given,
     ground_truth_path,
     json_option,
     params_setup,
+    read_checked,
     refuse_reader_options,
     source_options,
     split_list,
+    strict_option,
     take_folders,
     terminal_progress,
     training_samples,
@@ -37,16 +40,14 @@ __all__ = ["register"]
 F = Callable[..., Any]
 
 
-def _query(path: str, params: Params, source: Source) -> Any:
+def _query(path: str, params: Params, source: Source, strict: bool) -> Any:
     from esec.learn.samples import sample_from_recording
 
     if source.fmt:
         # A query's label is never used; "?" is not a valid label.
         rec = replace(source.recording(path, params)[1], label="unlabelled")
     else:
-        from esec.recording import read_recording
-
-        rec = read_recording(path)
+        rec = read_checked(path, strict)
     if rec.label is None:
         rec = replace(rec, label="unlabelled")
     return sample_from_recording(rec, params)
@@ -67,6 +68,7 @@ def _recogniser_options(f: F) -> F:
         workers_option,
         json_option(),
         source_options(),
+        strict_option,
     ]):
         f = opt(f)
     return f
@@ -77,7 +79,7 @@ def _recogniser_options(f: F) -> F:
 @_recogniser_options
 def classify(recordings: tuple[str, ...], train: str | None, library: bool,
              library_dir: str | None, sec: bool, denoise: str, tuning: Tuning,
-             workers: int | None, as_json: bool, source: Source) -> int:
+             workers: int | None, as_json: bool, source: Source, strict: bool) -> int:
     """Classify each recording (or take folder, with --from) as the action whose chain is
     most similar to its own: the chains of --train DIR's labelled recordings and/or the
     ideal chains of the library (thesis §4.9). JSON: one object per recording with the
@@ -86,10 +88,11 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
     params = tuning.params()
     with terminal_progress():
         model = chain_model(sec, denoise, params,
-                            training_samples(train, library, library_dir, params, workers))
+                            training_samples(train, library, library_dir, params, workers,
+                                             strict))
         out: list[dict[str, Any]] = []
         for path in recordings:
-            result = model.classification(_query(path, params, source))
+            result = model.classification(_query(path, params, source, strict))
             out.append({
                 "file": path,
                 "label": result.label,
@@ -109,7 +112,7 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
 @_recogniser_options
 def predict(recordings: tuple[str, ...], train: str | None, library: bool,
             library_dir: str | None, sec: bool, denoise: str, tuning: Tuning,
-            workers: int | None, as_json: bool, source: Source) -> int:
+            workers: int | None, as_json: bool, source: Source, strict: bool) -> int:
     """Replay each recording frame by frame and name its action as soon as the chain so
     far leaves one candidate (thesis §4.10): the decision frame and column, the
     prediction power P_F (eq. 7) and the frame from which the answer no longer changed.
@@ -119,9 +122,10 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
     docs = []
     with terminal_progress():
         model = chain_model(sec, denoise, params,
-                            training_samples(train, library, library_dir, params, workers))
+                            training_samples(train, library, library_dir, params, workers,
+                                             strict))
         for path in recordings:
-            s = _query(path, params, source)
+            s = _query(path, params, source, strict)
             p = model.prediction(s)
             docs.append({
                 "file": path,
@@ -222,10 +226,12 @@ def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
               help="with --from kit-bimanual: classify against a folder of .esec chains")
 @source_options(hand=False)
 @json_option()
+@strict_option
 def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
              train_fraction: float, seed: int, method: str, denoise: str, tuning: Tuning,
              workers: int | None, report: str | None, ground_truth: str | None,
-             library: bool, library_dir: str | None, source: Source, as_json: bool) -> int:
+             library: bool, library_dir: str | None, source: Source, as_json: bool,
+             strict: bool) -> int:
     """Monte Carlo cross-validation on DATASET (one sub-folder per class), or --train DIR
     --test DIR. Reports accuracy, share predicted correctly and the frame-based prediction
     power P_F (thesis eq. 7) per class. With --from kit-bimanual, DATASET is a folder of
@@ -255,6 +261,7 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
     setup: dict[str, Any]
     with terminal_progress():
         if dataset:
+            check_dataset(dataset, strict)
             samples = samples_from_dataset(dataset, params, workers)
             splits = monte_carlo_splits([s.label for s in samples], cv, train_fraction, seed)
             setup = {"dataset": dataset, "cv": cv, "train_fraction": train_fraction,
@@ -266,6 +273,8 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
             fail_unless_applies(given("train_fraction"), "--train-fraction", False,
                                 "with DATASET")
             fail_unless_applies(given("seed"), "--seed", False, "with DATASET")
+            check_dataset(train, strict)
+            check_dataset(test, strict)
             tr = samples_from_dataset(train, params, workers)
             te = samples_from_dataset(test, params, workers)
             samples = tr + te

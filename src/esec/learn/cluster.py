@@ -10,7 +10,6 @@
 
 from __future__ import annotations
 
-import io
 import os
 from collections import Counter
 from collections.abc import Sequence
@@ -22,8 +21,8 @@ import numpy.typing as npt
 
 from esec.chain import Chain
 from esec.errors import ChainError
-from esec.fileio import atomic_write_bytes
 from esec.params import Params
+from esec.report.figures import save_figure
 from esec.similarity import similarity_matrix, similarity_to_many, stack_from_chains
 
 __all__ = [
@@ -203,7 +202,7 @@ def majority_labels(clusters: Sequence[int], truth: Sequence[str]) -> tuple[dict
 
 
 def plot_dendrograms(clusterings: Sequence[Clustering], path: str | os.PathLike[str]) -> None:
-    """Write a PNG with one dendrogram per clustering side by side (like thesis Fig. 6):
+    """Write a figure with one dendrogram per clustering side by side (like thesis Fig. 6):
     distance 1 − Sim/100 on the horizontal axis, clusters below the cut coloured."""
     import matplotlib
 
@@ -225,8 +224,6 @@ def plot_dendrograms(clusterings: Sequence[Clustering], path: str | os.PathLike[
             ax.set_xlabel("distance 1 − Sim/100")
             ax.set_title(f"{'SEC' if cl.sec else 'ESEC'} ({len(cl.clusters())} clusters)")
         fig.tight_layout()
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=100)
+        save_figure(fig, path, tight=False)  # format from the extension: png, pdf, svg
     finally:
         plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())

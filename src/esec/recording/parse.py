@@ -107,6 +107,12 @@ def _raise_first_oddity(value: Any, path: str, file: str) -> None:
 
 def read_recording(path: str | Path) -> Recording:
     """Read one recording file, ``.json`` or gzip-compressed ``.json.gz``."""
+    return recording_from_json(read_document(path), str(path))
+
+
+def read_document(path: str | Path) -> Any:
+    """The parsed JSON document of a recording file (``.json`` or ``.json.gz``), with the
+    file-level errors of :func:`read_recording`; the document is not yet validated."""
     file = str(path)
     p = Path(path)
     try:
@@ -133,7 +139,7 @@ def read_recording(path: str | Path) -> Recording:
     except UnicodeDecodeError as exc:
         hint = "; it looks gzip-compressed: name it .json.gz" if raw[:2] == _GZIP_MAGIC else ""
         raise RecordingError(file, f"byte {exc.start}", f"not UTF-8 text{hint}") from None
-    return recording_from_json(_loads(text, file), file)
+    return _loads(text, file)
 
 
 def _objects_from_json(value: object, file: str) -> tuple[ObjectInfo, ...]:

@@ -1,0 +1,157 @@
+"""A new user's first hour: mistakes in a hand-written recording are caught (warnings,
+errors with --strict) and the chain is told in words."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import stat
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from esec.cli import main
+from esec.fileio import atomic_write_text
+from esec.recording.plausibility import read_recording_checked
+from hand_built import put_on_top_doc, write_doc
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str | Path) -> tuple[int, str, str]:
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _warnings(err: str) -> list[str]:
+    return [line for line in err.splitlines() if line.startswith("esec: warning: ")]
+
+
+def test_a_correct_recording_raises_no_warning(tmp_path: Path,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    path = write_doc(put_on_top_doc(), tmp_path / "ok.json")
+    assert read_recording_checked(path)[1] == []
+    code, out, err = run(capsys, "validate", "--strict", path)
+    assert code == 0 and err == ""
+    assert out == f"{path}: ok (71 frames, 4 objects, 10 fps)\n"
+
+
+def _near_miss(doc: dict[str, Any]) -> dict[str, Any]:
+    doc["objects"][0] = {"id": "hand", "rol": "hand"}
+    doc["lable"] = doc.pop("label")
+    return doc
+
+
+@pytest.mark.parametrize(("mistake", "doc", "needles"), [
+    ("mm labelled m", put_on_top_doc(scale=1000.0),
+     [("units", "look like millimetres")]),
+    ("y-up declared +z", put_on_top_doc(y_up=True),
+     [("up", "declared '+z'"), ("up", "is up '+y'?")]),
+    ("fps 20, frames 1/10 s apart", put_on_top_doc(fps=20.0),
+     [("fps", "fps 20 means frames 0.05 s apart, but frame times are 0.1 s apart")]),
+    ("times in milliseconds", put_on_top_doc(time_scale=1000.0),
+     [("frames[].t", "look like milliseconds")]),
+    ("near-miss field names", _near_miss(put_on_top_doc()),
+     [("objects[0].rol", "did you mean 'role'?"), ("lable", "did you mean 'label'?")]),
+])
+def test_each_mistake_is_one_warning_line_and_strict_makes_it_exit_2(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], mistake: str,
+        doc: dict[str, Any], needles: list[tuple[str, str]]) -> None:
+    path = write_doc(doc, tmp_path / "r.json")
+    code, out, err = run(capsys, "validate", path)
+    assert code == 0 and out.startswith(f"{path}: ok (")
+    lines = _warnings(err)
+    places = {n[0] for n in needles}
+    assert len(lines) == len(places), err
+    for place, text in needles:
+        assert any(line.startswith(f"esec: warning: {path}: {place}: ") and text in line
+                   for line in lines), (mistake, err)
+    # Shown once by every command that reads the file, not once per use.
+    code, _, err = run(capsys, "extract", path, "--json")
+    assert code == 0 and len(_warnings(err)) == len(places)
+    # --strict: one error line naming the file and the place, exit status 2.
+    for argv in (["validate", "--strict", path], ["extract", "--strict", path],
+                 ["explain", "--strict", path]):
+        code, out, err = run(capsys, *argv)
+        assert code == 2 and out == "" and err.count("\n") == 1, argv
+        assert err.startswith(f"esec: error: {path}: ") and "[--strict]" in err
+
+
+def test_unknown_fields_far_from_known_ones_stay_silent(tmp_path: Path) -> None:
+    doc = put_on_top_doc()
+    doc["producer"] = {"name": "my tracker"}
+    doc["objects"][2]["mass"] = 0.1
+    doc["frames"][0]["confidence"] = 0.9
+    assert read_recording_checked(write_doc(doc, tmp_path / "r.json"))[1] == []
+
+
+def test_explain_tells_put_on_top_in_order(tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    path = write_doc(put_on_top_doc(), tmp_path / "pot.json")
+    code, out, _ = run(capsys, "explain", path)
+    assert code == 0
+    sentences = re.findall(r"^column \d+, frame (\d+): (.*)$", out, flags=re.M)
+    events = ["the hand touches cube_a", "the hand lifts cube_a off table",
+              "the hand puts cube_a on cube_b", "the hand releases cube_a"]
+    where = [next(k for k, (_, s) in enumerate(sentences) if e in s) for e in events]
+    assert where == sorted(where) and len(set(where)) == 4, out
+    frames = [int(sentences[k][0]) for k in where]
+    # touch at frame 10, lift once the cube moves (frame 20 on), placing at 50, release
+    # once the hand rises (frame 60 on): the recording's own key frames.
+    assert frames[0] == 10 and 20 <= frames[1] <= 25 and 50 <= frames[2] <= 52
+    assert 60 <= frames[3] <= 65
+    assert "legend:" in out and "T    touching" in out and "To   on top, touching" in out
+    assert "tn 1,G T→N" in out  # the changed rows are listed under their sentence
+
+
+def test_extract_json_carries_the_changed_rows(tmp_path: Path,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    path = write_doc(put_on_top_doc(), tmp_path / "pot.json")
+    code, out, _ = run(capsys, "extract", path, "--json")
+    assert code == 0
+    doc = json.loads(out)
+    assert len(doc["changes"]) == len(doc["columns"])
+    assert doc["changes"][0]["rows"] == []
+    lift = next(c for c in doc["changes"] if "lifts" in c["sentence"])
+    assert {"row": "tn:1,G", "from": "T", "to": "N"} in lift["rows"]
+    assert lift["frame"] == doc["frames"][lift["column"] - 1]
+    _, text, _ = run(capsys, "extract", path, "--explain")
+    assert "the hand puts cube_a on cube_b" in text
+    _, plain, _ = run(capsys, "extract", path)
+    assert "legend:" in plain and "puts" not in plain
+
+
+@pytest.mark.parametrize(("umask", "mode"), [(0o022, 0o644), (0o077, 0o600)])
+def test_written_files_follow_the_umask(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                        umask: int, mode: int) -> None:
+    old = os.umask(umask)
+    try:
+        atomic_write_text(tmp_path / "a.txt", "x")
+        assert main(["simulate", "--out", str(tmp_path / "ds"), "--per-class", "1",
+                     "--actions", "push"]) == 0
+        assert main(["theory", "--out", str(tmp_path / "theory.md")]) == 0
+        assert main(["cluster", "--plot", str(tmp_path / "tree.svg")]) == 0
+    finally:
+        os.umask(old)
+    capsys.readouterr()
+    files = [tmp_path / "a.txt", tmp_path / "ds" / "push" / "push_000.json",
+             tmp_path / "theory.md", tmp_path / "tree.svg"]
+    for f in files:
+        assert stat.S_IMODE(f.stat().st_mode) == mode, f
+
+
+@pytest.mark.parametrize(("name", "magic"), [("t.png", b"\x89PNG"), ("t.pdf", b"%PDF"),
+                                             ("t.svg", b"<?xml")])
+def test_plot_format_follows_the_extension(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                           name: str, magic: bytes) -> None:
+    assert main(["cluster", "--plot", str(tmp_path / name)]) == 0
+    assert (tmp_path / name).read_bytes().startswith(magic)
+
+
+def test_an_unknown_plot_extension_is_refused_before_any_work(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run(capsys, "cluster", "--plot", tmp_path / "t.jpg")
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert "--plot" in err and "'.jpg'" in err and ".png, .pdf, .svg" in err
+    assert not (tmp_path / "t.jpg").exists()
