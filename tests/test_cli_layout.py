@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import ast
 import importlib
+import io
+import sys
 from pathlib import Path
 
 import click
@@ -98,3 +100,31 @@ def test_an_option_that_does_not_apply_is_an_error(
     assert main(argv) == 2
     out, err = capsys.readouterr()
     assert out == "" and err.count("\n") == 1 and needle in err
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_draws_on_a_terminal_only(monkeypatch: pytest.MonkeyPatch) -> None:
+    from esec.cli._common import terminal_progress
+    from esec.fileio import Progress
+
+    pipe = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", pipe)
+    with terminal_progress() as cb:
+        assert cb is None
+        bar = Progress(3, "reading")
+        for _ in range(3):
+            bar.advance()
+    assert pipe.getvalue() == ""
+    tty = _Terminal()
+    monkeypatch.setattr(sys, "stderr", tty)
+    with terminal_progress() as cb:
+        assert cb is not None
+        bar = Progress(3, "reading")  # library code given no callback reports to the CLI's
+        for _ in range(3):
+            bar.advance()
+    shown = tty.getvalue()
+    assert "reading" in shown and "3/3" in shown and "elapsed" in shown and "left" in shown

@@ -163,6 +163,23 @@ def _plot_methods(methods: Mapping[str, Any], path: Path) -> None:
     plt.close(fig)
 
 
+def _chain_legend(fig: Any, chains: Sequence[Chain], plt: Any) -> None:
+    """A colour legend of the symbols that occur in ``chains`` (the colours of the
+    ``tab20`` map the chain images use), named as in :mod:`esec.vocabulary`."""
+    from matplotlib.patches import Patch
+
+    from esec.vocabulary import MEANING
+
+    used = sorted({Symbol(int(v)) for c in chains for v in np.unique(c.matrix)})
+    cmap = plt.get_cmap("tab20")
+    top = len(Symbol) - 1
+    handles = [Patch(facecolor=cmap(int(s) / top), edgecolor="black", linewidth=0.3,
+                     label=f"{s.name}: {MEANING[s].split(' (')[0].split(':')[0]}")
+               for s in used]
+    fig.legend(handles=handles, loc="lower center", ncol=min(6, len(handles)), fontsize=7,
+               frameon=False, bbox_to_anchor=(0.5, -0.02))
+
+
 def _plot_chains(samples: Sequence[Sample], path: Path) -> None:
     plt = _pyplot()
 
@@ -184,6 +201,7 @@ def _plot_chains(samples: Sequence[Sample], path: Path) -> None:
                       fontsize=6)
         ax.set_xticks([])
     fig.suptitle("extracted ESECs, one recording per class (colour = relation symbol)")
+    _chain_legend(fig, [c for _, c in sorted(chosen.items())], plt)
     _save(fig, path)
     plt.close(fig)
 
@@ -191,8 +209,12 @@ def _plot_chains(samples: Sequence[Sample], path: Path) -> None:
 def report_markdown(doc: Mapping[str, Any], images: Mapping[str, str]) -> str:
     methods: Mapping[str, Any] = doc["methods"]
     out: list[str] = ["# Recognition and prediction report", ""]
-    setup = doc.get("setup", {})
+    setup = dict(doc.get("setup", {}))
+    changed = setup.pop("parameters", None)
     out.append("Setup: " + ", ".join(f"{k} = {v}" for k, v in setup.items()) + ".")
+    if changed is not None:
+        out += ["", "Parameters that differ from the defaults (`esec.Params()`): "
+                + (", ".join(f"`{k} = {v}`" for k, v in changed.items()) or "none") + "."]
     out += ["", "## Summary", "", "```", summary_table(doc), "```", ""]
     out += ["![prediction power per class](" + images["power"] + ")", "",
             "![prediction power per method beside the thesis](" + images["methods"] + ")", ""]

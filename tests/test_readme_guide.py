@@ -1,0 +1,47 @@
+"""The README's first-hour guide runs as written: its recording is valid and warning-free,
+every command line in it exits 0, and explain tells what the guide says it tells."""
+
+from __future__ import annotations
+
+import json
+import re
+import shlex
+from pathlib import Path
+
+import pytest
+
+from esec.cli import main
+
+README = Path(__file__).parents[1] / "README.md"
+
+
+def _block(marker: str, lang: str) -> str:
+    text = README.read_text(encoding="utf-8")
+    m = re.search(rf"<!-- {marker} -->\s*```{lang}\n(.*?)```", text, flags=re.S)
+    assert m, f"README has no {lang} block after <!-- {marker} -->"
+    return m.group(1)
+
+
+def test_the_first_hour_guide_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                   capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.chdir(tmp_path)
+    doc = json.loads(_block("first-hour-recording", "json"))
+    Path("my_put.json").write_text(json.dumps(doc))
+    lines = [ln.split("#", 1)[0].strip() for ln in _block("first-hour-commands", "sh")
+             .splitlines()]
+    commands = [shlex.split(ln) for ln in lines if ln]
+    assert len(commands) >= 8 and all(c[0] == "esec" for c in commands)
+    outputs = {}
+    for argv in commands:
+        code = main(argv[1:])
+        out, err = capsys.readouterr()
+        assert code == 0, (argv, err)
+        assert "warning" not in err, (argv, err)
+        outputs[argv[1] + (" " + argv[-1] if argv[1] == "classify" else "")] = out
+    explained = re.findall(r"^column \d+, frame (\d+): (.*)$", outputs["explain"], re.M)
+    told = {(int(f), s) for f, s in explained}
+    for frame, sentence in ((1, "the hand touches red"), (2, "the hand lifts red off table"),
+                            (4, "the hand puts red on blue"), (5, "the hand releases red")):
+        assert (frame, sentence) in told, outputs["explain"]
+    assert outputs["classify --library"].startswith("my_put.json: put_on_top (76.6% similar)")
+    assert outputs["validate"] == "my_put.json: ok (6 frames, 4 objects, 2 fps)\n"
