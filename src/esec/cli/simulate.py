@@ -1,5 +1,6 @@
 """``esec simulate --out DIR --per-class N --seed S [--noise none|low|high] [--actions a,b]
-[--points]``: a data set of simulated VR cube scenes (thesis ch. 5), one folder per class.
+[--points] [--fps F] [--style a|b|mixed] [--tracker vr|mocap|rgbd]``:
+a data set of simulated VR cube scenes (thesis ch. 5), one folder per class.
 
 Each recording is ``DIR/<action>/<action>_<k>.json`` with ``label`` set; with ``--points``
 an ``.npz`` sidecar beside it holds the point clouds (layout: ``esec.sim.points_to_npz``).
@@ -14,6 +15,8 @@ from esec.cli._common import terminal_progress
 from esec.errors import ParameterError
 from esec.sim import ACTIONS, actions_from_text, simulate_dataset
 from esec.sim.noise import NoiseLevel
+from esec.sim.style import StyleName
+from esec.sim.trackers import TrackerName
 
 __all__ = ["register"]
 
@@ -29,9 +32,15 @@ __all__ = ["register"]
               help=f"comma-separated actions (default all: {','.join(ACTIONS)})")
 @click.option("--points", is_flag=True,
               help="also write point clouds (.npz beside each recording)")
-@click.option("--fps", type=float, default=None, help="frames per second (default 30)")
+@click.option("--fps", type=float, default=None,
+              help="frames per second (default: drawn per scene from 15, 30, 60, 90)")
+@click.option("--style", type=click.Choice([v.value for v in StyleName]), default="mixed",
+              help="motion style: a, b (disjoint ranges of speeds, paths, pauses, sizes) "
+                   "or mixed (one of them per scene; default)")
+@click.option("--tracker", type=click.Choice([v.value for v in TrackerName]), default="vr",
+              help="tracker model: vr (exact; default), mocap, rgbd")
 def simulate(out: str, per_class: int, seed: int, noise: str, actions: str | None,
-             points: bool, fps: float | None) -> int:
+             points: bool, fps: float | None, style: str, tracker: str) -> int:
     """Simulate the thesis' virtual-reality cube scenes (chop, cut, hide, uncover,
     put_on_top, take_down, lay, push, shake, stir): a red hand cube, a table and coloured
     cubes, with optional tracker noise and point clouds."""
@@ -41,10 +50,9 @@ def simulate(out: str, per_class: int, seed: int, noise: str, actions: str | Non
         raise ParameterError(f"--seed: expected a whole number >= 0, got {seed}")
     chosen = actions_from_text(actions) if actions is not None else ACTIONS
     with terminal_progress():
-        if fps is None:
-            paths = simulate_dataset(out, per_class, seed, noise, chosen, points)
-        else:
-            paths = simulate_dataset(out, per_class, seed, noise, chosen, points, fps=fps)
+        paths = simulate_dataset(
+            out, per_class, seed, noise, chosen, points, fps=fps, style=style, tracker=tracker
+        )
     print(f"wrote {len(paths)} recordings to {out}")
     return 0
 
