@@ -9,13 +9,16 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 
 from esec.chain import (
     Chain,
     ChainBuilder,
     ChainCore,
     Column,
+    EventGrouper,
     esec_from_relations,
+    event_columns,
     extraction_from_recording,
 )
 from esec.errors import ChainError
@@ -195,7 +198,6 @@ def test_streaming_equals_batch_with_an_event_window(
 
 
 def test_event_columns_merge_changes_within_the_window() -> None:
-    from esec.chain import event_columns
 
     # Three rows over 12 frames: row 0 changes at 3, row 1 at 5 (same event with a window
     # of 4), row 2 changes at 8 and back at 9 (undone inside its window: no column).
@@ -240,3 +242,80 @@ def test_the_old_push_form_warns_and_a_frame_must_come_alone() -> None:
         ChainBuilder(objs, 10.0).push(Frame(0.0, boxes, np.ones(2, bool)), np.ones(2, bool))
     with pytest.raises(TypeError, match="expected a Frame"):
         ChainBuilder(objs, 10.0).push(boxes)
+
+
+def reference_events(m: np.ndarray, window: int) -> tuple[list[int], list[int]]:
+    """The event rule written frame by frame from its statement (``event_columns``)."""
+    starts, ends = [0], [0]
+    current = m[0]
+    f = 1
+    n = m.shape[0]
+    while f < n:
+        if np.array_equal(m[f], current):
+            f += 1
+            continue
+        e = min(f + window - 1, n - 1)
+        if not np.array_equal(m[e], current):
+            starts.append(f)
+            ends.append(e)
+            current = m[e]
+        f = e + 1
+    return starts, ends
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    hnp.arrays(np.int8, st.tuples(st.integers(1, 30), st.integers(1, 3)),
+               elements=st.integers(0, 2)),
+    st.integers(1, 5),
+    st.lists(st.integers(1, 7), min_size=1, max_size=8),
+)
+def test_event_grouper_follows_the_rule_in_any_block_split(
+    m: np.ndarray, window: int, cuts: list[int]
+) -> None:
+    want = reference_events(m, window)
+    assert event_columns(m, window) == want
+    grouper = EventGrouper(window)
+    events, f, k = [], 0, 0
+    while f < m.shape[0]:
+        size = cuts[k % len(cuts)]
+        events.extend(grouper.push_block(m[f:f + size]))
+        f, k = f + size, k + 1
+    last = grouper.finish()
+    events += [] if last is None else [last]
+    assert ([e[0] for e in events], [e[1] for e in events]) == want
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.integers(3, 6), st.integers(1, 24), st.integers(0, 2**31 - 1), st.sampled_from([1, 3]),
+    st.sampled_from([0.0, 0.3]), st.lists(st.integers(1, 9), min_size=1, max_size=6),
+)
+def test_core_gives_the_same_chain_however_frames_are_blocked(
+    n: int, n_frames: int, seed: int, hold: int, window: float, cuts: list[int]
+) -> None:
+    rng = np.random.default_rng(seed)
+    n_pairs = n * (n - 1) // 2
+    objs = [ObjectInfo("h", "hand"), ObjectInfo("g", "ground"),
+            *(ObjectInfo(f"o{k}") for k in range(n - 2))]
+    touch = np.where(rng.random((n_frames, n_pairs)) < 0.3, Symbol.T, Symbol.N).astype(np.int8)
+    static = rng.choice([Symbol.O, Symbol.Ab, Symbol.Be], size=(n_frames, n_pairs)).astype(np.int8)
+    dynamic = rng.choice([Symbol.Q, Symbol.S], size=(n_frames, n_pairs)).astype(np.int8)
+    visible = rng.random((n_frames, n)) < 0.9
+    boxes = rng.random((n_frames, n, 6))
+    boxes[..., 3:] += 1.0
+    params = Params(min_hold_frames=hold, event_window=window)
+    one = ChainCore(objs, params, fps=10.0)
+    one.push_block(touch, static, dynamic, visible, boxes)
+    want = one.finish()
+    per_frame, blocked = ChainCore(objs, params, fps=10.0), ChainCore(objs, params, fps=10.0)
+    for f in range(n_frames):
+        per_frame.push(touch[f], static[f], dynamic[f], visible[f], boxes[f])
+    f, k = 0, 0
+    while f < n_frames:
+        b = slice(f, f + cuts[k % len(cuts)])
+        blocked.push_block(touch[b], static[b], dynamic[b], visible[b], boxes[b])
+        f, k = b.stop, k + 1
+    for got in (per_frame.finish(), blocked.finish()):
+        assert got.equals(want) and got.frames == want.frames
+        assert got.accepted_frames == want.accepted_frames and got.roles == want.roles

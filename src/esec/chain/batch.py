@@ -58,8 +58,9 @@ def esec_from_relations(
     every pair's codes and to visibility *before* roles, so roles see the filtered touch.
 
     The one thing the batch path knows that a stream does not is the whole recording, which
-    the Hand's inference needs; with the Hand and Ground decided, the frames run through
-    :class:`~esec.chain.stream.ChainCore`, so batch and stream share every other rule.
+    the Hand's inference needs; with the Hand and Ground decided, the whole recording goes
+    through :class:`~esec.chain.stream.ChainCore` as one block, so batch and stream share
+    every other rule.
     """
     p = params if params is not None else Params()
     t_raw = np.asarray(touch, dtype=np.int8)
@@ -96,8 +97,7 @@ def esec_from_relations(
         objects, p, name=name, source=source, fps=fps,
         anchors=(hand, ground, hand_how, ground_how),
     )
-    for f in range(n_frames):
-        core.push(t_raw[f], s_raw[f], d_raw[f], vis_raw[f], None if bx is None else bx[f])
+    core.push_block(t_raw, s_raw, d_raw, vis_raw, bx)
     return core.finish(), core.roles
 
 

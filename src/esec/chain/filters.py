@@ -20,13 +20,9 @@ def hold_filter(raw: npt.ArrayLike, min_hold: int) -> npt.NDArray[Any]:
     ``min_hold`` consecutive frames (causal; frame 0 is taken as it is). Equivalently the
     filtered value at frame f is the raw value at the last frame g <= f whose run of equal
     raw values has reached ``min_hold`` frames. ``min_hold == 1`` returns the input.
-    Not in the thesis: spec-notes "temporal filter".
+    Not in the thesis: spec-notes "temporal filter". One block through :class:`HoldFilter`.
     """
-    r = np.asarray(raw)
-    if min_hold <= 1 or r.shape[0] == 0:
-        return r.copy()
-    stream = HoldFilter(min_hold)
-    return np.stack([stream.push(row) for row in r])
+    return HoldFilter(min_hold).push_block(raw)
 
 
 _PACK: Final = 32  # > the number of symbols: three codes pack into one int16
@@ -40,7 +36,7 @@ def _pack(touch: npt.ArrayLike, static: npt.ArrayLike, dynamic: npt.ArrayLike
     )
 
 
-def _unpack(packed: npt.NDArray[np.int16]) -> tuple[Codes, Codes, Codes]:
+def _unpack(packed: npt.NDArray[np.integer[Any]]) -> tuple[Codes, Codes, Codes]:
     return (
         (packed // (_PACK * _PACK)).astype(np.int8),
         ((packed // _PACK) % _PACK).astype(np.int8),
@@ -55,33 +51,54 @@ def hold_filter_pairs(
     value: a change of any of the three is accepted when the whole new triple has held
     ``min_hold`` frames, so the accepted triples are triples that were observed and the
     consistency rules of Appendix A eq. 13 hold whenever they held in the input."""
-    if min_hold <= 1:
-        return (np.asarray(touch, dtype=np.int8).copy(), np.asarray(static, dtype=np.int8).copy(),
-                np.asarray(dynamic, dtype=np.int8).copy())
-    return _unpack(hold_filter(_pack(touch, static, dynamic), min_hold).astype(np.int16))
+    return _unpack(hold_filter(_pack(touch, static, dynamic), min_hold))
 
 
 class HoldFilter:
-    """Streaming form of :func:`hold_filter`: ``push(codes)`` returns the filtered codes."""
+    """The hold filter, causal and resumable: ``push(codes)`` one frame's codes, or
+    ``push_block(codes)`` several frames ``(K, ...)`` at once (the batch path pushes the
+    whole recording as one block); both return the filtered codes and give the same result
+    however the frames are split into blocks."""
 
     def __init__(self, min_hold: int) -> None:
         self.min_hold = min_hold
-        self._last: Codes | None = None
-        self._run: npt.NDArray[np.int64] | None = None
-        self._out: Codes | None = None
+        self._last: npt.NDArray[Any] | None = None  # raw codes of the last frame
+        self._run: npt.NDArray[np.int64] | None = None  # how long they have held
+        self._out: npt.NDArray[Any] | None = None  # filtered codes of the last frame
 
-    def push(self, codes: npt.ArrayLike) -> npt.NDArray[np.integer[Any]]:
-        c = np.asarray(codes)
-        if self._last is None or self._run is None or self._out is None or self.min_hold <= 1:
-            self._last = c.copy()
-            self._run = np.ones(c.shape, dtype=np.int64)
-            self._out = c.copy()
-            return self._out.copy()
-        same = c == self._last
-        self._run = np.where(same, self._run + 1, 1)
-        self._last = c.copy()
-        self._out = np.where(self._run >= self.min_hold, c, self._out).astype(c.dtype)
-        return self._out.copy()
+    def push(self, codes: npt.ArrayLike) -> npt.NDArray[Any]:
+        out: npt.NDArray[Any] = self.push_block(np.asarray(codes)[None])[0]
+        return out
+
+    def push_block(self, codes: npt.ArrayLike) -> npt.NDArray[Any]:
+        r = np.asarray(codes)
+        k = r.shape[0]
+        if k == 0:
+            return r.copy()
+        if self.min_hold <= 1:
+            self._last = self._out = r[-1].copy()
+            return r.copy()
+        idx = np.arange(k).reshape((k,) + (1,) * (r.ndim - 1))
+        change = np.ones(r.shape, dtype=np.bool_)
+        change[1:] = r[1:] != r[:-1]
+        if self._last is not None:
+            change[0] = r[0] != self._last
+        run_start = np.maximum.accumulate(np.where(change, idx, 0), axis=0)
+        run = idx - run_start + 1
+        if self._run is not None:
+            # A run that began before this block goes on while nothing has changed.
+            going_on = ~np.logical_or.accumulate(change, axis=0)
+            run = run + np.where(going_on, self._run, 0)
+        stable = run >= self.min_hold
+        if self._out is None:
+            stable[0] = True  # the first frame is taken as it is
+        last_stable = np.maximum.accumulate(np.where(stable, idx, -1), axis=0)
+        out = np.take_along_axis(r, np.maximum(last_stable, 0), axis=0)
+        if self._out is not None:
+            out = np.where(last_stable >= 0, out, self._out)
+        out = out.astype(r.dtype, copy=False)
+        self._last, self._run, self._out = r[-1].copy(), run[-1].copy(), out[-1].copy()
+        return out
 
 
 def event_columns(per_frame: npt.ArrayLike, window: int) -> tuple[list[int], list[int]]:
@@ -93,57 +110,93 @@ def event_columns(per_frame: npt.ArrayLike, window: int) -> tuple[list[int], lis
     equal the current column (a change undone within the window). Returns each column's
     first frame and the frame whose symbols it holds. ``window == 1`` is the thesis' rule:
     a column at every change (§4.2). Not in the thesis: spec-notes "Event window".
+    One block through :class:`EventGrouper`.
     """
     m = np.asarray(per_frame)
-    starts: list[int] = []
-    ends: list[int] = []
+    if m.shape[0] == 0:
+        return [], []
     grouper = EventGrouper(window)
-    events = [grouper.push(row) for row in m.astype(np.int8, copy=False)]
-    events.append(grouper.finish())
-    for event in events:
-        if event is not None:
-            starts.append(event[0])
-            ends.append(event[1])
-    return starts, ends
+    events = grouper.push_block(m)
+    last = grouper.finish()
+    if last is not None:
+        events.append(last)
+    return [e[0] for e in events], [e[1] for e in events]
+
+
+#: An event column: its first frame, the frame whose symbols it holds, the symbols.
+Event = tuple[int, int, npt.NDArray[Any]]
 
 
 class EventGrouper:
-    """Streaming form of :func:`event_columns`: ``push(column)`` one frame's symbols;
-    returns ``(first frame, symbols)`` once an event's window has closed, else ``None``;
-    ``finish()`` closes a window left open at the end."""
+    """The event window, causal and resumable: ``push(column)`` one frame's symbols returns
+    the event ``(first frame, frame whose symbols it holds, symbols)`` once its window has
+    closed, else ``None``; ``push_block(columns)`` takes several frames ``(K, rows)`` and
+    returns their events; ``finish()`` closes a window left open at the end."""
 
     def __init__(self, window: int) -> None:
         self.window = max(1, window)
-        self._f = -1
-        self._current: Codes | None = None
+        self._f = -1  # the last frame pushed
+        self._current: npt.NDArray[Any] | None = None  # symbols of the last column
         self._open: int | None = None  # first frame of the open event
-        self._last: Codes = np.zeros(0, dtype=np.int8)
+        self._last: npt.NDArray[Any] | None = None  # the last frame's symbols
 
-    def push(self, column: Codes) -> tuple[int, int, Codes] | None:
-        self._f += 1
-        f = self._f
+    def push(self, column: npt.ArrayLike) -> Event | None:
+        events = self.push_block(np.asarray(column)[None])
+        return events[0] if events else None
+
+    def push_block(self, columns: npt.ArrayLike) -> list[Event]:
+        m = np.asarray(columns)
+        k = m.shape[0]
+        out: list[Event] = []
+        if k == 0:
+            return out
+        g0 = self._f + 1
+        changed = np.ones(k, dtype=np.bool_)
+        changed[1:] = np.any(m[1:] != m[:-1], axis=1)
+        if self._last is not None:
+            changed[0] = not np.array_equal(m[0], self._last)
+        at = np.flatnonzero(changed)
+        pos = 0
         if self._current is None:
-            self._current = column.copy()
-            return (0, 0, column.copy())
-        if self._open is None:
-            if np.array_equal(column, self._current):
-                return None
-            self._open = f
-        if f - self._open + 1 < self.window:
-            self._last = column.copy()
-            return None
-        return self._close(column)
+            self._current = m[0].copy()
+            out.append((0, 0, m[0].copy()))
+            pos = 1
+        if self.window == 1:
+            # Every change is a column of its own (thesis §4.2): no window to wait for.
+            at = at[at >= pos]
+            out.extend((g0 + int(j), g0 + int(j), row) for j, row in zip(at, m[at], strict=True))
+            if at.size:
+                self._current = m[at[-1]].copy()
+            pos = k
+        while pos < k:
+            if self._open is None:
+                # Frames since the last column hold its symbols, so the next event opens
+                # at the first change from here on.
+                i = int(np.searchsorted(at, pos))
+                if i == at.size:
+                    break
+                self._open = g0 + int(at[i])
+            end = self._open + self.window - 1 - g0
+            if end >= k:
+                break
+            event = self._close(m[end], g0 + end)
+            if event is not None:
+                out.append(event)
+            pos = end + 1
+        self._f = g0 + k - 1
+        self._last = m[-1].copy()
+        return out
 
-    def _close(self, column: Codes) -> tuple[int, int, Codes] | None:
+    def _close(self, column: npt.NDArray[Any], f: int) -> Event | None:
         start = self._open
         self._open = None
         assert start is not None and self._current is not None
         if np.array_equal(column, self._current):
             return None
         self._current = column.copy()
-        return (start, self._f, column.copy())
+        return (start, f, column.copy())
 
-    def finish(self) -> tuple[int, int, Codes] | None:
-        if self._open is None:
+    def finish(self) -> Event | None:
+        if self._open is None or self._last is None:
             return None
-        return self._close(self._last)
+        return self._close(self._last, self._f)

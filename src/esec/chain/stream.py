@@ -4,6 +4,7 @@ recording."""
 
 from __future__ import annotations
 
+import itertools
 import math
 import warnings
 from collections.abc import Mapping, Sequence
@@ -13,7 +14,6 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.chain.filters import (
-    Bools,
     Codes,
     EventGrouper,
     HoldFilter,
@@ -142,10 +142,7 @@ class ChainCore:
         self._filters = [HoldFilter(m) for _ in range(2)]  # pair triples, visibility
         self._tracker: RoleTracker | None = None
         self._columns: list[Column] = []
-        self._rows: tuple[npt.NDArray[np.intp], npt.NDArray[np.intp], Bools] | None = None
-        self._empty_rows = (
-            np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.bool_)
-        )
+        self._specs: tuple[int, list[tuple[int, tuple[int, int, bool]]]] | None = None
         if self.params.event_window > 0 and fps is None:
             raise ChainError(f"{source}: an event window needs the frame rate (fps)")
         self._events = EventGrouper(self.params.event_frames(fps) if fps else 1)
@@ -169,38 +166,69 @@ class ChainCore:
         visible: npt.ArrayLike,
         boxes: npt.ArrayLike | None = None,
     ) -> list[Column]:
+        """One frame: ``(P,)`` codes, ``(N,)`` visibility, ``(N, 6)`` canonical boxes."""
+        return self.push_block(
+            np.asarray(touch)[None], np.asarray(static)[None], np.asarray(dynamic)[None],
+            np.asarray(visible)[None], None if boxes is None else np.asarray(boxes)[None],
+        )
+
+    def push_block(
+        self,
+        touch: npt.ArrayLike,
+        static: npt.ArrayLike,
+        dynamic: npt.ArrayLike,
+        visible: npt.ArrayLike,
+        boxes: npt.ArrayLike | None = None,
+    ) -> list[Column]:
+        """Several frames at once: ``(K, P)`` codes, ``(K, N)`` visibility, ``(K, N, 6)``
+        canonical boxes. The result does not depend on how the frames are split into
+        blocks; the batch path pushes a whole recording as one block."""
         if self._finished:
             raise ChainError(f"{self.source}: push after finish()")
-        f = self._f
-        t, s, d = _unpack(
-            self._filters[0].push(_pack(touch, static, dynamic)).astype(np.int16)
-        )
-        vis = self._filters[1].push(np.asarray(visible, dtype=np.int8)).astype(np.bool_)
+        f0 = self._f
+        t, s, d = _unpack(self._filters[0].push_block(_pack(touch, static, dynamic)))
+        vis = self._filters[1].push_block(np.asarray(visible, dtype=np.int8)).astype(np.bool_)
+        k = t.shape[0]
+        if k == 0:
+            return []
         bx = None if boxes is None else np.asarray(boxes, dtype=np.float64)
         if self._tracker is None:
             if self._ground is None and not self._ground_how:
                 if bx is None:
                     raise ChainError(f"{self.source}: the ground is not declared and no boxes")
                 self._ground, self._ground_how = ground_from_frame(
-                    bx, vis, t, exclude=self._hand
+                    bx[0], vis[0], t[0], exclude=self._hand
                 )
             self._tracker = RoleTracker(
                 [o.id for o in self.objects], self._parents, self._hand, self._ground
             )
+        # Roles change only where touch or visibility does, and only until 1, 2, 3 are given.
         volume = (
-            np.zeros(self.n) if bx is None else np.prod(bx[:, 3:] - bx[:, :3], axis=-1)
+            np.zeros((k, self.n)) if bx is None else np.prod(bx[..., 3:] - bx[..., :3], axis=-1)
         )
-        if self._tracker.step(f, t, vis, volume) or self._rows is None:
-            self._update_rows()
-        column = np.full(N_ROWS, Symbol.U, dtype=np.int8)
-        rows, pcol, flip = self._rows if self._rows is not None else self._empty_rows
-        column[rows] = t[pcol]
-        st = s[pcol]
-        column[rows + N_PAIRS] = np.where(flip, converse(st), st)
-        column[rows + 2 * N_PAIRS] = d[pcol]
-        self._f += 1
-        event = self._events.push(column)
-        return [] if event is None else [self._append(event)]
+        steps = np.ones(k, dtype=np.bool_)
+        steps[1:] = np.any(t[1:] != t[:-1], axis=1) | np.any(vis[1:] != vis[:-1], axis=1)
+        segments: list[int] = []  # block frames at which roles were handed out
+        for g in np.flatnonzero(steps):
+            if self._tracker.full:
+                break
+            if self._tracker.step(f0 + int(g), t[g], vis[g], volume[g]):
+                segments.append(int(g))
+        specs = self._live_pairs()
+        columns = np.full((k, N_ROWS), Symbol.U, dtype=np.int8)
+        for a, b in itertools.pairwise([0, *segments, k]):
+            live = [(row, sp) for row, sp in specs if sp[1] <= f0 + a]
+            if a == b or not live:
+                continue
+            rows = np.array([row for row, _ in live], dtype=np.intp)
+            pcol = np.array([sp[0] for _, sp in live], dtype=np.intp)
+            flip = np.array([sp[2] for _, sp in live], dtype=np.bool_)
+            columns[a:b, rows] = t[a:b, pcol]
+            st = s[a:b, pcol]
+            columns[a:b, rows + N_PAIRS] = np.where(flip, converse(st), st)
+            columns[a:b, rows + 2 * N_PAIRS] = d[a:b, pcol]
+        self._f += k
+        return [self._append(event) for event in self._events.push_block(columns)]
 
     def _append(self, event: tuple[int, int, Codes]) -> Column:
         start, end, symbols = event
@@ -209,16 +237,14 @@ class ChainCore:
         self._columns.append(new)
         return new
 
-    def _update_rows(self) -> None:
-        """Cache which thesis rows are live and which pair column feeds each (roles only
-        change a few times per recording, so the per-frame work is three gathers)."""
-        specs = _role_pair_columns(self.roles)
-        live = [(k, sp) for k, sp in enumerate(specs) if sp is not None]
-        self._rows = (
-            np.array([k for k, _ in live], dtype=np.intp),
-            np.array([sp[0] for _, sp in live], dtype=np.intp),
-            np.array([sp[2] for _, sp in live], dtype=np.bool_),
-        )
+    def _live_pairs(self) -> list[tuple[int, tuple[int, int, bool]]]:
+        """``(thesis row, (pair column, start frame, converse?))`` of every pair whose roles
+        both exist; cached while no new role is given (a few times per recording)."""
+        n_roles = -1 if self._tracker is None else len(self._tracker.assigned)
+        if self._specs is None or self._specs[0] != n_roles:
+            specs = _role_pair_columns(self.roles)
+            self._specs = (n_roles, [(k, sp) for k, sp in enumerate(specs) if sp is not None])
+        return self._specs[1]
 
     @property
     def roles(self) -> RoleAssignment:
