@@ -23,7 +23,7 @@ def _recording(n_objects: int, frames: int) -> Recording:
     scene = table_scene(n_objects, frames)
     return recording_from_boxes(
         [o.id for o in scene.objects], scene.boxes, fps=scene.fps, up="+z",
-        roles={"hand": "hand", "table": "ground"},
+        roles={"hand": "hand", "ground": "table"},
     )
 
 

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from esec import similarity as _sim
+from esec import compare as _sim
 from esec.chain import Chain, chain_from_recording
 from esec.learn.classify import ChainClassifier
 from esec.learn.predict import OnlinePredictor

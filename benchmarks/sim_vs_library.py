@@ -18,10 +18,10 @@ import time
 import numpy as np
 
 from esec.chain import chain_from_recording, sec_from_chain
+from esec.compare import similarity
 from esec.library import load_library
 from esec.params import MAVRE, Params
 from esec.sim import ACTIONS, simulate_action
-from esec.similarity import similarity
 
 
 def main() -> None:

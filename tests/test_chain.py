@@ -202,7 +202,7 @@ def test_chop_like_recording_destroys_2_and_hands_3_to_the_larger_fragment() -> 
         boxes[f, 5] = [0.06, 0.0, 0.0, 0.2, 0.08, 0.06] if f >= 4 else nan6   # large half
     boxes[:2, 2, 2] = 0.07  # the knife is lowered onto the cucumber at frame 2
     ids = ["table", "hand", "knife", "cuc", "half_a", "half_b"]
-    rec = recording_from_boxes(ids, boxes, fps=10.0, roles={"hand": "hand", "table": "ground"},
+    rec = recording_from_boxes(ids, boxes, fps=10.0, roles={"hand": "hand", "ground": "table"},
                                parents={"half_a": "cuc", "half_b": "cuc"})
     ex = extraction_from_recording(rec)
     assert ex.chain.roles == {"hand": "hand", "ground": "table", "1": "knife", "2": "cuc",

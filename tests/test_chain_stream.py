@@ -58,7 +58,7 @@ def make_scene(seed: int, n_cubes: int = 3, n_frames: int = 15, fps: float = 10.
         parents = {f"c{n - 2}": "c1"}
     boxes[~visible] = np.nan
     ids = ["table", "hand", *(f"c{k}" for k in range(1, n - 1))]
-    roles = {"hand": "hand", "table": "ground"} if declared else {"hand": "hand"}
+    roles = {"hand": "hand", "ground": "table"} if declared else {"hand": "hand"}
     return recording_from_boxes(ids, boxes, visible, fps=fps, roles=roles, parents=parents)
 
 
@@ -113,7 +113,7 @@ def test_columns_lag_by_min_hold_minus_one() -> None:
         z = max(0.05, 0.3 - 0.05 * f)
         boxes[f, 1] = [0, 0, z, 0.05, 0.05, z + 0.05]
     rec = recording_from_boxes(["table", "hand", "c"], boxes, fps=10.0,
-                               roles={"hand": "hand", "table": "ground"})
+                               roles={"hand": "hand", "ground": "table"})
     for hold in (1, 3):
         builder = ChainBuilder(rec.objects, rec.fps, rec.up, Params(min_hold_frames=hold))
         got = {f: builder.push(rec.frame(f)) for f in range(n_frames)}

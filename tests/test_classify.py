@@ -2,9 +2,9 @@ from __future__ import annotations
 
 import pytest
 
+from esec.compare import similarity
 from esec.errors import DatasetError
 from esec.learn.classify import ChainClassifier
-from esec.similarity import similarity
 from learn_helpers import C0, C1, C2, C3, C4, chain_of
 
 

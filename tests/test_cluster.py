@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from esec.chain import N_PAIRS, N_ROWS, Chain
+from esec.compare import similarity
 from esec.errors import ChainError, ParameterError
 from esec.learn.cluster import (
     clustering_from_chains,
@@ -17,7 +18,6 @@ from esec.learn.cluster import (
     plot_dendrograms,
 )
 from esec.params import Params
-from esec.similarity import similarity
 from esec.symbols import Symbol
 
 

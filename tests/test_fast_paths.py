@@ -18,8 +18,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from esec import similarity as sim
+from esec import compare as sim
 from esec.chain import Chain
+from esec.compare import ChainStack, similarity, similarity_to_many, stack_from_chains
 from esec.geometry import (
     UP_AXES,
     CloudCache,
@@ -43,7 +44,6 @@ from esec.relations import (
     static_from_boxes,
     touch_from_boxes,
 )
-from esec.similarity import ChainStack, similarity, similarity_to_many, stack_from_chains
 from esec.symbols import Symbol
 from stand_ins import Obj, Rec
 

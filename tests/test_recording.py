@@ -184,7 +184,7 @@ def random_recordings(draw: st.DrawFn) -> Recording:
     boxes = np.concatenate([lo, lo + rng.uniform(0, 1, size=lo.shape)], axis=-1)
     visible = rng.uniform(size=(n_frames, n)) < 0.7
     ids = [f"o{i}" for i in range(n)]
-    roles = {ids[0]: "hand"} if n and draw(st.booleans()) else None
+    roles = {"hand": ids[0]} if n and draw(st.booleans()) else None
     label = draw(st.sampled_from([None, "push", "put_on_top"]))
     up = draw(st.sampled_from(["+x", "-x", "+y", "-y", "+z", "-z"]))
     times = np.cumsum(rng.uniform(0.001, 1, size=n_frames)) - 0.5
@@ -242,7 +242,7 @@ def test_from_boxes_explicit_visibility_blanks_hidden_boxes() -> None:
         ["h", "g"],
         boxes,
         np.array([[True, False], [True, True]]),
-        roles={"h": "hand", "g": "ground"},
+        roles={"hand": "h", "ground": "g"},
         colors={"h": "#ff0000"},
     )
     assert np.all(np.isnan(rec.boxes[0, 1])) and not np.any(np.isnan(rec.boxes[1]))
@@ -256,8 +256,9 @@ def test_from_boxes_explicit_visibility_blanks_hidden_boxes() -> None:
         ({"boxes": np.zeros((2, 3, 6))}, "boxes"),
         ({"visible": np.ones((2, 2))}, "visible"),
         ({"visible": np.ones((2, 3), dtype=bool)}, "visible"),
-        ({"roles": {"zz": "hand"}}, "roles['zz']"),
-        ({"roles": {"a": "Hand"}}, "objects[0].role"),
+        ({"roles": {"hand": "zz"}}, "roles['hand']"),
+        ({"roles": {"Hand": "a"}}, "roles['Hand']"),
+        ({"roles": {"hand": "a", "ground": "a"}}, "roles"),
         ({"parents": {"a": "a"}}, "objects[0].parent"),
         ({"fps": 0.0}, "fps"),
         ({"up": "z"}, "up"),
@@ -400,3 +401,11 @@ def test_reading_10000_frames_of_20_objects_is_quick(tmp_path: Path) -> None:
     elapsed = time.perf_counter() - start
     np.testing.assert_array_equal(rec.boxes, boxes)
     assert elapsed < 10.0, f"reading took {elapsed:.1f} s"
+
+
+def test_roles_map_a_role_to_an_object_id_and_the_old_form_warns() -> None:
+    boxes = np.tile([0.0, 0, 0, 1, 1, 1], (2, 2, 1))
+    new = recording_from_boxes(["h", "g"], boxes, roles={"hand": "h", "ground": "g"})
+    with pytest.warns(DeprecationWarning, match="role to an object id"):
+        old = recording_from_boxes(["h", "g"], boxes, roles={"h": "hand", "g": "ground"})
+    assert new.objects == old.objects and (new.hand_index, new.ground_index) == (0, 1)

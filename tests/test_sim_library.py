@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 from esec.chain import Chain, chain_from_recording, extraction_from_recording, sec_from_chain
+from esec.compare import similarity
 from esec.consistency import chain_problems
 from esec.library import load_library
 from esec.params import MAVRE, Params
 from esec.sim import ACTIONS, scene_for, simulate_action
-from esec.similarity import similarity
 from esec.symbols import Symbol
 
 

@@ -10,13 +10,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from esec.chain import N_PAIRS, N_ROWS, Chain, sec_from_chain
-from esec.errors import ChainError
-from esec.similarity import (
+from esec.compare import (
     similarity,
     similarity_matrix,
     similarity_to_many,
     stack_from_chains,
 )
+from esec.errors import ChainError
 from esec.symbols import Symbol as S  # noqa: N817 (short cell names)
 
 

@@ -138,7 +138,7 @@ def push_recording() -> Recording:
         for h, c in zip(hand_y, cube_y, strict=True)
     ])
     return recording_from_boxes(["table", "hand", "cube"], boxes, fps=2.0,
-                                roles={"hand": "hand", "table": "ground"}, label="push")
+                                roles={"hand": "hand", "ground": "table"}, label="push")
 
 
 def take_down_recording() -> Recording:
@@ -183,7 +183,7 @@ def take_down_recording() -> Recording:
         [table, box(h, 0.08), box(c, 0.06), mat] for h, c in zip(hand, cube, strict=True)
     ])
     return recording_from_boxes(["table", "hand", "cube", "mat"], boxes, fps=2.0,
-                                roles={"hand": "hand", "table": "ground"}, label="take_down")
+                                roles={"hand": "hand", "ground": "table"}, label="take_down")
 
 
 def put_on_top_boxes() -> tuple[list[str], npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
@@ -245,7 +245,7 @@ def put_on_top_recording(up: str = "+z") -> Recording:
         hi = np.einsum("ij,...j->...i", back, boxes[..., 3:])
         boxes = np.concatenate([np.minimum(lo, hi), np.maximum(lo, hi)], axis=-1)
     return recording_from_boxes(ids, boxes, visible, fps=2.0, up=up,  # type: ignore[arg-type]
-                                roles={"hand": "hand", "table": "ground"}, label="put_on_top")
+                                roles={"hand": "hand", "ground": "table"}, label="put_on_top")
 
 
 def diff(got: npt.NDArray[np.int8], want: npt.NDArray[np.int8]) -> str:

@@ -3,8 +3,168 @@
 Understand manipulation actions from how objects relate in space and time: read tracked
 objects, compute touch, static and dynamic relations per frame, build the ESEC matrix, and
 recognise or predict the action as early as possible.
+
+This namespace is the whole public surface; everything else lives in modules a user need
+not import::
+
+    import esec
+
+    rec = esec.read_recording("put_on_top.json")
+    chain = esec.chain_from_recording(rec, esec.Params())
+    builder = esec.ChainBuilder(rec.objects, rec.fps, rec.up)
+    for frame in rec.frames():
+        builder.push(frame)
+    assert builder.finish().equals(chain)
+
+Names load on first use, so ``import esec`` (and every command of the CLI) stays quick.
 """
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__"]
+# Public name -> the module that defines it.
+_HOME: dict[str, str] = {
+    # recordings
+    "Frame": "esec.recording",
+    "ObjectInfo": "esec.recording",
+    "Recording": "esec.recording",
+    "read_dataset": "esec.recording",
+    "read_recording": "esec.recording",
+    "recording_from_boxes": "esec.recording",
+    "recording_from_points": "esec.recording",
+    "write_recording": "esec.recording",
+    # parameters
+    "PROFILES": "esec.params",
+    "Params": "esec.params",
+    # chains
+    "Chain": "esec.chain",
+    "ChainBuilder": "esec.chain",
+    "Extraction": "esec.chain",
+    "chain_from_json": "esec.chain",
+    "chain_from_recording": "esec.chain",
+    "extraction_from_recording": "esec.chain",
+    "sec_from_chain": "esec.chain",
+    "Aspect": "esec.symbols",
+    "Symbol": "esec.symbols",
+    # comparing chains, the library of ideal chains
+    "similarity": "esec.compare",
+    "similarity_matrix": "esec.compare",
+    "LibraryAction": "esec.library",
+    "library_chains": "esec.library",
+    "load_library": "esec.library",
+    # recognition and prediction
+    "ChainClassifier": "esec.learn.classify",
+    "ChainMethod": "esec.learn.evaluate",
+    "chain_method": "esec.learn.evaluate",
+    "HMMClassifier": "esec.baselines.hmm",
+    "HMMMethod": "esec.baselines.hmm",
+    "Sample": "esec.learn.samples",
+    "sample_from_recording": "esec.learn.samples",
+    "samples_from_dataset": "esec.learn.samples",
+    "FramePredictor": "esec.learn.stream",
+    "Prediction": "esec.learn.predict",
+    # simulated recordings
+    "simulate_action": "esec.sim",
+    "simulate_dataset": "esec.sim",
+    # errors
+    "ChainError": "esec.errors",
+    "DatasetError": "esec.errors",
+    "EsecError": "esec.errors",
+    "ParameterError": "esec.errors",
+    "RecordingError": "esec.errors",
+}
+
+__all__ = [
+    "PROFILES",
+    "Aspect",
+    "Chain",
+    "ChainBuilder",
+    "ChainClassifier",
+    "ChainError",
+    "ChainMethod",
+    "DatasetError",
+    "EsecError",
+    "Extraction",
+    "Frame",
+    "FramePredictor",
+    "HMMClassifier",
+    "HMMMethod",
+    "LibraryAction",
+    "ObjectInfo",
+    "ParameterError",
+    "Params",
+    "Prediction",
+    "Recording",
+    "RecordingError",
+    "Sample",
+    "Symbol",
+    "__version__",
+    "chain_from_json",
+    "chain_from_recording",
+    "chain_method",
+    "extraction_from_recording",
+    "library_chains",
+    "load_library",
+    "read_dataset",
+    "read_recording",
+    "recording_from_boxes",
+    "recording_from_points",
+    "sample_from_recording",
+    "samples_from_dataset",
+    "sec_from_chain",
+    "similarity",
+    "similarity_matrix",
+    "simulate_action",
+    "simulate_dataset",
+    "write_recording",
+]
+
+if TYPE_CHECKING:  # what static checkers see; at run time the names load lazily
+    from esec.baselines.hmm import HMMClassifier, HMMMethod
+    from esec.chain import (
+        Chain,
+        ChainBuilder,
+        Extraction,
+        chain_from_json,
+        chain_from_recording,
+        extraction_from_recording,
+        sec_from_chain,
+    )
+    from esec.compare import similarity, similarity_matrix
+    from esec.errors import ChainError, DatasetError, EsecError, ParameterError, RecordingError
+    from esec.learn.classify import ChainClassifier
+    from esec.learn.evaluate import ChainMethod, chain_method
+    from esec.learn.predict import Prediction
+    from esec.learn.samples import Sample, sample_from_recording, samples_from_dataset
+    from esec.learn.stream import FramePredictor
+    from esec.library import LibraryAction, library_chains, load_library
+    from esec.params import PROFILES, Params
+    from esec.recording import (
+        Frame,
+        ObjectInfo,
+        Recording,
+        read_dataset,
+        read_recording,
+        recording_from_boxes,
+        recording_from_points,
+        write_recording,
+    )
+    from esec.sim import simulate_action, simulate_dataset
+    from esec.symbols import Aspect, Symbol
+
+
+def __getattr__(name: str) -> Any:
+    home = _HOME.get(name)
+    if home is None:
+        raise AttributeError(f"module 'esec' has no attribute {name!r}")
+    value = getattr(importlib.import_module(home), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache
-from typing import Final
+from typing import Final, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -21,6 +21,7 @@ from esec.errors import ParameterError
 __all__ = [
     "UP_AXES",
     "CloudCache",
+    "Up",
     "aabb_from_cube",
     "aabb_from_points",
     "box_gap",
@@ -132,8 +133,10 @@ _CANONICAL: Final[dict[str, tuple[tuple[int, int], tuple[int, int], tuple[int, i
     "-y": ((0, 1), (2, 1), (1, -1)),
     "-z": ((1, 1), (0, 1), (2, -1)),
 }
-#: The accepted spellings of a recording's ``up`` field.
-UP_AXES: Final = tuple(sorted(_CANONICAL))
+#: The up axis of a recording's coordinates.
+Up = Literal["+x", "-x", "+y", "-y", "+z", "-z"]
+#: The six spellings of ``up`` (the recording format's ``up`` field).
+UP_AXES: Final[tuple[Up, ...]] = ("+x", "-x", "+y", "-y", "+z", "-z")
 
 
 def canonical_transform(up: str) -> FloatArray:

@@ -28,12 +28,12 @@ from esec.geometry import (
     touch_from_geometry,
 )
 from esec.params import Params
+from esec.recording.objects import ObjectLike
 from esec.symbols import Symbol
 
 __all__ = [
     "DEFAULT_PARAMS",
     "FrameRelations",
-    "ObjectLike",
     "RecordingLike",
     "RelationTracker",
     "Relations",
@@ -66,15 +66,6 @@ DEFAULT_PARAMS: Final = Params()
 # gathers while keeping every numpy call large enough to be fast.
 _BLOCK: Final = 1 << 14
 
-
-class ObjectLike(Protocol):
-    """What relations need to know of an object (``recording.ObjectInfo`` fits)."""
-
-    @property
-    def id(self) -> str: ...
-
-    @property
-    def parent(self) -> str | None: ...
 
 
 class RecordingLike(Protocol):

@@ -20,17 +20,17 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Final, Protocol
+from typing import Final
 
 import numpy as np
 import numpy.typing as npt
 
 from esec.errors import ChainError
+from esec.recording.objects import ObjectLike
 from esec.symbols import Symbol
 
 __all__ = [
     "FUNDAMENTAL",
-    "ObjectLike",
     "RoleAssignment",
     "RoleTracker",
     "declared_roles_from_objects",
@@ -48,18 +48,6 @@ Codes = npt.NDArray[np.int8]
 Bools = npt.NDArray[np.bool_]
 Floats = npt.NDArray[np.float64]
 
-
-class ObjectLike(Protocol):
-    """What the role rules need to know of an object (``recording.ObjectInfo`` fits)."""
-
-    @property
-    def id(self) -> str: ...
-
-    @property
-    def role(self) -> str | None: ...
-
-    @property
-    def parent(self) -> str | None: ...
 
 
 @dataclass(frozen=True)

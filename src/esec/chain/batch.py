@@ -24,9 +24,9 @@ from esec.chain.stream import (
 from esec.errors import ChainError
 from esec.geometry import canonical_boxes
 from esec.params import Params
+from esec.recording.objects import ObjectLike
 from esec.relations import RecordingLike, relations_from_recording
 from esec.roles import (
-    ObjectLike,
     RoleAssignment,
     ground_from_frame,
     hand_from_sequence,

@@ -18,8 +18,8 @@ import numpy.typing as npt
 from esec.errors import ChainError
 from esec.symbols import Aspect, Symbol, allowed, spell
 
-#: The five fundamental roles (thesis §4.3, Table 1).
-ROLES: Final = ("H", "1", "2", "3", "G")
+#: The five fundamental roles as the row labels spell them (thesis §4.3, Table 1).
+ROLE_SYMBOLS: Final = ("H", "1", "2", "3", "G")
 #: The ten pairs in the thesis' row order.
 PAIRS: Final[tuple[tuple[str, str], ...]] = (
     ("H", "1"), ("H", "2"), ("H", "3"), ("H", "G"),

@@ -29,9 +29,9 @@ from esec.chain.model import (
 from esec.errors import ChainError
 from esec.params import Params
 from esec.recording.model import Frame
+from esec.recording.objects import ObjectLike
 from esec.relations import RelationTracker, converse
 from esec.roles import (
-    ObjectLike,
     RoleAssignment,
     RoleTracker,
     declared_roles_from_objects,

@@ -15,8 +15,8 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.chain import Chain
+from esec.compare import ChainStack, similarity_to_many, stack_from_chains
 from esec.errors import DatasetError
-from esec.similarity import ChainStack, similarity_to_many, stack_from_chains
 
 __all__ = ["ChainClassifier", "Classification", "scores_from_similarities"]
 

@@ -21,10 +21,10 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.chain import Chain
+from esec.compare import similarity_matrix, similarity_to_many, stack_from_chains
 from esec.errors import ChainError
 from esec.fileio import atomic_write_bytes
 from esec.params import Params
-from esec.similarity import similarity_matrix, similarity_to_many, stack_from_chains
 
 __all__ = [
     "Clustering",

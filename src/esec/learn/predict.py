@@ -22,10 +22,10 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.chain import N_PAIRS, Chain
+from esec.compare import ChainStack, column_d_from_cells
 from esec.errors import ChainError
 from esec.learn.classify import ChainClassifier, scores_from_similarities
 from esec.params import Params
-from esec.similarity import ChainStack, column_d_from_cells
 
 __all__ = [
     "Belief",
@@ -126,7 +126,7 @@ class OnlinePredictor:
         Both sides then have k columns (a chain shorter than k is padded by repeating its
         last column, which the stack already holds up to its width), so eq. 4 is the sum
         over columns c < k of the d sum of column c, divided by 10 k: the same terms, added
-        in the same order, as :func:`esec.similarity.similarity_to_many` on the prefixes.
+        in the same order, as :func:`esec.compare.similarity_to_many` on the prefixes.
         """
         k = len(self._columns)
         c = min(k - 1, self.stack.width - 1)

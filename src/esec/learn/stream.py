@@ -30,7 +30,7 @@ from esec.learn.predict import (
 from esec.learn.samples import hand_span_from_chain
 from esec.params import Params
 from esec.recording import Frame
-from esec.roles import ObjectLike
+from esec.recording.objects import ObjectLike
 
 __all__ = ["FrameBelief", "FramePredictor"]
 

@@ -9,19 +9,21 @@ fields), ``model`` (:class:`Recording`, :class:`Frame`), ``validate`` (shared ch
 (folders of recordings).
 """
 
+from esec.geometry import UP_AXES, Up
 from esec.recording.build import recording_from_boxes, recording_from_points
 from esec.recording.datasets import dataset_paths, labelled_recording, read_dataset
 from esec.recording.model import Frame, Recording
-from esec.recording.objects import FORMAT, ROLES, UP_AXES, ObjectInfo, Role, Up
+from esec.recording.objects import DECLARED_ROLES, FORMAT, ObjectInfo, ObjectLike, Role
 from esec.recording.parse import read_recording, recording_from_json
 from esec.recording.write import recording_to_json, write_recording
 
 __all__ = [
+    "DECLARED_ROLES",
     "FORMAT",
-    "ROLES",
     "UP_AXES",
     "Frame",
     "ObjectInfo",
+    "ObjectLike",
     "Recording",
     "Role",
     "Up",

@@ -3,6 +3,7 @@ contact test, thesis §4.5)."""
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from typing import cast
 
@@ -10,16 +11,9 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.errors import RecordingError
-from esec.geometry import aabb_from_points
+from esec.geometry import Up, aabb_from_points
 from esec.recording.model import Recording
-from esec.recording.objects import (
-    _BIG,
-    _PYTHON,
-    FloatArray,
-    ObjectInfo,
-    Role,
-    Up,
-)
+from esec.recording.objects import _BIG, _PYTHON, DECLARED_ROLES, FloatArray, ObjectInfo, Role
 from esec.recording.validate import (
     _cloud,
     _float_array,
@@ -35,19 +29,51 @@ def _objects_from_args(
     file: str,
 ) -> tuple[ObjectInfo, ...]:
     known = set(ids)
-    for name, mapping in (("roles", roles), ("parents", parents), ("colors", colors)):
+    for name, mapping in (("parents", parents), ("colors", colors)):
         for key in mapping or {}:
             if key not in known:
                 raise RecordingError(file, f"{name}[{key!r}]", f"unknown object id {key!r}")
+    role_of = _role_of_id(roles, known, file)
     return tuple(
         ObjectInfo(
             i,
-            cast("Role | None", (roles or {}).get(i)),
+            cast("Role | None", role_of.get(i)),
             (parents or {}).get(i),
             (colors or {}).get(i),
         )
         for i in ids
     )
+
+
+def _role_of_id(roles: Mapping[str, str] | None, known: set[str], file: str) -> dict[str, str]:
+    """Object id -> declared role, from ``roles`` (role -> object id, as everywhere in esec:
+    ``{"hand": "h", "ground": "table"}``). The earlier id -> role form is still read, with a
+    :class:`DeprecationWarning`, when no key is a role name."""
+    if not roles:
+        return {}
+    if not set(roles) <= set(DECLARED_ROLES):
+        values = list(roles.values())
+        if set(values) <= set(DECLARED_ROLES) and len(set(values)) == len(values):
+            warnings.warn(
+                "roles maps a role to an object id, such as {'hand': 'h', 'ground': 'table'}; "
+                "the object id -> role form is deprecated",
+                DeprecationWarning,
+                stacklevel=4,
+            )
+            roles = {role: oid for oid, role in roles.items()}
+        else:
+            bad = next(k for k in roles if k not in DECLARED_ROLES)
+            raise RecordingError(
+                file,
+                f"roles[{bad!r}]",
+                f"unknown role {bad!r}; roles maps hand and ground to object ids",
+            )
+    if len(set(roles.values())) < len(roles):
+        raise RecordingError(file, "roles", "the hand and the ground are the same object")
+    for role, oid in roles.items():
+        if oid not in known:
+            raise RecordingError(file, f"roles[{role!r}]", f"unknown object id {oid!r}")
+    return {oid: role for role, oid in roles.items()}
 
 
 def _default_times(times: npt.ArrayLike | None, n_frames: int, fps: float) -> npt.ArrayLike:
@@ -74,8 +100,10 @@ def recording_from_boxes(
 ) -> Recording:
     """A recording from an (F, N, 6) array of boxes in the order of ``ids``.
 
-    ``visible`` (F, N) defaults to "the box has no NaN"; ``times`` to ``f / fps``; ``roles``,
-    ``parents`` and ``colors`` map ids to the ``objects[]`` fields of the format.
+    ``visible`` (F, N) defaults to "the box has no NaN"; ``times`` to ``f / fps``; ``roles``
+    maps a role to an object id (``{"hand": "h", "ground": "table"}``, as in
+    :class:`~esec.chain.ChainBuilder`); ``parents`` and ``colors`` map ids to the
+    ``objects[]`` fields of the format.
     """
     arr = _float_array(boxes, "boxes", source)
     if arr.ndim != 3 or arr.shape[1:] != (len(ids), 6):
@@ -111,7 +139,8 @@ def recording_from_points(
     """A recording from point clouds: ``points[obj][frame]`` is an (M, 3) array, or ``None``
     where the object is not visible; ``obj`` is a position in ``ids`` or, for a mapping, an
     id. Boxes are the clouds' AABBs; the clouds are kept in :attr:`Recording.points` for the
-    kd-tree contact test (thesis §4.5: collisions between point clouds)."""
+    kd-tree contact test (thesis §4.5: collisions between point clouds). ``roles``,
+    ``parents``, ``colors`` as in :func:`recording_from_boxes`."""
     if isinstance(points, Mapping):
         missing = [i for i in ids if i not in points]
         extra = [k for k in points if k not in set(ids)]

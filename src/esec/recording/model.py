@@ -18,14 +18,8 @@ from types import MappingProxyType
 import numpy as np
 
 from esec.errors import RecordingError
-from esec.recording.objects import (
-    _PYTHON,
-    BoolArray,
-    FloatArray,
-    ObjectInfo,
-    Role,
-    Up,
-)
+from esec.geometry import Up
+from esec.recording.objects import _PYTHON, BoolArray, FloatArray, ObjectInfo, Role
 from esec.recording.validate import (
     _check_box_values,
     _check_cube_values,

@@ -1,12 +1,12 @@
-"""The vocabulary of the recording format: format string, roles, up axes, and one object's
-declared fields."""
+"""The vocabulary of the recording format: format string, declared roles, up axes (from
+:mod:`esec.geometry`), and one object's declared fields."""
 
 from __future__ import annotations
 
 import re
 import sys
 from dataclasses import dataclass
-from typing import Final, Literal
+from typing import Final, Literal, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -17,11 +17,8 @@ BoolArray = npt.NDArray[np.bool_]
 #: The ``format`` string of version 1.
 FORMAT: Final = "esec.recording/1"
 Role = Literal["hand", "ground"]
-Up = Literal["+x", "-x", "+y", "-y", "+z", "-z"]
-#: The declared roles an object may carry.
-ROLES: Final[tuple[Role, ...]] = ("hand", "ground")
-#: The six values of ``up``.
-UP_AXES: Final[tuple[Up, ...]] = ("+x", "-x", "+y", "-y", "+z", "-z")
+#: The roles an object may be declared to have (``objects[].role``).
+DECLARED_ROLES: Final[tuple[Role, ...]] = ("hand", "ground")
 
 _LABEL: Final = re.compile(r"[a-z][a-z0-9_]*\Z")
 _COLOR: Final = re.compile(r"#[0-9a-fA-F]{6}\Z")
@@ -44,3 +41,16 @@ class ObjectInfo:
     role: Role | None = None
     parent: str | None = None
     color: str | None = None
+
+
+class ObjectLike(Protocol):
+    """What the relation and role rules read of an object (:class:`ObjectInfo` fits)."""
+
+    @property
+    def id(self) -> str: ...
+
+    @property
+    def role(self) -> str | None: ...
+
+    @property
+    def parent(self) -> str | None: ...

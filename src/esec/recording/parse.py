@@ -16,19 +16,18 @@ from typing import Any, Final, cast
 import numpy as np
 
 from esec.errors import RecordingError
-from esec.geometry import aabb_from_cube
+from esec.geometry import Up, aabb_from_cube
 from esec.recording.model import Recording
 from esec.recording.objects import (
     _BIG,
     _BOX_NAMES,
     _GZIP_MAGIC,
+    DECLARED_ROLES,
     FORMAT,
-    ROLES,
     BoolArray,
     FloatArray,
     ObjectInfo,
     Role,
-    Up,
 )
 from esec.recording.validate import (
     _check_header,
@@ -154,7 +153,7 @@ def _objects_from_json(value: object, file: str) -> tuple[ObjectInfo, ...]:
                 file, f"{where}.id", f"expected a non-empty string, got {_show(oid)}"
             )
         role = entry.get("role")
-        if role is not None and role not in ROLES:
+        if role is not None and role not in DECLARED_ROLES:
             raise RecordingError(
                 file, f"{where}.role", f'expected "hand" or "ground", got {_show(role)}'
             )

@@ -11,15 +11,15 @@ from typing import cast
 import numpy as np
 
 from esec.errors import RecordingError
+from esec.geometry import UP_AXES
 from esec.recording.objects import (
     _BIG,
     _BOX_NAMES,
     _COLOR,
     _LABEL,
     _PLAIN_KEY,
+    DECLARED_ROLES,
     FORMAT,
-    ROLES,
-    UP_AXES,
     BoolArray,
     FloatArray,
     ObjectInfo,
@@ -127,7 +127,7 @@ def _check_objects(objects: Sequence[ObjectInfo], file: str) -> None:
             )
         first[o.id] = i
         if o.role is not None:
-            if o.role not in ROLES:
+            if o.role not in DECLARED_ROLES:
                 raise RecordingError(
                     file, f"{where}.role", f'expected "hand" or "ground", got {_show(o.role)}'
                 )

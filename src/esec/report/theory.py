@@ -16,6 +16,7 @@ from typing import Final, NamedTuple
 import numpy as np
 
 from esec.chain import Chain, sec_from_chain
+from esec.compare import similarity
 from esec.fileio import atomic_write_text
 from esec.grammar import (
     THESIS_RULES,
@@ -27,7 +28,6 @@ from esec.grammar import (
 from esec.learn.cluster import Clustering, clustering_from_chains, clustering_from_similarity
 from esec.learn.tree import PredictionTree, tree_from_chains
 from esec.library import LibraryAction
-from esec.similarity import similarity
 from esec.symbols import parse_symbol
 
 __all__ = ["THESIS", "ThesisFigures", "theory_markdown", "write_theory"]
