@@ -28,6 +28,7 @@ from esec.chain import N_PAIRS, N_ROWS, Chain
 from esec.consistency import Problem, Rule, chain_problems
 from esec.errors import ChainError
 from esec.symbols import Aspect, Symbol
+from esec.thesis import TABLE_3
 
 __all__ = [
     "END",
@@ -54,37 +55,8 @@ TABLE3_SYMBOLS: Final[tuple[str, ...]] = (
     "Q", "HT", "FMT", "MT", "GC", "MA", "S",
 )
 
-#: Thesis Table 3 (seed lines 1431-1449), transcribed cell by cell from its tab-separated
-#: columns. OCR repairs: Cyrillic "О", "Ве", "нт" read as O, Be, HT; "\mathbf{x}" as X; the
-#: header's first cell "ne proc" is debris. Printed values are kept even where a row does
-#: not sum to 1 (U: 1.0048; MA: 1.1136, whose HT, FMT and GC cells repeat the S row's) or
-#: disagrees with eq. 12 (In → Be, Sa → O, MA → FMT are in the table, not in eq. 12).
-THESIS_TABLE3: Final[Mapping[str, Mapping[str, float]]] = {
-    "U": {"U": 0.8995, "T": 0.0249, "N": 0.0085, "X": 0.0028, "Ar": 0.0099, "Ab": 0.0205,
-          "Be": 0.0004, "In": 0.0007, "Sa": 0.006, "HT": 0.0198, "FMT": 0.0038,
-          "GC": 0.0007, "MA": 0.0007, "S": 0.0066},
-    "T": {"T": 0.8077, "N": 0.1813, "A": 0.0110},
-    "N": {"T": 0.0405, "N": 0.9558, "A": 0.0037},
-    "A": {"A": 1.0},
-    "X": {"X": 1.0},
-    "O": {"Ab": 1.0},
-    "Ar": {"A": 0.0047, "O": 0.1643, "Ar": 0.7934, "Ab": 0.0376},
-    "Ab": {"A": 0.0082, "X": 0.0049, "O": 0.0770, "Ar": 0.0279, "Ab": 0.8738, "In": 0.0082},
-    "Be": {"Ar": 0.1111, "Be": 0.8889},
-    "In": {"Ab": 0.1111, "Be": 0.1111, "In": 0.7778},
-    "Sa": {"O": 0.0714, "Ab": 0.2857, "Sa": 0.6429},
-    "Q": {"S": 1.0},
-    "HT": {"A": 0.0074, "X": 0.0148, "HT": 0.6370, "FMT": 0.0556, "MT": 0.1185,
-           "MA": 0.1593, "S": 0.0074},
-    "FMT": {"A": 0.0417, "X": 0.0417, "HT": 0.3125, "FMT": 0.2917, "MA": 0.2500,
-            "S": 0.0625},
-    "MT": {"HT": 0.5517, "MT": 0.3621, "MA": 0.0862},
-    "GC": {"A": 0.0377, "HT": 0.2642, "FMT": 0.0377, "GC": 0.0943, "S": 0.5660},
-    "MA": {"Q": 0.3592, "HT": 0.0195, "FMT": 0.0032, "GC": 0.1331, "MA": 0.2465,
-           "S": 0.3521},
-    "S": {"Q": 0.1039, "HT": 0.0195, "FMT": 0.0032, "GC": 0.1331, "MA": 0.1461,
-          "S": 0.5942},
-}
+#: Thesis Table 3, from :mod:`esec.thesis` (where it is cited).
+THESIS_TABLE3: Final[Mapping[str, Mapping[str, float]]] = TABLE_3
 
 #: Thesis eq. 12 (seed lines 1351-1383), the CFG production rules. OCR repairs: "St" is
 #: the start symbol st; "IN" is In; "sa" is Sa; "Z" in the HT rule is A (no symbol Z

@@ -7,6 +7,7 @@ import argparse
 import json
 from pathlib import Path
 
+from esec import thesis
 from esec.cli.options import add_param_options, params_from_args
 from esec.errors import DatasetError, ParameterError
 from esec.learn.evaluate import library_grammar
@@ -55,8 +56,10 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(doc))
         return 0
-    print(f"{len(common)} recording pairs; thesis Table 2: 749 false events, 52.75% detected, "
-          "64.12% of those corrected, FPR 0%")
+    t2 = thesis.TABLE_2
+    print(f"{len(common)} recording pairs; thesis Table 2: {t2.false_events} false events, "
+          f"{t2.detection_rate:.2f}% detected, {t2.correction_rate:.2f}% of those corrected, "
+          f"FPR {t2.false_positive_rate:g}%")
     for m, r in doc["methods"].items():  # type: ignore[attr-defined]
         print(f"\n{m}: {r['false_events']} false events of {r['events']}, "
               f"{_pct(r['detection_rate'])} detected, {_pct(r['correction_rate'])} of those "

@@ -15,6 +15,7 @@ from typing import Any, Final
 
 import numpy as np
 
+from esec import thesis
 from esec.chain import N_ROWS, ROW_LABELS, Chain
 from esec.fileio import atomic_write_bytes, atomic_write_text
 from esec.learn.samples import Sample
@@ -22,24 +23,11 @@ from esec.symbols import Symbol
 
 __all__ = ["THESIS_TABLE_5_1", "summary_table", "write_report"]
 
-#: Thesis Table 5.1 (seed l. 1673): ESEC prediction power on the VR set, average and median.
-THESIS_TABLE_5_1: Final[Mapping[str, tuple[float, float]]] = {
-    "chop": (36.55, 35.78), "cut": (52.11, 51.25), "hide": (36.35, 36.88),
-    "uncover": (55.51, 55.86), "put_on_top": (19.61, 21.16), "take_down": (59.31, 58.39),
-    "lay": (50.70, 50.57), "push": (61.71, 60.81), "shake": (46.09, 45.71),
-    "stir": (55.82, 55.61),
-}
-THESIS_TABLE_5_1_TOTAL: Final = (47.38, 50.0)
-#: Thesis §5.4.2 (l. 1275-1279): prediction power (mean P_F among correct predictions) and
-#: share predicted correctly, per data set and method.
-THESIS_PREDICTION: Final[Mapping[str, Mapping[str, tuple[float, float]]]] = {
-    "MANIAC": {"esec": (62.69, 92.8), "sec": (32.11, 80.8), "hmm": (34.48, 70.2)},
-    "KIT": {"esec": (61.2, 99.0), "sec": (39.82, 82.33), "hmm": (30.32, 90.33)},
-}
-#: Thesis §5.3 (l. 1233): MANIAC classification accuracy, noisy and denoised.
-THESIS_CLASSIFICATION: Final[Mapping[str, tuple[float, float]]] = {
-    "esec": (86.0, 91.62), "sec": (76.75, 78.25),
-}
+#: The thesis' figures this report sets ours beside (cited in :mod:`esec.thesis`).
+THESIS_TABLE_5_1: Final[Mapping[str, tuple[float, float]]] = thesis.TABLE_5_1
+THESIS_TABLE_5_1_TOTAL: Final = thesis.TABLE_5_1_TOTAL
+THESIS_PREDICTION: Final[Mapping[str, Mapping[str, tuple[float, float]]]] = thesis.PREDICTION
+THESIS_CLASSIFICATION: Final[Mapping[str, tuple[float, float]]] = thesis.CLASSIFICATION
 
 
 def _pct(x: float | None) -> str:

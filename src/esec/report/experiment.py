@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from esec import thesis
 from esec.fileio import atomic_write_text
 from esec.learn.evaluate import (
     evaluate,
@@ -54,8 +55,10 @@ def _noise_table(rates: dict[str, dict[str, NoiseRates]]) -> list[str]:
             cor = "–" if r.correction_rate is None else f"{100 * r.correction_rate:.1f}%"
             out.append(f"| {level} | {m} | {r.events} | {r.false_events} | {det} | {cor} | "
                        f"{r.false_alarms} | {r.wrong_frames_before} → {r.wrong_frames_after} |")
-    out.append("| thesis (MANIAC, Table 2) | greedy | – | 749 | 52.75% | 64.12% | 0 (FPR 0%) "
-               "| – |")
+    t2 = thesis.TABLE_2
+    out.append(f"| thesis (MANIAC, Table 2) | greedy | – | {t2.false_events} | "
+               f"{t2.detection_rate:.2f}% | {t2.correction_rate:.2f}% | "
+               f"0 (FPR {t2.false_positive_rate:g}%) | – |")
     out.append("")
     for level, by in rates.items():
         for m, r in by.items():
@@ -94,6 +97,16 @@ def _rule_sweep(samples: Sequence[Sample], cfg: ExperimentConfig) -> list[str]:
     return rows
 
 
+def _maniac(method: str) -> str:
+    pf, share = thesis.PREDICTION["MANIAC"][method]
+    return f"{pf:.2f}% of {share:.1f}%"
+
+
+def _kit(method: str) -> str:
+    pf, share = thesis.PREDICTION["KIT"][method]
+    return f"{pf:.2f}% of {share:.2f}%"
+
+
 def _comparison(level: str, doc: dict[str, Any]) -> list[str]:
     """Sentences on where the three methods differ from the thesis (§5.4.2, Fig. 10) and
     why, filled with this run's numbers."""
@@ -108,8 +121,8 @@ def _comparison(level: str, doc: dict[str, Any]) -> list[str]:
     lines = [f"### noise {level}", ""]
     lines.append(
         f"- ESEC against SEC: P_F {pf('esec'):.1f}% vs {pf('sec'):.1f}% with {ok('esec'):.1f}% "
-        f"vs {ok('sec'):.1f}% predicted correctly (thesis MANIAC 62.69% of 92.8% vs 32.11% of "
-        f"80.8%). ESEC predicts {'earlier' if pf('esec') > pf('sec') else 'later'} and "
+        f"vs {ok('sec'):.1f}% predicted correctly (thesis MANIAC {_maniac('esec')} vs "
+        f"{_maniac('sec')}). ESEC predicts {'earlier' if pf('esec') > pf('sec') else 'later'} and "
         f"{'more' if ok('esec') > ok('sec') else 'less'} often right than the SEC (the "
         "thesis: earlier and more often right); the SEC cannot tell apart the hand-only "
         "actions whose touch rows are the same (push, lay: one touch and one release), "
@@ -118,7 +131,7 @@ def _comparison(level: str, doc: dict[str, Any]) -> list[str]:
     if "hmm" in m:
         lines.append(
             f"- HMM: P_F {pf('hmm'):.1f}% with {ok('hmm'):.1f}% predicted correctly (thesis "
-            "MANIAC 34.48% of 70.2%, KIT 30.32% of 90.33%). Against ESEC here it predicts "
+            f"MANIAC {_maniac('hmm')}, KIT {_kit('hmm')}). Against ESEC here it predicts "
             f"{'earlier' if pf('hmm') > pf('esec') else 'later'} (the thesis: later); the "
             "simulator draws each action's hand path from one family of "
             "way-points (a put is always a lift, a carry and a lower; a shake always "
@@ -127,8 +140,9 @@ def _comparison(level: str, doc: dict[str, Any]) -> list[str]:
             "window is the whole recording (Appendix B)."
         )
     lines.append(
-        f"- ESEC's P_F ({pf('esec'):.1f}%) is below the thesis' VR figure (Table 5.1: 47.38% "
-        "mean) and MANIAC figure: the simulated hand spends a long, uneventful approach and "
+        f"- ESEC's P_F ({pf('esec'):.1f}%) is below the thesis' VR figure (Table 5.1: "
+        f"{thesis.TABLE_5_1_TOTAL[0]:.2f}% mean) and MANIAC figure: the simulated hand spends "
+        "a long, uneventful approach and "
         "retreat inside the scene (both count in L of eq. 7), and the deciding column of "
         "several actions (put on top, shake, push) comes late in the library itself "
         "(`esec tree`)."
