@@ -103,7 +103,7 @@ def run(sizes: tuple[int, ...] = SIZES, repeat: int = 15) -> dict[str, Any]:
         out["widths"][str(n)] = model.stack_.width
         if n == 10000:
             out["predictor"] = _predictor_ms(model, _query("low"))
-        threads_from = getattr(_sim, "_PARALLEL_MIN", None)  # absent before issue 7
+        threads_from = getattr(_sim, "_PARALLEL_MIN", None)  # absent in older versions
         if threads_from is not None and n == max(sizes) and n >= 2 * threads_from:
             # The same query with the kernel's thread pool disabled: the one-core figure.
             saved = _sim._PARALLEL_MIN

@@ -189,7 +189,7 @@ that flies to each cube, comes down on it, pushes it 3 cm and lifts off.
 
 ## Before the speed work
 
-The same benchmark programs run against the code of commit `ee79aa2` (before issue 7) on
+The same benchmark programs run against the code of commit `ee79aa2` (before the speed work) on
 this machine (`PYTHONPATH=<export of ee79aa2>/src`; `esec evaluate` timed with `time`):
 
 | figure (before; the figures now are in the summary) | before |

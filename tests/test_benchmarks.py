@@ -1,4 +1,4 @@
-"""``benchmarks/run_all.py`` (``make bench``) writes the figures issue 7 asks for.
+"""``benchmarks/run_all.py`` (``make bench``) writes the speed figures.
 
 A smoke run with ``--quick`` (short runs, about 15 s): the JSON has the issue's keys with
 positive medians and the report names the machine and every figure. No timing is
@@ -36,9 +36,48 @@ def test_run_all_quick_writes_the_issue_keys_and_the_report(tmp_path: Path) -> N
     assert all(isinstance(v, float) and v > 0 for v in values)
     text = report.read_text()
     assert "## Machine" in text and "cores usable" in text
-    for figure in ("stream, 10 objects as boxes", "10 active + 40 distractors",
-                   "point clouds, 10 objects x 20k points", "batch relations",
-                   "NN query, 100000 chains", "esec evaluate"):
-        assert figure in text
+    rows = _summary(text)
+    # Every figure of the summary is the JSON's figure, in its unit; a target row says
+    # met exactly when the figure reaches the target.
+    stream = doc["stream_ms_per_frame"]
+    want = {
+        "stream, 10 objects as boxes (median)": (f"{stream['10']:.3f} ms/frame", stream["10"],
+                                                 0.5, True),
+        "stream, 50 objects as boxes (median)": (f"{stream['50']:.3f} ms/frame", stream["50"],
+                                                 2.0, True),
+        "stream, 10 active + 40 distractors (median)": (
+            f"{doc['stream_ms_per_frame_cluttered']:.3f} ms/frame",
+            doc["stream_ms_per_frame_cluttered"], 0.5, True),
+        "point clouds, 10 objects x 20k points (median)": (
+            f"{doc['pointcloud_fps']:.1f} frames/s", doc["pointcloud_fps"], 60.0, False),
+        "batch relations, one core": (
+            f"{doc['batch_pair_frames_per_s'] / 1e6:.2f} M pair-frames/s",
+            doc["batch_pair_frames_per_s"], 2e6, False),
+        "NN query, 100000 chains (median)": (f"{doc['nn_query_ms']['100000']:.3f} ms",
+                                             doc["nn_query_ms"]["100000"], 50.0, True),
+    }
+    for name, (shown, value, target, lower) in want.items():
+        measured, _, status = rows[name]
+        assert measured == shown, name
+        assert status == ("met" if (value <= target if lower else value >= target)
+                          else "MISSED"), name
+    evaluate = next(k for k in rows if k.startswith("esec evaluate, "))
+    assert evaluate.startswith(f"esec evaluate, {doc['evaluate_recordings']} recordings")
+    assert rows[evaluate][0] == f"{doc['evaluate_300_s']:.1f} s"
+    missed = [k for k, r in rows.items() if r[2] == "MISSED"]
+    assert ("All targets are met." in text) == (not missed)
+    for name in missed:
+        assert f"### {name}" in text  # each missed target comes with its profile
     # The summary table is also printed.
-    assert "NN query, 100000 chains" in done.stdout
+    assert all(f"| {name}" in done.stdout for name in rows)
+
+
+def _summary(text: str) -> dict[str, tuple[str, str, str]]:
+    """figure -> (measured, target, status) of the report's summary table."""
+    section = text.split("## Summary", 1)[1].split("\n## ", 1)[0]
+    out = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 4 and cells[0] not in ("figure", "") and not set(cells[0]) <= {"-"}:
+            out[cells[0]] = (cells[1], cells[2], cells[3])
+    return out

@@ -1,4 +1,4 @@
-"""The speed-ups of issue 7 give exactly the answers of the plain computations.
+"""The speed-ups give exactly the answers of the plain computations.
 
 Each fast path is compared, as a property over random inputs, with a reference written
 here from the definitions (or with the unoptimised path it replaces): the streaming

@@ -1,4 +1,5 @@
-"""The recognition commands: JSON shapes of issue 5 and clear errors."""
+"""The recognition commands: JSON shapes, answers on recordings outside the training set,
+and clear errors."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+import esec
 from esec.cli import main
 from esec.sim import simulate_dataset
 
@@ -23,14 +25,23 @@ def dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return root
 
 
+@pytest.fixture(scope="module")
+def queries(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Recordings of the same actions that are not in the training set (another seed)."""
+    root = tmp_path_factory.mktemp("queries")
+    simulate_dataset(root, 1, seed=4, noise="none", actions=ACTIONS, show_progress=False)
+    return root
+
+
 def _run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
     code = main(args)
     out = capsys.readouterr()
     return code, out.out, out.err
 
 
-def test_classify_json_shape(dataset: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    query = sorted((dataset / "push").iterdir())[0]
+def test_classify_json_shape(dataset: Path, queries: Path,
+                             capsys: pytest.CaptureFixture[str]) -> None:
+    query = sorted((queries / "push").iterdir())[0]
     code, out, _ = _run(["classify", "--train", str(dataset), str(query), "--json",
                          "--workers", "1"], capsys)
     assert code == 0
@@ -38,10 +49,16 @@ def test_classify_json_shape(dataset: Path, capsys: pytest.CaptureFixture[str]) 
     assert isinstance(doc, list) and len(doc) == 1
     row = doc[0]
     assert set(row) == {"file", "label", "similarity", "scores"}
-    # The query is in the training set: its own chain is there, similarity 100.
-    assert row["label"] == "push"
-    assert row["similarity"] == pytest.approx(100.0)
     assert set(row["scores"]) == set(ACTIONS)
+    # Nearest chain: each class scores its most similar training chain (thesis §4.9).
+    chain = esec.chain_from_recording(esec.read_recording(query))
+    train = {label: [esec.chain_from_recording(r) for r in recs]
+             for label, recs in _by_label(esec.read_dataset(dataset)).items()}
+    for label, chains in train.items():
+        assert row["scores"][label] == pytest.approx(
+            max(esec.similarity(chain, c) for c in chains))
+    assert row["label"] == "push" == max(row["scores"], key=row["scores"].get)
+    assert row["similarity"] == pytest.approx(row["scores"]["push"])
 
 
 def test_classify_against_the_library_only(dataset: Path,
@@ -54,8 +71,9 @@ def test_classify_against_the_library_only(dataset: Path,
     assert 0 <= row["similarity"] <= 100
 
 
-def test_predict_json_shape(dataset: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    query = sorted((dataset / "take_down").iterdir())[-1]
+def test_predict_json_shape(dataset: Path, queries: Path,
+                            capsys: pytest.CaptureFixture[str]) -> None:
+    query = sorted((queries / "take_down").iterdir())[-1]
     code, out, _ = _run(["predict", "--train", str(dataset), str(query), "--json",
                          "--workers", "1"], capsys)
     assert code == 0
@@ -86,10 +104,10 @@ def test_evaluate_json_shape_and_methods(dataset: Path,
 
 
 def test_evaluate_with_train_and_test_folders_and_report(
-    dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    dataset: Path, queries: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     report = tmp_path / "r" / "report.md"
-    code, out, _ = _run(["evaluate", "--train", str(dataset), "--test", str(dataset),
+    code, out, _ = _run(["evaluate", "--train", str(dataset), "--test", str(queries),
                          "--report", str(report), "--workers", "1"], capsys)
     assert code == 0
     assert "esec" in out and "report:" in out
@@ -161,3 +179,10 @@ def test_profiles_and_params_are_checked(dataset: Path,
         assert needle in err and len(err.strip().splitlines()) == 1
     code, out, _ = _run(["extract", query, "--profile", "mavre", "--json"], capsys)
     assert code == 0 and json.loads(out)["format"] == "esec.chain/1"
+
+
+def _by_label(recs: list[esec.Recording]) -> dict[str, list[esec.Recording]]:
+    out: dict[str, list[esec.Recording]] = {}
+    for r in recs:
+        out.setdefault(r.label or "", []).append(r)
+    return out

@@ -1,4 +1,4 @@
-"""Reading, writing and building recordings (format spec ``shared/spec/recording-format.md``)."""
+"""Reading, writing and building recordings (format spec ``docs/recording-format.md``)."""
 
 from __future__ import annotations
 

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 from pathlib import Path
 
 import pytest
 
-from esec.chain import Chain
+from esec.chain import Chain, sec_from_chain
 from esec.cli import main
 from esec.library import action_to_text, load_library
+from esec.symbols import Symbol
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
@@ -94,15 +96,89 @@ def test_grammar_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert " To -> " not in out
 
 
-def test_theory_writes_the_report(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+def _prediction_events(chains: dict[str, Chain]) -> dict[str, tuple[int, int, bool]]:
+    """Thesis §4.10 written out directly: an action's prediction event E is the fewest
+    leading columns no other chain shares; (E, N, told apart), E = N when never."""
+    cols = {name: [tuple(c.matrix[:, k]) for k in range(c.n_columns)]
+            for name, c in chains.items()}
+    out = {}
+    for name, mine in cols.items():
+        n = len(mine)
+        e = next((k for k in range(1, n + 1)
+                  if not any(other[:k] == mine[:k] for o, other in cols.items()
+                             if o != name)), None)
+        out[name] = (n, n, False) if e is None else (e, n, True)
+    return out
+
+
+def _merged_transitions(chains: list[Chain]) -> dict[tuple[str, str], int]:
+    """Appendix A's counting written out directly: consecutive cells of every row of every
+    chain, with To, Bo and ArT read as Ab, Be and Ar."""
+    merge = {"To": "Ab", "Bo": "Be", "ArT": "Ar"}
+    counts: dict[tuple[str, str], int] = {}
+    for chain in chains:
+        for row in chain.matrix:
+            names = [merge.get(Symbol(int(v)).name, Symbol(int(v)).name) for v in row]
+            for a, b in itertools.pairwise(names):
+                counts[(a, b)] = counts.get((a, b), 0) + 1
+    return counts
+
+
+def _table(text: str) -> dict[str, list[str]]:
+    rows = {}
+    for line in text.splitlines():
+        if line.startswith("| ") and not line.startswith("| ---"):
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            rows.setdefault(cells[0], cells[1:])
+    return rows
+
+
+def test_theory_reports_esecs_own_figures(capsys: pytest.CaptureFixture[str],
+                                          tmp_path: Path) -> None:
     target = tmp_path / "theory.md"
     code, out, _ = run(capsys, "theory", "--out", str(target))
     assert code == 0 and str(target) in out
     text = target.read_text()
-    for needle in ("| ESEC: actions told apart | 35/35 |", "| SEC: actions told apart | 25/35 |",
-                   "43.94 %", "30.94 %", "4 at 3, 18 at 4, 9 at 5, 4 at 8",
-                   "## Grammar", "| Ar → Ar | 0.7934 |", "## Clustering"):
-        assert needle in text
+    rows = _table(text)
+    library = load_library()
+    esec_ev = _prediction_events({n: a.chain for n, a in library.items()})
+    sec_ev = _prediction_events({n: sec_from_chain(a.chain) for n, a in library.items()})
+    n = len(library)
+
+    def mean_pe(ev: dict[str, tuple[int, int, bool]]) -> float:
+        return sum((1 - e / c) * 100 if ok else 0.0 for e, c, ok in ev.values()) / len(ev)
+
+    def per_column(ev: dict[str, tuple[int, int, bool]]) -> str:
+        counts: dict[int, int] = {}
+        for e, _, ok in ev.values():
+            if ok:
+                counts[e] = counts.get(e, 0) + 1
+        return ", ".join(f"{k} at {c}" for c, k in sorted(counts.items()))
+
+    told = sum(ok for _, _, ok in esec_ev.values())
+    sec_told = sum(ok for _, _, ok in sec_ev.values())
+    assert rows["ESEC: actions told apart"][1] == f"{told}/{n}"
+    assert rows["SEC: actions told apart"][1] == f"{sec_told}/{n}"
+    assert rows["ESEC: mean P_E"][1] == f"{mean_pe(esec_ev):.2f} %"
+    assert rows["SEC: mean P_E"][1] == f"{mean_pe(sec_ev):.2f} %"
+    assert rows["ESEC: actions unique at column"][1] == per_column(esec_ev)
+    assert rows["SEC: actions unique at column"][1] == per_column(sec_ev)
+    assert rows["ESEC: columns needed to tell all apart"][1] == str(
+        max(e for e, _, ok in esec_ev.values() if ok))
+    # The per-action rows: E/N and P_E of each action.
+    for name, (e, c, ok) in esec_ev.items():
+        row = next(r for r in rows.values() if len(r) >= 6 and r[0] == name)
+        assert row[2] == f"{e}/{c}" and row[3] == f"{(1 - e / c) * 100 if ok else 0.0:.2f}"
+        se, sc, sok = sec_ev[name]
+        assert row[4] == f"{se}/{sc}" + ("" if sok else " (never)")
+    # Grammar: Ar -> Ar as counted from the chains themselves.
+    counts = _merged_transitions([a.chain for a in library.values()])
+    from_ar = sum(v for (a, _), v in counts.items() if a == "Ar")
+    ar_row = rows["Ar → Ar"]
+    assert ar_row[0] == "0.7934"  # the thesis' Table 3 beside ours
+    assert ar_row[2] == str(counts[("Ar", "Ar")])
+    assert ar_row[1] == f"{counts[('Ar', 'Ar')] / from_ar:.4f}"
+    assert f"esec counts {from_ar} over {n} chains" in text
     assert [p.name for p in tmp_path.iterdir()] == ["theory.md"]
     code, out, _ = run(capsys, "theory", "--out", "-")
     assert out == text

@@ -225,7 +225,7 @@ class EpisodeResult:
     chain: Chain
 
     def to_json(self) -> dict[str, Any]:
-        """The keys of issue 8, then the extras."""
+        """The documented keys first, then the extras."""
         return {
             "hand": self.hand,
             "start_frame": self.start_frame,

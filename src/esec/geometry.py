@@ -222,7 +222,7 @@ def obb_gap(cube_a: npt.ArrayLike, cube_b: npt.ArrayLike) -> FloatArray:
     is > 0 exactly when the cubes are disjoint and <= 0 when they intersect; when positive
     it is a lower bound of their Euclidean distance (equal to it when the closest features
     are a face and a vertex/edge/face; smaller for some edge-edge configurations). Touching
-    means ``obb_gap <= contact_tolerance`` (thesis §4.5 only says "collision"; issue 2).
+    means ``obb_gap <= contact_tolerance`` (thesis §4.5 only says "collision").
     """
     ca, ha, ra = _unpack_cube(cube_a)
     cb, hb, rb = _unpack_cube(cube_b)

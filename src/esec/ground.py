@@ -97,7 +97,7 @@ def ground_from_boxes(
     is_hand[list(hands)] = True
     free = np.ones(vis.shape, dtype=np.bool_)
     for hi in hands:
-        # gap <= tolerance is the touch rule of relations (issue 2); NaN boxes never touch.
+        # gap <= tolerance is the touch rule of relations; NaN boxes never touch.
         gap = box_gap(canon[:, hi : hi + 1, :], canon)
         free &= ~(gap <= p.contact_tolerance)
     rest = _resting_heights(canon, vis, free)

@@ -25,7 +25,7 @@ class Params:
     Lengths are in metres, times in seconds.
     """
 
-    #: Two boxes closer than this (gap distance) touch. Issue 2 default 5 mm; the thesis
+    #: Two boxes closer than this (gap distance) touch. 5 mm by default; the thesis
     #: detects collisions between point clouds without printing a tolerance (§4.5).
     contact_tolerance: float = 0.005
     #: Objects whose box centres are further apart are not neighbours: SSR O, DSR Q
@@ -90,7 +90,7 @@ class Params:
     #: HMM prediction window δ in seconds, frames = round(δ·fps) (thesis App. B.0.1:
     #: δ = 10 frames at 30 fps).
     hmm_prediction_window: float = 1 / 3
-    #: Real data (issue 8): resting heights of objects within this of each other lie on one
+    #: Real data: resting heights of objects within this of each other lie on one
     #: support plane (the inferred Ground; not in the thesis, spec-notes "Real data").
     ground_cluster_tolerance: float = 0.03
     #: Real data: the inferred Ground's top face is this percentile of the bottoms of the

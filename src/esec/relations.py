@@ -104,7 +104,7 @@ def pair_indices(n: int) -> Ints:
 
 
 def touch_from_boxes(a: npt.ArrayLike, b: npt.ArrayLike, tol: float) -> Bools:
-    """Touch of boxes ``(..., 6)``: their Euclidean gap is at most ``tol`` (issue 2; the
+    """Touch of boxes ``(..., 6)``: their Euclidean gap is at most ``tol`` (the
     thesis tests a collision of point clouds, §4.5). NaN boxes never touch."""
     out: Bools = box_gap(a, b) <= tol
     return out

@@ -128,7 +128,7 @@ class Chain:
         )
 
     def to_json(self) -> dict[str, Any]:
-        """The ``esec.chain/1`` JSON form (issue 2)."""
+        """The ``esec.chain/1`` JSON form (``docs/architecture.md``)."""
         return {
             "format": "esec.chain/1",
             "name": self.name,

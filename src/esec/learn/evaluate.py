@@ -211,7 +211,7 @@ def monte_carlo_splits(
 
 @dataclass(frozen=True)
 class Evaluation:
-    """Results of one method over all splits (issue 5 JSON keys via :meth:`to_json`)."""
+    """Results of one method over all splits (the ``--json`` keys via :meth:`to_json`)."""
 
     method: str
     classes: tuple[str, ...]

@@ -65,7 +65,7 @@ class Decision:
 
 @dataclass(frozen=True)
 class Prediction:
-    """Offline summary of one recording's prediction (issue 5 JSON keys)."""
+    """Offline summary of one recording's prediction (the ``predict --json`` keys)."""
 
     label: str
     decision_frame: int

@@ -92,7 +92,7 @@ class PredictionTree:
         return dict(sorted(counts.items()))
 
     def to_json(self) -> dict[str, Any]:
-        """The ``esec tree --json`` document (issue 3)."""
+        """The ``esec tree --json`` document."""
         return {
             "actions": {
                 name: {

@@ -3,7 +3,7 @@ data set's ground-truth files.
 
 A take is a folder with ``3d_objects/frame_<N>.json``, each a JSON list of the objects seen
 in frame N (``bounding_box`` with ``x0 x1 y0 y1 z0 z1``, ``class_index``, ``class_name``,
-``instance_name``, ...). Facts of the data (issue 8): boxes are in a camera frame (depth on
+``instance_name``, ...). Facts of the data: boxes are in a camera frame (depth on
 z, up is −y), in metres (RGB-D trackers) or millimetres (motion capture); hands are named
 like ``right hand_1`` or ``RightHand_4``; class names may be misspelled (``bottel``); there
 is no table; frames may lack objects. The thesis' own recordings are camera data with y

@@ -1,4 +1,4 @@
-"""The experiments of issue 5/6 as one reproducible run: simulate VR-style cube scenes,
+"""The recognition and prediction experiments as one run: simulate VR-style cube scenes,
 extract their chains, evaluate ESEC, SEC and the HMM with and without grammar denoising,
 measure the denoiser's detection and correction rates against the noise-free scenes, and
 write a markdown report with plots (:mod:`esec.report.evaluation`).
