@@ -119,3 +119,25 @@ def test_noise(capsys: pytest.CaptureFixture[str], dataset: Path) -> None:
     assert set(doc["methods"]) == {"greedy", "viterbi"}
     assert set(doc["methods"]["greedy"]) == NOISE_KEYS | {"per_class"}
     assert set(doc["methods"]["greedy"]["per_class"]["push"]) == NOISE_KEYS
+
+
+def test_every_number_is_a_fraction(capsys: pytest.CaptureFixture[str], dataset: Path) -> None:
+    """Shares, similarities and prediction powers alike are in [0, 1]."""
+    tree = run_json(capsys, "tree", "--json")
+    # hit becomes unique at its column 3 of 6 (thesis §4.10): P_E = 1 - 3/6.
+    assert tree["actions"]["hit"]["prediction_power"] == pytest.approx(0.5)
+    assert 0 < tree["mean_prediction_power"] < 1
+    assert run_json(capsys, "cluster", "--online", "--json")["threshold"] == pytest.approx(0.57)
+    query = dataset / "push" / "push_0.json"  # identical copies are in the training set
+    row = run_json(capsys, "classify", "--train", dataset, query, "--json", "--workers", "1")[0]
+    assert row["label"] == "push" and row["similarity"] == pytest.approx(1.0)
+    assert all(0 <= v <= 1 for v in row["scores"].values())
+    doc = run_json(capsys, "predict", "--train", dataset, query, "--json", "--workers", "1")
+    assert main(["predict", "--train", str(dataset), str(query), "--workers", "1"]) == 0
+    text = capsys.readouterr().out
+    percent = float(text.split("prediction power ")[1].split("%")[0])
+    assert doc["prediction_power"] == pytest.approx(percent / 100, abs=1e-3)
+    ev = run_json(capsys, "evaluate", dataset, "--cv", "2", "--json", "--workers", "1")
+    for key in ("accuracy", "predicted_correctly", "prediction_power_mean",
+                "prediction_power_median"):
+        assert ev[key] is None or 0 <= ev[key] <= 1, key

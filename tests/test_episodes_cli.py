@@ -88,7 +88,7 @@ def test_convert_episodes_train_and_evaluate(data: Path, tmp_path: Path,
     doc = json.loads(capsys.readouterr().out)
     assert doc["takes"] == 2 and doc["episodes"] == 6 and doc["accuracy"] == 1.0
     assert set(doc["per_class"]) == {"pour", "pick_and_place", "hold"}
-    assert all(0 <= c["prediction_power_mean"] <= 100 for c in doc["per_class"].values())
+    assert all(0 <= c["prediction_power_mean"] <= 1 for c in doc["per_class"].values())
     assert main(["evaluate", str(data / "takes"), "--from", "kit-bimanual",
                  "--ground-truth", str(data / "gt"), "--library"]) == 0
     assert "episodes with a true class: 6" in capsys.readouterr().out

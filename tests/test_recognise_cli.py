@@ -38,9 +38,9 @@ def test_classify_json_shape(dataset: Path, capsys: pytest.CaptureFixture[str]) 
     assert isinstance(doc, list) and len(doc) == 1
     row = doc[0]
     assert set(row) == {"file", "label", "similarity", "scores"}
-    # The query is in the training set: its own chain is there, similarity 100.
+    # The query is in the training set: its own chain is there, similarity 1 (a fraction).
     assert row["label"] == "push"
-    assert row["similarity"] == pytest.approx(100.0)
+    assert row["similarity"] == pytest.approx(1.0)
     assert set(row["scores"]) == set(ACTIONS)
 
 
@@ -51,7 +51,7 @@ def test_classify_against_the_library_only(dataset: Path,
     assert code == 0
     row = json.loads(out)[0]
     assert len(row["scores"]) == 35
-    assert 0 <= row["similarity"] <= 100
+    assert 0 <= row["similarity"] <= 1
 
 
 def test_predict_json_shape(dataset: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -64,7 +64,7 @@ def test_predict_json_shape(dataset: Path, capsys: pytest.CaptureFixture[str]) -
                 "stable_from_frame"):
         assert key in doc
     assert doc["label"] == "take_down"
-    assert 0 <= doc["prediction_power"] <= 100
+    assert 0 <= doc["prediction_power"] <= 1
     assert doc["first_frame"] <= doc["decision_frame"] <= doc["last_frame"]
 
 

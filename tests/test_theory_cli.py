@@ -44,7 +44,7 @@ def test_tree_json_shape(capsys: pytest.CaptureFixture[str]) -> None:
     for entry in doc["actions"].values():
         assert set(entry) == {"column", "columns", "prediction_power", "distinguishable"}
         assert 1 <= entry["column"] <= entry["columns"]
-        expected = (1 - entry["column"] / entry["columns"]) * 100
+        expected = 1 - entry["column"] / entry["columns"]  # JSON: fractions, not percent
         assert entry["prediction_power"] == pytest.approx(
             expected if entry["distinguishable"] else 0.0)
     assert doc["distinguishable"] == sum(e["distinguishable"] for e in doc["actions"].values())
@@ -147,6 +147,6 @@ def test_online_cluster_json(capsys: pytest.CaptureFixture[str], twin_library: P
     assert code == 0
     doc = json.loads(out)
     names = [n for cluster in doc["clusters"] for n in cluster]
-    assert len(names) == 3 and doc["threshold"] == 99.5
+    assert len(names) == 3 and doc["threshold"] == pytest.approx(0.995)  # JSON: a fraction
     # Only the exact copy is above 99.5 % similar to its original.
     assert sorted(len(c) for c in doc["clusters"]) == [1, 2]

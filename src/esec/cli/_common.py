@@ -26,9 +26,11 @@ from esec.fileio import ProgressCallback, progress_to
 from esec.params import PROFILES, Params
 
 __all__ = [
+    "PERCENT_KEYS",
     "LibrarySource",
     "Source",
     "Tuning",
+    "as_fractions",
     "chain_model",
     "check_dataset",
     "emit_json",
@@ -68,8 +70,31 @@ def deprecated(old: str, new: str) -> None:
     warn(f"{old} is deprecated; use {new}")
 
 
-def emit_json(doc: object, indent: int | None = None) -> None:
-    print(json.dumps(doc, indent=indent), flush=True)
+#: Keys whose values the library gives on the thesis' percent scale (similarity, P_F,
+#: P_E, thresholds); every ``--json`` output gives them, like all shares, as fractions.
+PERCENT_KEYS: frozenset[str] = frozenset({
+    "similarity", "scores", "prediction_power", "event_prediction_power",
+    "prediction_power_mean", "prediction_power_median", "mean_prediction_power",
+    "threshold",
+})
+
+
+def as_fractions(doc: Any, scaled: bool = False) -> Any:
+    """``doc`` with every number under a key of :data:`PERCENT_KEYS` divided by 100, so
+    that all numbers in esec's JSON share one scale: fractions in [0, 1]."""
+    if isinstance(doc, dict):
+        return {k: as_fractions(v, scaled or k in PERCENT_KEYS) for k, v in doc.items()}
+    if isinstance(doc, list):
+        return [as_fractions(v, scaled) for v in doc]
+    if scaled and isinstance(doc, (int, float)) and not isinstance(doc, bool):
+        return doc / 100.0
+    return doc
+
+
+def emit_json(doc: object, indent: int | None = None, *, fractions: bool = False) -> None:
+    """Print one JSON document on stdout; with ``fractions`` the library's percentages
+    turned into fractions (:func:`as_fractions`)."""
+    print(json.dumps(as_fractions(doc) if fractions else doc, indent=indent), flush=True)
 
 
 def is_terminal(stream: Any) -> bool:

@@ -31,7 +31,7 @@ def _online(library: LibrarySource, params: Params, sec: bool, as_json: bool) ->
     clusters = [groups[k] for k in sorted(groups)]
     if as_json:
         emit_json({"framework": "SEC" if sec else "ESEC",
-                   "threshold": result.threshold, "clusters": clusters}, indent=1)
+                   "threshold": result.threshold, "clusters": clusters}, indent=1, fractions=True)
         return 0
     print(f"{'SEC' if sec else 'ESEC'}: {len(clusters)} online clusters of {len(chains)} "
           f"actions (library order, join when similarity > {result.threshold:g} %)")

@@ -100,7 +100,7 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
                 "scores": {k: round(v, 4) for k, v in result.scores.items()},
             })
     if as_json:
-        emit_json(out)
+        emit_json(out, fractions=True)
     else:
         for row in out:
             print(f"{row['file']}: {row['label']} ({row['similarity']:.1f}% similar)")
@@ -140,7 +140,7 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
                 "last_frame": s.last,
             })
     if as_json:
-        emit_json(docs[0] if len(docs) == 1 else docs)
+        emit_json(docs[0] if len(docs) == 1 else docs, fractions=True)
         return 0
     for d in docs:
         print(
@@ -194,7 +194,7 @@ def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
                  + ([f"--library-dir {library_dir}"] if library_dir else [])))
     doc: dict[str, Any] = {"takes": len(folders), "setup": setup, **ev.to_json()}
     if as_json:
-        emit_json(doc)
+        emit_json(doc, fractions=True)
     else:
         print(f"{len(folders)} take(s), {len(results)} detected episode(s); {setup}")
         print(ev.to_text())
@@ -291,7 +291,7 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
         if report:
             write_report(Path(report), doc, samples)
     if as_json:
-        emit_json(doc)
+        emit_json(doc, fractions=True)
     else:
         print(summary_table(doc))
         if report:
