@@ -50,13 +50,14 @@ def test_classify_json_shape(dataset: Path, queries: Path,
     row = doc[0]
     assert set(row) == {"file", "label", "similarity", "scores"}
     assert set(row["scores"]) == set(ACTIONS)
-    # Nearest chain: each class scores its most similar training chain (thesis §4.9).
+    # Nearest chain: each class scores its most similar training chain (thesis §4.9), as a
+    # fraction in the JSON (the library's similarity is in percent).
     chain = esec.chain_from_recording(esec.read_recording(query))
     train = {label: [esec.chain_from_recording(r) for r in recs]
              for label, recs in _by_label(esec.read_dataset(dataset)).items()}
     for label, chains in train.items():
         assert row["scores"][label] == pytest.approx(
-            max(esec.similarity(chain, c) for c in chains))
+            max(esec.similarity(chain, c) for c in chains) / 100)
     assert row["label"] == "push" == max(row["scores"], key=row["scores"].get)
     assert row["similarity"] == pytest.approx(row["scores"]["push"])
 
@@ -68,7 +69,7 @@ def test_classify_against_the_library_only(dataset: Path,
     assert code == 0
     row = json.loads(out)[0]
     assert len(row["scores"]) == 35
-    assert 0 <= row["similarity"] <= 100
+    assert 0 <= row["similarity"] <= 1
 
 
 def test_predict_json_shape(dataset: Path, queries: Path,
@@ -82,7 +83,7 @@ def test_predict_json_shape(dataset: Path, queries: Path,
                 "stable_from_frame"):
         assert key in doc
     assert doc["label"] == "take_down"
-    assert 0 <= doc["prediction_power"] <= 100
+    assert 0 <= doc["prediction_power"] <= 1
     assert doc["first_frame"] <= doc["decision_frame"] <= doc["last_frame"]
 
 
