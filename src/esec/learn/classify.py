@@ -17,8 +17,8 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 
 from esec.chain import Chain
+from esec.compare import ChainStack, similarity_to_many, stack_from_chains
 from esec.errors import DatasetError
-from esec.similarity import ChainStack, similarity_to_many, stack_from_chains
 
 __all__ = [
     "ChainClassifier",
