@@ -180,6 +180,13 @@ def test_motion_is_physical(action: str) -> None:
             if i == hand:
                 continue
             assert not np.any(moved[:, i] & ~touched[:, i]), (action, style, i)
+            if scene.oriented[i]:
+                continue  # a tipping block's axis-aligned box is not its shape
+            # The hand presses at most a few millimetres into what it grips, never through.
+            both = scene.visible[:, i] & scene.visible[:, hand]
+            a, o = boxes[both, hand], boxes[both, i]
+            depth = np.min(np.minimum(a[:, 3:], o[:, 3:]) - np.maximum(a[:, :3], o[:, :3]), axis=1)
+            assert float(np.max(depth, initial=0.0)) <= 0.0025, (action, style, i)
 
 
 @pytest.mark.parametrize("action", ACTIONS)

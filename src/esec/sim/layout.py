@@ -27,6 +27,8 @@ BoolArray = npt.NDArray[np.bool_]
 BRUSH = 0.015
 #: Free space around a distractor (from everything the action sweeps).
 _DISTRACTOR_ROOM = 0.04
+#: Deepest a hand presses into an object's box (a closing hand; primitives squeeze 0-2 mm).
+_PRESS = 0.0025
 #: Distances of the action's objects from the table's centre.
 _AREA = (0.1, 0.42)
 
@@ -98,6 +100,9 @@ def is_clean(
     for h in b.tl.holds:
         # Around a grip the hand is near its object by definition.
         held[(times >= h.start - 1.0) & (times <= h.end + 1.0), h.obj] = True
+    touching = np.zeros(visible.shape, dtype=bool)
+    for h in b.tl.holds:
+        touching[(times >= h.start) & (times <= h.end), h.obj] = True
     hand = b.hand
     n = len(b.objects)
     for i in range(n):
@@ -105,6 +110,12 @@ def is_clean(
             continue
         both = visible[:, i] & visible[:, hand] & ~held[:, i]
         if np.any(box_gap(boxes[both, hand], boxes[both, i]) < BRUSH):
+            return False
+        # Near a grip, the hand may touch its object but never pass through it.
+        near = visible[:, i] & visible[:, hand] & held[:, i] & ~touching[:, i]
+        a, o = boxes[near, hand], boxes[near, i]
+        depth = np.min(np.minimum(a[:, 3:], o[:, 3:]) - np.maximum(a[:, :3], o[:, :3]), axis=1)
+        if np.any(depth > _PRESS):
             return False
     return bool(times[-1] <= 20.0)
 

@@ -88,6 +88,15 @@ def free_move(b: Build, goal: npt.ArrayLike, lift: float = 0.0, slow: float = 1.
     _timed(b, _bezier([p0, control, p1]), b.u(b.style.peak_speed) / slow)
 
 
+def _blended(b: Build, via: FloatArray, goal: FloatArray) -> None:
+    """One minimum-jerk movement along the quadratic Bézier from the hand through the
+    control point ``via`` to ``goal``: it arrives along ``goal - via`` without stopping on
+    the way (a reach that bends into the object's face, a release that backs off and
+    sweeps away)."""
+    p0 = b.tl.pos[b.hand].copy()
+    _timed(b, _bezier([p0, via, goal]), b.u(b.style.peak_speed))
+
+
 def fine_move(b: Build, goal: npt.ArrayLike) -> None:
     """A short straight move at the style's fine speed (approach, set down, push)."""
     p0 = b.tl.pos[b.hand].copy()
@@ -143,9 +152,15 @@ def grasp(b: Build, obj: int, axis: int, sign: float, overlap: float, carry: boo
     goal = grasp_centre(b, obj, axis, sign, overlap)
     out = side(axis, sign)
     pre = goal + out * b.u(b.style.standoff) + UP * b.u((0.0, 0.04))
-    free_move(b, pre, lift=b.u((0.0, 0.08)))
-    _hesitate(b)
-    fine_move(b, goal)
+    if b.chance(0.5):
+        # Two phases: transport to the pre-grasp point, (perhaps) a hesitation, the slow
+        # last part.
+        free_move(b, pre, lift=b.u((0.0, 0.08)))
+        _hesitate(b)
+        fine_move(b, goal)
+    else:
+        # One movement that bends into the face's normal near its end.
+        _blended(b, pre, goal)
     _take(b, obj, carry)
     if b.chance(b.style.regrasp_p):
         b.tl.hold(b.u((0.1, 0.3)))
@@ -226,14 +241,17 @@ def retreat(b: Build, last: int, upward: bool = False) -> None:
         back = hand + UP * b.u((0.03, 0.08))
     else:
         back = hand + away * b.u((0.02, 0.06)) + UP * b.u((0.0, 0.04))
-    fine_move(b, back)
     ang = b.u((-1.0, 1.0))
     rot = np.array([[np.cos(ang), -np.sin(ang), 0.0], [np.sin(ang), np.cos(ang), 0.0], [0, 0, 1]])
     direction = rot @ away
     dist = b.u(b.style.retreat)
     far = b.tl.pos[last] + direction * dist
     far[2] = b.table_top + b.u((0.15, 0.5))
-    free_move(b, far)
+    if b.chance(0.5):
+        fine_move(b, back)
+        free_move(b, far)
+    else:
+        _blended(b, back, far)
     if b.chance(b.style.absent_p):
         b.tl.hold(b.u((0.0, 0.1)))
         b.tl.show(b.hand, False)
