@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from esec import thesis
 from esec.cli._common import (
     Tuning,
     check_dataset,
@@ -83,8 +84,10 @@ def noise(clean: str, noisy: str, denoise: str, workers: int | None, as_json: bo
     if as_json:
         emit_json(doc)
         return 0
-    print(f"{len(common)} recording pairs; thesis Table 2: 749 false events, 52.75% detected, "
-          "64.12% of those corrected, FPR 0%")
+    t2 = thesis.TABLE_2
+    print(f"{len(common)} recording pairs; thesis Table 2: {t2.false_events} false events, "
+          f"{t2.detection_rate:.2f}% detected, {t2.correction_rate:.2f}% of those corrected, "
+          f"FPR {t2.false_positive_rate:g}%")
     for m, r in per_method.items():
         pc: dict[str, dict[str, object]] = r["per_class"]  # type: ignore[assignment]
         print(f"\n{m}: {r['false_events']} false events of {r['events']}, "
