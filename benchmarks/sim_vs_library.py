@@ -19,7 +19,7 @@ import numpy as np
 
 from esec.chain import chain_from_recording, sec_from_chain
 from esec.library import load_library
-from esec.params import MAVRE, Params
+from esec.params import MAVRE, PROFILES, Params
 from esec.sim import ACTIONS, simulate_action
 from esec.similarity import similarity
 
@@ -31,20 +31,25 @@ def main() -> None:
     ap.add_argument("--noise", default="none", choices=["none", "low", "high"])
     ap.add_argument("--fps", type=float, default=30.0)
     ap.add_argument("--thesis-params", action="store_true", help="thesis defaults, not MAVRE")
+    ap.add_argument("--profile", choices=sorted(PROFILES), default=None,
+                    help="a named profile (overrides --thesis-params)")
     args = ap.parse_args()
     params = Params() if args.thesis_params else MAVRE
+    if args.profile:
+        params = PROFILES[args.profile]
     lib = load_library()
     ten = {a: lib[a].chain for a in ACTIONS}
     every = {name: act.chain for name, act in lib.items()}
     t0 = time.perf_counter()
     print(
         f"{'action':<11} {'ESEC =':>7} {'SEC =':>6} {'near10':>7} {'near35':>7} "
-        f"{'cols':>6} {'lib':>4}  most frequent wrong nearest (of 35)"
+        f"{'cols':>6} {'lib':>4} {'sim':>6}  most frequent wrong nearest (of 35)"
     )
     totals = np.zeros(4)
     for a in ACTIONS:
         exact = sec_ok = near10 = near35 = 0
         cols: list[int] = []
+        sims_own: list[float] = []
         wrong: dict[str, int] = {}
         for k in range(args.per_class):
             rec = simulate_action(a, args.seed, args.noise, index=k, fps=args.fps)
@@ -53,6 +58,7 @@ def main() -> None:
             exact += ch.equals(ten[a])
             sec_ok += sec_from_chain(ch).equals(sec_from_chain(ten[a]))
             sims = {name: similarity(ch, c) for name, c in every.items()}
+            sims_own.append(sims[a])
             best10 = max(ACTIONS, key=lambda b: sims[b])
             best35 = max(sims, key=lambda b: sims[b])
             near10 += best10 == a
@@ -64,7 +70,8 @@ def main() -> None:
         worst = max(wrong, key=lambda w: wrong[w]) if wrong else "-"
         print(
             f"{a:<11} {exact / n:>7.0%} {sec_ok / n:>6.0%} {near10 / n:>7.0%} "
-            f"{near35 / n:>7.0%} {np.mean(cols):>6.1f} {ten[a].n_columns:>4}  {worst}"
+            f"{near35 / n:>7.0%} {np.mean(cols):>6.1f} {ten[a].n_columns:>4} "
+            f"{np.mean(sims_own):>5.1f}%  {worst}"
         )
     m = args.per_class * len(ACTIONS)
     print(
@@ -72,6 +79,8 @@ def main() -> None:
         f"{totals[3] / m:>7.0%}"
     )
     profile = "thesis defaults" if args.thesis_params else "MAVRE profile"
+    if args.profile:
+        profile = f"profile {args.profile}"
     print(f"{m} recordings (noise {args.noise}, {profile}) in {time.perf_counter() - t0:.1f} s")
 
 

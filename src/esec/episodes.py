@@ -29,6 +29,7 @@ from esec.params import Params
 from esec.readers.kit import TruthSegment, main_action_from_segments, truth_episodes
 from esec.readers.take import Take
 from esec.recording import ObjectInfo, Recording
+from esec.symbols import Symbol
 
 __all__ = [
     "LIBRARY_TO_KIT",
@@ -91,16 +92,32 @@ def contact_from_recording(
     p = params if params is not None else Params()
     h = rec.index(hand)
     n = rec.n_objects
-    pairs = np.stack([np.full(n, h), np.arange(n)], axis=1)
-    boxes = np.where(rec.visible[..., None], np.asarray(rec.boxes, dtype=np.float64), np.nan)
-    touch: Bools = touch_from_geometry(
-        boxes, pairs, p.contact_tolerance, rec.cubes, rec.points
-    )
+    if p.robust:
+        touch = _robust_contact(rec, h, p)
+    else:
+        pairs = np.stack([np.full(n, h), np.arange(n)], axis=1)
+        boxes = np.where(rec.visible[..., None], np.asarray(rec.boxes, dtype=np.float64), np.nan)
+        touch = touch_from_geometry(boxes, pairs, p.contact_tolerance, rec.cubes, rec.points)
     off = [h, *(rec.index(i) for i in ignore)]
     if rec.ground_index is not None:
         off.append(rec.ground_index)
     touch[:, off] = False
     return touch
+
+
+def _robust_contact(rec: Recording, h: int, p: Params) -> Bools:
+    """The hand's row of the robust touch relation (``esec.evidence``): on noisy box
+    trackers a touch needs support or co-motion, so a hand resting beside a bowl is idle."""
+    from esec.relations import relations_from_recording
+    from esec.roles import pair_lookup
+
+    rel = relations_from_recording(rec, p)
+    lut = pair_lookup(rec.n_objects)
+    out = np.zeros((rec.n_frames, rec.n_objects), dtype=np.bool_)
+    for k in range(rec.n_objects):
+        if k != h:
+            out[:, k] = rel.touch[:, lut[h, k]] == Symbol.T
+    return out
 
 
 def _runs(mask: Bools) -> list[tuple[int, int]]:

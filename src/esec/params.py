@@ -12,7 +12,7 @@ from typing import Any
 
 from esec.errors import ParameterError
 
-__all__ = ["DYNAMIC_DISTANCES", "MAVRE", "PROFILES", "Params"]
+__all__ = ["DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "MAVRE", "PROFILES", "ROBUST", "Params"]
 
 #: The distances the dynamic relations' GC/MA/S test may measure (``Params.dynamic_distance``).
 DYNAMIC_DISTANCES: tuple[str, ...] = ("centre", "gap")
@@ -110,6 +110,37 @@ class Params:
     #: (seconds); the dynamic window of the thesis (0.5 s) so that an episode's chain starts
     #: with the hand free and settled.
     episode_padding: float = 0.5
+    # Robust relations (not in the thesis; spec-notes "Robust relations"). The defaults
+    # switch every one of them off, so Params() is the literal thesis; ROBUST turns them on.
+    #: Hysteresis of contact: a touch that began at ``contact_tolerance`` ends only when the
+    #: gap exceeds ``contact_tolerance + contact_release``.
+    contact_release: float = 0.0
+    #: Hysteresis of "moves": an object starts moving above ``movement_threshold`` and
+    #: stops below this fraction of it (1 = no hysteresis).
+    movement_release: float = 1.0
+    #: Hysteresis of GC/MA/S: Getting close / Moving apart start at |Δ| > ξ and return to S
+    #: when |Δ| falls below this fraction of ξ (1 = no hysteresis).
+    distance_release: float = 1.0
+    #: Time constant (seconds) of the causal exponential smoothing of the boxes of noisy
+    #: box recordings (0 = off; exact recordings are never smoothed).
+    smoothing_time: float = 0.0
+    #: Minimum duration (seconds) of a pair's (touch, static, dynamic) triple: a change is
+    #: accepted once the new triple has held this long (0 = off; in seconds, not frames, so
+    #: that 15 and 90 fps give the same chain).
+    min_duration: float = 0.0
+    #: Tolerances (contact, movement, distance change) grow by this many times the measured
+    #: gap noise of the recording (esec.tracker_noise); 0 = the noise is not measured.
+    noise_scale: float = 0.0
+    #: A recording whose measured gap noise is at most this (metres) is exact: exact
+    #: contact tests, no smoothing, no co-motion evidence.
+    noise_floor: float = 1e-4
+    #: Seconds from the start over which the noise is measured, then frozen (causal).
+    noise_window: float = 2.0
+    #: Contact from evidence for noisy box trackers: a pair within the contact tolerance
+    #: touches when one rests on the other (vertical contact) or once they have moved
+    #: together (relative displacement over the window at most this fraction of the
+    #: larger displacement; then until they separate). 0 = off (every overlap touches).
+    comotion_ratio: float = 0.0
 
     def __post_init__(self) -> None:
         if self.dynamic_distance not in DYNAMIC_DISTANCES:
@@ -168,6 +199,21 @@ class Params:
                 f"parameter ground_top_percentile: expected a percentage in [0, 100], "
                 f"got {self.ground_top_percentile}"
             )
+        for name in ("contact_release", "smoothing_time", "min_duration", "noise_scale",
+                     "noise_floor", "comotion_ratio"):
+            if getattr(self, name) < 0:
+                raise ParameterError(
+                    f"parameter {name}: expected a number >= 0, got {getattr(self, name)}"
+                )
+        for name in ("movement_release", "distance_release"):
+            if not 0 < getattr(self, name) <= 1:
+                raise ParameterError(
+                    f"parameter {name}: expected a fraction in (0, 1], got {getattr(self, name)}"
+                )
+        if self.noise_window <= 0:
+            raise ParameterError(
+                f"parameter noise_window: expected a positive number, got {self.noise_window}"
+            )
         for name in ("episode_merge_gap", "episode_min_contact"):
             if getattr(self, name) < 0:
                 raise ParameterError(
@@ -182,6 +228,19 @@ class Params:
                 raise ParameterError(
                     f"parameter {name}: expected an integer >= 1, got {getattr(self, name)!r}"
                 )
+
+    @property
+    def robust(self) -> bool:
+        """Whether any robust-relation rule is on (else relations are the thesis' rules)."""
+        return (
+            self.contact_release > 0 or self.movement_release < 1 or self.distance_release < 1
+            or self.smoothing_time > 0 or self.min_duration > 0 or self.noise_scale > 0
+            or self.comotion_ratio > 0
+        )
+
+    def duration_frames(self, fps: float) -> int:
+        """The minimum duration in frames at ``fps`` (1 = off)."""
+        return max(1, round(self.min_duration * fps))
 
     def event_frames(self, fps: float) -> int:
         """The event window in frames (1 = off: every change opens a column)."""
@@ -210,5 +269,29 @@ class Params:
 #: spec-notes "Simulator", "MAVRE profile".
 MAVRE: Params = Params(event_window=0.25, dynamic_distance="gap", min_hold_frames=5)
 
-#: Named parameter sets, selectable with ``--profile``: ``thesis`` is every default.
-PROFILES: dict[str, Params] = {"thesis": Params(), "mavre": MAVRE}
+#: The default of every command: the thesis' rules made robust to motion and tracker
+#: noise, chosen on esec's simulator (every noise level), point-cloud scenes and real ZED
+#: camera takes at once (spec-notes "Robust profile"): hysteresis of contact (+1 cm to
+#: let go), of "moves" and of GC/MA/S (release at half the threshold); a 0.2 s minimum
+#: duration of every pair's triple; the box-gap distance for GC/MA/S and a 0.25 s event
+#: window (as MAVRE); tolerances + 3 σ of the measured noise, 0.1 s smoothing, and contact
+#: from evidence (support or co-motion) on noisy box trackers.
+ROBUST: Params = Params(
+    event_window=0.25,
+    dynamic_distance="gap",
+    contact_release=0.01,
+    movement_release=0.5,
+    distance_release=0.5,
+    smoothing_time=0.1,
+    min_duration=0.2,
+    noise_scale=3.0,
+    comotion_ratio=0.5,
+    episode_merge_gap=1.5,
+)
+
+#: The profile every command uses unless ``--profile`` names another.
+DEFAULT_PROFILE = "robust"
+
+#: Named parameter sets, selectable with ``--profile``: ``thesis`` is every default (the
+#: literal reproduction of the printed rules).
+PROFILES: dict[str, Params] = {"thesis": Params(), "mavre": MAVRE, "robust": ROBUST}

@@ -27,8 +27,10 @@ from esec.geometry import (
     canonical_transform,
     touch_from_geometry,
 )
+from esec.evidence import RobustTracker, robust_relations
 from esec.params import Params
 from esec.symbols import Symbol
+from esec.tracker_noise import NoiseEstimate
 
 __all__ = [
     "DEFAULT_PARAMS",
@@ -171,7 +173,11 @@ _STATIC_TABLE: Final = np.array(
 
 
 def static_from_boxes(
-    a: npt.ArrayLike, b: npt.ArrayLike, touch: npt.ArrayLike, params: Params = DEFAULT_PARAMS
+    a: npt.ArrayLike,
+    b: npt.ArrayLike,
+    touch: npt.ArrayLike,
+    params: Params = DEFAULT_PARAMS,
+    inside_margin: npt.ArrayLike | None = None,
 ) -> Codes:
     """The main static spatial relation of ``a`` with respect to ``b`` (int8 codes).
 
@@ -188,6 +194,10 @@ def static_from_boxes(
       wins, ties go to Above/Below; touching turns Ab→To, Be→Bo, Ar→ArT;
     * O when not neighbours (centre distance above ``neighbour_radius`` and not touching)
       or when nothing holds. Absent/destroyed are set by :func:`mask_from_presence`.
+
+    ``inside_margin`` (broadcasting) replaces ``params.inside_margin``: the robust rules
+    widen it by the measured noise, so that a jittering box resting on another does not
+    sink "inside" it.
     """
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
@@ -213,8 +223,9 @@ def static_from_boxes(
         np.where(a[..., 5] > b[..., 5], _I8(_CAT_AB), _I8(_CAT_BE)),
         np.where(lat0 | lat1, _I8(_CAT_AR), _I8(_CAT_O)),
     )
-    inside = _inside(a, b, params.inside_margin)
-    surround = _inside(b, a, params.inside_margin)
+    margin = params.inside_margin if inside_margin is None else np.asarray(inside_margin)
+    inside = _inside(a, b, margin)  # type: ignore[arg-type]
+    surround = _inside(b, a, margin)  # type: ignore[arg-type]
     both = inside & surround
     if np.any(both):
         top_a, top_b = a[..., 5], b[..., 5]
@@ -430,6 +441,8 @@ class Relations:
     touch: Codes
     static: Codes
     dynamic: Codes
+    #: The tracker noise measured by the robust rules (``None`` under the thesis' rules).
+    noise: NoiseEstimate | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -497,6 +510,8 @@ def relations_from_recording(rec: RecordingLike, params: Params = DEFAULT_PARAMS
     boxes = np.where(visible[..., None], np.asarray(rec.boxes, dtype=np.float64), np.nan)
     n_frames, n = visible.shape
     pairs = pair_indices(n)
+    if params.robust:
+        return _robust_from_recording(rec, boxes, visible, pairs, params)
     canon = canonical_boxes(boxes, rec.up)
     centres = centres_from_boxes(canon)
     window = params.window_frames(rec.fps)
@@ -531,6 +546,22 @@ def relations_from_recording(rec: RecordingLike, params: Params = DEFAULT_PARAMS
             canon,
         )
     return Relations(pairs=pairs, touch=touch, static=static, dynamic=dynamic)
+
+
+def _robust_from_recording(
+    rec: RecordingLike, boxes: Floats, visible: Bools, pairs: Ints, params: Params
+) -> Relations:
+    """:func:`esec.evidence.robust_relations` of a recording (``params.robust``)."""
+    i, j = pairs[:, 0], pairs[:, 1]
+    destroyed = destroyed_from_visibility(visible, parents_from_objects(rec.objects))
+    cubes = None if rec.cubes is None else np.asarray(rec.cubes, dtype=np.float64)
+    out = robust_relations(
+        rec.objects, boxes, visible, rec.fps, rec.up, pairs,
+        run_starts_from_visibility(visible),
+        (~(visible[:, i] & visible[:, j]), destroyed[:, i] | destroyed[:, j]),
+        params, cubes, rec.points,
+    )
+    return Relations(pairs, out.touch, out.static, out.dynamic, out.noise)
 
 
 class RelationTracker:
@@ -572,6 +603,14 @@ class RelationTracker:
         self._was_visible = np.zeros(n, dtype=bool)
         self._destroyed = np.zeros(n, dtype=bool)
         self.frame = 0  # index of the next frame to be pushed
+        self._robust = (
+            RobustTracker(self.objects, fps, up, self.pairs, params) if params.robust else None
+        )
+
+    @property
+    def noise(self) -> NoiseEstimate | None:
+        """The tracker noise measured so far by the robust rules (else ``None``)."""
+        return None if self._robust is None else self._robust.noise
 
     def push(
         self,
@@ -618,6 +657,12 @@ class RelationTracker:
             self._destroyed[self._parents[children[v[children]]]] = True
         canon = canonical_boxes(b, self.up)
         self.canonical = canon
+        if self._robust is not None:
+            self.frame += 1
+            t, s, d = self._robust.push(
+                b, v, ~(v[i] & v[j]), self._destroyed[i] | self._destroyed[j], c, points
+            )
+            return FrameRelations(touch=t, static=s, dynamic=d)
         centres = centres_from_boxes(canon)
         self._ring[f % (self.window + 1)] = centres
         if self._ring_boxes.shape[0]:

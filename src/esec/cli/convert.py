@@ -120,6 +120,10 @@ def take_folders(src: str | Path, fmt: str) -> list[Path]:
     """The take folders under ``src``: ``src`` itself when it is a take, else every folder
     below it that is one (KIT: has ``3d_objects/``; MANIAC: has ``*_pc.pcd`` files)."""
     root = Path(src)
+    if fmt == "kit-bimanual":
+        from esec.readers.kit import kit_take_folders
+
+        return kit_take_folders(root)
     if not root.is_dir():
         what = "no such folder" if not root.exists() else "not a folder"
         raise DatasetError(f"{root}: {what}; expected a take folder or a folder of takes")
@@ -143,18 +147,10 @@ def ground_truth_path(gt: str | Path, take: Path, root: Path) -> Path:
     ``gt/<the take's path>.json`` for the longest tail of the take's path that exists (the
     data set mirrors ``subject_1/task_1_k_cooking/take_0`` in both trees), so that ``gt``
     may be the ground-truth root or any folder below it."""
-    g = Path(gt)
-    if g.is_file():
-        return g
-    if not g.is_dir():
-        raise DatasetError(f"{g}: no such file or folder; expected a ground-truth file or folder")
-    parts = take.resolve().parts[1:]
-    for k in range(len(parts), 0, -1):
-        cand = g.joinpath(*parts[-k:-1], parts[-1] + ".json")
-        if cand.is_file():
-            return cand
-    rel = take.relative_to(root) if take != root else Path(take.name)
-    raise DatasetError(f"{take}: no ground-truth file {g / rel}.json (or a shorter tail) in {g}")
+    from esec.readers.kit import kit_ground_truth_file
+
+    del root  # the take's own path (as given and resolved) is matched against gt
+    return kit_ground_truth_file(gt, take)
 
 
 def run(args: argparse.Namespace) -> int:

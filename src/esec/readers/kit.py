@@ -18,6 +18,7 @@ from __future__ import annotations
 import difflib
 import json
 import math
+import os
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -27,7 +28,7 @@ from typing import Any, Final, cast
 import numpy as np
 import numpy.typing as npt
 
-from esec.errors import ParameterError, RecordingError
+from esec.errors import DatasetError, ParameterError, RecordingError
 from esec.fileio import progress
 from esec.ground import ground_from_boxes, recording_with_ground, up_from_boxes
 from esec.params import Params
@@ -41,6 +42,10 @@ __all__ = [
     "TruthSegment",
     "class_from_name",
     "frame_files",
+    "kit_ground_truth_file",
+    "kit_take_folders",
+    "merge_duplicates",
+    "repair_identity_switches",
     "hand_side_from_name",
     "main_action_from_segments",
     "read_kit_ground_truth",
@@ -68,6 +73,8 @@ _BOX_KEYS: Final = ("x0", "y0", "z0", "x1", "y1", "z1")
 _HAND: Final = re.compile(r"(?:(right|left)hand|hand(right|left))\Z")
 #: Similarity (difflib ratio) from which a class name is taken as a misspelling.
 _CLOSE: Final = 0.8
+#: No tracked hand or object moves faster (m/s); a faster jump is a tracker error.
+_MAX_SPEED: Final = 5.0
 
 
 def _letters(name: str) -> str:
@@ -175,10 +182,125 @@ class _Entry:
     side: str | None
     cls: str | None
     box: tuple[float, ...]
+    certainty: float = 1.0
+
+
+def _certainty(obj: Mapping[str, Any]) -> float:
+    c = obj.get("certainty")
+    if isinstance(c, bool) or not isinstance(c, int | float) or not math.isfinite(c):
+        return 1.0
+    return float(c)
+
+
+# ----------------------------------------------------------------- repairs of real data
+# Each repair is reported through ``notes`` (one line per kind, with counts), never silent.
+
+
+def merge_duplicates(entries: Sequence[_Entry], file: str, notes: dict[str, str]) -> list[_Entry]:
+    """One entry per object of a frame: of detections of the same object (real OptiTrack
+    takes list objects twice in some frames) the most certain is kept, the first on a tie.
+    Counted in ``notes["duplicates"]``."""
+    best: dict[str, _Entry] = {}
+    dropped = 0
+    for e in entries:
+        held = best.get(e.id)
+        if held is None:
+            best[e.id] = e
+            continue
+        dropped += 1
+        if e.certainty > held.certainty:
+            best[e.id] = e
+    if dropped:
+        count = int(notes.get("_duplicates", "0")) + dropped
+        frames = int(notes.get("_duplicate_frames", "0")) + 1
+        notes["_duplicates"] = str(count)
+        notes["_duplicate_frames"] = str(frames)
+        notes["duplicates"] = (
+            f"duplicated detections: {count} in {frames} frame(s) (first {file}); the most "
+            "certain of each object kept (--strict refuses)"
+        )
+    return list(best.values())
+
+
+def repair_identity_switches(
+    boxes: npt.NDArray[np.float64], visible: npt.NDArray[np.bool_], ids: Sequence[str],
+    fps: float, max_speed: float = _MAX_SPEED,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_], list[str]]:
+    """Identity switches and teleports of a tracker: a box whose centre jumps faster than
+    ``max_speed`` (m/s) from its last plausible position. Where two objects' jumps match
+    each other's positions (the tracker swapped their names), they are swapped back; any
+    other implausible jump is dropped (invisible) until the box returns near its last
+    plausible position or has stayed at the new one for a second (then it is taken as
+    real). Returns the repaired boxes, visibility and one note per repaired object."""
+    b = boxes.copy()
+    v = visible.copy()
+    n_frames, n = v.shape
+    limit = max_speed / fps
+    centres = 0.5 * (b[..., :3] + b[..., 3:])
+    notes: list[str] = []
+    swaps = 0
+    for f in range(1, n_frames):
+        for o in range(n):
+            if not v[f, o] or not v[f - 1, o]:
+                continue
+            jump = float(np.linalg.norm(centres[f, o] - centres[f - 1, o]))
+            if jump <= max(limit, 0.05):
+                continue
+            # A swap: some other object is now where o was, and o where it was.
+            for q in range(o + 1, n):
+                if not (v[f, q] and v[f - 1, q]):
+                    continue
+                if (np.linalg.norm(centres[f, q] - centres[f - 1, o]) <= limit
+                        and np.linalg.norm(centres[f, o] - centres[f - 1, q]) <= limit):
+                    b[f:, [o, q]] = b[f:, [q, o]]
+                    v[f:, [o, q]] = v[f:, [q, o]]
+                    centres[f:, [o, q]] = centres[f:, [q, o]]
+                    swaps += 1
+                    break
+    dropped = np.zeros(n, dtype=np.int64)
+    second = max(1, round(fps))
+    for o in range(n):
+        anchor: int | None = None
+        f = 0
+        while f < n_frames:
+            if not v[f, o]:
+                f += 1
+                continue
+            if anchor is None:
+                anchor = f
+                f += 1
+                continue
+            gap = f - anchor
+            jump = float(np.linalg.norm(centres[f, o] - centres[anchor, o]))
+            if jump <= max(limit * gap, 0.05):
+                anchor = f
+                f += 1
+                continue
+            # Implausible: does the box stay there for a second? Then it really moved.
+            stay = f
+            while (stay + 1 < n_frames and stay - f < second and v[stay + 1, o]
+                   and np.linalg.norm(centres[stay + 1, o] - centres[f, o]) <= limit * 3):
+                stay += 1
+            if stay - f >= second:
+                anchor = f
+                f += 1
+                continue
+            v[f : stay + 1, o] = False
+            b[f : stay + 1, o] = np.nan
+            dropped[o] += stay - f + 1
+            f = stay + 1
+    if swaps:
+        notes.append(f"identity switches: {swaps} swap(s) of two objects' names undone")
+    for o in np.flatnonzero(dropped):
+        notes.append(
+            f"{ids[int(o)]}: {int(dropped[o])} frame(s) whose box jumped faster than "
+            f"{max_speed:g} m/s and back dropped (tracker identity switch)"
+        )
+    return b, v, notes
 
 
 def _entries(
-    path: Path, classes: Sequence[str], notes: dict[str, str]
+    path: Path, classes: Sequence[str], notes: dict[str, str], strict: bool = False
 ) -> list[_Entry]:
     """The objects of one frame file, checked; ``notes`` collects tolerated oddities."""
     file = str(path)
@@ -229,14 +351,15 @@ def _entries(
                     file, f"{where}.bounding_box.{_BOX_KEYS[a + 3]}",
                     f"{box[a + 3]!r} is below {_BOX_KEYS[a]} = {box[a]!r}; expected min <= max",
                 )
-        if oid in seen:
+        if oid in seen and strict:
             raise RecordingError(
                 file, f"{where}.instance_name",
-                f"{name!r} is the same object as [{seen[oid]}] ({oid}); expected each object once",
+                f"{name!r} is the same object as [{seen[oid]}] ({oid}); expected each object "
+                "once (without --strict the most certain detection is kept)",
             )
-        seen[oid] = k
-        out.append(_Entry(oid, side, cls, box))
-    return out
+        seen.setdefault(oid, k)
+        out.append(_Entry(oid, side, cls, box, _certainty(obj)))
+    return merge_duplicates(out, file, notes)
 
 
 def _missing(file: str, path: str) -> float:
@@ -276,6 +399,7 @@ def read_kit_take(
     classes: Sequence[str] = KIT_CLASSES,
     infer_ground: bool = True,
     params: Params | None = None,
+    strict: bool = False,
 ) -> Take:
     """Read a bimacs take folder into a :class:`Take` (metres, the file's axes).
 
@@ -284,7 +408,9 @@ def read_kit_take(
     (:func:`esec.ground.up_from_boxes`). Objects are identified by ``instance_name``;
     hands become ``right_hand``/``left_hand``. A frame number missing from the folder is a
     gap in time (``t = N / fps``), not a frame. With ``infer_ground`` the support plane is
-    added as the Ground (the data has no table).
+    added as the Ground (the data has no table). Real data is taken as it comes, and
+    every repair is a note: duplicated detections (the most certain kept; ``strict``
+    refuses them) and identity switches (:func:`repair_identity_switches`).
     """
     _check_options(fps, units, up)
     p = params if params is not None else Params()
@@ -295,7 +421,7 @@ def read_kit_take(
     sides: dict[str, str] = {}
     cls_of: dict[str, str | None] = {}
     for _, path in progress(files, len(files), f"reading {folder}"):
-        entries = _entries(path, classes, notes)
+        entries = _entries(path, classes, notes, strict)
         per_frame.append(entries)
         for e in entries:
             if e.id not in order:
@@ -316,6 +442,7 @@ def read_kit_take(
     how_units = "detected by magnitude" if units == "auto" else "given"
     if unit == "mm":
         boxes = boxes / 1000.0
+    boxes, visible, switch_notes = repair_identity_switches(boxes, visible, ids, float(fps))
     note_list = [f"units {unit} ({how_units})"]
     hand_idx = [index[h] for h in sides.values()]
     if up == "auto":
@@ -325,7 +452,8 @@ def read_kit_take(
         up_axis = cast(Up, up)
     if len(numbers) != numbers[-1] - numbers[0] + 1:
         note_list.append(f"frames missing from the folder: {_gaps(numbers)} (gaps in time)")
-    note_list.extend(notes.values())
+    note_list.extend(v for k, v in notes.items() if not k.startswith("_"))
+    note_list.extend(switch_notes)
     rec = Recording(
         objects=tuple(ObjectInfo(i) for i in ids),
         times=np.asarray(numbers, dtype=np.float64) / float(fps),
@@ -347,6 +475,72 @@ def read_kit_take(
         ground=ground,
         units=unit,
         notes=tuple(note_list),
+    )
+
+
+# --------------------------------------------------------------------- finding takes
+
+
+def _is_take(p: Path) -> bool:
+    sub = p / "3d_objects"
+    if sub.is_dir():
+        return any(_FRAME_FILE.match(q.name) for q in sub.iterdir())
+    return any(_FRAME_FILE.match(q.name) for q in p.iterdir())
+
+
+def kit_take_folders(src: str | Path) -> list[Path]:
+    """The take folders under ``src`` (``src`` itself when it is one), following symbolic
+    links (each real folder once). A take has ``3d_objects/frame_<N>.json`` or frame files
+    of its own; the folders *inside* a take (``3d_objects``, ``spatial_relations`` and the
+    like, which hold frame files too) are not takes."""
+    root = Path(src)
+    if not root.is_dir():
+        what = "no such folder" if not root.exists() else "not a folder"
+        raise DatasetError(f"{root}: {what}; expected a take folder or a folder of takes")
+    if _is_take(root):
+        return [root]
+    found: list[Path] = []
+    seen: set[str] = set()
+    for dirpath, dirnames, _ in os.walk(root, followlinks=True):
+        here = Path(dirpath)
+        real = os.path.realpath(here)
+        if real in seen:
+            dirnames[:] = []
+            continue
+        seen.add(real)
+        if here != root and _is_take(here):
+            found.append(here)
+            dirnames[:] = []  # its sub-folders belong to it
+        dirnames.sort()
+    if not found:
+        raise DatasetError(f"{root}: no kit-bimanual take folders in it")
+    return sorted(found)
+
+
+def kit_ground_truth_file(gt: str | Path, take: str | Path) -> Path:
+    """The ground-truth file of ``take``: ``gt`` itself when it is a file, else
+    ``gt/<tail of the take's path>.json`` for the longest tail that exists (the data set
+    mirrors ``subject_1/task_1_k_cooking/take_0`` in both trees). The take's path is tried
+    as given and with symbolic links resolved; the error lists the files looked for."""
+    g = Path(gt)
+    if g.is_file():
+        return g
+    if not g.is_dir():
+        raise DatasetError(f"{g}: no such file or folder; expected a ground-truth file or folder")
+    t = Path(take)
+    tried: list[Path] = []
+    for parts in (Path(os.path.abspath(t)).parts[1:], t.resolve().parts[1:]):
+        for k in range(len(parts), 0, -1):
+            cand = g.joinpath(*parts[-k:-1], parts[-1] + ".json")
+            if cand.is_file():
+                return cand
+            if cand not in tried:
+                tried.append(cand)
+    shortest = [c for c in tried if c.parent == g]
+    raise DatasetError(
+        f"{t}: no ground-truth file for this take in {g}; looked for "
+        f"{', '.join(str(c.relative_to(g)) for c in reversed(tried[-3:]))}"
+        + ("" if shortest else "")
     )
 
 

@@ -1,0 +1,192 @@
+"""Episodes, contact timing and stir/pour recognition on real takes in the KIT bimanual
+layout, against their ground truth; writes ``docs/experiments/real-kit.md``.
+
+Usage: ``python -m esec.report.real_kit TAKES_ROOT GROUND_TRUTH_ROOT [--out FILE]
+[--profile NAME]`` (for the ZED takes: ``.../zed_derived_data .../zed_data_ground_truth``).
+
+* **Episodes**: every ground-truth manipulation of a hand (``truth_episodes``: a run of
+  non-idle segments) against the detected episode of that hand overlapping it most; the
+  intersection over union of their frame spans (detected: first touch to release).
+* **Contact onset / release**: for every ground-truth ``approach`` followed by ``lift``, the
+  first frame of the hand's touch of that object near it (seconds from the boundary); for
+  every ``place`` followed by ``retreat``, the last frame of that touch.
+* **Recognition**: stir and pour episodes classified leave-one-take-out (each take by a
+  model trained on the ground-truth episodes of all other takes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from esec.episodes import contact_from_recording, episodes_from_take, results_from_takes
+from esec.errors import EsecError
+from esec.fileio import atomic_write_text
+from esec.params import DEFAULT_PROFILE, PROFILES, Params
+from esec.readers.kit import (
+    TruthSegment,
+    kit_ground_truth_file,
+    kit_take_folders,
+    read_kit_ground_truth,
+    read_kit_take,
+    truth_episodes,
+)
+from esec.readers.take import Take
+
+__all__ = ["main", "real_kit_report"]
+
+
+def _object_of(take: Take, name: str | None) -> str | None:
+    if name is None:
+        return None
+    ids = take.recording.ids
+    if name in ids:
+        return name
+    cls = take.classes
+    base = name.rsplit("_", 1)[0]
+    for oid in ids:
+        c = cls.get(oid)
+        if c is not None and c.replace(" ", "") == base.replace(" ", ""):
+            return oid
+    return None
+
+
+def _iou(a: tuple[int, int], b: tuple[int, int]) -> float:
+    inter = min(a[1], b[1]) - max(a[0], b[0])
+    union = max(a[1], b[1]) - min(a[0], b[0])
+    return max(0.0, inter) / union if union > 0 else 0.0
+
+
+def real_kit_report(root: str | Path, gt_root: str | Path, params: Params, profile: str
+                    ) -> str:
+    folders = kit_take_folders(root)
+    takes: list[tuple[Take, dict[str, tuple[TruthSegment, ...]]]] = []
+    notes: dict[str, int] = {}
+    for folder in folders:
+        take = read_kit_take(folder, params=params)
+        for n in take.notes:
+            key = n.split(":")[0] if "identity" in n or "duplicated" in n else n
+            notes[key] = notes.get(key, 0) + 1
+        takes.append((take, read_kit_ground_truth(kit_ground_truth_file(gt_root, folder))))
+    ious: dict[str, list[float]] = {}
+    onsets: list[float] = []
+    releases: list[float] = []
+    for take, truth in takes:
+        rec = take.recording
+        fps = rec.fps
+        numbers = np.asarray(take.frame_numbers)
+        eps = episodes_from_take(take, params, dict(take.hands))
+        for side, segs in truth.items():
+            if side not in take.hands:
+                continue
+            hid = take.hands[side]
+            mine = [(int(numbers[e.touch]), int(numbers[e.release]) + 1)
+                    for e in eps if e.hand == hid]
+            for s, e, label in truth_episodes(segs):
+                best = max((_iou((s, e), m) for m in mine), default=0.0)
+                ious.setdefault(label, []).append(best)
+            others = [h for h in take.hands.values() if h != hid]
+            contact = contact_from_recording(rec, hid, others, params)
+            for a, b in zip(segs, segs[1:], strict=False):
+                oid = _object_of(take, a.object_name)
+                if oid is None:
+                    continue
+                col = contact[:, rec.index(oid)]
+                on = np.flatnonzero(col[1:] & ~col[:-1]) + 1
+                off = np.flatnonzero(col[:-1] & ~col[1:])
+                if a.action == "approach" and b.action == "lift":
+                    onsets.append(_nearest(numbers, on, b.start, fps))
+                if a.action == "place" and b.action == "retreat":
+                    releases.append(_nearest(numbers, off, b.start, fps))
+    results = results_from_takes(takes, params=params)
+    return _markdown(root, gt_root, profile, len(takes), notes, ious, onsets, releases,
+                     results)
+
+
+def _nearest(numbers: np.ndarray, frames: np.ndarray, boundary: int, fps: float) -> float:
+    """Seconds from ``boundary`` (a data-set frame number) to the nearest of ``frames``
+    (recording frames); inf when there is none."""
+    if frames.size == 0:
+        return float("inf")
+    d = (numbers[frames] - boundary) / fps
+    return float(d[np.argmin(np.abs(d))])
+
+
+def _share(xs: Sequence[float], ok: float) -> str:
+    if not xs:
+        return "-"
+    return f"{100 * np.mean([abs(x) <= ok for x in xs]):.0f}% of {len(xs)}"
+
+
+def _markdown(root: str | Path, gt_root: str | Path, profile: str, n_takes: int,
+              notes: dict[str, int], ious: dict[str, list[float]], onsets: list[float],
+              releases: list[float], results: Sequence[object]) -> str:
+    lines = [
+        "# Real takes in the KIT bimanual layout",
+        "",
+        "Generated by `python -m esec.report.real_kit TAKES GROUND_TRUTH` "
+        f"(profile `{profile}`) on {n_takes} takes under `{Path(root).name}` with the ground "
+        f"truth under `{Path(gt_root).name}` (the public ZED takes of "
+        "Elaine9010/bimacs_zed_data, not part of this repository).",
+        "",
+        "## What the reader repaired",
+        "",
+    ]
+    lines += [f"- {k} ({v} take(s))" for k, v in sorted(notes.items())] or ["- nothing"]
+    lines += ["", "## Episodes against the ground truth (IoU of frame spans)", "",
+              "| class | episodes | IoU >= 0.5 | median IoU |", "|---|---|---|---|"]
+    for label, xs in sorted(ious.items()):
+        lines.append(f"| {label} | {len(xs)} | {100 * np.mean([x >= 0.5 for x in xs]):.0f}% "
+                     f"| {np.median(xs):.2f} |")
+    fin_on = [x for x in onsets if np.isfinite(x)]
+    fin_off = [x for x in releases if np.isfinite(x)]
+    lines += [
+        "", "## Contact timing (seconds from the ground-truth boundary)", "",
+        "| boundary | cases | found | within 0.3 s | within 0.5 s | median signed |",
+        "|---|---|---|---|---|---|",
+        f"| onset vs approach→lift | {len(onsets)} | {len(fin_on)} | {_share(onsets, 0.3)} "
+        f"| {_share(onsets, 0.5)} | {np.median(fin_on) if fin_on else float('nan'):+.2f} |",
+        f"| release vs place→retreat | {len(releases)} | {len(fin_off)} | "
+        f"{_share(releases, 0.3)} | {_share(releases, 0.5)} | "
+        f"{np.median(fin_off) if fin_off else float('nan'):+.2f} |",
+    ]
+    lines += ["", "## Recognition, leave-one-take-out", "",
+              "| true class | detected episodes | named right |", "|---|---|---|"]
+    by: dict[str, list[bool]] = {}
+    unmatched = 0
+    for r in results:
+        true = getattr(r, "true_label", None)
+        if true is None:
+            unmatched += 1
+            continue
+        by.setdefault(true, []).append(getattr(r, "label", None) == true)
+    for c, oks in sorted(by.items()):
+        lines.append(f"| {c} | {len(oks)} | {100 * np.mean(oks):.0f}% |")
+    lines += ["", f"Detected episodes the ground truth calls idle: {unmatched}.", ""]
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("takes")
+    ap.add_argument("ground_truth")
+    ap.add_argument("--out", default="docs/experiments/real-kit.md")
+    ap.add_argument("--profile", default=DEFAULT_PROFILE, choices=sorted(PROFILES))
+    args = ap.parse_args(argv)
+    try:
+        text = real_kit_report(args.takes, args.ground_truth, PROFILES[args.profile],
+                               args.profile)
+    except EsecError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    atomic_write_text(args.out, text)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
