@@ -200,7 +200,8 @@ def test_broken_frame_files_name_file_and_place(tmp_path: Path, content: str, pl
         content = json.dumps([entries()[3][0], entries()[3][0]])
     folder, bad = _broken(tmp_path, content)
     with pytest.raises(RecordingError) as info:
-        read_kit_take(folder)
+        # Strict: duplicated detections are refused (else merged, test_kit_quirks.py).
+        read_kit_take(folder, strict=True)
     msg = str(info.value)
     assert str(bad) in msg and place in msg and "\n" not in msg
 

@@ -41,10 +41,10 @@ from esec.tracker_noise import NoiseEstimate, NoiseMeter, noise_per_frame
 
 __all__ = [
     "RobustTracker",
+    "bridge_gaps",
     "dwell",
     "ema_alpha",
     "latch",
-    "bridge_gaps",
     "robust_relations",
     "smoothing_gain",
     "support_from_boxes",
@@ -60,6 +60,8 @@ _PACK: Final = 32
 # Pair-frames per block of the batch path (bounds the memory of the (frames, pairs, 6)
 # gathers, as in esec.relations).
 _BLOCK: Final = 1 << 14
+#: Frames before the first second difference: the noise is not measured yet.
+_UNMEASURED: Final = 2
 
 
 class _Obj(Protocol):
@@ -219,13 +221,18 @@ def _unpack(x: npt.NDArray[np.int16]) -> tuple[Codes, Codes, Codes]:
     )
 
 
-def _needs_evidence(noisy: npt.ArrayLike, eff: npt.ArrayLike, p: Params) -> Bools:
+def _needs_evidence(
+    noisy: npt.ArrayLike, eff: npt.ArrayLike, unknown: npt.ArrayLike, p: Params
+) -> Bools:
     """Contact needs evidence where the noise band ``noise_scale · σ`` exceeds the contact
-    tolerance: there a gap within the tolerance says nothing by itself."""
-    out: Bools = (
-        np.asarray(noisy, dtype=np.bool_)
-        & (p.comotion_ratio > 0)
-        & (p.noise_scale * np.asarray(eff, dtype=np.float64) > p.contact_tolerance)
+    tolerance (there a gap within the tolerance says nothing by itself) and in the first
+    frames, before the noise has been measured at all."""
+    out: Bools = (p.comotion_ratio > 0) & (
+        (
+            np.asarray(noisy, dtype=np.bool_)
+            & (p.noise_scale * np.asarray(eff, dtype=np.float64) > p.contact_tolerance)
+        )
+        | np.asarray(unknown, dtype=np.bool_)
     )
     return out
 
@@ -307,7 +314,8 @@ def robust_relations(
     alpha = ema_alpha(p.smoothing_time, fps)
     smooth = _smooth_batch(canon, vis, np.where(noisy, alpha, 1.0))
     eff = np.where(noisy, sigma * smoothing_gain(alpha), 0.0)
-    tol = _tolerances(eff[:, None], _needs_evidence(noisy, eff, p)[:, None], p)
+    unknown = (np.arange(n_frames) < _UNMEASURED) & (p.noise_scale > 0) & (not exact_geometry)
+    tol = _tolerances(eff[:, None], _needs_evidence(noisy, eff, unknown, p)[:, None], p)
     k = p.window_frames(fps)
     frames = np.arange(n_frames, dtype=np.intp)[:, None]
     ref_obj = np.maximum(np.maximum(frames - k, 0), starts)
@@ -500,7 +508,11 @@ class RobustTracker:
         smooth = self.smoother.push(canon, v, alpha)
         eff = sig * smoothing_gain(alpha) if noisy else 0.0
         tol = _tolerances(
-            np.float64(eff), _needs_evidence(noisy, eff, p), p  # type: ignore[arg-type]
+            np.float64(eff),  # type: ignore[arg-type]
+            _needs_evidence(
+                noisy, eff, f < _UNMEASURED and p.noise_scale > 0 and not exact_geometry, p
+            ),
+            p,
         )
         self._starts = np.where(v & ~self._was, f, self._starts)
         self._was = v.copy()

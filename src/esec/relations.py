@@ -20,6 +20,7 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.errors import ParameterError, RecordingError
+from esec.evidence import RobustTracker, robust_relations
 from esec.geometry import (
     CloudCache,
     box_gap,
@@ -27,7 +28,6 @@ from esec.geometry import (
     canonical_transform,
     touch_from_geometry,
 )
-from esec.evidence import RobustTracker, robust_relations
 from esec.params import Params
 from esec.symbols import Symbol
 from esec.tracker_noise import NoiseEstimate

@@ -42,14 +42,14 @@ __all__ = [
     "TruthSegment",
     "class_from_name",
     "frame_files",
+    "hand_side_from_name",
     "kit_ground_truth_file",
     "kit_take_folders",
-    "merge_duplicates",
-    "repair_identity_switches",
-    "hand_side_from_name",
     "main_action_from_segments",
+    "merge_duplicates",
     "read_kit_ground_truth",
     "read_kit_take",
+    "repair_identity_switches",
     "truth_episodes",
     "units_from_magnitude",
 ]
@@ -291,9 +291,9 @@ def repair_identity_switches(
             f = stay + 1
     if swaps:
         notes.append(f"identity switches: {swaps} swap(s) of two objects' names undone")
-    for o in np.flatnonzero(dropped):
+    for k in np.flatnonzero(dropped):
         notes.append(
-            f"{ids[int(o)]}: {int(dropped[o])} frame(s) whose box jumped faster than "
+            f"{ids[int(k)]}: {int(dropped[k])} frame(s) whose box jumped faster than "
             f"{max_speed:g} m/s and back dropped (tracker identity switch)"
         )
     return b, v, notes
@@ -536,11 +536,10 @@ def kit_ground_truth_file(gt: str | Path, take: str | Path) -> Path:
                 return cand
             if cand not in tried:
                 tried.append(cand)
-    shortest = [c for c in tried if c.parent == g]
+    longest = sorted(tried, key=lambda c: -len(c.relative_to(g).parts))[:2]
     raise DatasetError(
         f"{t}: no ground-truth file for this take in {g}; looked for "
-        f"{', '.join(str(c.relative_to(g)) for c in reversed(tried[-3:]))}"
-        + ("" if shortest else "")
+        f"{', '.join(str(c.relative_to(g)) for c in longest)} and shorter tails"
     )
 
 

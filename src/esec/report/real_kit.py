@@ -17,6 +17,7 @@ Usage: ``python -m esec.report.real_kit TAKES_ROOT GROUND_TRUTH_ROOT [--out FILE
 from __future__ import annotations
 
 import argparse
+import itertools
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -91,7 +92,7 @@ def real_kit_report(root: str | Path, gt_root: str | Path, params: Params, profi
                 ious.setdefault(label, []).append(best)
             others = [h for h in take.hands.values() if h != hid]
             contact = contact_from_recording(rec, hid, others, params)
-            for a, b in zip(segs, segs[1:], strict=False):
+            for a, b in itertools.pairwise(segs):
                 oid = _object_of(take, a.object_name)
                 if oid is None:
                     continue

@@ -1,0 +1,178 @@
+"""Robust relations: hysteresis, measured noise, frame-rate invariance, co-motion contact,
+and streaming = batch under the robust profile. Fixtures are synthetic, written here."""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from esec.chain import ChainBuilder, chain_from_recording
+from esec.evidence import bridge_gaps, dwell, latch, support_from_boxes
+from esec.params import PROFILES, ROBUST, Params
+from esec.recording import recording_from_boxes
+from esec.relations import RelationTracker, relations_from_recording
+from esec.roles import pair_lookup
+from esec.symbols import Symbol
+from esec.tracker_noise import noise_per_frame
+
+Floats = npt.NDArray[np.float64]
+
+
+def _box(c: Floats, size: float) -> Floats:
+    h = size / 2
+    return np.concatenate([c - h, c + h], axis=-1)
+
+
+def test_latch_keeps_state_between_thresholds() -> None:
+    x = np.array([0.0, 6.0, 12.0, 8.0, 12.0, 16.0, 8.0, 3.0])
+    on, off = x <= 5.0, x > 15.0  # enter at 5, leave beyond 15
+    assert latch(on, off).tolist() == [True, True, True, True, True, False, False, True]
+
+
+def test_dwell_needs_the_duration() -> None:
+    codes = np.array([1, 2, 1, 2, 2, 2, 1, 1])
+    assert dwell(codes, 3).tolist() == [1, 1, 1, 1, 1, 2, 2, 2]
+
+
+def test_support_is_resting_on_not_beside() -> None:
+    table = np.array([-1, -1, -0.02, 1, 1, 0.0])
+    on_top = np.array([0, 0, 0.0, 0.05, 0.05, 0.05])
+    beside = np.array([0.049, 0, 0, 0.1, 0.05, 0.05])
+    cube = np.array([0, 0, 0, 0.05, 0.05, 0.05])
+    assert support_from_boxes(on_top, table)
+    assert not support_from_boxes(beside, cube)
+
+
+def test_bridge_gaps_keeps_short_dropouts() -> None:
+    boxes = np.zeros((6, 1, 6))
+    boxes[:, 0, 0] = np.arange(6.0)
+    vis = np.array([[True], [False], [True], [False], [False], [False]])
+    out, v = bridge_gaps(np.where(vis[..., None], boxes, np.nan), vis, 2)
+    assert v[:, 0].tolist() == [True, True, True, True, True, False]
+    assert out[1, 0, 0] == 0.0 and out[4, 0, 0] == 2.0
+
+
+def test_contact_hysteresis_stops_flicker() -> None:
+    """A hand whose gap to a cube wobbles between 4 and 9 mm: the thesis' single threshold
+    flickers, the robust rule touches once and stays touching."""
+    n = 90
+    gap = np.where(np.arange(n) % 4 < 2, 0.004, 0.009)
+    gap[:10] = 0.05
+    cube = np.tile([0.0, 0, 0, 0.05, 0.05, 0.05], (n, 1))
+    hand = np.stack([0.05 + gap, np.zeros(n), np.zeros(n), 0.1 + gap,
+                     np.full(n, 0.05), np.full(n, 0.05)], axis=1)
+    rec = recording_from_boxes(["hand", "cube"], np.stack([hand, cube], axis=1))
+    thesis = relations_from_recording(rec, Params()).touch[:, 0]
+    robust = relations_from_recording(rec, ROBUST).touch[:, 0]
+    changes = lambda t: int(np.sum(t[1:] != t[:-1]))  # noqa: E731
+    assert changes(thesis) > 10
+    assert changes(robust) == 1 and robust[-1] == Symbol.T
+
+
+def test_noise_estimate_measures_jitter() -> None:
+    rng = np.random.default_rng(3)
+    n, sigma = 120, 0.004
+    centres = np.array([[0.0, 0, 0], [0.3, 0, 0], [0.6, 0, 0], [0.9, 0, 0]])
+    boxes = _box(np.broadcast_to(centres, (n, 4, 3)), 0.1) + rng.normal(0, sigma, (n, 4, 6))
+    vis = np.ones((n, 4), dtype=bool)
+    _, exact, est = noise_per_frame(boxes, vis, 30.0, ROBUST)
+    # Faces jitter by sigma: centres by sigma/sqrt(2), edge lengths by sigma*sqrt(2).
+    assert abs(est.position - sigma / np.sqrt(2)) < 0.25 * sigma
+    assert abs(est.size - sigma * np.sqrt(2)) < 0.25 * sigma
+    assert not est.exact and not exact[-1]
+    clean = _box(np.broadcast_to(centres, (n, 4, 3)), 0.1)
+    _, exact0, est0 = noise_per_frame(clean, vis, 30.0, ROBUST)
+    assert est0.gap == 0.0 and est0.exact and exact0.all()
+
+
+def _pick_and_place(fps: float, noise: float = 0.0, seed: int = 0) -> object:
+    """A hand comes down onto a cube, lifts it 10 cm, puts it back and leaves (seconds)."""
+    t = np.arange(0, 6.0, 1 / fps)
+    rng = np.random.default_rng(seed)
+    cube_c = np.tile([0.0, 0.0, 0.025], (t.size, 1))
+    lift = np.clip(np.minimum(t - 2.0, 4.0 - t), 0, 0.25) * 0.4  # up 10 cm, then down
+    cube_c[:, 2] += lift
+    hand_c = cube_c + np.array([0.0, 0.0, 0.05])
+    approach = np.clip(1.5 - t, 0, None) * 0.3  # from 45 cm above, touching at 1.5 s
+    leave = np.clip(t - 4.5, 0, None) * 0.3
+    hand_c[:, 2] += approach + leave
+    table = np.tile([-0.5, -0.5, -0.02, 0.5, 0.5, 0.0], (t.size, 1))
+    boxes = np.stack([_box(hand_c, 0.05), table, _box(cube_c, 0.05)], axis=1)
+    if noise:
+        boxes[:, [0, 2]] += rng.normal(0, noise, (t.size, 2, 6))
+    return recording_from_boxes(["hand", "table", "cube"], boxes, fps=fps,
+                                roles={"hand": "hand", "table": "ground"})
+
+
+def test_fps_invariance() -> None:
+    chains = [chain_from_recording(_pick_and_place(fps), ROBUST) for fps in (15, 30, 60, 90)]
+    assert chains[0].n_columns >= 4
+    for c in chains[1:]:
+        assert c.equals(chains[0])
+
+
+def test_comotion_contact_on_a_noisy_box_tracker() -> None:
+    """Camera-like boxes (1 cm jitter): a hand box overlapping a resting bowl without moving
+    it is not touching; a hand that moves a cup with it holds it."""
+    rng = np.random.default_rng(7)
+    fps, n = 30.0, 240
+    t = np.arange(n) / fps
+    bowl = np.tile([0.0, 0, 0.06], (n, 1))
+    cup = np.tile([0.5, 0, 0.05], (n, 1))
+    hand = np.tile([0.12, 0, 0.06], (n, 1))  # overlaps the bowl's box, idle
+    moving = (t > 3) & (t < 6)
+    cup[moving, 1] += (t[moving] - 3) * 0.1
+    cup[t >= 6, 1] += 0.3
+    other = np.tile([0.5, 0, 0.13], (n, 1))
+    other[:, 1] = cup[:, 1]
+    other[t < 2, 0] += 0.4  # comes to the cup at 2 s, moves it from 3 to 6 s, stays
+    other[(t >= 2) & (t < 2.5), 0] += 0.4 * (2.5 - t[(t >= 2) & (t < 2.5)]) / 0.5
+    table = np.tile([-1, -1, -0.02, 1, 1, 0.0], (n, 1))
+    boxes = np.stack([_box(hand, 0.1), _box(other, 0.08), _box(bowl, 0.12),
+                      _box(cup, 0.1), table], axis=1)
+    boxes[:, :4] += rng.normal(0, 0.01, (n, 4, 6))
+    rec = recording_from_boxes(["h1", "h2", "bowl", "cup", "table"], boxes, fps=fps,
+                               roles={"table": "ground"})
+    rel = relations_from_recording(rec, ROBUST)
+    assert rel.noise is not None and not rel.noise.exact
+    lut = pair_lookup(5)
+    exact = relations_from_recording(rec, ROBUST.with_(comotion_ratio=0.0))
+    assert np.mean(exact.touch[:, lut[0, 2]] == Symbol.T) > 0.5  # overlap alone: touching
+    assert not np.any(rel.touch[:, lut[0, 2]] == Symbol.T)  # resting beside: idle
+    held = rel.touch[:, lut[1, 3]] == Symbol.T
+    assert held[(t > 4) & (t < 6)].all()
+    assert not held[t < 2].any()
+
+
+def test_robust_is_the_default_profile_and_thesis_stays() -> None:
+    assert PROFILES["robust"] is ROBUST and ROBUST.robust
+    assert not PROFILES["thesis"].robust and PROFILES["thesis"] == Params()
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    fps=st.sampled_from([15.0, 30.0, 60.0]),
+    noise=st.sampled_from([0.0, 0.002, 0.005]),
+    drop=st.floats(0.0, 0.2),
+)
+def test_streaming_equals_batch_robust(seed: int, fps: float, noise: float, drop: float) -> None:
+    rec = _pick_and_place(fps, noise, seed)
+    rng = np.random.default_rng(seed)
+    vis = np.asarray(rec.visible).copy()  # type: ignore[attr-defined]
+    vis[:, 2] &= rng.random(vis.shape[0]) >= drop
+    boxes = np.asarray(rec.boxes)  # type: ignore[attr-defined]
+    rec = recording_from_boxes(["hand", "table", "cube"], boxes, vis, fps=fps,
+                               roles={"hand": "hand", "table": "ground"})
+    batch = relations_from_recording(rec, ROBUST)
+    tracker = RelationTracker(rec.objects, rec.fps, rec.up, ROBUST)
+    rows = [tracker.push(boxes[f], vis[f]) for f in range(rec.n_frames)]
+    assert np.array_equal(np.array([r.touch for r in rows]), batch.touch)
+    assert np.array_equal(np.array([r.static for r in rows]), batch.static)
+    assert np.array_equal(np.array([r.dynamic for r in rows]), batch.dynamic)
+    builder = ChainBuilder(rec.objects, rec.fps, rec.up, ROBUST)
+    for f in range(rec.n_frames):
+        builder.push(rec.frame(f))
+    assert builder.finish().equals(chain_from_recording(rec, ROBUST))
