@@ -161,8 +161,8 @@ def _tolerances(sigma: Floats, evidence: Bools, p: Params) -> _Tol:
         leave=p.contact_tolerance + p.contact_release + ks,
         move_on=p.movement_threshold + ks,
         move_off=p.movement_release * p.movement_threshold + ks,
-        dist_on=p.distance_threshold + ks,
-        dist_off=p.distance_release * p.distance_threshold + ks,
+        dist_on=p.distance_threshold + p.distance_noise_scale * sigma,
+        dist_off=p.distance_release * p.distance_threshold + p.distance_noise_scale * sigma,
         inside=p.inside_margin + ks,
         evidence=evidence,
     )

@@ -131,6 +131,9 @@ class Params:
     #: Tolerances (contact, movement, distance change) grow by this many times the measured
     #: gap noise of the recording (esec.tracker_noise); 0 = the noise is not measured.
     noise_scale: float = 0.0
+    #: The GC/MA/S threshold ξ grows by this many times the measured noise (ξ = 0.1 m is
+    #: large beside any tracker's jitter, so the robust profile leaves it alone).
+    distance_noise_scale: float = 0.0
     #: A recording whose measured gap noise is at most this (metres) is exact: exact
     #: contact tests, no smoothing, no co-motion evidence.
     noise_floor: float = 1e-4
@@ -200,6 +203,7 @@ class Params:
                 f"got {self.ground_top_percentile}"
             )
         for name in ("contact_release", "smoothing_time", "min_duration", "noise_scale",
+                     "distance_noise_scale",
                      "noise_floor", "comotion_ratio"):
             if getattr(self, name) < 0:
                 raise ParameterError(
