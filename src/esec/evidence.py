@@ -224,14 +224,11 @@ def _unpack(x: npt.NDArray[np.int16]) -> tuple[Codes, Codes, Codes]:
 def _needs_evidence(
     noisy: npt.ArrayLike, eff: npt.ArrayLike, unknown: npt.ArrayLike, p: Params
 ) -> Bools:
-    """Contact needs evidence where the noise band ``noise_scale · σ`` exceeds the contact
-    tolerance (there a gap within the tolerance says nothing by itself) and in the first
-    frames, before the noise has been measured at all."""
+    """Contact needs evidence where the measured gap noise σ exceeds
+    ``Params.evidence_noise`` (a box tracker that is not exact: there an overlap says
+    nothing by itself) and in the first frames, before the noise has been measured."""
     out: Bools = (p.comotion_ratio > 0) & (
-        (
-            np.asarray(noisy, dtype=np.bool_)
-            & (p.noise_scale * np.asarray(eff, dtype=np.float64) > p.contact_tolerance)
-        )
+        (np.asarray(noisy, dtype=np.bool_) & (np.asarray(eff, dtype=np.float64) > p.evidence_noise))
         | np.asarray(unknown, dtype=np.bool_)
     )
     return out
@@ -315,7 +312,7 @@ def robust_relations(
     smooth = _smooth_batch(canon, vis, np.where(noisy, alpha, 1.0))
     eff = np.where(noisy, sigma * smoothing_gain(alpha), 0.0)
     unknown = (np.arange(n_frames) < _UNMEASURED) & (p.noise_scale > 0) & (not exact_geometry)
-    tol = _tolerances(eff[:, None], _needs_evidence(noisy, eff, unknown, p)[:, None], p)
+    tol = _tolerances(eff[:, None], _needs_evidence(noisy, sigma, unknown, p)[:, None], p)
     k = p.window_frames(fps)
     frames = np.arange(n_frames, dtype=np.intp)[:, None]
     ref_obj = np.maximum(np.maximum(frames - k, 0), starts)
@@ -510,7 +507,7 @@ class RobustTracker:
         tol = _tolerances(
             np.float64(eff),  # type: ignore[arg-type]
             _needs_evidence(
-                noisy, eff, f < _UNMEASURED and p.noise_scale > 0 and not exact_geometry, p
+                noisy, sig, f < _UNMEASURED and p.noise_scale > 0 and not exact_geometry, p
             ),
             p,
         )

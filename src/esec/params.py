@@ -144,6 +144,9 @@ class Params:
     #: together (relative displacement over the window at most this fraction of the
     #: larger displacement; then until they separate). 0 = off (every overlap touches).
     comotion_ratio: float = 0.0
+    #: Contact needs that evidence on recordings whose measured gap noise exceeds this
+    #: (metres): camera boxes; millimetre motion capture below it keeps the exact test.
+    evidence_noise: float = 0.001
 
     def __post_init__(self) -> None:
         if self.dynamic_distance not in DYNAMIC_DISTANCES:
@@ -203,7 +206,7 @@ class Params:
                 f"got {self.ground_top_percentile}"
             )
         for name in ("contact_release", "smoothing_time", "min_duration", "noise_scale",
-                     "distance_noise_scale",
+                     "distance_noise_scale", "evidence_noise",
                      "noise_floor", "comotion_ratio"):
             if getattr(self, name) < 0:
                 raise ParameterError(

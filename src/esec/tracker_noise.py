@@ -38,6 +38,7 @@ __all__ = [
     "NoiseEstimate",
     "NoiseMeter",
     "gap_noise",
+    "noise_from_recording",
     "noise_per_frame",
     "noise_samples",
     "window_frames_of_noise",
@@ -178,3 +179,15 @@ def noise_per_frame(
         sigma[meter.window:] = meter.estimate.gap
         exact[meter.window:] = meter.estimate.exact
     return sigma, exact, meter.estimate
+
+
+def noise_from_recording(rec: object, params: Params) -> NoiseEstimate:
+    """The estimate the robust relations use for a recording (its frozen value): boxes,
+    visibility, frame rate and objects as in ``esec.recording.Recording``; objects with
+    ``role: ground`` left out."""
+    boxes = np.asarray(getattr(rec, "boxes"), dtype=np.float64)
+    visible = np.asarray(getattr(rec, "visible"), dtype=np.bool_)
+    ignore = [k for k, o in enumerate(getattr(rec, "objects"))
+              if getattr(o, "role", None) == "ground"]
+    _, _, est = noise_per_frame(boxes, visible, float(getattr(rec, "fps")), params, ignore)
+    return est

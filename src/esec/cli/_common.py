@@ -23,7 +23,7 @@ import click
 
 from esec.errors import DatasetError, ParameterError
 from esec.fileio import ProgressCallback, progress_to
-from esec.params import PROFILES, Params
+from esec.params import DEFAULT_PROFILE, PROFILES, Params
 
 __all__ = [
     "LibrarySource",
@@ -199,7 +199,7 @@ def workers_option(f: F) -> F:
 class Tuning:
     """The parameter profile and the overrides given on the command line."""
 
-    profile: str = "thesis"
+    profile: str = DEFAULT_PROFILE
     overrides: tuple[str, ...] = ()
     min_hold: int | None = None
 
@@ -250,7 +250,7 @@ def params_setup(profile: str, params: Params) -> dict[str, object]:
     return {"profile": profile, "parameters": changed}
 
 
-def tuning_options(min_hold: bool = True, profile: str = "thesis") -> Callable[[F], F]:
+def tuning_options(min_hold: bool = True, profile: str = DEFAULT_PROFILE) -> Callable[[F], F]:
     """``--profile NAME``, ``--param NAME=VALUE`` (repeatable) and ``--min-hold N``; the
     command receives them as ``tuning: Tuning``."""
 

@@ -12,6 +12,7 @@ import click
 
 from esec.chain import Extraction, extraction_from_recording, sec_from_chain
 from esec.cli._common import Source, Tuning, emit_json, json_option, source_options, tuning_options
+from esec.tracker_noise import noise_from_recording
 
 __all__ = ["register", "text_from_extraction"]
 
@@ -60,13 +61,17 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
     if take is not None and not take.hands and not hand:
         how = {**ex.roles.how, "hand": "inferred from the whole take (thesis Table 1)"}
         ex = Extraction(ex.chain, replace(ex.roles, how=how))
+    noise = noise_from_recording(rec, params) if params.robust else None
     if as_json:
         chain = sec_from_chain(ex.chain) if sec else ex.chain
         doc = chain.to_json()
         doc["how"] = {k: ex.roles.how.get(k) for k in ("hand", "ground", "1", "2", "3")}
+        doc["noise"] = None if noise is None else noise.to_json()
         emit_json(doc)
     else:
         print(text_from_extraction(ex, sec, rec.source))
+        if noise is not None:
+            print(f"\n{noise.describe()}")
     return 0
 
 
