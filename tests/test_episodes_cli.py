@@ -1,6 +1,8 @@
 """The commands that take a bimacs take folder: episodes, convert, extract, classify,
 predict and evaluate with ``--from kit-bimanual`` (in process, plus real processes for the
-error paths and the JSON output)."""
+error paths and the JSON output). The synthetic take's known answers are those of the
+printed rules (``--profile thesis``); the robust default on such takes is tested in
+test_kit_quirks.py."""
 
 from __future__ import annotations
 
@@ -33,7 +35,8 @@ def esec(*args: str | Path) -> subprocess.CompletedProcess[str]:
 
 def test_episodes_json_in_a_real_process(data: Path) -> None:
     take = data / "takes" / "subject_1" / "take_0"
-    proc = esec("episodes", take, "--ground-truth", data / "gt" / "subject_1" / "take_0.json",
+    proc = esec("episodes", "--profile", "thesis",
+        take, "--ground-truth", data / "gt" / "subject_1" / "take_0.json",
                 "--json")
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
@@ -68,7 +71,7 @@ def test_broken_take_is_one_error_line(data: Path, tmp_path: Path) -> None:
 def test_episodes_text_and_evaluation(data: Path, capsys: pytest.CaptureFixture[str]) -> None:
     take = data / "takes" / "subject_1" / "take_0"
     gt = data / "gt" / "subject_1" / "take_0.json"
-    assert main(["episodes", str(take), "--ground-truth", str(gt)]) == 0
+    assert main(["episodes", "--profile", "thesis", str(take), "--ground-truth", str(gt)]) == 0
     out = capsys.readouterr().out
     assert "ground: inferred: support plane" in out
     assert "3 episode(s):" in out and "[true: pour]" in out
@@ -83,30 +86,30 @@ def test_convert_episodes_train_and_evaluate(data: Path, tmp_path: Path,
     assert "wrote 6 recording(s) from 2 take(s)" in capsys.readouterr().out
     assert sorted(p.name for p in (train / "pour").iterdir()) == [
         "subject_1_take_0_right_0.json", "subject_2_take_0_right_0.json"]
-    assert main(["evaluate", str(data / "takes"), "--from", "kit-bimanual",
+    assert main(["evaluate", "--profile", "thesis", str(data / "takes"), "--from", "kit-bimanual",
                  "--ground-truth", str(data / "gt"), "--train", str(train), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["takes"] == 2 and doc["episodes"] == 6 and doc["accuracy"] == 1.0
     assert set(doc["per_class"]) == {"pour", "pick_and_place", "hold"}
     assert all(0 <= c["prediction_power_mean"] <= 100 for c in doc["per_class"].values())
-    assert main(["evaluate", str(data / "takes"), "--from", "kit-bimanual",
+    assert main(["evaluate", "--profile", "thesis", str(data / "takes"), "--from", "kit-bimanual",
                  "--ground-truth", str(data / "gt"), "--library"]) == 0
     assert "episodes with a true class: 6" in capsys.readouterr().out
     # neither --train nor --library: leave-one-take-out on the takes' own ground truth
-    assert main(["evaluate", str(data / "takes"), "--from", "kit-bimanual",
+    assert main(["evaluate", "--profile", "thesis", str(data / "takes"), "--from", "kit-bimanual",
                  "--ground-truth", str(data / "gt"), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["setup"].startswith("leave-one-take-out") and doc["accuracy"] == 1.0
     one = data / "takes" / "subject_1"
     for gt in (data / "gt", data / "gt" / "subject_1"):  # the root or the subject's folder
-        assert main(["evaluate", str(one), "--from", "kit-bimanual",
+        assert main(["evaluate", "--profile", "thesis", str(one), "--from", "kit-bimanual",
                      "--ground-truth", str(gt)]) == 2
         assert "at least two takes" in capsys.readouterr().err
-    assert main(["evaluate", str(one), "--from", "kit-bimanual",
+    assert main(["evaluate", "--profile", "thesis", str(one), "--from", "kit-bimanual",
                  "--ground-truth", str(data / "takes")]) == 2
     assert "no ground-truth file" in capsys.readouterr().err
     # episodes with --train on the converted folder
-    assert main(["episodes", str(data / "takes" / "subject_2" / "take_0"),
+    assert main(["episodes", "--profile", "thesis", str(data / "takes" / "subject_2" / "take_0"),
                  "--train", str(train), "--json"]) == 0
     labels = [d["label"] for d in json.loads(capsys.readouterr().out)]
     assert labels == ["pour", "pick_and_place", "hold"]
@@ -138,9 +141,10 @@ def test_wrong_options_are_errors(data: Path, capsys: pytest.CaptureFixture[str]
     assert main(["convert", str(take), "--from", "kit-bimanual", "--episodes",
                  "--out", "x"]) == 2
     assert "--ground-truth" in capsys.readouterr().err
-    assert main(["evaluate", str(data / "takes"), "--from", "kit-bimanual"]) == 2
+    assert main(["evaluate", "--profile", "thesis",
+        str(data / "takes"), "--from", "kit-bimanual"]) == 2
     assert "--ground-truth" in capsys.readouterr().err
-    assert main(["episodes", str(take), "--up", "sideways"]) == 2
+    assert main(["episodes", "--profile", "thesis", str(take), "--up", "sideways"]) == 2
     assert "up" in capsys.readouterr().err
 
 
@@ -148,14 +152,15 @@ def test_classes_option(data: Path, tmp_path: Path, capsys: pytest.CaptureFixtur
     take = data / "takes" / "subject_1" / "take_0"
     bad = tmp_path / "classes.json"
     bad.write_text('{"0": "bowl"}')
-    assert main(["episodes", str(take), "--classes", str(bad)]) == 2
+    assert main(["episodes", "--profile", "thesis", str(take), "--classes", str(bad)]) == 2
     assert "expected a JSON list of class names" in capsys.readouterr().err
     bad.write_text("[")
-    assert main(["episodes", str(take), "--classes", str(bad)]) == 2
+    assert main(["episodes", "--profile", "thesis", str(take), "--classes", str(bad)]) == 2
     assert "line 1, column 2" in capsys.readouterr().err
     good = tmp_path / "variant.json"
     good.write_text(json.dumps(["bowl", "bottle", "cup"]))
-    assert main(["episodes", str(take), "--classes", str(good), "--json"]) == 0
+    assert main(["episodes", "--profile", "thesis",
+        str(take), "--classes", str(good), "--json"]) == 0
     assert len(json.loads(capsys.readouterr().out)) == 3
 
 
@@ -163,13 +168,13 @@ def test_json_keys_of_episodes_and_take_evaluation(data: Path,
                                                    capsys: pytest.CaptureFixture[str]) -> None:
     """The keys scripts read, written out by hand."""
     take = data / "takes" / "subject_1" / "take_0"
-    assert main(["episodes", str(take), "--json"]) == 0
+    assert main(["episodes", "--profile", "thesis", str(take), "--json"]) == 0
     for d in json.loads(capsys.readouterr().out):
         assert set(d) == {"hand", "start_frame", "end_frame", "label", "true_label",
                           "decision_frame", "prediction_power", "touch_frame",
                           "release_frame", "objects", "predicted_label", "model_label",
                           "similarity", "columns"}
-    assert main(["evaluate", str(data / "takes"), "--from", "kit-bimanual",
+    assert main(["evaluate", "--profile", "thesis", str(data / "takes"), "--from", "kit-bimanual",
                  "--ground-truth", str(data / "gt"), "--library", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert set(doc) == {"takes", "setup", "episodes", "accuracy", "predicted_correctly",

@@ -18,7 +18,8 @@ EXAMPLE = EXAMPLES / "put_on_top.json"
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    code = main(list(argv))
+    # The example's known answers are those of the printed rules (the thesis profile).
+    code = main([*argv, "--profile", "thesis"])
     out, err = capsys.readouterr()
     return code, out, err
 

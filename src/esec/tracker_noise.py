@@ -27,12 +27,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Final
+from typing import TYPE_CHECKING, Final
 
 import numpy as np
 import numpy.typing as npt
 
 from esec.params import Params
+
+if TYPE_CHECKING:
+    from esec.recording import Recording
 
 __all__ = [
     "NoiseEstimate",
@@ -181,13 +184,13 @@ def noise_per_frame(
     return sigma, exact, meter.estimate
 
 
-def noise_from_recording(rec: object, params: Params) -> NoiseEstimate:
+def noise_from_recording(rec: Recording, params: Params) -> NoiseEstimate:
     """The estimate the robust relations use for a recording (its frozen value): boxes,
     visibility, frame rate and objects as in ``esec.recording.Recording``; objects with
     ``role: ground`` left out."""
-    boxes = np.asarray(getattr(rec, "boxes"), dtype=np.float64)
-    visible = np.asarray(getattr(rec, "visible"), dtype=np.bool_)
-    ignore = [k for k, o in enumerate(getattr(rec, "objects"))
+    boxes = np.asarray(rec.boxes, dtype=np.float64)
+    visible = np.asarray(rec.visible, dtype=np.bool_)
+    ignore = [k for k, o in enumerate(rec.objects)
               if getattr(o, "role", None) == "ground"]
-    _, _, est = noise_per_frame(boxes, visible, float(getattr(rec, "fps")), params, ignore)
+    _, _, est = noise_per_frame(boxes, visible, float(rec.fps), params, ignore)
     return est

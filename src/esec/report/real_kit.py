@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -70,7 +71,7 @@ def real_kit_report(root: str | Path, gt_root: str | Path, params: Params, profi
     for folder in folders:
         take = read_kit_take(folder, params=params)
         for n in take.notes:
-            key = n.split(":")[0] if "identity" in n or "duplicated" in n else n
+            key = re.sub(r"\d+", "N", n)  # the same repair in several takes: one line
             notes[key] = notes.get(key, 0) + 1
         takes.append((take, read_kit_ground_truth(kit_ground_truth_file(gt_root, folder))))
     ious: dict[str, list[float]] = {}
