@@ -15,6 +15,7 @@ from typing import Any, Final
 
 import numpy as np
 
+from esec import thesis
 from esec.chain import N_ROWS, ROW_LABELS, Chain
 from esec.fileio import atomic_write_bytes, atomic_write_text
 from esec.learn.samples import Sample
@@ -22,24 +23,11 @@ from esec.symbols import Symbol
 
 __all__ = ["THESIS_TABLE_5_1", "summary_table", "write_report"]
 
-#: Thesis Table 5.1 (seed l. 1673): ESEC prediction power on the VR set, average and median.
-THESIS_TABLE_5_1: Final[Mapping[str, tuple[float, float]]] = {
-    "chop": (36.55, 35.78), "cut": (52.11, 51.25), "hide": (36.35, 36.88),
-    "uncover": (55.51, 55.86), "put_on_top": (19.61, 21.16), "take_down": (59.31, 58.39),
-    "lay": (50.70, 50.57), "push": (61.71, 60.81), "shake": (46.09, 45.71),
-    "stir": (55.82, 55.61),
-}
-THESIS_TABLE_5_1_TOTAL: Final = (47.38, 50.0)
-#: Thesis §5.4.2 (l. 1275-1279): prediction power (mean P_F among correct predictions) and
-#: share predicted correctly, per data set and method.
-THESIS_PREDICTION: Final[Mapping[str, Mapping[str, tuple[float, float]]]] = {
-    "MANIAC": {"esec": (62.69, 92.8), "sec": (32.11, 80.8), "hmm": (34.48, 70.2)},
-    "KIT": {"esec": (61.2, 99.0), "sec": (39.82, 82.33), "hmm": (30.32, 90.33)},
-}
-#: Thesis §5.3 (l. 1233): MANIAC classification accuracy, noisy and denoised.
-THESIS_CLASSIFICATION: Final[Mapping[str, tuple[float, float]]] = {
-    "esec": (86.0, 91.62), "sec": (76.75, 78.25),
-}
+#: The thesis' figures this report sets ours beside (cited in :mod:`esec.thesis`).
+THESIS_TABLE_5_1: Final[Mapping[str, tuple[float, float]]] = thesis.TABLE_5_1
+THESIS_TABLE_5_1_TOTAL: Final = thesis.TABLE_5_1_TOTAL
+THESIS_PREDICTION: Final[Mapping[str, Mapping[str, tuple[float, float]]]] = thesis.PREDICTION
+THESIS_CLASSIFICATION: Final[Mapping[str, tuple[float, float]]] = thesis.CLASSIFICATION
 
 
 def _pct(x: float | None) -> str:
@@ -163,6 +151,23 @@ def _plot_methods(methods: Mapping[str, Any], path: Path) -> None:
     plt.close(fig)
 
 
+def _chain_legend(fig: Any, chains: Sequence[Chain], plt: Any) -> None:
+    """A colour legend of the symbols that occur in ``chains`` (the colours of the
+    ``tab20`` map the chain images use), named as in :mod:`esec.vocabulary`."""
+    from matplotlib.patches import Patch
+
+    from esec.vocabulary import MEANING
+
+    used = sorted({Symbol(int(v)) for c in chains for v in np.unique(c.matrix)})
+    cmap = plt.get_cmap("tab20")
+    top = len(Symbol) - 1
+    handles = [Patch(facecolor=cmap(int(s) / top), edgecolor="black", linewidth=0.3,
+                     label=f"{s.name}: {MEANING[s].split(' (')[0].split(':')[0]}")
+               for s in used]
+    fig.legend(handles=handles, loc="lower center", ncol=min(6, len(handles)), fontsize=7,
+               frameon=False, bbox_to_anchor=(0.5, -0.02))
+
+
 def _plot_chains(samples: Sequence[Sample], path: Path) -> None:
     plt = _pyplot()
 
@@ -184,6 +189,7 @@ def _plot_chains(samples: Sequence[Sample], path: Path) -> None:
                       fontsize=6)
         ax.set_xticks([])
     fig.suptitle("extracted ESECs, one recording per class (colour = relation symbol)")
+    _chain_legend(fig, [c for _, c in sorted(chosen.items())], plt)
     _save(fig, path)
     plt.close(fig)
 
@@ -191,8 +197,12 @@ def _plot_chains(samples: Sequence[Sample], path: Path) -> None:
 def report_markdown(doc: Mapping[str, Any], images: Mapping[str, str]) -> str:
     methods: Mapping[str, Any] = doc["methods"]
     out: list[str] = ["# Recognition and prediction report", ""]
-    setup = doc.get("setup", {})
+    setup = dict(doc.get("setup", {}))
+    changed = setup.pop("parameters", None)
     out.append("Setup: " + ", ".join(f"{k} = {v}" for k, v in setup.items()) + ".")
+    if changed is not None:
+        out += ["", "Parameters that differ from the defaults (`esec.Params()`): "
+                + (", ".join(f"`{k} = {v}`" for k, v in changed.items()) or "none") + "."]
     out += ["", "## Summary", "", "```", summary_table(doc), "```", ""]
     out += ["![prediction power per class](" + images["power"] + ")", "",
             "![prediction power per method beside the thesis](" + images["methods"] + ")", ""]
