@@ -48,17 +48,10 @@ def run_json(capsys: pytest.CaptureFixture[str], *argv: str | Path) -> Any:
 
 def test_extract(capsys: pytest.CaptureFixture[str]) -> None:
     doc = run_json(capsys, "extract", FIXTURE, "--json")
-<<<<<<< HEAD
-    assert set(doc) == CHAIN_KEYS | {"how", "noise"}
+    assert set(doc) == CHAIN_KEYS | {"how", "changes", "noise"}
     assert set(doc["how"]) == ROLE_KEYS
     doc = run_json(capsys, "extract", FIXTURE, "--json", "--sec")
-    assert set(doc) == CHAIN_KEYS | {"how", "noise"} and doc["sec"] is True
-=======
-    assert set(doc) == CHAIN_KEYS | {"how", "changes"}
-    assert set(doc["how"]) == ROLE_KEYS
-    doc = run_json(capsys, "extract", FIXTURE, "--json", "--sec")
-    assert set(doc) == CHAIN_KEYS | {"how", "changes"} and doc["sec"] is True
->>>>>>> main
+    assert set(doc) == CHAIN_KEYS | {"how", "changes", "noise"} and doc["sec"] is True
 
 
 def test_library(capsys: pytest.CaptureFixture[str]) -> None:

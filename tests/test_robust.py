@@ -103,7 +103,7 @@ def _pick_and_place(fps: float, noise: float = 0.0, seed: int = 0) -> object:
     if noise:
         boxes[:, [0, 2]] += rng.normal(0, noise, (t.size, 2, 6))
     return recording_from_boxes(["hand", "table", "cube"], boxes, fps=fps,
-                                roles={"hand": "hand", "table": "ground"})
+                                roles={"hand": "hand", "ground": "table"})
 
 
 def test_fps_invariance() -> None:
@@ -134,7 +134,7 @@ def test_comotion_contact_on_a_noisy_box_tracker() -> None:
                       _box(cup, 0.1), table], axis=1)
     boxes[:, :4] += rng.normal(0, 0.01, (n, 4, 6))
     rec = recording_from_boxes(["h1", "h2", "bowl", "cup", "table"], boxes, fps=fps,
-                               roles={"table": "ground"})
+                               roles={"ground": "table"})
     rel = relations_from_recording(rec, ROBUST)
     assert rel.noise is not None and not rel.noise.exact
     lut = pair_lookup(5)
@@ -165,7 +165,7 @@ def test_streaming_equals_batch_robust(seed: int, fps: float, noise: float, drop
     vis[:, 2] &= rng.random(vis.shape[0]) >= drop
     boxes = np.asarray(rec.boxes)  # type: ignore[attr-defined]
     rec = recording_from_boxes(["hand", "table", "cube"], boxes, vis, fps=fps,
-                               roles={"hand": "hand", "table": "ground"})
+                               roles={"hand": "hand", "ground": "table"})
     batch = relations_from_recording(rec, ROBUST)
     tracker = RelationTracker(rec.objects, rec.fps, rec.up, ROBUST)
     rows = [tracker.push(boxes[f], vis[f]) for f in range(rec.n_frames)]

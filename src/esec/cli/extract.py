@@ -15,10 +15,6 @@ from dataclasses import replace
 import click
 
 from esec.chain import Extraction, extraction_from_recording, sec_from_chain
-<<<<<<< HEAD
-from esec.cli._common import Source, Tuning, emit_json, json_option, source_options, tuning_options
-from esec.tracker_noise import noise_from_recording
-=======
 from esec.cli._common import (
     Source,
     Tuning,
@@ -30,8 +26,8 @@ from esec.cli._common import (
     tuning_options,
 )
 from esec.symbols import Symbol
+from esec.tracker_noise import noise_from_recording
 from esec.vocabulary import column_changes, explanation_lines, legend_lines
->>>>>>> main
 
 __all__ = ["register", "text_from_extraction"]
 
@@ -93,18 +89,13 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
         chain = sec_from_chain(ex.chain) if sec else ex.chain
         doc = chain.to_json()
         doc["how"] = {k: ex.roles.how.get(k) for k in ("hand", "ground", "1", "2", "3")}
-<<<<<<< HEAD
+        doc["changes"] = [c.to_json() for c in column_changes(chain)]
         doc["noise"] = None if noise is None else noise.to_json()
         emit_json(doc)
     else:
-        print(text_from_extraction(ex, sec, rec.source))
+        print(text_from_extraction(ex, sec, rec.source, explain))
         if noise is not None:
             print(f"\n{noise.describe()}")
-=======
-        doc["changes"] = [c.to_json() for c in column_changes(chain)]
-        emit_json(doc)
-    else:
-        print(text_from_extraction(ex, sec, rec.source, explain))
     return 0
 
 
@@ -128,7 +119,6 @@ def explain(recording: str, sec: bool, tuning: Tuning, hand: str | None,
     print(f"{kind} of {rec.source}: {chain.n_columns} columns")
     print()
     print("\n".join(explanation_lines(chain)))
->>>>>>> main
     return 0
 
 
