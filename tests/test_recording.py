@@ -388,19 +388,16 @@ def test_read_dataset_reports_bad_recording(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_reading_10000_frames_of_20_objects_is_quick(tmp_path: Path) -> None:
-    import time
-
+def test_10000_frames_of_20_objects_read_back_exactly(tmp_path: Path) -> None:
+    # The bulk path of the reader on a large file (its speed is a benchmark's business).
     rng = np.random.default_rng(3)
     lo = rng.uniform(-1, 1, size=(10_000, 20, 3))
     boxes = np.concatenate([lo, lo + 0.05], axis=-1)
     ids = [f"o{i}" for i in range(20)]
     write_recording(recording_from_boxes(ids, boxes), tmp_path / "big.json")
-    start = time.perf_counter()
     rec = read_recording(tmp_path / "big.json")
-    elapsed = time.perf_counter() - start
     np.testing.assert_array_equal(rec.boxes, boxes)
-    assert elapsed < 10.0, f"reading took {elapsed:.1f} s"
+    assert rec.visible.all() and rec.n_frames == 10_000
 
 
 def test_roles_map_a_role_to_an_object_id_and_the_old_form_warns() -> None:

@@ -74,6 +74,13 @@ def _role_pair_columns(roles: RoleAssignment) -> list[tuple[int, int, bool] | No
 
 
 
+_U: Final = int(Symbol.U)
+#: Per live pair: thesis row, pair column, read through the converse, start frame.
+_PairSpecs = tuple[
+    npt.NDArray[np.intp], npt.NDArray[np.intp], npt.NDArray[np.bool_], npt.NDArray[np.int64]
+]
+
+
 #: Hand index, Ground index, and how each was decided (an empty ``how``: still to infer).
 Anchors = tuple[int | None, int | None, str, str]
 
@@ -142,7 +149,7 @@ class ChainCore:
         self._filters = [HoldFilter(m) for _ in range(2)]  # pair triples, visibility
         self._tracker: RoleTracker | None = None
         self._columns: list[Column] = []
-        self._specs: tuple[int, list[tuple[int, tuple[int, int, bool]]]] | None = None
+        self._specs: tuple[int, _PairSpecs] | None = None
         if self.params.event_window > 0 and fps is None:
             raise ChainError(f"{source}: an event window needs the frame rate (fps)")
         self._events = EventGrouper(self.params.event_frames(fps) if fps else 1)
@@ -214,15 +221,13 @@ class ChainCore:
                 break
             if self._tracker.step(f0 + int(g), t[g], vis[g], volume[g]):
                 segments.append(int(g))
-        specs = self._live_pairs()
-        columns = np.full((k, N_ROWS), Symbol.U, dtype=np.int8)
+        rows_all, pcol_all, flip_all, start_all = self._live_pairs()
+        columns = np.full((k, N_ROWS), _U, dtype=np.int8)
         for a, b in itertools.pairwise([0, *segments, k]):
-            live = [(row, sp) for row, sp in specs if sp[1] <= f0 + a]
-            if a == b or not live:
+            live = start_all <= f0 + a
+            if a == b or not live.any():
                 continue
-            rows = np.array([row for row, _ in live], dtype=np.intp)
-            pcol = np.array([sp[0] for _, sp in live], dtype=np.intp)
-            flip = np.array([sp[2] for _, sp in live], dtype=np.bool_)
+            rows, pcol, flip = rows_all[live], pcol_all[live], flip_all[live]
             columns[a:b, rows] = t[a:b, pcol]
             st = s[a:b, pcol]
             columns[a:b, rows + N_PAIRS] = np.where(flip, converse(st), st)
@@ -237,13 +242,19 @@ class ChainCore:
         self._columns.append(new)
         return new
 
-    def _live_pairs(self) -> list[tuple[int, tuple[int, int, bool]]]:
-        """``(thesis row, (pair column, start frame, converse?))`` of every pair whose roles
-        both exist; cached while no new role is given (a few times per recording)."""
+    def _live_pairs(self) -> _PairSpecs:
+        """Thesis rows, pair columns, converse flags and start frames of every pair whose
+        roles both exist; cached while no new role is given (a few times per recording)."""
         n_roles = -1 if self._tracker is None else len(self._tracker.assigned)
         if self._specs is None or self._specs[0] != n_roles:
-            specs = _role_pair_columns(self.roles)
-            self._specs = (n_roles, [(k, sp) for k, sp in enumerate(specs) if sp is not None])
+            live = [(k, sp) for k, sp in enumerate(_role_pair_columns(self.roles))
+                    if sp is not None]
+            self._specs = (n_roles, (
+                np.array([k for k, _ in live], dtype=np.intp),
+                np.array([sp[0] for _, sp in live], dtype=np.intp),
+                np.array([sp[2] for _, sp in live], dtype=np.bool_),
+                np.array([sp[1] for _, sp in live], dtype=np.int64),
+            ))
         return self._specs[1]
 
     @property
