@@ -119,11 +119,11 @@ def test_learning_effect_and_histograms_by_hand(catalogue: SceneCatalogue) -> No
     a = analyse(_trials(), catalogue)
     first, second = a.learning["chop"]
     assert (first["trial"], first["n"]) == (1, 5)
-    assert first["mean"] == pytest.approx((80 + 70 + 100 + 40 + 90) / 5)
-    assert second["mean"] == pytest.approx((60 + 90 + 50 + 80 + 70) / 5)
+    assert first["predictability_mean"] == pytest.approx((80 + 70 + 100 + 40 + 90) / 5)
+    assert second["predictability_mean"] == pytest.approx((60 + 90 + 50 + 80 + 70) / 5)
     # push, 2nd time: p2 was wrong, so four values 50, 60, 70, 80
     assert a.learning["push"][1]["n"] == 4
-    assert a.learning["push"][1]["mean"] == pytest.approx(65.0)
+    assert a.learning["push"][1]["predictability_mean"] == pytest.approx(65.0)
     # bins of 3: medians 70 -> [69, 72), 80 -> [78, 81) twice, 75 -> [75, 78), 60 -> [60, 63)
     assert a.histogram("chop") == {60.0: 1, 69.0: 1, 75.0: 1, 78.0: 2}
 

@@ -49,16 +49,22 @@ def test_analyse_json(study: Path, capsys: pytest.CaptureFixture[str]) -> None:
     doc = json.loads(out)
     assert doc["participants"] == ["p1", "p2"] and doc["removed"] == []
     assert doc["motor_time_s"] == 0.3
+    # --json gives predictability, like every share in esec's JSON, as a fraction
     chop = doc["per_action"]["chop"]
-    assert chop == {"trials": 2, "accuracy": 1.0, "predictability_mean": pytest.approx(85.0),
-                    "predictability_median": pytest.approx(85.0)}
+    assert chop == {"trials": 2, "accuracy": 1.0, "predictability_mean": pytest.approx(0.85),
+                    "predictability_median": pytest.approx(0.85)}
     assert doc["per_action"]["put_on_top"]["accuracy"] == 0.5
-    assert doc["predictability_mean"] == pytest.approx((80 + 75 + 90) / 3)
+    assert doc["predictability_mean"] == pytest.approx((0.80 + 0.75 + 0.90) / 3)
     # p1's median of 80 and 75 is 77.5, p2's 90: median 83.75
-    assert doc["predictability_median"] == pytest.approx(83.75)
+    assert doc["predictability_median"] == pytest.approx(0.8375)
+    assert doc["person_medians"]["chop"] == {"p1": pytest.approx(0.8), "p2": pytest.approx(0.9)}
+    assert doc["learning_effect"]["chop"][0] == {
+        "trial": 1, "n": 2, "predictability_mean": pytest.approx(0.85),
+        "predictability_std": pytest.approx(0.05)}
+    assert doc["decision_columns"]["per_action"]["chop"]  # counts, not scaled
     code, out, _ = _run(capsys, "study", "analyse", str(study / "results"),
                         "--scenes", str(study / "scenes"), "--json", "--motor-time", "0")
-    assert json.loads(out)["per_action"]["chop"]["predictability_mean"] == pytest.approx(82.0)
+    assert json.loads(out)["per_action"]["chop"]["predictability_mean"] == pytest.approx(0.82)
 
 
 def test_import_export_round_trip_and_report(study: Path,

@@ -106,6 +106,11 @@ def _mean(values: Sequence[float]) -> float | None:
     return float(mean(values)) if values else None
 
 
+def _learning(by_k: Mapping[int, Sequence[float]]) -> list[dict[str, float | int]]:
+    return [{"trial": k, "n": len(v), "predictability_mean": float(mean(v)),
+             "predictability_std": float(pstdev(v))} for k, v in sorted(by_k.items())]
+
+
 @dataclass(frozen=True)
 class StudyAnalysis:
     """Everything :func:`analyse` found; :meth:`to_json` is the ``--json`` output."""
@@ -135,6 +140,8 @@ class StudyAnalysis:
         return dict(sorted(counts.items()))
 
     def to_json(self) -> dict[str, Any]:
+        """The analysis on the library's percent scale; the command line's ``--json``
+        turns every ``predictability_*`` and ``person_medians`` value into a fraction."""
         out: dict[str, Any] = {
             "participants": list(self.participants),
             "removed": list(self.removed),
@@ -227,11 +234,9 @@ def analyse(
             "predictability_median": _median(list(medians.values())),
         }
         person_medians[a] = medians
-        learning[a] = [{"trial": k, "n": len(v), "mean": float(mean(v)), "std": float(pstdev(v))}
-                       for k, v in sorted(by_k.items())]
+        learning[a] = _learning(by_k)
         all_scores.extend(scores)
-    learning["all"] = [{"trial": k, "n": len(v), "mean": float(mean(v)), "std": float(pstdev(v))}
-                       for k, v in sorted(pooled_by_k.items())]
+    learning["all"] = _learning(pooled_by_k)
     speed: dict[str, float | None] = {}
     for pid in sorted(by):
         right = [score(t) for t in by[pid] if t.correct]

@@ -62,8 +62,9 @@ def _plot_learning(a: StudyAnalysis, path: Path) -> None:
     fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False)
     for ax, key in zip(axes.flat, keys, strict=False):
         pts = a.learning[key]
-        ax.bar([q["trial"] for q in pts], [q["mean"] for q in pts],
-               yerr=[q["std"] for q in pts], color="tab:blue", ecolor="grey", capsize=1)
+        ax.bar([q["trial"] for q in pts], [q["predictability_mean"] for q in pts],
+               yerr=[q["predictability_std"] for q in pts], color="tab:blue", ecolor="grey",
+               capsize=1)
         ax.set_title("all actions" if key == "all" else display_name(key), fontsize=9)
         ax.set_ylim(0, 100)
     for ax in list(axes.flat)[len(keys):]:
