@@ -26,6 +26,7 @@ from esec.cli._common import (
     tuning_options,
 )
 from esec.symbols import Symbol
+from esec.tracker_noise import noise_from_recording
 from esec.vocabulary import column_changes, explanation_lines, legend_lines
 
 __all__ = ["register", "text_from_extraction"]
@@ -83,14 +84,18 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
     if take is not None and not take.hands and not hand:
         how = {**ex.roles.how, "hand": "inferred from the whole take (thesis Table 1)"}
         ex = Extraction(ex.chain, replace(ex.roles, how=how))
+    noise = noise_from_recording(rec, params) if params.robust else None
     if as_json:
         chain = sec_from_chain(ex.chain) if sec else ex.chain
         doc = chain.to_json()
         doc["how"] = {k: ex.roles.how.get(k) for k in ("hand", "ground", "1", "2", "3")}
         doc["changes"] = [c.to_json() for c in column_changes(chain)]
+        doc["noise"] = None if noise is None else noise.to_json()
         emit_json(doc)
     else:
         print(text_from_extraction(ex, sec, rec.source, explain))
+        if noise is not None:
+            print(f"\n{noise.describe()}")
     return 0
 
 
