@@ -21,7 +21,7 @@ import numpy as np
 from esec.chain import chain_from_recording, sec_from_chain
 from esec.compare import similarity
 from esec.library import load_library
-from esec.params import PROFILES, Params
+from esec.params import DEFAULT_PROFILE, PROFILES
 from esec.sim import ACTIONS, simulate_action
 
 
@@ -35,7 +35,7 @@ def main() -> None:
     ap.add_argument("--tracker", default="vr", choices=["vr", "mocap", "rgbd"])
     ap.add_argument("--profile", default=None, choices=sorted(PROFILES))
     args = ap.parse_args()
-    params = Params() if args.profile is None else PROFILES[args.profile]
+    params = PROFILES[DEFAULT_PROFILE if args.profile is None else args.profile]
     lib = load_library()
     ten = {a: lib[a].chain for a in ACTIONS}
     every = {name: act.chain for name, act in lib.items()}
@@ -87,7 +87,7 @@ def main() -> None:
         f"{'all':<11} {totals[0] / m:>7.0%} {totals[1] / m:>6.0%} {totals[2] / m:>7.0%} "
         f"{totals[3] / m:>7.0%} {np.mean(all_sims):>5.1f}%"
     )
-    profile = "default profile" if args.profile is None else f"profile {args.profile}"
+    profile = f"profile {args.profile or DEFAULT_PROFILE}"
     print(
         f"{m} recordings (style {args.style}, tracker {args.tracker}, noise {args.noise}, "
         f"{profile}) in {time.perf_counter() - t0:.1f} s"

@@ -18,7 +18,7 @@ import pytest
 from esec.chain import ROW_LABELS, Chain, chain_from_recording, extraction_from_recording
 from esec.compare import similarity
 from esec.library import load_library
-from esec.params import Params
+from esec.params import DEFAULT_PROFILE, PROFILES, Params
 from esec.sim import ACTIONS, Cast, scene_for, simulate_action
 from esec.symbols import Symbol
 
@@ -62,7 +62,8 @@ def test_nearest_matrix_is_the_own_class_with_similarity_90(library: dict[str, C
     own: list[float] = []
     for action in ACTIONS:
         for style in ("a", "b"):
-            chain = chain_from_recording(simulate_action(action, seed=26, style=style), Params())
+            rec = simulate_action(action, seed=26, style=style)
+            chain = chain_from_recording(rec, PROFILES[DEFAULT_PROFILE])
             sims = {a: similarity(chain, c) for a, c in library.items()}
             assert max(sims, key=lambda a: sims[a]) == action, (action, style)
             own.append(sims[action])
