@@ -103,7 +103,9 @@ class Chain:
     ``accepted_frames[c]`` is the frame at which the temporal filter accepted it (equal to
     ``frames`` when the filter is off). ``roles`` maps "hand", "ground", "1", "2", "3" to
     object ids (``None`` where the role never got an object). ``rows`` is 30 for an ESEC and
-    10 for a SEC.
+    10 for a SEC. ``static_rows=False`` marks a chain whose static rows were not measured
+    (key-frame graphs, :mod:`esec.keyframes`): they hold placeholders that keep eq. 13, and
+    similarity compares the touch and dynamic rows only (:attr:`kind` ``"sec+dsr"``).
     """
 
     matrix: Matrix
@@ -112,6 +114,7 @@ class Chain:
     roles: Mapping[str, str | None] = field(default_factory=dict)
     name: str = ""
     sec: bool = False
+    static_rows: bool = True
 
     def __post_init__(self) -> None:
         m = np.asarray(self.matrix)
@@ -138,6 +141,11 @@ class Chain:
         return int(self.matrix.shape[1])
 
     @property
+    def kind(self) -> str:
+        """``"sec"``, ``"esec"`` or ``"sec+dsr"`` (touch and dynamic rows, no static)."""
+        return "sec" if self.sec else ("esec" if self.static_rows else "sec+dsr")
+
+    @property
     def row_labels(self) -> tuple[str, ...]:
         return ROW_LABELS[:N_PAIRS] if self.sec else ROW_LABELS
 
@@ -149,7 +157,7 @@ class Chain:
         n = max(0, min(n_columns, self.n_columns))
         return Chain(
             self.matrix[:, :n], self.frames[:n], self.accepted_frames[:n],
-            self.roles, self.name, self.sec,
+            self.roles, self.name, self.sec, self.static_rows,
         )
 
     def invalid_cells(self) -> list[tuple[int, int]]:
@@ -169,8 +177,8 @@ class Chain:
         )
 
     def to_json(self) -> dict[str, Any]:
-        """The ``esec.chain/1`` JSON form (issue 2)."""
-        return {
+        """The ``esec.chain/1`` JSON form (issue 2); ``static_rows`` only when false."""
+        doc: dict[str, Any] = {
             "format": "esec.chain/1",
             "name": self.name,
             "sec": self.sec,
@@ -180,6 +188,9 @@ class Chain:
             "accepted_frames": list(self.accepted_frames),
             "roles": {k: self.roles.get(k) for k in ("hand", "ground", "1", "2", "3")},
         }
+        if not self.static_rows and not self.sec:
+            doc["static_rows"] = False
+        return doc
 
     def to_table(self) -> str:
         """Text layout like the thesis' figures: row labels left, column numbers below."""
@@ -247,6 +258,7 @@ def chain_from_json(doc: Mapping[str, Any], source: str = "<json>") -> Chain:
         {str(k): (None if v is None else str(v)) for k, v in roles.items()},
         str(doc.get("name", "")),
         sec,
+        doc.get("static_rows", True) is not False,
     )
 
 

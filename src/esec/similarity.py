@@ -36,6 +36,7 @@ from esec.errors import ChainError
 __all__ = [
     "ChainStack",
     "column_d_from_cells",
+    "compared_matrix",
     "similarity",
     "similarity_matrix",
     "similarity_to_many",
@@ -48,14 +49,25 @@ Cells = npt.NDArray[np.int8]
 
 def _prepare(chain: Chain, sec: bool) -> Cells:
     """The matrix that is compared: the ESEC itself, or the SEC (touch rows with SEC's own
-    event columns, thesis §4.2 and §4.7) when ``sec``."""
+    event columns, thesis §4.2 and §4.7) when ``sec``. A chain without measured static rows
+    (kind ``sec+dsr``) gives its touch and dynamic rows (20): the normalised eq. 3 then
+    divides by sqrt(2), the number of aspects compared."""
     if sec and not chain.sec:
         chain = sec_from_chain(chain)
     elif not sec and chain.sec:
         raise ChainError(f"chain {chain.name!r}: is a SEC; an ESEC comparison needs 30 rows")
     if chain.n_columns == 0:
         raise ChainError(f"chain {chain.name!r}: has no columns to compare")
+    if not sec and not chain.static_rows:
+        m = chain.matrix
+        return np.concatenate((m[:N_PAIRS], m[2 * N_PAIRS:]), axis=0)
     return chain.matrix
+
+
+def compared_matrix(chain: Chain, sec: bool = False) -> Cells:
+    """The rows of ``chain`` that similarity compares (the SEC with ``sec``; touch and
+    dynamic rows for a chain of kind ``sec+dsr``; else all 30)."""
+    return _prepare(chain, sec)
 
 
 def _pad_edge(matrix: Cells, width: int) -> Cells:
@@ -101,6 +113,8 @@ def stack_from_chains(chains: Sequence[Chain], sec: bool = False) -> ChainStack:
     if not chains:
         raise ChainError("no chains to compare against")
     mats = [_prepare(c, sec) for c in chains]
+    if len({m.shape[0] for m in mats}) > 1:
+        raise ChainError("cannot compare chains with and without static rows in one set")
     width = max(m.shape[1] for m in mats)
     cells = np.ascontiguousarray(np.stack([_pad_edge(m, width) for m in mats], axis=-1))
     cells = cells.astype(np.int8, copy=False)
@@ -239,7 +253,11 @@ def similarity_to_many(query: Chain, chains: ChainStack | Sequence[Chain],
     variant) or a list of chains. Returns an array of ``len(chains)`` values in [0, 100].
     """
     stack = chains if isinstance(chains, ChainStack) else stack_from_chains(chains, sec)
-    return _similarities(_prepare(query, stack.sec), stack.cells, stack.lengths)
+    q = _prepare(query, stack.sec)
+    if q.shape[0] != stack.cells.shape[0]:
+        raise ChainError(f"chain {query.name!r}: kind {query.kind} compares {q.shape[0]} rows, "
+                         f"the chains it is compared with {stack.cells.shape[0]}")
+    return _similarities(q, stack.cells, stack.lengths)
 
 
 def similarity(a: Chain, b: Chain, sec: bool = False) -> float:
@@ -249,8 +267,12 @@ def similarity(a: Chain, b: Chain, sec: bool = False) -> float:
     With ``sec`` the SECs are compared: touch rows only, with SEC's own event columns.
     """
     mb = _prepare(b, sec)
+    ma = _prepare(a, sec)
+    if ma.shape[0] != mb.shape[0]:
+        raise ChainError(f"chains {a.name!r} and {b.name!r}: kinds {a.kind} and {b.kind} "
+                         "cannot be compared")
     lengths = np.array([mb.shape[1]], dtype=np.intp)
-    return float(_similarities(_prepare(a, sec), mb[:, :, None], lengths)[0])
+    return float(_similarities(ma, mb[:, :, None], lengths)[0])
 
 
 def similarity_matrix(chains: Sequence[Chain] | ChainStack, sec: bool = False) -> Floats:

@@ -25,7 +25,7 @@ from esec.chain import N_PAIRS, Chain
 from esec.errors import ChainError
 from esec.learn.classify import ChainClassifier, scores_from_similarities
 from esec.params import Params
-from esec.similarity import ChainStack, column_d_from_cells
+from esec.similarity import ChainStack, column_d_from_cells, compared_matrix
 
 __all__ = [
     "Belief",
@@ -203,8 +203,9 @@ def prediction_from_chain(
 
         chain = sec_from_chain(chain)
     predictor = OnlinePredictor(model, params)
+    cells = compared_matrix(chain, model.sec) if chain.n_columns else chain.matrix
     for c in range(chain.n_columns):
-        predictor.push(chain.matrix[:, c], chain.accepted_frames[c])
+        predictor.push(cells[:, c], chain.accepted_frames[c])
     return prediction_from_predictor(predictor, first, last)
 
 

@@ -1,0 +1,327 @@
+"""Chains from key-frame graphs (the MANIAC release, :mod:`esec.readers.maniac_graph`).
+
+A key-frame graph gives per key frame the centroid of every visible segment and which
+pairs touch; no boxes. The chain is built as the thesis builds it (§4.2-4.5), one column
+candidate per key frame:
+
+- **Hand.** The segments of class Hand are one hand track (the segmentation renumbers the
+  hand): present where any of them is, at their mean centroid, touching what any of them
+  touches. Where no segment is labelled Hand, the hand is inferred: the segment whose
+  touching changes most and that moves most (:func:`roles_from_graph`, said in ``how``).
+  Arm and Body are the hand's side, not manipulated objects: they are left out.
+- **Ground.** Inferred among the ``null`` segments: the one the most objects touch
+  longest (touching object-frames), reported in ``how``.
+- **Fragments.** A segment of class Slice, or a second segment of an object's class,
+  that appears in contact with that object (directly or through one object touching
+  both) is a fragment of it: the object is Destroyed (X) from then on and the fragment
+  takes the next free role, as in the thesis' chop and cut matrices (Fig. 5.19, 5.20).
+- **Touch rows** from the edges; **dynamic rows** from centroid motion between
+  consecutive key frames (:func:`esec.relations.dynamic_from_centres` with the previous
+  key frame as the reference: an approximation, the key frames being irregular and far
+  apart); **static rows** cannot be computed from this form: they hold the placeholders
+  O (not touching) and ArT (touching), which keep eq. 13, and the chain is of kind
+  ``sec+dsr`` (``Chain.static_rows`` false) so that similarity ignores them.
+
+``docs/spec-notes.md``, "Key-frame graphs", records these decisions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Final
+
+import numpy as np
+import numpy.typing as npt
+
+from esec.chain import Chain, esec_from_relations
+from esec.errors import RecordingError
+from esec.fileio import Progress
+from esec.learn.samples import Sample
+from esec.params import Params
+from esec.readers.maniac_graph import KeyframeGraph, demonstration_folders, read_keyframe_graph
+from esec.recording import ObjectInfo
+from esec.relations import destroyed_from_visibility, dynamic_from_centres, mask_from_presence
+from esec.roles import RoleAssignment
+from esec.symbols import Symbol
+
+__all__ = [
+    "HAND_CLASS",
+    "PART_CLASSES",
+    "GraphExtraction",
+    "GraphRoles",
+    "extraction_from_graph",
+    "roles_from_graph",
+    "sample_from_graph",
+    "samples_from_graph_dataset",
+]
+
+HAND_CLASS: Final = "Hand"
+#: Classes on the hand's side that are not manipulated objects.
+PART_CLASSES: Final = frozenset({"Arm", "Body"})
+NULL_CLASS: Final = "null"
+SLICE_CLASS: Final = "Slice"
+HAND_ID: Final = "hand"
+
+Floats = npt.NDArray[np.float64]
+Bools = npt.NDArray[np.bool_]
+Codes = npt.NDArray[np.int8]
+_I8 = np.int8
+
+
+@dataclass(frozen=True)
+class GraphRoles:
+    """Which segments are the hand, the ground, the hand's side and fragments (and how
+    each was decided)."""
+
+    hand: tuple[str, ...]
+    hand_how: str
+    ground: str | None
+    ground_how: str
+    parts: tuple[str, ...]
+    fragments: Mapping[str, str]  # fragment id -> parent id
+
+
+@dataclass(frozen=True, eq=False)
+class GraphExtraction:
+    """The chain of a key-frame graph (kind ``sec+dsr``; frames are video frames counted
+    from the first key frame), the roles and what was decided."""
+
+    chain: Chain
+    roles: RoleAssignment
+    graph_roles: GraphRoles
+    first: int  # frame the hand is first seen (eq. 7)
+    last: int  # frame it is last seen
+    n_frames: int
+    hand_track: Floats  # (n_frames, 3) hand centroid, linear between key frames, NaN unseen
+    notes: tuple[str, ...]
+
+
+def _durations(frames: Sequence[int]) -> Floats:
+    """Video frames each key frame stands for (until the next; the last gets the median
+    gap)."""
+    f = np.asarray(frames, dtype=np.float64)
+    if f.size < 2:
+        return np.ones(f.size)
+    gaps = np.diff(f)
+    return np.concatenate((gaps, [float(np.median(gaps))]))
+
+
+def _touch_changes(g: KeyframeGraph) -> npt.NDArray[np.int64]:
+    """Per segment, how many times one of its contacts begins or ends between consecutive
+    key frames where both segments of the pair are seen."""
+    both = g.present[1:, :, None] & g.present[1:, None, :] & g.present[:-1, :, None] \
+        & g.present[:-1, None, :]
+    flips = (g.touching[1:] != g.touching[:-1]) & both
+    out: npt.NDArray[np.int64] = flips.sum(axis=(0, 2)).astype(np.int64)
+    return out
+
+
+def _path_lengths(g: KeyframeGraph) -> Floats:
+    step = np.linalg.norm(np.diff(g.positions, axis=0), axis=-1)
+    seen = g.present[1:] & g.present[:-1]
+    out: Floats = np.where(seen, step, 0.0).sum(axis=0)
+    return out
+
+
+def _infer_hand(g: KeyframeGraph, candidates: Sequence[int]) -> tuple[int, str]:
+    changes = _touch_changes(g).astype(np.float64)
+    path = _path_lengths(g)
+    c = np.asarray(candidates, dtype=np.intp)
+    # Both criteria on one scale (share of the largest value among the candidates).
+    score = changes[c] / max(1.0, changes[c].max()) + path[c] / max(1e-9, path[c].max())
+    h = int(c[int(np.argmax(score))])
+    return h, (f"inferred (no segment of class Hand): segment {g.ids[h]} "
+               f"({g.classes[h]}), whose touching changes most and that moves most "
+               f"({int(changes[h])} contact changes, {path[h]:.2f} m between key frames)")
+
+
+def roles_from_graph(g: KeyframeGraph) -> GraphRoles:
+    """Hand segments, ground, the hand's side (Arm, Body) and fragments of a graph."""
+    cls = g.classes
+    parts = tuple(o for o, c in zip(g.ids, cls, strict=True) if c in PART_CLASSES)
+    hands = [k for k, c in enumerate(cls) if c == HAND_CLASS]
+    if hands:
+        ids = ", ".join(g.ids[k] for k in hands)
+        hand_how = (f"segments of class Hand merged into one track: {ids}" if len(hands) > 1
+                    else f"the segment of class Hand: {ids}")
+    else:
+        pool = [k for k, c in enumerate(cls) if c not in PART_CLASSES]
+        if not pool:
+            raise RecordingError(g.source, "", "no segment that could be the hand")
+        h, hand_how = _infer_hand(g, pool)
+        hands = [h]
+    hand_set = set(hands)
+    objects = [k for k, c in enumerate(cls) if k not in hand_set and c not in PART_CLASSES]
+    ground, ground_how = _infer_ground(g, objects)
+    fragments = _fragments(g, hand_set, ground, objects)
+    return GraphRoles(tuple(g.ids[k] for k in hands), hand_how,
+                      None if ground is None else g.ids[ground], ground_how, parts, fragments)
+
+
+def _infer_ground(g: KeyframeGraph, objects: Sequence[int]) -> tuple[int | None, str]:
+    """Among the ``null`` segments, the one the most objects touch longest: the most
+    touching object-frames (other objects, not the hand), ties by more distinct objects,
+    then longer presence."""
+    nulls = [k for k in objects if g.classes[k] == NULL_CLASS]
+    pool, where = nulls, "among the null segments"
+    if not pool:
+        pool, where = list(objects), "no null segment; among all objects"
+    if not pool:
+        return None, "no segment that could be the ground"
+    w = _durations(g.frames)
+    others = np.zeros(g.n_segments, dtype=np.bool_)
+    others[list(objects)] = True
+    touch = g.touching & others[None, None, :]
+    frames_touched = np.einsum("k,kij->i", w, touch.astype(np.float64))
+    distinct = touch.any(axis=0).sum(axis=1)
+    seen = (g.present * w[:, None]).sum(axis=0)
+    best = max(pool, key=lambda k: (frames_touched[k], distinct[k], seen[k], -k))
+    return best, (f"inferred {where}: segment {g.ids[best]}, touched by "
+                  f"{int(distinct[best])} object(s) for {int(frames_touched[best])} "
+                  "object-frames (the most objects, longest)")
+
+
+def _fragments(
+    g: KeyframeGraph, hands: set[int], ground: int | None, objects: Sequence[int]
+) -> dict[str, str]:
+    """Fragment -> parent: a Slice, or a later segment of an object's class, appearing in
+    contact with the object (directly, or through one object touching both). The hand's
+    tool (an object the hand touches) is not taken as the parent of a Slice."""
+    out: dict[str, str] = {}
+    first = np.argmax(g.present, axis=0)
+    solid = [k for k in objects if k != ground and g.classes[k] != NULL_CLASS]
+    hand_touch = np.zeros_like(g.present)
+    if hands:
+        hand_touch = np.asarray(g.touching[:, sorted(hands)].any(axis=1), dtype=np.bool_)
+    for s in sorted(solid, key=lambda k: (int(first[k]), k)):
+        f = int(first[s])
+        if f == 0:
+            continue
+        t = g.touching[f]
+        if g.classes[s] == SLICE_CLASS:
+            cands = [p for p in solid if g.classes[p] != SLICE_CLASS and first[p] < f
+                     and g.present[f, p]]
+            # A slice is cut from the object, not from the knife the hand holds.
+            cands = [p for p in cands if not hand_touch[f, p]] or cands
+        else:
+            cands = [p for p in solid if g.classes[p] == g.classes[s] and first[p] < f
+                     and g.present[f, p] and g.ids[p] not in out]
+        near = [p for p in cands if t[s, p] or bool(np.any(t[s] & t[p]))]
+        if near:
+            direct = [p for p in near if t[s, p]]
+            parent = (direct or near)[0]
+            out[g.ids[s]] = g.ids[parent]
+    return out
+
+
+def _codes(g: KeyframeGraph, roles: GraphRoles, params: Params
+           ) -> tuple[list[ObjectInfo], Codes, Codes, Codes, Bools, Floats]:
+    """Objects (hand first) and per-key-frame touch, placeholder static and dynamic codes
+    of every pair ``i < j``, visibility and centroids."""
+    idx = {o: k for k, o in enumerate(g.ids)}
+    hand = [idx[o] for o in roles.hand]
+    others = [k for k in range(g.n_segments)
+              if g.ids[k] not in roles.hand and g.ids[k] not in roles.parts]
+    n_k = g.n_keyframes
+    n = 1 + len(others)
+    pos = np.full((n_k, n, 3), np.nan)
+    vis = np.zeros((n_k, n), dtype=np.bool_)
+    hv = g.present[:, hand]
+    vis[:, 0] = hv.any(axis=1)
+    with np.errstate(invalid="ignore"):
+        pos[:, 0] = np.nanmean(np.where(hv[..., None], g.positions[:, hand], np.nan), axis=1) \
+            if vis[:, 0].any() else np.nan
+    pos[:, 1:] = g.positions[:, others]
+    vis[:, 1:] = g.present[:, others]
+    touch = np.zeros((n_k, n, n), dtype=np.bool_)
+    touch[:, 1:, 1:] = g.touching[:, others][:, :, others]
+    ht = g.touching[:, hand][:, :, others].any(axis=1)
+    touch[:, 0, 1:] = ht
+    touch[:, 1:, 0] = ht
+    objects = [ObjectInfo(HAND_ID, "hand")]
+    for k in others:
+        oid = g.ids[k]
+        objects.append(ObjectInfo(oid, "ground" if oid == roles.ground else None,
+                                  roles.fragments.get(oid)))
+    ii, jj = np.triu_indices(n, 1)
+    t = touch[:, ii, jj]
+    ref = pos.copy()
+    ref[1:] = np.where(vis[:-1, :, None], pos[:-1], pos[1:])
+    dyn = dynamic_from_centres(pos[:, ii], pos[:, jj], ref[:, ii], ref[:, jj], t, params)
+    static = np.where(t, _I8(Symbol.ArT), _I8(Symbol.O)).astype(_I8)
+    index = {o.id: k for k, o in enumerate(objects)}
+    parents = np.array([index[o.parent] if o.parent else -1 for o in objects], dtype=np.intp)
+    destroyed = destroyed_from_visibility(vis, parents)
+    absent = ~(vis[:, ii] & vis[:, jj])
+    gone = destroyed[:, ii] | destroyed[:, jj]
+    tc = np.where(t, _I8(Symbol.T), _I8(Symbol.N)).astype(_I8)
+    return (objects, mask_from_presence(tc, absent, gone), mask_from_presence(static, absent, gone),
+            mask_from_presence(dyn, absent, gone), vis, pos)
+
+
+def extraction_from_graph(g: KeyframeGraph, params: Params | None = None) -> GraphExtraction:
+    """The ``sec+dsr`` chain of a key-frame graph (module docstring for the rules). The
+    temporal filter and the event window do not apply: key frames are already events."""
+    p = (params if params is not None else Params()).with_(min_hold_frames=1,
+                                                            event_window=0.0)
+    gr = roles_from_graph(g)
+    if gr.ground is None:
+        raise RecordingError(g.source, "", f"no ground: {gr.ground_how}")
+    objects, t, s, d, vis, pos = _codes(g, gr, p)
+    chain, assignment = esec_from_relations(
+        t, s, d, vis, objects, params=p, name=g.label or "", source=g.source,
+    )
+    how = {**assignment.how, "hand": gr.hand_how, "ground": gr.ground_how}
+    assignment = replace(assignment, how=how)
+    base = g.frames[0]
+    video = tuple(g.frames[k] - base for k in chain.frames)
+    accepted = tuple(g.frames[k] - base for k in chain.accepted_frames)
+    chain = Chain(chain.matrix, video, accepted, chain.roles, chain.name, static_rows=False)
+    n_frames = g.frames[-1] - base + 1
+    seen = np.flatnonzero(vis[:, 0])
+    if seen.size == 0:
+        raise RecordingError(g.source, "", "the hand is never seen")
+    first = g.frames[int(seen[0])] - base
+    last = g.frames[int(seen[-1])] - base
+    kf = np.asarray(g.frames, dtype=np.float64) - base
+    track = np.full((n_frames, 3), np.nan)
+    ok = vis[:, 0]
+    frames = np.arange(n_frames, dtype=np.float64)
+    inside = (frames >= kf[ok][0]) & (frames <= kf[ok][-1])
+    for a in range(3):
+        track[inside, a] = np.interp(frames[inside], kf[ok], pos[ok, 0, a])
+    notes = list(g.notes)
+    if gr.parts:
+        notes.append(f"the hand's side (Arm, Body) left out: {', '.join(gr.parts)}")
+    for frag, parent in gr.fragments.items():
+        notes.append(f"segment {frag} is a fragment of {parent} (destroyed from then on)")
+    return GraphExtraction(chain, assignment, gr, first, max(first, last), n_frames, track,
+                           tuple(notes))
+
+
+def sample_from_graph(g: KeyframeGraph, params: Params | None = None) -> Sample:
+    """A labelled :class:`~esec.learn.samples.Sample` of a graph (``fps`` 30: ``ID`` is a
+    video frame number of a 30 fps recording)."""
+    if g.label is None:
+        raise RecordingError(g.source, "", "no label: the folder is not inside an "
+                             "<ACTION>_SECs folder")
+    ext = extraction_from_graph(g, params)
+    return Sample(g.source, g.label, ext.chain, ext.first, ext.last, ext.n_frames, 30.0,
+                  ext.hand_track, {"notes": ext.notes})
+
+
+def samples_from_graph_dataset(root: str | Path, params: Params | None = None) -> list[Sample]:
+    """Samples of every demonstration below ``root`` (sorted by folder), with progress on
+    a terminal."""
+    folders = demonstration_folders(root)
+    bar = Progress(len(folders), f"reading {root}")
+    out: list[Sample] = []
+    try:
+        for f in folders:
+            out.append(sample_from_graph(read_keyframe_graph(f), params))
+            bar.advance()
+    finally:
+        bar.close()
+    return out
