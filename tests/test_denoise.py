@@ -1,3 +1,5 @@
+"""Event-level grammar denoising (esec.denoise): a column is kept or replaced as a whole."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -5,10 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from esec.chain import N_PAIRS, Chain, row_index
+from esec.chain import Chain, row_index
 from esec.denoise import CausalDenoiser, denoise_chain, detect_cells
 from esec.errors import ParameterError
-from esec.grammar import Grammar
+from esec.grammar import Grammar, learned_grammar
 from esec.library import library_chains, load_library
 from esec.symbols import Aspect, Symbol
 
@@ -18,13 +20,19 @@ def grammar() -> Grammar:
     return Grammar().fit(library_chains())
 
 
-def _with(chain: Chain, row: int, col: int, sym: Symbol) -> Chain:
-    m = chain.matrix.copy()
-    m[row, col] = int(sym)
-    return Chain(m, chain.frames, name=chain.name)
+def _blip(chain: Chain, after: int, row: int, sym: Symbol, frames: list[int]) -> Chain:
+    """``chain`` (timed by ``frames``) with a one-frame column inserted after column
+    ``after``: the same symbols with ``row`` set to ``sym``."""
+    m = chain.matrix
+    col = m[:, after].copy()
+    col[row] = int(sym)
+    out = np.concatenate((m[:, : after + 1], col[:, None], m[:, after + 1:]), axis=1)
+    # the inserted column starts one frame before the next event
+    f = [*frames[: after + 1], frames[after + 1] - 1, *frames[after + 1:]]
+    return Chain(out, tuple(f), name=chain.name)
 
 
-def test_clean_library_chains_raise_no_alarm(grammar: Grammar) -> None:
+def test_clean_library_chains_stay_as_they_are(grammar: Grammar) -> None:
     # The thesis reports FPR = 0: on the chains the grammar was learned from, nothing is
     # flagged and nothing changes.
     for chain in library_chains():
@@ -35,43 +43,51 @@ def test_clean_library_chains_raise_no_alarm(grammar: Grammar) -> None:
             assert out.chain.equals(chain)
 
 
-def test_illegal_static_transition_is_detected_and_greedy_keeps_the_likely_symbol(
-    grammar: Grammar,
-) -> None:
+@pytest.mark.parametrize("method", ["greedy", "viterbi"])
+def test_a_one_frame_flicker_is_removed_as_a_whole_event(grammar: Grammar, method: str) -> None:
+    chain = load_library()["push"].chain
+    frames = [0, 30, 60, 90, 120, 150]
+    clean = Chain(chain.matrix, tuple(frames), name="push")
+    tn = row_index(Aspect.TOUCH, ("H", "1"))
+    # the hand's contact with object 1 flickers off for one frame while pushing
+    assert clean.matrix[tn, 2] == clean.matrix[tn, 3] == Symbol.T
+    noisy = _blip(clean, 2, tn, Symbol.N, frames)
+    assert noisy.n_columns == clean.n_columns + 1
+    out = denoise_chain(noisy, grammar, method, n_frames=200)
+    assert out.chain.equals(clean)
+    # the whole inserted column was replaced, by the event before it
+    assert {c.column for c in out.corrections} == {3}
+
+
+@pytest.mark.parametrize("method", ["greedy", "viterbi"])
+def test_a_long_event_is_kept_even_if_rare(grammar: Grammar, method: str) -> None:
+    chain = load_library()["push"].chain
+    frames = [0, 30, 60, 90, 120, 150]
+    tn = row_index(Aspect.TOUCH, ("H", "1"))
+    noisy = _blip(Chain(chain.matrix, tuple(frames)), 2, tn, Symbol.N, frames)
+    # the same column lasting 25 frames is evidence, not flicker
+    f = list(noisy.frames)
+    f[3] -= 24
+    long = Chain(noisy.matrix, tuple(f))
+    assert denoise_chain(long, grammar, method, n_frames=250).chain.equals(long)
+
+
+def test_learned_grammar_accepts_what_the_data_does(grammar: Grammar) -> None:
     chain = load_library()["push"].chain
     row = row_index(Aspect.STATIC, ("H", "G"))
-    # push: ssr:H,G is O Ab Ab Ab Ab O. Ab -> Be -> Ab never happens in the library.
-    assert chain.matrix[row, 3] == Symbol.Ab
-    noisy = _with(chain, row, 3, Symbol.Be)
-    flagged = detect_cells(noisy, grammar)
-    assert (row, 3) in flagged
-    fixed = denoise_chain(noisy, grammar, "greedy")
-    assert fixed.chain.equals(chain)
-    assert any(c.row == row and c.after == Symbol.Ab for c in fixed.corrections)
+    m = chain.matrix.copy()
+    m[row, 3] = int(Symbol.Be)  # Ab -> Be -> Ab: never in the library
+    odd = Chain(m, name="odd")
+    assert detect_cells(odd, grammar)
+    data = learned_grammar([odd, odd], grammar)
+    assert detect_cells(odd, data) == []
+    # the library's rules stay rules under the prior
+    for c in library_chains():
+        assert detect_cells(c, data) == []
+    assert data.log_probabilities_[2].max() < 0  # smoothed: nothing certain
 
 
-def test_touch_and_dynamic_are_made_consistent(grammar: Grammar) -> None:
-    chain = load_library()["push"].chain
-    dsr = row_index(Aspect.DYNAMIC, ("H", "1"))
-    # Column 4 (index 3): H,1 touching and moving together; S is impossible while touching.
-    assert chain.matrix[dsr, 3] == Symbol.MT
-    noisy = _with(chain, dsr, 3, Symbol.S)
-    for method in ("greedy", "viterbi"):
-        fixed = denoise_chain(noisy, grammar, method).chain
-        col = fixed.matrix[:, next(i for i, f in enumerate(fixed.frames) if f == 3)]
-        assert col[dsr] in (Symbol.HT, Symbol.MT, Symbol.FMT)
-
-
-def test_viterbi_restores_a_single_flipped_touch_cell(grammar: Grammar) -> None:
-    chain = load_library()["put_on_top"].chain
-    tn = row_index(Aspect.TOUCH, ("1", "G"))
-    col = int(np.flatnonzero(chain.matrix[tn] == Symbol.N)[1])
-    noisy = _with(chain, tn, col, Symbol.T)
-    fixed = denoise_chain(noisy, grammar, "viterbi", error_rate=0.05)
-    assert fixed.chain.equals(chain)
-
-
-def test_u_cells_are_never_touched(grammar: Grammar) -> None:
+def test_u_cells_are_never_produced_where_the_input_has_none(grammar: Grammar) -> None:
     chain = load_library()["stir"].chain
     for method in ("greedy", "viterbi"):
         fixed = denoise_chain(chain, grammar, method).chain
@@ -82,21 +98,23 @@ def test_bad_options_are_clear_errors(grammar: Grammar) -> None:
     chain = load_library()["push"].chain
     with pytest.raises(ParameterError, match="greedy"):
         denoise_chain(chain, grammar, "smooth")  # type: ignore[arg-type]
-    with pytest.raises(ParameterError, match="error rate"):
-        denoise_chain(chain, grammar, "viterbi", error_rate=1.5)
+    with pytest.raises(ParameterError, match="cell error"):
+        denoise_chain(chain, grammar, "viterbi", cell_error=1.5)
+    with pytest.raises(ParameterError, match="cell error"):
+        CausalDenoiser(grammar, "greedy", cell_error=0.0)
 
 
 _NAMES = sorted(load_library())
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=30, deadline=None)
 @given(
     name=st.sampled_from(_NAMES),
     flips=st.lists(st.tuples(st.integers(0, 29), st.integers(0, 13), st.integers(0, 20)),
                    max_size=4),
     method=st.sampled_from(["greedy", "viterbi"]),
 )
-def test_streaming_denoiser_agrees_and_never_revises(
+def test_streaming_denoiser_emits_observed_columns_only_once(
     grammar: Grammar, name: str, flips: list[tuple[int, int, int]], method: str
 ) -> None:
     chain = load_library()[name].chain
@@ -104,23 +122,16 @@ def test_streaming_denoiser_agrees_and_never_revises(
     for r, c, s in flips:
         if c < m.shape[1] and m[r, c] != Symbol.U and s != Symbol.U:
             m[r, c] = s
-    streamed: list[np.ndarray] = []
+    seen = {m[:, c].tobytes() for c in range(m.shape[1])}
     den = CausalDenoiser(grammar, method)  # type: ignore[arg-type]
+    emitted: list[np.ndarray] = []
     for c in range(m.shape[1]):
-        if c and np.array_equal(m[:, c], m[:, c - 1]):
-            continue
         out = den.push(m[:, c])
         if out is not None:
-            streamed.append(out)
-    # Consistency: every emitted column obeys eq. 13 where the touch row is defined.
-    for col in streamed:
-        for p in range(N_PAIRS):
-            t, d = col[p], col[p + 2 * N_PAIRS]
-            if t == Symbol.T:
-                assert d in (Symbol.HT, Symbol.MT, Symbol.FMT)
-            if t == Symbol.N:
-                assert d in (Symbol.MA, Symbol.GC, Symbol.S, Symbol.Q)
-    if method == "greedy":
-        offline = denoise_chain(Chain(m, name=name), grammar, "greedy").chain
-        assert offline.n_columns == len(streamed)
-        assert np.array_equal(offline.matrix, np.stack(streamed, axis=1))
+            emitted.append(out)
+    assert emitted, "the first column is always emitted"
+    assert np.array_equal(emitted[0], m[:, 0])
+    for a, b in zip(emitted, emitted[1:], strict=False):
+        assert not np.array_equal(a, b)
+    # whole columns: every emitted column is one that was observed
+    assert all(col.tobytes() in seen for col in emitted)

@@ -30,38 +30,41 @@ def test_frames_from_chain_holds_each_column_until_the_next() -> None:
 
 
 def test_clean_chain_has_no_false_events_and_no_alarms(grammar: Grammar) -> None:
-    clean = _timed(load_library()["push"].chain, [0, 3, 5, 9, 10, 12])
-    r = noise_rates(clean, clean, 15, grammar, "greedy")
+    clean = _timed(load_library()["push"].chain, [0, 30, 60, 90, 120, 150])
+    r = noise_rates(clean, clean, 200, grammar, "greedy")
     assert (r.events, r.false_events, r.detected, r.false_alarms) == (6, 0, 0, 0)
     assert r.wrong_frames_before == r.wrong_frames_after == 0
     assert r.detection_rate is None
 
 
 def test_a_detected_and_corrected_false_event_is_counted(grammar: Grammar) -> None:
-    clean = _timed(load_library()["push"].chain, [0, 3, 5, 9, 10, 12])
-    row = row_index(Aspect.STATIC, ("H", "G"))
-    m = clean.matrix.copy()
-    m[row, 3] = int(Symbol.Be)  # Ab -> Be -> Ab: an illegal transition in column 4
-    noisy = Chain(m, clean.frames)
-    r = noise_rates(noisy, clean, 15, grammar, "greedy")
-    assert (r.false_events, r.detected, r.corrected) == (1, 1, 1)
+    frames = [0, 30, 60, 90, 120, 150]
+    clean = _timed(load_library()["push"].chain, frames)
+    tn = row_index(Aspect.TOUCH, ("H", "1"))
+    # a one-frame flicker of the hand's contact inserted after column 3
+    m = clean.matrix
+    blip = m[:, 2].copy()
+    blip[tn] = int(Symbol.N)
+    noisy = Chain(np.concatenate((m[:, :3], blip[:, None], m[:, 3:]), axis=1),
+                  (0, 30, 60, 89, 90, 120, 150))
+    r = noise_rates(noisy, clean, 200, grammar, "viterbi")
+    assert (r.events, r.false_events, r.detected, r.corrected) == (7, 1, 1, 1)
     assert r.detection_rate == 1.0 and r.correction_rate == 1.0
+    assert r.false_alarms == 0
     assert r.wrong_frames_before == 1 and r.wrong_frames_after == 0
-    # The next column (Be -> Ab) is flagged too although it is a true event: a false alarm.
-    assert r.false_alarms >= 1
 
 
-def test_a_legal_false_event_goes_undetected(grammar: Grammar) -> None:
-    clean = _timed(load_library()["push"].chain, [0, 3, 5, 9, 10, 12])
+def test_a_legal_long_false_event_goes_undetected(grammar: Grammar) -> None:
+    clean = _timed(load_library()["push"].chain, [0, 30, 60, 90, 120, 150])
     # Column 4 (pushing) with the hand Moving apart from the ground instead of Stable:
-    # consistent (not touching) and every transition is legal, but no such event exists.
+    # consistent (not touching) and every transition is legal, and it lasts 30 frames.
     m = clean.matrix.copy()
     dsr = row_index(Aspect.DYNAMIC, ("H", "G"))
     assert m[dsr, 3] == Symbol.S
     m[dsr, 3] = int(Symbol.MA)
     noisy = Chain(m, clean.frames)
     assert detect_cells(noisy, grammar) == []
-    r = noise_rates(noisy, clean, 15, grammar, "greedy")
+    r = noise_rates(noisy, clean, 200, grammar, "greedy")
     assert (r.false_events, r.detected, r.corrected) == (1, 0, 0)
     total = total_rates([r, r])
     assert total.false_events == 2 and total.events == 2 * r.events

@@ -1,30 +1,39 @@
 """Noise detection and correction of extracted chains by the grammar (thesis §4.6,
-Appendix A).
+Appendix A), one whole event (column) at a time.
 
-Two correctors, both driven by a :class:`~esec.grammar.Grammar` learned from noise-free
-chains:
+The thesis' detector flags a cell whose transition the grammar does not allow and replaces
+it by the most probable legal one. On extracted chains most false events are short
+insertions: a contact that flickers, an object missed for a frame, a static relation that
+jitters between two symbols. Replacing single cells turns such an event into another
+false event; esec therefore decides per event: an observed column is either a true event
+or noise, in which case it is replaced as a whole by the event before it (the chain then
+simply does not have it). The grammar (learned from the training fold's chains with the
+library as prior, :func:`esec.grammar.learned_grammar`) says which: with ``L(a -> b)`` the
+log-probability of column ``b`` after column ``a`` (the sum over the 30 rows of their
+aspect's PCFG log-probabilities) and a noise model in which each observed cell is wrong for
+one frame with probability ``cell_error`` (``Params.denoise_cell_error``), keeping column
+``c`` after the accepted column ``a`` scores ``L(a -> c)`` counted relative to staying
+(each changed row adds ``log P(b | a) - log P(a | a)``, unchanged rows add nothing) and
+the chain goes on from ``c``; rejecting it scores ``d(a, c) · w_c · log(cell_error)`` and
+the chain goes on from ``a`` (a rejected column is no event, so no transition). ``d`` is
+the number of cells that differ, ``w_c`` the column's duration in frames
+(``Params.denoise_event_weight`` per column in a key-frame chain or a chain numbered by
+event, whose columns carry no duration). A long column is therefore kept unless the
+grammar finds it far less probable than that many wrong cell-frames.
 
-- ``greedy`` — the thesis' method (§4.6): scan each row left to right; a transition the
-  grammar does not allow is replaced by the most probable legal transition from the
-  (already corrected) previous cell; then the column consistency rules (eq. 13) are
-  enforced. It only looks at the previous column, so it runs causally on a stream.
-- ``viterbi`` — beyond the thesis: per object pair, the most probable sequence of legal,
-  consistent (touch, static, dynamic) triples given the observed triples, with the PCFG
-  probabilities as transitions and a symmetric error model: a cell the grammar flags is
-  wrong with probability 1/2, any other cell with probability ``error_rate`` (default 1%).
-  On the library chains, where nothing is flagged, it changes nothing (tested).
-  Offline it decodes the whole chain; online (:class:`CausalDenoiser`) it emits, at each
-  column, the last state of the best path so far, and never revises what it emitted.
+- ``greedy`` — left to right, each column decided against the last accepted one, looking
+  one column ahead offline (the transition out of the column counts too); causally, on a
+  stream (:class:`CausalDenoiser`), the column's duration is not known yet: one frame.
+- ``viterbi`` — the most probable set of accepted columns of the whole chain (dynamic
+  programming over "the last accepted column", window of ``_WINDOW`` columns).
 
-U cells are never changed and never produced: U says that a role is not known yet, a fact
-of role assignment rather than of noisy geometry (``docs/spec-notes.md``, "Denoising").
-Transitions are checked per aspect (the touch, static and dynamic blocks each learn their
-own rules), which keeps every replacement inside its row's alphabet.
+Detection (:func:`detect_cells`, thesis rule types 2 and 3) flags the cells whose
+transition the grammar never makes or that break eq. 13; it is reported beside the
+corrections (``esec noise``). ``docs/spec-notes.md``, "Denoising".
 """
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Final, Literal
@@ -35,7 +44,7 @@ import numpy.typing as npt
 from esec.chain import N_PAIRS, N_ROWS, Chain, dedupe_columns
 from esec.errors import ChainError, ParameterError
 from esec.grammar import Grammar
-from esec.symbols import DYNAMIC, STATIC, TOUCH, Aspect, Symbol
+from esec.symbols import Symbol
 
 __all__ = [
     "DENOISERS",
@@ -60,15 +69,6 @@ _N_STATIC: Final = tuple(
 )
 
 
-def _consistent_triples() -> npt.NDArray[np.int8]:
-    """All (touch, static, dynamic) triples allowed by eq. 13 and §4.5, U excluded."""
-    triples = [(s, s, s) for s in (_A, _X)]
-    triples += [(_N, st, dy) for st, dy in itertools.product(_N_STATIC, _N_DYN)]
-    triples += [(_T, st, dy) for st, dy in itertools.product(_T_STATIC, _T_DYN)]
-    return np.array(triples, dtype=np.int8)
-
-
-_TRIPLES: Final = _consistent_triples()
 
 
 @dataclass(frozen=True)
@@ -152,180 +152,118 @@ def _checked(chain: Chain) -> npt.NDArray[np.intp]:
     return chain.matrix.astype(np.intp)
 
 
-# Greedy (thesis §4.6) ------------------------------------------------------------------
+# Event-level decoding -------------------------------------------------------------------
+
+#: Columns the Viterbi decoder looks back for the last accepted one (a noise run longer
+#: than this is kept: it is no short insertion).
+_WINDOW: Final = 64
 
 
-def _best_next(counts: npt.NDArray[np.int64], a: int, prev: int, options: Sequence[int]) -> int:
-    row = counts[a, prev, list(options)]
-    if row.any():
-        return int(options[int(np.argmax(row))])
-    # Nothing legal from ``prev`` among the options: the globally most frequent option.
-    totals = counts[a][:, list(options)].sum(axis=0)
-    return int(options[int(np.argmax(totals))])
+def _weights(chain: Chain, n_frames: int | None, event_weight: float
+             ) -> npt.NDArray[np.float64]:
+    """Duration in frames of every column (the last: until ``n_frames``, else the median);
+    ``event_weight`` per column where the columns carry no duration: a key-frame chain
+    (kind ``sec+dsr``) or a chain numbered by event (frames 0, 1, 2, ... and no length)."""
+    n = chain.n_columns
+    if not chain.static_rows or n == 0:
+        return np.full(n, event_weight)
+    f = np.asarray(chain.frames, dtype=np.float64)
+    gaps = np.diff(f)
+    if n_frames is None and np.all(gaps == 1):
+        return np.full(n, event_weight)
+    end = (float(n_frames) - f[-1]) if n_frames is not None and n_frames > f[-1] else (
+        float(np.median(gaps)) if gaps.size else 1.0)
+    return np.maximum(np.concatenate((gaps, [end])), 1.0)
 
 
-def _consistent_column(
-    col: npt.NDArray[np.intp], prev: npt.NDArray[np.intp] | None, counts: npt.NDArray[np.int64]
-) -> npt.NDArray[np.intp]:
-    """Enforce eq. 13 and §4.5 on one column: the touch row decides (it is the most
-    reliable relation), static and dynamic follow it."""
-    out = col.copy()
-    for p in range(N_PAIRS):
-        t, s, d = out[p], out[p + N_PAIRS], out[p + 2 * N_PAIRS]
-        if _U in (t, s, d):
-            continue  # roles: U is never changed (module docstring)
-        if t in (_A, _X):
-            out[p + N_PAIRS] = out[p + 2 * N_PAIRS] = t
-            continue
-        if t not in (_N, _T):  # a static/dynamic row said A/X but touch did not
-            t = out[p] = _A if _A in (s, d) else _X
-            out[p + N_PAIRS] = out[p + 2 * N_PAIRS] = t
-            continue
-        st_ok, dy_ok = (_T_STATIC, _T_DYN) if t == _T else (_N_STATIC, _N_DYN)
-        if s not in st_ok:
-            ps = prev[p + N_PAIRS] if prev is not None else s
-            out[p + N_PAIRS] = _best_next(counts, int(Aspect.STATIC), int(ps), st_ok)
-        if d not in dy_ok:
-            pd = prev[p + 2 * N_PAIRS] if prev is not None else d
-            out[p + 2 * N_PAIRS] = _best_next(counts, int(Aspect.DYNAMIC), int(pd), dy_ok)
-    return out
+class _Scorer:
+    """Column transition log-probabilities ``L(a -> b)`` under a grammar."""
 
+    def __init__(self, grammar: Grammar) -> None:
+        grammar._require_fit()
+        self.lp = grammar.log_probabilities_
+        self.aspect = (np.arange(N_ROWS) // N_PAIRS).astype(np.intp)
+        # Relative to staying: a row that does not change costs nothing, a change costs
+        # log P(b | a) - log P(a | a) (events are changes; the unchanged rows are no news).
+        diag = np.diagonal(self.lp, axis1=1, axis2=2)[:, :, None]
+        self.lp = self.lp - diag
 
-_ALPHABET: Final = tuple(
-    tuple(sorted(int(s) for s in alphabet if s != Symbol.U))
-    for alphabet in (TOUCH, STATIC, DYNAMIC)
-)
-
-
-def _greedy_step(
-    col: npt.NDArray[np.intp],
-    prev_obs: npt.NDArray[np.intp] | None,
-    prev_fixed: npt.NDArray[np.intp] | None,
-    counts: npt.NDArray[np.int64],
-) -> npt.NDArray[np.intp]:
-    """One column of the thesis' correction (§4.6): a cell whose transition from the
-    previous *observed* cell is illegal is replaced by the most probable legal successor of
-    the previous *corrected* cell. Judging legality on the observation (as the detector
-    does) keeps one corrected cell from freezing its row: a legal change after it stands."""
-    out = col.copy()
-    if prev_obs is not None and prev_fixed is not None:
-        for r in range(N_ROWS):
-            a = r // N_PAIRS
-            if out[r] == _U or prev_obs[r] == _U:
-                continue
-            if counts[a, prev_obs[r], out[r]] == 0:
-                out[r] = _best_next(counts, a, int(prev_fixed[r]), _ALPHABET[a])
-    return _consistent_column(out, prev_fixed, counts)
-
-
-# Viterbi (beyond the thesis) -----------------------------------------------------------
-
-
-class _PairModel:
-    """Log-probabilities over the consistent triples for one object pair."""
-
-    def __init__(self, grammar: Grammar, error_rate: float) -> None:
-        counts = _aspect_counts(grammar).astype(np.float64)
-        trip = _TRIPLES.astype(np.intp)
-        n = len(trip)
-        log_t = np.zeros((n, n))
-        for a in range(3):
-            c = counts[a]
-            totals = c.sum(axis=1, keepdims=True)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                prob = np.where(totals > 0, c / np.maximum(totals, 1), 0.0)
-                log_t += np.log(prob[trip[:, a][:, None], trip[:, a][None, :]])
-        self.log_trans = log_t  # -inf where any aspect's transition is illegal
-        # Where a pair is defined from the first column, its first triple follows the
-        # learned start rules; where it becomes defined later, the first triple follows the
-        # learned transitions out of U. Laplace-smoothed: any triple may start.
-        start = np.asarray(grammar.start_counts_, dtype=np.float64)
-        log_s = np.zeros(n)
-        log_u = np.zeros(n)
-        for a in range(3):
-            sa = start[a] + 1.0
-            log_s += np.log(sa[trip[:, a]] / sa.sum())
-            ua = counts[a, _U] + 1.0
-            log_u += np.log(ua[trip[:, a]] / ua.sum())
-        self.log_start = log_s
-        self.log_start_after_u = log_u
-        k = np.array([len(_ALPHABET[a]) for a in range(3)], dtype=np.float64)
-        self.log_hit = np.log(1.0 - error_rate)
-        self.log_miss = np.log(error_rate / (k - 1))
-        self.log_hit_flagged = np.log(0.5)
-        self.log_miss_flagged = np.log(0.5 / (k - 1))
-        self.triples = trip
-
-    def log_emit(
-        self, observed: npt.NDArray[np.intp], flagged: npt.NDArray[np.bool_] | None = None
-    ) -> npt.NDArray[np.float64]:
-        """(n_states,) log P(observed triple | state). A cell the grammar flagged is only
-        weak evidence (wrong with probability 1/2): the decoder re-infers it from its row."""
-        same = self.triples == observed[None, :]
-        per_cell = np.where(same, self.log_hit, self.log_miss[None, :])
-        if flagged is not None and flagged.any():
-            weak = np.where(same, self.log_hit_flagged, self.log_miss_flagged[None, :])
-            per_cell[:, flagged] = weak[:, flagged]
-        emit: npt.NDArray[np.float64] = per_cell.sum(axis=1)
-        return emit
-
-
-def _viterbi_pair(
-    model: _PairModel, obs: npt.NDArray[np.intp], flagged: npt.NDArray[np.bool_]
-) -> npt.NDArray[np.intp]:
-    """Decode one pair's (3, n) observed triples (``flagged`` (3, n): cells the grammar
-    flagged); columns with U stay as they are."""
-    out = obs.copy()
-    defined = np.flatnonzero(~np.any(obs == _U, axis=0))
-    if defined.size == 0:
+    def step(self, a: npt.NDArray[np.intp], b: npt.NDArray[np.intp]) -> npt.NDArray[np.float64]:
+        """``L(a[:, k] -> b[:, k])`` for columns given as ``(30, k)`` arrays (broadcast)."""
+        out: npt.NDArray[np.float64] = self.lp[self.aspect[:, None], a, b].sum(axis=0)
         return out
-    # U marks a prefix (roles arrive once and stay), so the defined columns are one run.
-    seq = obs[:, defined]
-    first = model.log_start if defined[0] == 0 else model.log_start_after_u
-    flags = flagged[:, defined]
-    score = first + model.log_emit(seq[:, 0], flags[:, 0])
-    back = np.zeros((seq.shape[1], len(model.triples)), dtype=np.intp)
-    for c in range(1, seq.shape[1]):
-        cand = score[:, None] + model.log_trans
-        back[c] = np.argmax(cand, axis=0)
-        score = cand[back[c], np.arange(cand.shape[1])] + model.log_emit(seq[:, c], flags[:, c])
-    state = int(np.argmax(score))
-    path = np.empty(seq.shape[1], dtype=np.intp)
-    for c in range(seq.shape[1] - 1, -1, -1):
-        path[c] = state
-        state = int(back[c, state])
-    out[:, defined] = model.triples[path].T
+
+
+def _reject_cost(d: npt.ArrayLike, w: float, cell_error: float) -> npt.NDArray[np.float64]:
+    return np.asarray(d, dtype=np.float64) * w * float(np.log(cell_error))
+
+
+def _greedy(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], sc: _Scorer,
+            cell_error: float, look_ahead: bool = True) -> npt.NDArray[np.intp]:
+    """Index of the accepted column each observed column becomes (itself when kept)."""
+    n = m.shape[1]
+    src = np.arange(n)
+    last = 0
+    for c in range(1, n):
+        a, obs = m[:, last:last + 1], m[:, c:c + 1]
+        keep = float(sc.step(a, obs)[0])
+        reject = float(_reject_cost(
+            np.count_nonzero(a != obs), float(w[c]), cell_error))
+        if look_ahead and c + 1 < n:
+            nxt = m[:, c + 1:c + 2]
+            keep += float(sc.step(obs, nxt)[0])
+            reject += float(sc.step(a, nxt)[0])
+        if keep >= reject:
+            last = c
+        src[c] = last
+    return src
+
+
+def _viterbi(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], sc: _Scorer,
+             cell_error: float) -> npt.NDArray[np.intp]:
+    """The most probable set of accepted columns: state = the last accepted column."""
+    n = m.shape[1]
+    best = np.full(n, -np.inf)
+    best[0] = 0.0
+    back = np.zeros(n, dtype=np.intp)
+    for c in range(1, n):
+        lo = max(0, c - _WINDOW)
+        js = np.arange(lo, c)
+        cand = best[js] + sc.step(m[:, js], m[:, c:c + 1])
+        k = int(np.argmax(cand))
+        back[c] = js[k]
+        d = np.count_nonzero(m[:, js] != m[:, c:c + 1], axis=0)
+        best[js] += _reject_cost(d, float(w[c]), cell_error)
+        best[c] = cand[k]
+        if lo > 0:
+            best[lo - 1] = -np.inf
+    accepted = [int(np.argmax(best))]
+    while accepted[-1] != 0:
+        accepted.append(int(back[accepted[-1]]))
+    acc = np.array(sorted(accepted), dtype=np.intp)
+    out: npt.NDArray[np.intp] = acc[np.searchsorted(acc, np.arange(n), side="right") - 1]
     return out
 
 
 def denoise_chain(
-    chain: Chain, grammar: Grammar, method: DenoiseMethod = "greedy", error_rate: float = 0.01
+    chain: Chain, grammar: Grammar, method: DenoiseMethod = "greedy",
+    cell_error: float = 0.2, n_frames: int | None = None, event_weight: float = 4.0,
 ) -> Denoised:
-    """Detect and correct noise in an extracted ESEC (offline: Viterbi sees the whole
-    chain). ``method`` is ``none``, ``greedy`` (thesis §4.6) or ``viterbi``."""
+    """Detect and correct false events of an extracted ESEC (offline). ``method`` is
+    ``none``, ``greedy`` or ``viterbi`` (module docstring); ``n_frames`` is the length of
+    the recording (the last column's duration)."""
     check_denoiser(method)
-    if not 0 < error_rate < 1:
-        raise ParameterError(f"denoise error rate: expected a number in (0, 1), got {error_rate}")
+    if not 0 < cell_error < 1:
+        raise ParameterError(f"denoise cell error: expected a number in (0, 1), got {cell_error}")
     m = _checked(chain)
     detected = tuple(detect_cells(chain, grammar)) if chain.n_columns else ()
     if method == "none" or chain.n_columns == 0:
         return Denoised(chain, detected, ())
-    counts = _aspect_counts(grammar)
-    if method == "greedy":
-        out = np.empty_like(m)
-        for c in range(m.shape[1]):
-            prev_obs = m[:, c - 1] if c else None
-            prev_fixed = out[:, c - 1] if c else None
-            out[:, c] = _greedy_step(m[:, c], prev_obs, prev_fixed, counts)
-    else:
-        model = _PairModel(grammar, error_rate)
-        flagged = np.zeros(m.shape, dtype=bool)
-        for r, c in detected:
-            flagged[r, c] = True
-        out = m.copy()
-        for p in range(N_PAIRS):
-            rows = _pair_rows(p)
-            out[rows] = _viterbi_pair(model, m[rows], flagged[rows])
+    w = _weights(chain, n_frames, event_weight)
+    sc = _Scorer(grammar)
+    src = (_greedy(m, w, sc, cell_error) if method == "greedy"
+           else _viterbi(m, w, sc, cell_error))
+    out = m[:, src]
     changed = np.argwhere(out != m)
     corrections = tuple(
         Correction(int(r), int(c), Symbol(int(m[r, c])), Symbol(int(out[r, c])))
@@ -338,59 +276,38 @@ def denoise_chain(
         tuple(chain.accepted_frames[i] for i in keep),
         chain.roles,
         chain.name,
+        static_rows=chain.static_rows,
     )
     return Denoised(fixed, detected, corrections)
 
 
 class CausalDenoiser:
     """Streaming correction: :meth:`push` one observed column, get the corrected column
-    (or ``None`` when the correction repeats the previous corrected column). Greedy needs
-    only the previous column; Viterbi emits the last state of the best path so far
-    (online filtering) and never revises an emitted column."""
+    (or ``None`` when the column is rejected as noise or repeats the last one). Both
+    methods decide each column against the last accepted one without looking ahead (a
+    stream does not know the future, nor how long the column will last: one frame)."""
 
     def __init__(self, grammar: Grammar, method: DenoiseMethod = "greedy",
-                 error_rate: float = 0.01) -> None:
+                 cell_error: float = 0.2) -> None:
         check_denoiser(method)
+        if not 0 < cell_error < 1:
+            raise ParameterError(
+                f"denoise cell error: expected a number in (0, 1), got {cell_error}")
         self.method = method
-        self.counts = _aspect_counts(grammar)
-        self.model = _PairModel(grammar, error_rate) if method == "viterbi" else None
-        self._prev: npt.NDArray[np.intp] | None = None
-        self._scores: list[npt.NDArray[np.float64] | None] = [None] * N_PAIRS
-        self._n = 0  # columns pushed so far
-        self._prev_obs: npt.NDArray[np.intp] | None = None
-        self._prev_fixed: npt.NDArray[np.intp] | None = None
+        self.cell_error = cell_error
+        self.scorer = _Scorer(grammar)
+        self._last: npt.NDArray[np.intp] | None = None
 
     def push(self, column: Sequence[int] | npt.NDArray[np.integer]) -> npt.NDArray[np.int8] | None:
         col = np.asarray(column, dtype=np.intp)
         if col.shape != (N_ROWS,):
             raise ChainError(f"denoiser: expected a column of {N_ROWS} codes, got {col.shape}")
-        if self.method == "none":
-            out = col
-        elif self.method == "greedy":
-            out = _greedy_step(col, self._prev_obs, self._prev_fixed, self.counts)
-        else:
-            assert self.model is not None
-            out = col.copy()
-            flags = _column_flags(col, self._prev_obs, self.counts)
-            for p in range(N_PAIRS):
-                rows = _pair_rows(p)
-                obs = col[rows]
-                if np.any(obs == _U):
-                    self._scores[p] = None
-                    continue
-                emit = self.model.log_emit(obs, flags[rows])
-                prev = self._scores[p]
-                if prev is None:
-                    first = self.model.log_start if self._n == 0 else self.model.log_start_after_u
-                    score = first + emit
-                else:
-                    score = np.max(prev[:, None] + self.model.log_trans, axis=0) + emit
-                self._scores[p] = score
-                out[rows] = self.model.triples[int(np.argmax(score))]
-        self._n += 1
-        self._prev_obs = col
-        self._prev_fixed = out
-        if self._prev is not None and np.array_equal(out, self._prev):
+        if self._last is not None and np.array_equal(col, self._last):
             return None
-        self._prev = out
-        return out.astype(np.int8)
+        if self.method != "none" and self._last is not None:
+            both = np.stack((self._last, col), axis=1)
+            src = _greedy(both, np.ones(2), self.scorer, self.cell_error, look_ahead=False)
+            if src[1] == 0:
+                return None
+        self._last = col
+        return col.astype(np.int8)

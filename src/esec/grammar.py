@@ -11,8 +11,16 @@ of its transitions over all transitions from its left side; ``tr`` is not counte
 
 :class:`Grammar` follows the estimator convention: ``Grammar().fit(chains)`` returns the
 grammar with learned attributes ending in ``_``. ``illegal_transitions`` detects
-transitions the grammar does not allow (thesis §4.6); correction is left to a later issue
-(``most_probable_next`` is the greedy choice it needs).
+transitions the grammar does not allow (thesis §4.6).
+
+Learned from data (``fit(chains, prior=library_grammar, prior_weight=w)``): the rules and
+probabilities are those of the given chains — the training fold's extracted chains, so that
+the transitions real and simulated chains make are not flagged — with the prior grammar's
+probabilities added as ``w`` pseudo-transitions per left side (a Dirichlet prior), so that
+the library's rules stay legal and a symbol the data rarely shows keeps the library's
+behaviour. :attr:`Grammar.log_probabilities_` are these smoothed per-aspect probabilities,
+which the event-level denoiser (:mod:`esec.denoise`) scores columns with. No labels are
+used.
 """
 
 from __future__ import annotations
@@ -39,6 +47,7 @@ __all__ = [
     "Grammar",
     "Table3Row",
     "Transition",
+    "learned_grammar",
     "table3_comparison",
     "thesis_alphabet_from_chain",
 ]
@@ -176,12 +185,18 @@ class Grammar:
     start_counts_: Counts
     end_counts_: Counts
     probabilities_: npt.NDArray[np.float64]
+    log_probabilities_: npt.NDArray[np.float64]
     n_chains_: int
 
-    def fit(self, chains: Sequence[Chain]) -> Grammar:
-        """Learn the rules and probabilities from noise-free ESECs."""
+    def fit(self, chains: Sequence[Chain], prior: Grammar | None = None,
+            prior_weight: float = 5.0) -> Grammar:
+        """Learn the rules and probabilities from ESECs (noise-free ones for the library
+        grammar; extracted ones with the library grammar as ``prior``, module docstring).
+        """
         if not chains:
             raise ChainError("grammar: no chains to learn from")
+        if not (prior_weight >= 0 and np.isfinite(prior_weight)):
+            raise ChainError(f"grammar: prior weight must be a number >= 0, got {prior_weight}")
         by_aspect = np.zeros((3, _N_SYMBOLS * _N_SYMBOLS), dtype=np.int64)
         start = np.zeros((3, _N_SYMBOLS), dtype=np.int64)
         end = np.zeros(_N_SYMBOLS, dtype=np.int64)
@@ -205,7 +220,31 @@ class Grammar:
         with np.errstate(invalid="ignore", divide="ignore"):
             self.probabilities_ = np.where(totals > 0, self.counts_ / np.maximum(totals, 1), 0.0)
         self.n_chains_ = len(chains)
+        self.log_probabilities_ = self._smoothed(prior, prior_weight)
+        if prior is not None:
+            prior._require_fit()
+            # The prior's rules stay rules (its start and end rules too).
+            self.counts_by_aspect_ = self.counts_by_aspect_ + (prior.counts_by_aspect_ > 0)
+            self.counts_ = self.counts_by_aspect_.sum(axis=0)
+            self.start_counts_ = self.start_counts_ + (prior.start_counts_ > 0)
+            self.end_counts_ = self.end_counts_ + (prior.end_counts_ > 0)
         return self
+
+    def _smoothed(self, prior: Grammar | None, weight: float) -> npt.NDArray[np.float64]:
+        """(3, 21, 21) log P(b | a) per aspect: the counts plus ``weight`` times the prior's
+        probabilities (uniform where the prior never saw ``a``), plus a small floor so that
+        no transition is impossible (an unseen one is improbable, not forbidden)."""
+        counts = self.counts_by_aspect_.astype(np.float64)
+        if prior is not None:
+            pc = prior.counts_by_aspect_.astype(np.float64)
+            totals = pc.sum(axis=2, keepdims=True)
+            base = np.where(totals > 0, pc / np.maximum(totals, 1.0), 1.0 / _N_SYMBOLS)
+        else:
+            base = np.full(counts.shape, 1.0 / _N_SYMBOLS)
+        floor = 0.01
+        num = counts + weight * base + floor
+        out: npt.NDArray[np.float64] = np.log(num / num.sum(axis=2, keepdims=True))
+        return out
 
     @staticmethod
     def _checked(chain: Chain) -> npt.NDArray[np.int8]:
@@ -307,6 +346,12 @@ class Grammar:
             "thesis_table3": {k: dict(v) for k, v in THESIS_TABLE3.items()},
             "thesis_rules": {k: list(v) for k, v in THESIS_RULES.items()},
         }
+
+
+def learned_grammar(chains: Sequence[Chain], prior: Grammar, prior_weight: float = 5.0
+                    ) -> Grammar:
+    """The grammar of ``chains`` (a training fold) with ``prior`` (the library's) as prior."""
+    return Grammar().fit(chains, prior=prior, prior_weight=prior_weight)
 
 
 def table3_comparison(grammar: Grammar) -> list[Table3Row]:

@@ -110,6 +110,16 @@ class Params:
     #: (seconds); the dynamic window of the thesis (0.5 s) so that an episode's chain starts
     #: with the hand free and settled.
     episode_padding: float = 0.5
+    #: Grammar denoising: probability that an observed cell is wrong for one frame (the
+    #: noise model of the event-level decoder, ``esec.denoise``; spec-notes "Denoising").
+    denoise_cell_error: float = 0.2
+    #: Grammar denoising: frames of evidence one column counts for where columns carry no
+    #: duration (key-frame graphs, the library's chains); 4 keeps every library chain as it
+    #: is under the library grammar (tested).
+    denoise_event_weight: float = 4.0
+    #: Grammar learned from data: weight, in transitions per symbol, of the library's
+    #: probabilities as the prior of each rule (thesis Appendix A; spec-notes "Denoising").
+    grammar_prior_weight: float = 5.0
 
     def __post_init__(self) -> None:
         if self.dynamic_distance not in DYNAMIC_DISTANCES:
@@ -173,6 +183,21 @@ class Params:
                 raise ParameterError(
                     f"parameter {name}: expected a number >= 0, got {getattr(self, name)}"
                 )
+        if not 0 < self.denoise_cell_error < 1:
+            raise ParameterError(
+                f"parameter denoise_cell_error: expected a probability in (0, 1), "
+                f"got {self.denoise_cell_error}"
+            )
+        if self.denoise_event_weight <= 0:
+            raise ParameterError(
+                f"parameter denoise_event_weight: expected a positive number, "
+                f"got {self.denoise_event_weight}"
+            )
+        if self.grammar_prior_weight < 0:
+            raise ParameterError(
+                f"parameter grammar_prior_weight: expected a number >= 0, "
+                f"got {self.grammar_prior_weight}"
+            )
         if self.hmm_dp_epsilon < 0:
             raise ParameterError(
                 f"parameter hmm_dp_epsilon: expected a number >= 0, got {self.hmm_dp_epsilon}"

@@ -3,10 +3,12 @@
 
 The thesis compares extracted chains with the ideal ones and counts *false events*. esec
 does the same against the chain of the same scene without noise: a column of the noisy
-chain is a false event when no column of the clean chain holds the same 30 symbols. A false
-event is *detected* when the grammar flags one of its cells, and *corrected* when the
-denoised column equals a column of the clean chain. A *false alarm* is a flagged cell in a
-true event (a column the clean chain has): the thesis' FPR. Event-level counting ignores
+chain is a false event when no column of the clean chain holds the same 30 symbols. The
+denoiser decides per event (:mod:`esec.denoise`): a false event is *detected* when the
+denoiser rejects it (the grammar says it is noise) and *corrected* when the column it
+becomes equals a column of the clean chain. A *false alarm* is a true event (a column the
+clean chain has) that the denoiser rejects: the thesis' FPR. ``flagged`` counts the cells
+the rule-based detector flags (rule types 2 and 3), for comparison. Event-level counting ignores
 when, within the recording, an event happens; the frame-level comparison (how many
 cell-frames differ from the clean chain before and after denoising) is reported beside it
 (``docs/spec-notes.md``, "Noise rates").
@@ -45,8 +47,8 @@ class NoiseRates:
     false_events: int
     detected: int
     corrected: int  # among the detected false events
-    false_alarms: int  # flagged cells in true events
-    flagged: int
+    false_alarms: int  # true events the denoiser rejects
+    flagged: int  # cells the rule-based detector flags
     wrong_frames_before: int  # cell-frames that differ from the clean chain
     wrong_frames_after: int  # ... after denoising
 
@@ -70,26 +72,26 @@ class NoiseRates:
 
 
 def noise_rates(
-    noisy: Chain, clean: Chain, n_frames: int, grammar: Grammar, method: DenoiseMethod
+    noisy: Chain, clean: Chain, n_frames: int, grammar: Grammar, method: DenoiseMethod,
+    cell_error: float = 0.2, event_weight: float = 4.0,
 ) -> NoiseRates:
-    """False events of ``noisy`` against ``clean`` and what ``method`` detects and corrects."""
+    """False events of ``noisy`` against ``clean`` and what ``method`` detects and corrects
+    (``grammar``: learned without ``clean``, e.g. from the noisy chains and the library)."""
     true_columns = {clean.matrix[:, c].tobytes() for c in range(clean.n_columns)}
-    den = denoise_chain(noisy, grammar, method)
+    den = denoise_chain(noisy, grammar, method, cell_error, n_frames, event_weight)
     fixed = noisy.matrix.copy()  # the corrected columns, aligned with the noisy ones
     for corr in den.corrections:
         fixed[corr.row, corr.column] = int(corr.after)
-    flagged_cols: dict[int, int] = {}
     cells = detect_cells(noisy, grammar)
-    for _, c in cells:
-        flagged_cols[c] = flagged_cols.get(c, 0) + 1
+    rejected = {int(corr.column) for corr in den.corrections}
     false_events = detected = corrected = false_alarms = 0
     for c in range(noisy.n_columns):
         is_true = noisy.matrix[:, c].tobytes() in true_columns
         if is_true:
-            false_alarms += flagged_cols.get(c, 0)
+            false_alarms += c in rejected
             continue
         false_events += 1
-        if c in flagged_cols:
+        if c in rejected:
             detected += 1
             corrected += fixed[:, c].tobytes() in true_columns
     cf = frames_from_chain(clean, n_frames)
