@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -131,7 +133,7 @@ def test_streaming_denoiser_emits_observed_columns_only_once(
             emitted.append(out)
     assert emitted, "the first column is always emitted"
     assert np.array_equal(emitted[0], m[:, 0])
-    for a, b in zip(emitted, emitted[1:], strict=False):
+    for a, b in itertools.pairwise(emitted):
         assert not np.array_equal(a, b)
     # whole columns: every emitted column is one that was observed
     assert all(col.tobytes() in seen for col in emitted)
