@@ -247,7 +247,7 @@ def _viterbi(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], sc: _Scorer,
 
 def denoise_chain(
     chain: Chain, grammar: Grammar, method: DenoiseMethod = "greedy",
-    cell_error: float = 0.2, n_frames: int | None = None, event_weight: float = 4.0,
+    cell_error: float = 0.05, n_frames: int | None = None, event_weight: float = 4.0,
 ) -> Denoised:
     """Detect and correct false events of an extracted ESEC (offline). ``method`` is
     ``none``, ``greedy`` or ``viterbi`` (module docstring); ``n_frames`` is the length of
@@ -285,16 +285,18 @@ class CausalDenoiser:
     """Streaming correction: :meth:`push` one observed column, get the corrected column
     (or ``None`` when the column is rejected as noise or repeats the last one). Both
     methods decide each column against the last accepted one without looking ahead (a
-    stream does not know the future, nor how long the column will last: one frame)."""
+    stream does not know the future, nor how long the column will last: it counts for
+    ``event_weight`` frames, as a column without duration does offline)."""
 
     def __init__(self, grammar: Grammar, method: DenoiseMethod = "greedy",
-                 cell_error: float = 0.2) -> None:
+                 cell_error: float = 0.05, event_weight: float = 4.0) -> None:
         check_denoiser(method)
         if not 0 < cell_error < 1:
             raise ParameterError(
                 f"denoise cell error: expected a number in (0, 1), got {cell_error}")
         self.method = method
         self.cell_error = cell_error
+        self.event_weight = float(event_weight)
         self.scorer = _Scorer(grammar)
         self._last: npt.NDArray[np.intp] | None = None
 
@@ -306,7 +308,8 @@ class CausalDenoiser:
             return None
         if self.method != "none" and self._last is not None:
             both = np.stack((self._last, col), axis=1)
-            src = _greedy(both, np.ones(2), self.scorer, self.cell_error, look_ahead=False)
+            src = _greedy(both, np.full(2, self.event_weight), self.scorer, self.cell_error,
+                          look_ahead=False)
             if src[1] == 0:
                 return None
         self._last = col

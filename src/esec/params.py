@@ -112,7 +112,7 @@ class Params:
     episode_padding: float = 0.5
     #: Grammar denoising: probability that an observed cell is wrong for one frame (the
     #: noise model of the event-level decoder, ``esec.denoise``; spec-notes "Denoising").
-    denoise_cell_error: float = 0.2
+    denoise_cell_error: float = 0.05
     #: Grammar denoising: frames of evidence one column counts for where columns carry no
     #: duration (key-frame graphs, the library's chains); 4 keeps every library chain as it
     #: is under the library grammar (tested).

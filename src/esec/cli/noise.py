@@ -10,7 +10,7 @@ from pathlib import Path
 from esec.cli.options import add_param_options, params_from_args
 from esec.errors import DatasetError, ParameterError
 from esec.learn.evaluate import library_grammar
-from esec.learn.noise import NoiseRates, noise_rates, total_rates
+from esec.learn.noise import rates_by_class, total_rates
 from esec.learn.samples import samples_from_paths
 from esec.recording import dataset_paths
 
@@ -38,19 +38,14 @@ def run(args: argparse.Namespace) -> int:
                                workers=args.workers or 1, label="extracting clean")
     noisy = samples_from_paths([noisy_paths[k] for k in common], noisy_root, params,
                                workers=args.workers or 1, label="extracting noisy")
-    grammar = library_grammar()
-    doc: dict[str, object] = {"recordings": len(common), "methods": {}}
+    doc: dict[str, object] = {"recordings": len(common), "methods": {},
+                              "grammar": "learned from the noisy chains, library as prior"}
     for m in methods:
-        per_class: dict[str, list[NoiseRates]] = {}
-        for c, n in zip(clean, noisy, strict=True):
-            frames = min(c.n_frames, n.n_frames)
-            per_class.setdefault(n.label, []).append(
-                noise_rates(n.chain, c.chain, frames, grammar, m)
-            )
-        total = total_rates([r for v in per_class.values() for r in v])
+        per_class = rates_by_class(noisy, clean, m, library_grammar(), params)
+        total = total_rates(list(per_class.values()))
         doc["methods"][m] = {  # type: ignore[index]
             **total.to_json(),
-            "per_class": {k: total_rates(v).to_json() for k, v in sorted(per_class.items())},
+            "per_class": {k: v.to_json() for k, v in per_class.items()},
         }
     if args.json:
         print(json.dumps(doc))
@@ -60,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     for m, r in doc["methods"].items():  # type: ignore[attr-defined]
         print(f"\n{m}: {r['false_events']} false events of {r['events']}, "
               f"{_pct(r['detection_rate'])} detected, {_pct(r['correction_rate'])} of those "
-              f"corrected; {r['false_alarms']} false alarms among {r['flagged']} flagged cells; "
+              f"corrected; {r['false_alarms']} true events rejected; "
               f"cell-frames unlike the clean chain {r['wrong_frames_before']} -> "
               f"{r['wrong_frames_after']}")
         for k, v in r["per_class"].items():

@@ -21,7 +21,7 @@ from esec.chain import Chain
 from esec.denoise import CausalDenoiser, check_denoiser, denoise_chain
 from esec.errors import DatasetError, ParameterError
 from esec.fileio import Progress
-from esec.grammar import Grammar
+from esec.grammar import Grammar, learned_grammar
 from esec.learn.classify import ChainClassifier, Classification
 from esec.learn.predict import Prediction, prediction_from_chain
 from esec.learn.samples import Sample
@@ -85,7 +85,8 @@ def denoised_stream(chain: Chain, denoiser: CausalDenoiser) -> Chain:
             accepted.append(chain.accepted_frames[c])
     if not cols:
         return chain
-    return Chain(np.stack(cols, axis=1), tuple(frames), tuple(accepted), chain.roles, chain.name)
+    return Chain(np.stack(cols, axis=1), tuple(frames), tuple(accepted), chain.roles, chain.name,
+                 static_rows=chain.static_rows)
 
 
 class ChainMethod:
@@ -94,7 +95,9 @@ class ChainMethod:
 
     Training chains are denoised offline. A test chain is denoised offline for whole-chain
     classification and causally (column by column) for prediction, so that prediction never
-    sees the future.
+    sees the future. The grammar (``grammar_``) is learned in :meth:`fit` from the training
+    chains with the library's as prior (:func:`esec.grammar.learned_grammar`); it uses no
+    label, and never a test chain.
     """
 
     def __init__(self, sec: bool = False, denoise: str = "none",
@@ -105,28 +108,37 @@ class ChainMethod:
         self.params = params if params is not None else Params()
         self.name = ("sec" if sec else "esec") + ("" if denoise == "none" else f"+{denoise}")
 
-    def _offline(self, chain: Chain) -> Chain:
+    def _offline(self, sample: Sample) -> Chain:
         if self.denoise == "none":
-            return chain
-        return denoise_chain(chain, library_grammar(), self.denoise).chain  # type: ignore[arg-type]
+            return sample.chain
+        p = self.params
+        return denoise_chain(
+            sample.chain, self.grammar_, self.denoise,  # type: ignore[arg-type]
+            p.denoise_cell_error, sample.n_frames, p.denoise_event_weight,
+        ).chain
 
     def fit(self, samples: Sequence[Sample]) -> ChainMethod:
+        if self.denoise != "none":
+            self.grammar_ = learned_grammar(
+                [s.chain for s in samples], library_grammar(), self.params.grammar_prior_weight
+            )
         self.model_ = ChainClassifier(sec=self.sec).fit(
-            [self._offline(s.chain) for s in samples], [s.label for s in samples]
+            [self._offline(s) for s in samples], [s.label for s in samples]
         )
         return self
 
     def classification(self, sample: Sample) -> Classification:
         """Label, best similarity and per-class scores of the whole (denoised) chain."""
-        return self.model_.classify(self._offline(sample.chain))
+        return self.model_.classify(self._offline(sample))
 
     def prediction(self, sample: Sample) -> Prediction:
         """The online prediction over the causally denoised stream of columns."""
         chain = sample.chain
         if self.denoise != "none":
-            chain = denoised_stream(
-                chain, CausalDenoiser(library_grammar(), self.denoise)  # type: ignore[arg-type]
-            )
+            chain = denoised_stream(chain, CausalDenoiser(
+                self.grammar_, self.denoise,  # type: ignore[arg-type]
+                self.params.denoise_cell_error, self.params.denoise_event_weight,
+            ))
         return prediction_from_chain(self.model_, chain, sample.first, sample.last, self.params)
 
     def classify(self, sample: Sample) -> str:

@@ -25,9 +25,13 @@ import numpy.typing as npt
 from esec.chain import Chain
 from esec.denoise import DenoiseMethod, denoise_chain, detect_cells
 from esec.errors import ChainError
-from esec.grammar import Grammar
+from esec.grammar import Grammar, learned_grammar
+from esec.learn.samples import Sample
+from esec.params import Params
 
-__all__ = ["NoiseRates", "frames_from_chain", "noise_rates", "total_rates"]
+__all__ = [
+    "NoiseRates", "frames_from_chain", "noise_rates", "rates_by_class", "total_rates",
+]
 
 
 def frames_from_chain(chain: Chain, n_frames: int) -> npt.NDArray[np.int8]:
@@ -73,7 +77,7 @@ class NoiseRates:
 
 def noise_rates(
     noisy: Chain, clean: Chain, n_frames: int, grammar: Grammar, method: DenoiseMethod,
-    cell_error: float = 0.2, event_weight: float = 4.0,
+    cell_error: float = 0.05, event_weight: float = 4.0,
 ) -> NoiseRates:
     """False events of ``noisy`` against ``clean`` and what ``method`` detects and corrects
     (``grammar``: learned without ``clean``, e.g. from the noisy chains and the library)."""
@@ -106,3 +110,21 @@ def total_rates(rates: Sequence[NoiseRates]) -> NoiseRates:
     return NoiseRates(*(sum(getattr(r, f) for r in rates) for f in (
         "events", "false_events", "detected", "corrected", "false_alarms", "flagged",
         "wrong_frames_before", "wrong_frames_after")))
+
+
+def rates_by_class(
+    noisy: Sequence[Sample], clean: Sequence[Sample], method: DenoiseMethod,
+    prior: Grammar, params: Params | None = None,
+) -> dict[str, NoiseRates]:
+    """Rates of ``method`` per class over paired samples (``noisy[i]`` is the scene of
+    ``clean[i]`` with noise). The grammar is learned from the noisy chains alone with
+    ``prior`` (the library's) as prior: no label and no clean chain goes into it, as in
+    cross-validation where it is learned from the training fold."""
+    p = params if params is not None else Params()
+    grammar = learned_grammar([s.chain for s in noisy], prior, p.grammar_prior_weight)
+    out: dict[str, list[NoiseRates]] = {}
+    for n, c in zip(noisy, clean, strict=True):
+        out.setdefault(n.label, []).append(noise_rates(
+            n.chain, c.chain, min(n.n_frames, c.n_frames), grammar, method,
+            p.denoise_cell_error, p.denoise_event_weight))
+    return {k: total_rates(v) for k, v in sorted(out.items())}

@@ -19,7 +19,7 @@ import numpy.typing as npt
 from esec.chain import ChainBuilder, Column
 from esec.chain.stream import frame_of
 from esec.denoise import CausalDenoiser
-from esec.learn.evaluate import ChainMethod, library_grammar
+from esec.learn.evaluate import ChainMethod
 from esec.learn.predict import (
     Belief,
     Decision,
@@ -68,7 +68,9 @@ class FramePredictor:
         p = params if params is not None else method.params
         self.builder = ChainBuilder(objects, fps, up, p, roles, name)
         self.denoiser = (
-            CausalDenoiser(library_grammar(), method.denoise)  # type: ignore[arg-type]
+            CausalDenoiser(method.grammar_, method.denoise,  # type: ignore[arg-type]
+                           method.params.denoise_cell_error,
+                           method.params.denoise_event_weight)
             if method.denoise != "none" else None
         )
         self.predictor = OnlinePredictor(method.model_, method.params)

@@ -22,7 +22,7 @@ from esec.learn.evaluate import (
     method_from_name,
     monte_carlo_splits,
 )
-from esec.learn.noise import NoiseRates, noise_rates, total_rates
+from esec.learn.noise import NoiseRates, rates_by_class, total_rates
 from esec.learn.samples import Sample, samples_from_dataset
 from esec.params import Params
 from esec.report.evaluation import summary_table, write_report
@@ -173,13 +173,10 @@ def run_experiment(cfg: ExperimentConfig) -> tuple[Path, str]:
         sweeps.extend(_rule_sweep(samples, cfg))
         sweeps.append("")
         if level != "none":
-            grammar = library_grammar()
             by: dict[str, NoiseRates] = {}
             for m in ("greedy", "viterbi"):
-                by[m] = total_rates([
-                    noise_rates(n.chain, c.chain, min(n.n_frames, c.n_frames), grammar, m)
-                    for n, c in zip(samples, clean, strict=True)
-                ])
+                by[m] = total_rates(list(rates_by_class(
+                    samples, clean, m, library_grammar(), cfg.params).values()))
             rates[level] = by
     index = out / "README.md"
     lines = ["# Experiments on simulated VR cube scenes", "",
