@@ -502,15 +502,19 @@ def ground_truth_path(gt: str | Path, take: Path, root: Path) -> Path:
 
 
 def training_samples(train: str | None, library: bool, library_dir: str | None,
-                     params: Params, workers: int | None) -> list[Any]:
+                     params: Params, workers: int | None, fmt: str | None = None) -> list[Any]:
     """Samples to train a nearest-chain model on: the labelled recordings of ``--train
-    DIR``, the packaged library's ideal chains (``--library``) and/or a folder of ``.esec``
-    chains (``--library-dir DIR``)."""
+    DIR`` (its MANIAC demonstrations with ``fmt`` ``maniac-graph``), the packaged library's
+    ideal chains (``--library``) and/or a folder of ``.esec`` chains (``--library-dir DIR``)."""
     from esec.learn.evaluate import library_samples
     from esec.learn.samples import samples_from_dataset
 
     out: list[Any] = []
-    if train:
+    if train and fmt == "maniac-graph":
+        from esec.keyframes import samples_from_graph_dataset
+
+        out.extend(samples_from_graph_dataset(train, params))
+    elif train:
         out.extend(samples_from_dataset(train, params, workers))
     if library:
         out.extend(library_samples())

@@ -47,7 +47,11 @@ def convert(src: str, out: str, episodes: bool, ground_truth: str | None,
     from esec.recording import ObjectInfo
 
     if source.fmt is None:
-        raise ParameterError("--from: expected kit-bimanual or maniac")
+        raise ParameterError("--from: expected kit-bimanual, maniac or maniac-graph")
+    if source.fmt == "maniac-graph":
+        if episodes or ground_truth:
+            raise ParameterError("--episodes: ground truth is read for --from kit-bimanual only")
+        return _convert_graphs(src, out, source)
     if episodes and not ground_truth:
         raise ParameterError("--episodes needs --ground-truth FILE|DIR (the episodes' classes)")
     if episodes and source.fmt != "kit-bimanual":
@@ -89,6 +93,38 @@ def convert(src: str, out: str, episodes: bool, ground_truth: str | None,
     summary = ", ".join(f"{c} {n}" for c, n in sorted(labels.items()))
     print(f"wrote {written} recording(s) from {len(takes)} take(s) to {dest}"
           + (f" ({summary})" if summary else ""))
+    return 0
+
+
+def _convert_graphs(src: str, out: str, source: Source) -> int:
+    """MANIAC key-frame graphs have centroids and contacts but no boxes, so they do not
+    make recordings: each demonstration becomes its chain (esec.chain/1, kind sec+dsr,
+    with how the roles were decided and the reader's notes) in OUT/<label>/<demo>.chain.json.
+    """
+    import json
+
+    from esec.fileio import atomic_write_text
+    from esec.keyframes import extraction_from_graph
+    from esec.readers.maniac_graph import demonstration_folders, read_keyframe_graph
+
+    folders = demonstration_folders(src)
+    dest = Path(out)
+    docs = []
+    with terminal_progress():
+        for folder in folders:  # everything is read before anything is written
+            ge = extraction_from_graph(read_keyframe_graph(folder))
+            doc = ge.chain.to_json()
+            doc["how"] = {k: ge.roles.how.get(k) for k in ("hand", "ground", "1", "2", "3")}
+            doc["notes"] = list(ge.notes)
+            rel = folder.relative_to(src) if folder != Path(src) else Path(folder.name)
+            stem = "_".join(p for p in rel.parts if not p.endswith("_SECs"))
+            docs.append((dest / (ge.chain.name or "unlabelled") / f"{stem}.chain.json", doc))
+    labels: Counter[str] = Counter()
+    for path, doc in docs:
+        atomic_write_text(path, json.dumps(doc, indent=1) + "\n")
+        labels[path.parent.name] += 1
+    summary = ", ".join(f"{c} {n}" for c, n in sorted(labels.items()))
+    print(f"wrote {len(docs)} chain(s) of {len(folders)} demonstration(s) to {dest} ({summary})")
     return 0
 
 

@@ -7,6 +7,7 @@ followed by the roles and how each was decided; ``--json`` prints the ``esec.cha
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import click
 
@@ -44,6 +45,8 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
     with --from."""
     take = None
     params = tuning.params()
+    if source.fmt == "maniac-graph":
+        return _extract_graph(recording, as_json, sec, params)
     if source.fmt:
         # A take folder: --hand picks the side; the Ground is the inferred plane.
         take, rec = replace(source, hand=hand).recording(recording)
@@ -67,6 +70,26 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
         emit_json(doc)
     else:
         print(text_from_extraction(ex, sec, rec.source))
+    return 0
+
+
+def _extract_graph(folder: str, as_json: bool, sec: bool, params: Any) -> int:
+    """The chain of a MANIAC demonstration folder (kind ``sec+dsr``), its roles and what
+    the reader decided (inferred hand and ground, fragments, SEC.dat)."""
+    from esec.keyframes import extraction_from_graph
+    from esec.readers.maniac_graph import read_keyframe_graph
+
+    ge = extraction_from_graph(read_keyframe_graph(folder), params)
+    if as_json:
+        chain = sec_from_chain(ge.chain) if sec else ge.chain
+        doc = chain.to_json()
+        doc["how"] = {k: ge.roles.how.get(k) for k in ("hand", "ground", "1", "2", "3")}
+        doc["notes"] = list(ge.notes)
+        emit_json(doc)
+        return 0
+    print(text_from_extraction(Extraction(ge.chain, ge.roles), sec, folder))
+    for note in ge.notes:
+        print(f"note: {note}")
     return 0
 
 

@@ -70,8 +70,7 @@ def noise(clean: str, noisy: str, denoise: str, workers: int | None, as_json: bo
             **total.to_json(),
             "per_class": {k: v.to_json() for k, v in per_class.items()},
         }
-    doc: dict[str, object] = {"recordings": len(common), "methods": per_method,
-                              "grammar": "learned from the noisy chains, library as prior"}
+    doc: dict[str, object] = {"recordings": len(common), "methods": per_method}
     if as_json:
         emit_json(doc)
         return 0

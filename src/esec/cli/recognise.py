@@ -40,6 +40,11 @@ F = Callable[..., Any]
 def _query(path: str, params: Params, source: Source) -> Any:
     from esec.learn.samples import sample_from_recording
 
+    if source.fmt == "maniac-graph":
+        from esec.keyframes import sample_from_graph
+        from esec.readers.maniac_graph import read_keyframe_graph
+
+        return sample_from_graph(read_keyframe_graph(path, label="unlabelled"), params)
     if source.fmt:
         # A query's label is never used; "?" is not a valid label.
         rec = replace(source.recording(path, params)[1], label="unlabelled")
@@ -85,8 +90,8 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
     refuse_reader_options(source)
     params = tuning.params()
     with terminal_progress():
-        model = chain_model(sec, denoise, params,
-                            training_samples(train, library, library_dir, params, workers))
+        model = chain_model(sec, denoise, params, training_samples(
+            train, library, library_dir, params, workers, source.fmt))
         out: list[dict[str, Any]] = []
         for path in recordings:
             result = model.classification(_query(path, params, source))
@@ -118,8 +123,8 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
     params = tuning.params()
     docs = []
     with terminal_progress():
-        model = chain_model(sec, denoise, params,
-                            training_samples(train, library, library_dir, params, workers))
+        model = chain_model(sec, denoise, params, training_samples(
+            train, library, library_dir, params, workers, source.fmt))
         for path in recordings:
             s = _query(path, params, source)
             p = model.prediction(s)
@@ -232,7 +237,8 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
     takes evaluated episode by episode against --ground-truth."""
     import esec.baselines  # noqa: F401  (registers the "hmm" method)
 
-    if source.fmt:
+    graphs = source.fmt == "maniac-graph"
+    if source.fmt and not graphs:
         for name, opt in (("cv", "--cv"), ("train_fraction", "--train-fraction"),
                           ("seed", "--seed"), ("method", "--method"), ("denoise", "--denoise"),
                           ("report", "--report")):
@@ -245,6 +251,13 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
     refuse_reader_options(source, include_hand=False)
     from esec.learn.evaluate import evaluate_methods, monte_carlo_splits
     from esec.learn.samples import samples_from_dataset
+
+    def load(folder: str) -> list[Any]:
+        if graphs:  # MANIAC key-frame graphs: <ACTION>_SECs/ folders at any depth
+            from esec.keyframes import samples_from_graph_dataset
+
+            return samples_from_graph_dataset(folder, params)
+        return samples_from_dataset(folder, params, workers)
     from esec.report.evaluation import summary_table, write_report
 
     params = tuning.params()
@@ -255,7 +268,7 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
     setup: dict[str, Any]
     with terminal_progress():
         if dataset:
-            samples = samples_from_dataset(dataset, params, workers)
+            samples = load(dataset)
             splits = monte_carlo_splits([s.label for s in samples], cv, train_fraction, seed)
             setup = {"dataset": dataset, "cv": cv, "train_fraction": train_fraction,
                      "seed": seed}
@@ -266,8 +279,8 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
             fail_unless_applies(given("train_fraction"), "--train-fraction", False,
                                 "with DATASET")
             fail_unless_applies(given("seed"), "--seed", False, "with DATASET")
-            tr = samples_from_dataset(train, params, workers)
-            te = samples_from_dataset(test, params, workers)
+            tr = load(train)
+            te = load(test)
             samples = tr + te
             splits = [(np.arange(len(tr)), np.arange(len(tr), len(samples)))]
             setup = {"train": train, "test": test}
@@ -278,6 +291,8 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
         if not samples:
             raise DatasetError("no recordings to evaluate")
         setup.update(params_setup(tuning.profile, params))
+        if graphs:
+            setup["from"] = "maniac-graph"
         doc = {**evaluate_methods(samples, splits, methods, denoisers, params), "setup": setup}
         if report:
             write_report(Path(report), doc, samples)

@@ -9,4 +9,4 @@ from esec.readers.take import Take
 __all__ = ["FORMATS", "Take"]
 
 #: The ``--from`` names of the readers.
-FORMATS: tuple[str, ...] = ("kit-bimanual", "maniac")
+FORMATS: tuple[str, ...] = ("kit-bimanual", "maniac", "maniac-graph")
