@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from esec.chain import N_PAIRS, row_index
+from esec.compare import similarity
 from esec.errors import DatasetError, RecordingError
 from esec.keyframes import extraction_from_graph, samples_from_graph_dataset
 from esec.readers.maniac_graph import demonstration_folders, read_keyframe_graph
-from esec.similarity import similarity
 from esec.symbols import Aspect, Symbol
 from maniac_graphs import chop, graph_xml, put_on_top, write_demo
 

@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 from esec.chain import ROW_LABELS, Chain, chain_from_recording, extraction_from_recording
+from esec.compare import similarity
 from esec.library import load_library
 from esec.params import Params
 from esec.sim import ACTIONS, Cast, scene_for, simulate_action
-from esec.similarity import similarity
 from esec.symbols import Symbol
 
 
