@@ -263,9 +263,11 @@ def _codes(g: KeyframeGraph, roles: GraphRoles, params: Params
 
 def extraction_from_graph(g: KeyframeGraph, params: Params | None = None) -> GraphExtraction:
     """The ``sec+dsr`` chain of a key-frame graph (module docstring for the rules). The
-    temporal filter and the event window do not apply: key frames are already events."""
-    p = (params if params is not None else Params()).with_(min_hold_frames=1,
-                                                            event_window=0.0)
+    temporal filter and the event window do not apply (key frames are already events), and
+    distances are between centroids."""
+    # No boxes: the GC/MA/S test measures centre distances.
+    p = (params if params is not None else Params()).with_(
+        min_hold_frames=1, event_window=0.0, dynamic_distance="centre")
     gr = roles_from_graph(g)
     if gr.ground is None:
         raise RecordingError(g.source, "", f"no ground: {gr.ground_how}")
