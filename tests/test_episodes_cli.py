@@ -61,7 +61,7 @@ def test_broken_take_is_one_error_line(data: Path, tmp_path: Path) -> None:
     assert not (tmp_path / "out").exists()  # nothing half written
     good = data / "takes" / "subject_1" / "take_0"
     proc = esec("episodes", good, "--ground-truth", tmp_path / "nope.json")
-    assert proc.returncode == 2 and "nope.json" in proc.stderr and "cannot read" in proc.stderr
+    assert proc.returncode == 2 and "nope.json" in proc.stderr and "no such file" in proc.stderr
     assert len(proc.stderr.splitlines()) == 1
 
 

@@ -178,7 +178,7 @@ def _box_frame(**changes: object) -> str:
     ("", "empty file"),
     ('[{"instance_name": "a"}]', "[0].bounding_box"),
     ('[{"bounding_box": {}}]', "[0].instance_name"),
-    ("BOX_NAN", "expected finite numbers"),
+    ("BOX_NAN", "[0].bounding_box.x0: expected a finite number, got NaN"),
     ("BOX_INVERTED", "[0].bounding_box.x1"),
     ("BOX_MISSING", "[0].bounding_box.z1"),
     ("BOX_BOOL", "[0].bounding_box.x0"),

@@ -76,7 +76,7 @@ def test_lzf_round_trip(data: bytes, period: int) -> None:
 
 
 @pytest.mark.parametrize(("mutate", "place"), [
-    (lambda b: b.replace(b"FIELDS", b"FIELDZ"), "line 3"),
+    (lambda b: b.replace(b"FIELDS", b"FIELDZ"), "FIELDS: missing"),  # FIELDZ: ignored key
     (lambda b: b.replace(b"TYPE F F F U", b"TYPE F F F"), "TYPE"),
     (lambda b: b.replace(b"WIDTH 4", b"WIDTH 5"), "POINTS"),
     (lambda b: b.replace(b"DATA binary", b"DATA zipped"), "DATA"),
@@ -107,5 +107,5 @@ def test_broken_compressed_and_ascii(tmp_path: Path) -> None:
     text = b"\n".join(lines)
     with pytest.raises(RecordingError, match="DATA row"):
         pcd_from_bytes(text, "a.pcd")
-    with pytest.raises(RecordingError, match="cannot read"):
+    with pytest.raises(RecordingError, match="no such file"):
         read_pcd(tmp_path / "missing.pcd")

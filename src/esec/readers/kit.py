@@ -27,9 +27,11 @@ from typing import Any, Final, cast
 import numpy as np
 import numpy.typing as npt
 
-from esec.errors import ParameterError, RecordingError
+from esec.bounded import frame_gaps, load_json, read_bytes
+from esec.errors import LimitError, ParameterError, RecordingError
 from esec.fileio import progress
 from esec.ground import ground_from_boxes, recording_with_ground, up_from_boxes
+from esec.limits import Limits, current_limits, raise_hint
 from esec.params import Params
 from esec.readers.take import Take
 from esec.recording import UP_AXES, ObjectInfo, Recording, Up
@@ -63,7 +65,10 @@ KIT_ACTIONS: Final[tuple[str, ...]] = (
 #: Actions that are phases of every manipulation, not its main action.
 PHASE_ACTIONS: Final = frozenset({"idle", "approach", "retreat", "lift", "place", "hold"})
 
-_FRAME_FILE: Final = re.compile(r"frame_(\d+)\.json\Z")
+# ASCII digits only: \d would read "frame_\uff15.json" (a fullwidth 5) as frame 5.
+_FRAME_FILE: Final = re.compile(r"frame_([0-9]+)\.json\Z")
+#: Frame numbers stay below 10**18: they are int64 in a Take.
+_FRAME_DIGITS: Final = 18
 _BOX_KEYS: Final = ("x0", "y0", "z0", "x1", "y1", "z1")
 _HAND: Final = re.compile(r"(?:(right|left)hand|hand(right|left))\Z")
 #: Similarity (difflib ratio) from which a class name is taken as a misspelling.
@@ -123,7 +128,7 @@ def frame_files(folder: str | Path) -> list[tuple[int, Path]]:
         m = _FRAME_FILE.match(p.name)
         if m is None:
             continue
-        n = int(m.group(1))
+        n = _frame_number(p, m.group(1))
         if n in found:
             raise RecordingError(
                 str(p), "", f"frame number {n} also in {found[n].name}; expected one file per frame"
@@ -136,37 +141,44 @@ def frame_files(folder: str | Path) -> list[tuple[int, Path]]:
     return sorted(found.items())
 
 
-def _reject_constant(name: str) -> float:
-    raise ValueError(name)
-
-
-def _load_json(path: Path) -> Any:
-    file = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise RecordingError(file, "", f"cannot read: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise RecordingError(file, "", "not UTF-8 text; expected JSON") from None
-    if not text.strip():
-        raise RecordingError(file, "", "empty file; expected JSON")
-    try:
-        return json.loads(text, parse_constant=_reject_constant)
-    except json.JSONDecodeError as exc:
+def _frame_number(path: Path, digits: str) -> int:
+    """The N of ``frame_<N>.json``; more than 18 digits is refused (not an int64)."""
+    if len(digits.lstrip("0")) > _FRAME_DIGITS:
         raise RecordingError(
-            file, f"line {exc.lineno}, column {exc.colno}", f"invalid JSON: {exc.msg}"
-        ) from None
-    except ValueError as exc:
-        raise RecordingError(file, "", f"expected finite numbers, got {exc} (not JSON)") from None
+            str(path), "", f"frame number of {len(digits)} digits; expected at most "
+            f"{_FRAME_DIGITS}"
+        )
+    return int(digits)
+
+
+def _load_json(path: Path, limits: Limits | None = None) -> Any:
+    """A KIT JSON file through the bounded reader (size, depth, number length, NaN,
+    repeated keys and lone surrogates refused with their place; a BOM accepted)."""
+    lim = limits if limits is not None else current_limits()
+    return load_json(read_bytes(path, lim, gzip=False), str(path), lim, "JSON")
 
 
 def _number(value: object, file: str, path: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise RecordingError(file, path, f"expected a number, got {json.dumps(value)[:40]}")
-    x = float(value)
-    if not math.isfinite(x):
+    if isinstance(value, float) and not math.isfinite(value):
         raise RecordingError(file, path, f"expected a finite number, got {value}")
-    return x
+    _check_coordinate(value, file, path)
+    return float(value)
+
+
+def _check_coordinate(value: int | float, file: str, path: str) -> None:
+    """|value| within ``max_coordinate`` (in the file's units), compared before float():
+    float() of a 400-digit integer raises OverflowError."""
+    lim = current_limits()
+    if -lim.max_coordinate <= value <= lim.max_coordinate:
+        return
+    if isinstance(value, float) or abs(value) < 10**300:
+        shown = f"{float(value):.6g}"
+    else:
+        shown = "an integer of more than 300 digits"
+    raise LimitError(file, path, f"coordinate {shown} is beyond the "
+                     f"{raise_hint('max_coordinate', lim)}")
 
 
 @dataclass(frozen=True)
@@ -244,16 +256,9 @@ def _missing(file: str, path: str) -> float:
 
 
 def _gaps(numbers: Sequence[int]) -> str:
-    """``"5-7, 12"`` for the frame numbers missing between the first and the last."""
-    have = set(numbers)
-    missing = [n for n in range(numbers[0], numbers[-1] + 1) if n not in have]
-    parts: list[str] = []
-    for n in missing:
-        if parts and parts[-1].split("-")[-1] == str(n - 1):
-            parts[-1] = f"{parts[-1].split('-')[0]}-{n}"
-        else:
-            parts.append(str(n))
-    return ", ".join(parts)
+    """``"5-7, 12"`` for the frame numbers missing between the first and the last (from
+    neighbouring numbers: frames 0-4 and 10**9 never expand to a billion numbers)."""
+    return frame_gaps(numbers, current_limits().max_listed)
 
 
 def _check_options(fps: float, units: str, up: str) -> None:
@@ -261,10 +266,22 @@ def _check_options(fps: float, units: str, up: str) -> None:
         math.isfinite(fps) and fps > 0
     ):
         raise ParameterError(f"fps: expected a positive number, got {fps!r}")
+    lim = current_limits()
+    if fps > lim.max_fps:
+        raise ParameterError(f"fps: {fps:g} is beyond the {raise_hint('max_fps', lim)}")
     if units not in ("auto", "m", "mm"):
         raise ParameterError(f"units: expected auto, m or mm, got {units!r}")
     if up != "auto" and up not in UP_AXES:
         raise ParameterError(f"up: expected auto or one of {' '.join(UP_AXES)}, got {up!r}")
+
+
+def _check_time_span(numbers: Sequence[int], fps: float, source: str) -> None:
+    """``t = N / fps`` within ``max_time`` (frame_10**17 at 1 fps is no time stamp)."""
+    lim = current_limits()
+    last = max(abs(numbers[0]), abs(numbers[-1])) / float(fps)
+    if last > lim.max_time:
+        raise LimitError(source, "", f"frame number {numbers[-1]} at {fps:g} fps is "
+                         f"{last:.3g} s, beyond the {raise_hint('max_time', lim)}")
 
 
 def read_kit_take(
@@ -312,6 +329,7 @@ def read_kit_take(
             boxes[f, [index[e.id] for e in entries]] = [e.box for e in entries]
     visible = ~np.isnan(boxes[..., 0])
     numbers = [num for num, _ in files]
+    _check_time_span(numbers, fps, str(folder))
     unit = units_from_magnitude(boxes[visible], p) if units == "auto" else units
     how_units = "detected by magnitude" if units == "auto" else "given"
     if unit == "mm":

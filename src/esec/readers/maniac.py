@@ -13,25 +13,29 @@ Ground by default.
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Final, cast
 
 import numpy as np
 import numpy.typing as npt
 
+from esec.bounded import check_magnitude, read_bytes
 from esec.errors import RecordingError
 from esec.fileio import progress
 from esec.ground import ground_from_boxes, recording_with_ground, up_from_boxes
+from esec.limits import current_limits
 from esec.params import Params
-from esec.readers.kit import _check_options, _gaps, units_from_magnitude
+from esec.readers.kit import _check_options, _check_time_span, _gaps, units_from_magnitude
 from esec.readers.pcd import read_pcd
 from esec.readers.take import Take
 from esec.recording import Up, recording_from_points
 
 __all__ = ["labels_from_file", "maniac_frames", "read_maniac_take"]
 
-_PCD: Final = re.compile(r"(\d+)_pc\.pcd\Z")
+# ASCII digits only (\d would take fullwidth digits); 18 at most: int64 frame numbers.
+_PCD: Final = re.compile(r"([0-9]{1,18})_pc\.pcd\Z")
+_LABEL_TOKEN: Final = re.compile(r"[-+]?[0-9]{1,18}\Z")
 _LABELS: Final = "{}_left-labels.dat"
 
 
@@ -62,9 +66,7 @@ def labels_from_file(path: str | Path, width: int, height: int) -> npt.NDArray[n
     """The ``(height * width,)`` segment labels of a label image file."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="ascii")
-    except OSError as exc:
-        raise RecordingError(str(p), "", f"cannot read: {exc.strerror}") from None
+        text = read_bytes(p, gzip=False).decode("ascii")
     except UnicodeDecodeError:
         raise RecordingError(str(p), "", "not text; expected integers") from None
     rows = [r for r in text.splitlines() if r.strip()]
@@ -74,19 +76,19 @@ def labels_from_file(path: str | Path, width: int, height: int) -> npt.NDArray[n
         n = len(row.split())
         if n != width:
             raise RecordingError(str(p), f"line {k + 1}", f"{n} labels; the cloud is {width} wide")
-    try:
-        return np.array(text.split(), dtype=np.int64)
-    except ValueError:
-        bad = next(k for k, r in enumerate(rows) if not all(_is_int(v) for v in r.split()))
-        raise RecordingError(str(p), f"line {bad + 1}", "expected integer labels") from None
+    tokens = text.split()
+    if not all(_LABEL_TOKEN.match(v) for v in tokens):
+        bad = next(k for k, r in enumerate(rows)
+                   if not all(_LABEL_TOKEN.match(v) for v in r.split()))
+        raise RecordingError(str(p), f"line {bad + 1}",
+                             "expected integer labels (at most 18 digits)")
+    return np.array([int(v) for v in tokens], dtype=np.int64)
 
 
-def _is_int(text: str) -> bool:
-    try:
-        int(text)
-    except ValueError:
-        return False
-    return True
+def _point_place(width: int) -> Callable[[tuple[int, ...]], str]:
+    """``point 7 (row 0, column 7) z``: where a value of an organised cloud is."""
+    w = max(width, 1)
+    return lambda idx: f"point {idx[0]} (row {idx[0] // w}, column {idx[0] % w}) {'xyz'[idx[1]]}"
 
 
 def read_maniac_take(
@@ -108,11 +110,17 @@ def read_maniac_take(
     p = params if params is not None else Params()
     frames = maniac_frames(folder)
     per_frame: list[dict[int, npt.NDArray[np.float64]]] = []
+    pcd_notes: dict[str, None] = {}
+    lim = current_limits()
     for _, cloud_path, label_path in progress(frames, len(frames), f"reading {folder}"):
         cloud = read_pcd(cloud_path)
+        pcd_notes.update((f"{cloud_path.name}: {n}", None) for n in cloud.notes)
         xyz = cloud.xyz()
         labels = labels_from_file(label_path, cloud.width, cloud.height)
         ok = np.all(np.isfinite(xyz), axis=1) & ~np.isin(labels, list(background))
+        # Finite but huge points would overflow in squared distances: refuse them here.
+        check_magnitude(np.where(ok[:, None], xyz, 0.0), str(cloud_path),
+                        _point_place(cloud.width), lim)
         lab, pts = labels[ok], xyz[ok]
         order = np.argsort(lab, kind="stable")
         lab, pts = lab[order], pts[order]
@@ -128,6 +136,7 @@ def read_maniac_take(
     ids = [f"segment_{k}" for k in segments]
     clouds = [[(f[k] * scale if k in f else None) for f in per_frame] for k in segments]
     numbers = [n for n, _, _ in frames]
+    _check_time_span(numbers, fps, str(folder))
     notes = [f"units {unit} ({'detected by magnitude' if units == 'auto' else 'given'})"]
     rec = recording_from_points(
         ids, clouds, fps=float(fps), up="-y",
@@ -143,6 +152,7 @@ def read_maniac_take(
         rec = replace(rec, up=up_axis)
     if len(numbers) != numbers[-1] - numbers[0] + 1:
         notes.append(f"frames missing from the folder: {_gaps(numbers)} (gaps in time)")
+    notes.extend(list(pcd_notes)[: lim.max_listed])
     ground = None
     if infer_ground:
         ground = ground_from_boxes(rec.boxes, rec.visible, rec.up, rec.ids, (), p, str(folder))

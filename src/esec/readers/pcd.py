@@ -15,17 +15,21 @@ offset.
 
 from __future__ import annotations
 
+import math
+import re
 import struct
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Final
+from typing import Any, Final
 
 import numpy as np
 import numpy.typing as npt
 
-from esec.errors import RecordingError
+from esec.bounded import read_bytes
+from esec.errors import LimitError, RecordingError, shorten
 from esec.fileio import atomic_write_bytes
+from esec.limits import Limits, current_limits, raise_hint
 
 __all__ = [
     "ENCODINGS",
@@ -46,6 +50,9 @@ _TYPES: Final[Mapping[tuple[str, int], str]] = {
     ("I", 1): "<i1", ("I", 2): "<i2", ("I", 4): "<i4", ("I", 8): "<i8",
     ("U", 1): "<u1", ("U", 2): "<u2", ("U", 4): "<u4", ("U", 8): "<u8",
 }
+_TYPE_NAMES: Final[Mapping[str, str]] = {
+    np.dtype(d).str: f"{t}{s}" for (t, s), d in _TYPES.items()
+}
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,6 +67,7 @@ class PointCloud:
     types: tuple[str, ...] = ()
     viewpoint: tuple[float, ...] = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
     source: str = "<pcd>"
+    notes: tuple[str, ...] = ()
     _shape: tuple[int, int] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -169,9 +177,19 @@ def lzf_compress(data: bytes) -> bytes:
 
 # --------------------------------------------------------------------------- reading
 
+#: Header keys PCL knows; ``COLUMNS`` is the pre-0.7 name of ``FIELDS``.
+_KNOWN: Final = frozenset(_KEYS) | {"COLUMNS"}
+_HEADER_INT: Final = re.compile(r"[0-9]{1,18}\Z")
+_WHITE: Final = re.compile(rb"[ \t\r\f\v]+")
+#: What an ascii body may contain: numbers, nan/inf spelled any case, whitespace.
+_ASCII_BODY_ODD: Final = re.compile(rb"[^0-9eE.+\-nNaAiIfFtTyY \t\r\n\f\v]")
+_INT_TOKEN: Final = re.compile(r"[-+]?[0-9]+\Z")
 
-def _header(raw: bytes, source: str) -> tuple[dict[str, list[str]], int]:
-    """Header fields and the offset of the data (just after the ``DATA`` line)."""
+
+def _header(raw: bytes, source: str, notes: list[str]) -> tuple[dict[str, list[str]], int]:
+    """Header fields and the offset of the data (just after the ``DATA`` line), read as
+    PCL reads them: blank lines and comments (any bytes, any encoding: MATLAB writes "\u00ae")
+    skipped, unknown keys ignored with a note, tokens split on spaces, tabs and CR."""
     fields: dict[str, list[str]] = {}
     pos = 0
     line_no = 0
@@ -180,65 +198,110 @@ def _header(raw: bytes, source: str) -> tuple[dict[str, list[str]], int]:
         if end < 0:
             raise RecordingError(source, f"line {line_no + 1}", "header ends without DATA")
         line_no += 1
-        try:
-            line = raw[pos:end].decode("ascii").strip()
-        except UnicodeDecodeError:
-            raise RecordingError(source, f"line {line_no}", "header is not ASCII text") from None
+        tokens = _WHITE.split(raw[pos:end].strip(b" \t\r\f\v"))
         pos = end + 1
-        if not line or line.startswith("#"):
+        if not tokens[0] or tokens[0].startswith(b"#"):
             continue
-        key, *vals = line.split()
-        if key not in _KEYS:
-            raise RecordingError(source, f"line {line_no}", f"unknown header field {key!r}")
+        try:
+            key, *vals = (t.decode("ascii") for t in tokens)
+        except UnicodeDecodeError:
+            raise RecordingError(
+                source, f"line {line_no}", "header line is not ASCII text (only comments may be)"
+            ) from None
+        if key not in _KNOWN:
+            notes.append(f"unknown header field {shorten(key, 30)!r} on line {line_no} ignored")
+            continue
+        key = "FIELDS" if key == "COLUMNS" else key
+        if key in fields:
+            raise RecordingError(source, f"line {line_no}", f"a second {key} line")
         fields[key] = vals
         if key == "DATA":
             return fields, pos
 
 
-def _ints(fields: dict[str, list[str]], key: str, n: int | None, source: str) -> list[int]:
+def _ints(fields: dict[str, list[str]], key: str, n: int | None, source: str,
+          default: list[int] | None = None) -> list[int]:
     vals = fields.get(key)
     if vals is None:
-        raise RecordingError(source, key, "missing from the header")
-    try:
-        out = [int(v) for v in vals]
-    except ValueError:
-        raise RecordingError(source, key, f"expected integers, got {' '.join(vals)}") from None
+        if default is None:
+            raise RecordingError(source, key, "missing from the header")
+        return default
+    if not all(_HEADER_INT.match(v) for v in vals):
+        shown = shorten(" ".join(vals), 40)
+        raise RecordingError(source, key, f"expected non-negative integers, got {shown}")
+    out = [int(v) for v in vals]
     if n is not None and len(out) != n:
         raise RecordingError(source, key, f"expected {n} values, got {len(out)}")
-    if any(v < 0 for v in out):
-        raise RecordingError(source, key, "expected non-negative integers")
     return out
 
 
-def pcd_from_bytes(raw: bytes, source: str = "<pcd>") -> PointCloud:
-    """Parse the bytes of a PCD file."""
-    fields, start = _header(raw, source)
+def _viewpoint(fields: dict[str, list[str]], source: str) -> tuple[float, ...]:
+    vals = fields.get("VIEWPOINT")
+    if vals is None:
+        return (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+    if len(vals) != 7:
+        raise RecordingError(source, "VIEWPOINT", f"expected 7 numbers (tx ty tz qw qx qy "
+                             f"qz), got {len(vals)} values")
+    out: list[float] = []
+    for k, v in enumerate(vals):
+        try:
+            x = float(v) if len(v) <= 40 and "_" not in v else math.nan
+        except ValueError:
+            x = math.nan
+        if not math.isfinite(x):
+            raise RecordingError(source, f"VIEWPOINT[{k}]",
+                                 f"expected a finite number, got {shorten(v, 30)!r}")
+        out.append(x)
+    return tuple(out)
+
+
+def pcd_from_bytes(raw: bytes, source: str = "<pcd>", limits: Limits | None = None
+                   ) -> PointCloud:
+    """Parse the bytes of a PCD file (errors name the file and the header key, line or
+    data row)."""
+    lim = limits if limits is not None else current_limits()
+    notes: list[str] = []
+    fields, start = _header(raw, source, notes)
     names = fields.get("FIELDS")
     if not names:
         raise RecordingError(source, "FIELDS", "missing from the header")
+    if len(set(names)) != len(names):
+        dup = next(n for n in names if names.count(n) > 1)
+        raise RecordingError(source, "FIELDS", f"field {shorten(dup, 30)!r} named twice")
     k = len(names)
-    sizes = _ints(fields, "SIZE", k, source)
-    types = fields.get("TYPE") or []
+    # PCL's defaults for files older than v0.7: every field a 4-byte float, once.
+    sizes = _ints(fields, "SIZE", k, source, [4] * k)
+    types = fields.get("TYPE", ["F"] * k)
     if len(types) != k:
         raise RecordingError(source, "TYPE", f"expected {k} values, got {len(types)}")
-    counts = _ints(fields, "COUNT", k, source) if "COUNT" in fields else [1] * k
-    width = _ints(fields, "WIDTH", 1, source)[0]
-    height = _ints(fields, "HEIGHT", 1, source)[0] if "HEIGHT" in fields else 1
-    points = _ints(fields, "POINTS", 1, source)[0] if "POINTS" in fields else width * height
+    counts = _ints(fields, "COUNT", k, source, [1] * k)
+    if any(c < 1 for c in counts):
+        raise RecordingError(source, "COUNT", "expected counts of at least 1")
+    points_given = _ints(fields, "POINTS", 1, source, [-1])[0]
+    width = _ints(fields, "WIDTH", 1, source, [max(points_given, 0)])[0]
+    height = _ints(fields, "HEIGHT", 1, source, [1])[0]
+    if height == 0:  # PCL: "no HEIGHT given, setting to 1 (unorganized)"
+        height = 1
+    points = points_given if points_given >= 0 else width * height
     if points != width * height:
         raise RecordingError(source, "POINTS", f"{points} points but WIDTH x HEIGHT is "
                              f"{width * height}")
     dtypes: list[str] = []
     for name, t, s in zip(names, types, sizes, strict=True):
         if (t, s) not in _TYPES:
-            raise RecordingError(source, "TYPE", f"field {name!r}: unsupported type {t}{s}")
+            raise RecordingError(source, "TYPE", f"field {shorten(name, 30)!r}: unsupported "
+                                 f"type {shorten(t, 10)}{s}")
         dtypes.append(_TYPES[(t, s)])
-    view = tuple(float(v) for v in fields.get("VIEWPOINT", [])) or (0, 0, 0, 1, 0, 0, 0)
+    view = _viewpoint(fields, source)
     enc = (fields["DATA"] or [""])[0]
+    point_bytes = sum(s * c for s, c in zip(sizes, counts, strict=True))
+    if point_bytes * points > lim.max_bytes:
+        raise LimitError(source, "POINTS", f"{points} points of {point_bytes} bytes are more "
+                         f"than the {raise_hint('max_bytes', lim)}")
     body = raw[start:]
     cols: dict[str, npt.NDArray[np.generic]] = {}
     if enc == "ascii":
-        cols = _ascii(body, names, dtypes, counts, points, source)
+        cols = _ascii(body, names, dtypes, counts, points, source, lim)
     elif enc == "binary":
         rec = np.dtype([(f"f{i}", d, (c,)) for i, (d, c) in enumerate(zip(dtypes, counts,
                                                                            strict=True))])
@@ -253,7 +316,7 @@ def pcd_from_bytes(raw: bytes, source: str = "<pcd>") -> PointCloud:
         if len(body) < 8:
             raise RecordingError(source, "DATA", "binary_compressed data without its sizes")
         csize, usize = struct.unpack("<II", body[:8])
-        need = sum(s * c for s, c in zip(sizes, counts, strict=True)) * points
+        need = point_bytes * points
         if usize != need:
             raise RecordingError(source, "DATA", f"uncompressed size {usize}; {points} points "
                                  f"need {need}")
@@ -269,51 +332,113 @@ def pcd_from_bytes(raw: bytes, source: str = "<pcd>") -> PointCloud:
             off += n_bytes
     else:
         raise RecordingError(source, "DATA", f"expected one of {', '.join(ENCODINGS)}, "
-                             f"got {enc!r}")
-    return PointCloud(tuple(names), cols, width, height, tuple(dtypes), view, source)
+                             f"got {shorten(enc, 30)!r}")
+    return PointCloud(tuple(names), cols, width, height, tuple(dtypes), view, source,
+                      tuple(notes))
 
 
 def _ascii(body: bytes, names: Sequence[str], dtypes: Sequence[str], counts: Sequence[int],
-           points: int, source: str) -> dict[str, npt.NDArray[np.generic]]:
-    lines = [ln for ln in body.decode("ascii", errors="replace").splitlines() if ln.strip()]
+           points: int, source: str, lim: Limits) -> dict[str, npt.NDArray[np.generic]]:
+    """Rows of whitespace-separated values; integer fields are parsed as integers (exact
+    up to U8's 2**64 - 1) and range-checked, float fields as floats (``nan`` any case)."""
+    odd = _ASCII_BODY_ODD.search(body)
+    if odd is not None:
+        byte = body[odd.start() : odd.start() + 1]
+        raise RecordingError(source, f"DATA row {_row_of(body, odd.start())}",
+                             f"unexpected byte {byte!r}; expected numbers")
+    text = body.decode("ascii")
+    lines = [ln for ln in text.splitlines() if ln.strip()]
     width = sum(counts)
     if len(lines) != points:
         raise RecordingError(source, "DATA", f"{len(lines)} rows of points; POINTS says {points}")
-    try:
-        table = np.array([ln.split() for ln in lines], dtype=np.float64)
-    except ValueError:
-        bad = next(i for i, ln in enumerate(lines) if len(ln.split()) != width
-                   or not _all_numbers(ln))
-        raise RecordingError(source, f"DATA row {bad}", f"expected {width} numbers") from None
-    if table.ndim != 2 or table.shape[1] != width:
-        raise RecordingError(source, "DATA", f"expected {width} numbers per row")
+    rows = [ln.split() for ln in lines]
+    for r, toks in enumerate(rows):
+        if len(toks) != width:
+            raise RecordingError(source, f"DATA row {r}",
+                                 f"{len(toks)} values; expected {width}")
+    longest = max((len(t) for toks in rows for t in toks), default=0)
+    if longest > lim.max_number_chars:
+        r = next(i for i, toks in enumerate(rows) if any(len(t) == longest for t in toks))
+        raise LimitError(source, f"DATA row {r}", f"a value of {longest} characters is longer "
+                         f"than the {raise_hint('max_number_chars', lim)}")
+    table = np.array(rows, dtype=np.str_).reshape(points, width)
     cols: dict[str, npt.NDArray[np.generic]] = {}
     at = 0
     for name, d, c in zip(names, dtypes, counts, strict=True):
         block = table[:, at : at + c]
         kind = np.dtype(d)
-        col = block if kind.kind == "f" else np.nan_to_num(block).astype(kind)
-        cols[name] = col[:, 0].astype(kind) if c == 1 else col.astype(kind)
+        if kind.kind == "f":
+            col = _float_block(block, kind, source, name, at)
+        else:
+            col = _int_block(block, kind, source, name, at)
+        cols[name] = col[:, 0].copy() if c == 1 else col
         at += c
     return cols
 
 
-def _all_numbers(line: str) -> bool:
+def _row_of(body: bytes, pos: int) -> int:
+    """The data row (counting non-blank lines from 0) that byte ``pos`` of ``body`` is on."""
+    return sum(1 for ln in body[:pos].split(b"\n")[:-1] if ln.strip())
+
+
+def _float_block(block: npt.NDArray[np.str_], kind: np.dtype[Any], source: str, name: str,
+                 at: int) -> npt.NDArray[np.generic]:
+    flat = block.ravel().tolist()
     try:
-        [float(v) for v in line.split()]
+        values = np.array([float(v) for v in flat], dtype=np.float64).reshape(block.shape)
+    except ValueError:
+        bad = next(i for i, v in enumerate(flat) if not _is_float(v))
+        r = bad // block.shape[1]
+        raise RecordingError(source, f"DATA row {r}", f"field {shorten(name, 30)!r}: expected "
+                             f"a number, got {shorten(flat[bad], 30)!r}") from None
+    top = float(np.finfo(kind).max)
+    with np.errstate(invalid="ignore"):
+        over = np.abs(values) > top
+    for r, c in np.argwhere(np.isinf(values)).tolist():
+        # "inf" written out is a value (PCL's atof reads it); 1e999 is an overflow.
+        over[r, c] = "inf" not in str(block[r, c]).lower()
+    if np.any(over):
+        r, c = (int(i) for i in np.argwhere(over)[0])
+        raise RecordingError(source, f"DATA row {r}", f"field {shorten(name, 30)!r}: "
+                             f"{shorten(str(block[r, c]), 30)} is beyond the range of "
+                             f"{kind.name}")
+    return values.astype(kind)
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
     except ValueError:
         return False
     return True
 
 
-def read_pcd(path: str | Path) -> PointCloud:
-    """Read a PCD file (ascii, binary or binary_compressed)."""
-    p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except OSError as exc:
-        raise RecordingError(str(p), "", f"cannot read: {exc.strerror}") from None
-    return pcd_from_bytes(raw, str(p))
+def _int_block(block: npt.NDArray[np.str_], kind: np.dtype[Any], source: str, name: str,
+               at: int) -> npt.NDArray[np.generic]:
+    flat = block.ravel().tolist()
+    info = np.iinfo(kind)
+    values: list[int] = []
+    for i, v in enumerate(flat):
+        if not _INT_TOKEN.match(v):
+            r = i // block.shape[1]
+            raise RecordingError(source, f"DATA row {r}", f"field {shorten(name, 30)!r} "
+                                 f"({_TYPE_NAMES[kind.str]}): expected an integer, got "
+                                 f"{shorten(v, 30)!r}")
+        x = int(v)
+        if not info.min <= x <= info.max:
+            r = i // block.shape[1]
+            raise RecordingError(source, f"DATA row {r}", f"field {shorten(name, 30)!r} "
+                                 f"({_TYPE_NAMES[kind.str]}): {x} is outside "
+                                 f"{info.min}..{info.max}")
+        values.append(x)
+    return np.array(values, dtype=kind).reshape(block.shape)
+
+
+def read_pcd(path: str | Path, limits: Limits | None = None) -> PointCloud:
+    """Read a PCD file (ascii, binary or binary_compressed) of at most ``max_bytes``."""
+    lim = limits if limits is not None else current_limits()
+    raw = read_bytes(path, lim, gzip=False)
+    return pcd_from_bytes(raw, str(path), lim)
 
 
 # --------------------------------------------------------------------------- writing
