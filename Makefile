@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint bench fuzz clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PY) -m venv $(VENV) || python3 -m venv $(VENV)
@@ -28,5 +28,15 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py
 
+# The readers' fuzz suite at length (`make test` runs it briefly): FUZZ_EXAMPLES cases per
+# fuzz test, then the figures (cases, exits, tracebacks, timeouts, memory errors, warnings).
+FUZZ_EXAMPLES ?= 100
+fuzz: $(STAMP)
+	rm -f .fuzz-tally.jsonl
+	ESEC_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) ESEC_FUZZ_TALLY=$(CURDIR)/.fuzz-tally.jsonl \
+	  $(BIN)/python -m pytest -n 2 -q tests/test_fuzz_recording.py \
+	  tests/test_fuzz_takes.py; rc=$$?; \
+	  $(BIN)/python tests/fuzz_harness.py --summary .fuzz-tally.jsonl; exit $$rc
+
 clean:
-	rm -rf $(VENV) build src/*.egg-info .pytest_cache .mypy_cache .hypothesis
+	rm -rf $(VENV) build src/*.egg-info .pytest_cache .mypy_cache .hypothesis .fuzz-tally.jsonl

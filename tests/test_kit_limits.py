@@ -158,7 +158,7 @@ def test_a_lone_surrogate_in_a_name_is_refused(tmp_path: Path, capsys: pytest.Ca
 
 
 def test_fps_beyond_the_limit_is_refused() -> None:
-    with pytest.raises(ParameterError, match="fps: 2e.19 is beyond the limit max_fps"):
+    with pytest.raises(ParameterError, match=r"fps: 2e\+19 is beyond the limit max_fps"):
         read_kit_take("/nonexistent", fps=2e19)
 
 

@@ -45,8 +45,22 @@ _CHUNK: Final = 1 << 20
 _PLAIN_KEY: Final = re.compile(r"[A-Za-z_][A-Za-z0-9_-]*\Z")
 _SURROGATE_ESCAPE: Final = re.compile(rb"\\u[dD][89a-fA-F]")
 _SURROGATE: Final = re.compile("[\ud800-\udfff]")
-_OPEN: Final = np.frombuffer(b"[{", dtype=np.uint8)
-_BRACKETS: Final = np.frombuffer(b"[]{}", dtype=np.uint8)
+_QUOTE, _OPEN, _CLOSE, _BACKSLASH = 1, 2, 3, 4
+
+
+def _table(marks: dict[bytes, int]) -> bytes:
+    table = bytearray(256)
+    for chars, value in marks.items():
+        for c in chars:
+            table[c] = value
+    return bytes(table)
+
+
+#: ``bytes.translate`` tables: the bytes that matter for nesting, and number characters.
+_MARKS: Final = _table({b'"': _QUOTE, b"[{": _OPEN, b"]}": _CLOSE, b"\\": _BACKSLASH})
+_NUMBER_MARKS: Final = _table({b"-+0123456789.eE": 1})
+_NOT_STRUCTURE: Final = bytes(c for c in range(256) if c not in b'"[]{}')
+_STEPS: Final = _table({b"[{": 1, b"]}": 255})  # 255 is -1 as int8
 
 
 # --------------------------------------------------------------------------- bytes
@@ -200,13 +214,16 @@ def _too_deep_at(raw: bytes, max_depth: int) -> int | None:
 
     Vectorised over the bytes: brackets inside strings do not count (a quote is a string
     delimiter unless an odd run of backslashes precedes it; UTF-8 continuation bytes are
-    never ASCII, so scanning bytes is safe)."""
-    a = np.frombuffer(raw, dtype=np.uint8)
-    if int(np.count_nonzero(np.isin(a, _OPEN))) <= max_depth:
-        return None  # cannot be deeper than the number of openers
-    quotes = np.flatnonzero(a == ord('"'))
+    never ASCII, so scanning bytes is safe). ``bytes.translate`` marks the few bytes that
+    matter at C speed; numpy works on those alone."""
+    if _depth(raw) <= max_depth:
+        return None
+    marks = np.frombuffer(raw.translate(_MARKS), dtype=np.uint8)
+    at = np.flatnonzero(marks)
+    kind = marks[at]
+    quotes = at[kind == _QUOTE]
     if quotes.size:
-        maybe = quotes[(quotes > 0) & (a[np.maximum(quotes - 1, 0)] == ord("\\"))]
+        maybe = quotes[(quotes > 0) & (marks[np.maximum(quotes - 1, 0)] == _BACKSLASH)]
         escaped: list[int] = []
         for q in maybe.tolist():
             k = q - 1
@@ -216,13 +233,35 @@ def _too_deep_at(raw: bytes, max_depth: int) -> int | None:
                 escaped.append(q)
         if escaped:
             quotes = np.setdiff1d(quotes, np.asarray(escaped, dtype=quotes.dtype))
-    brackets = np.flatnonzero(np.isin(a, _BRACKETS))
+    is_bracket = (kind == _OPEN) | (kind == _CLOSE)
+    brackets, bkind = at[is_bracket], kind[is_bracket]
     outside = np.searchsorted(quotes, brackets) % 2 == 0
-    brackets = brackets[outside]
-    step = np.where(np.isin(a[brackets], _OPEN), 1, -1)
-    depth = np.cumsum(step)
+    depth = np.cumsum(np.where(bkind[outside] == _OPEN, 1, -1))
     over = np.flatnonzero(depth > max_depth)
-    return int(brackets[over[0]]) if over.size else None
+    return int(brackets[outside][over[0]]) if over.size else None
+
+
+_ESCAPE: Final = re.compile(rb"\\.", re.DOTALL)
+
+
+def _depth(raw: bytes) -> int:
+    """The nesting depth of a JSON text, quickly: escape pairs dropped, then every byte
+    but quotes and brackets (C speed); a bracket after an odd number of quotes is inside
+    a string."""
+    text = _ESCAPE.sub(b"", raw) if b"\\" in raw else raw
+    text = text.translate(None, _NOT_STRUCTURE)
+    if not text:
+        return 0
+    steps = np.frombuffer(text.translate(_STEPS), dtype=np.int8).astype(np.int64)
+    inside = np.cumsum(np.frombuffer(text, dtype=np.uint8) == ord('"')) % 2 == 1
+    steps[inside] = 0
+    return int(np.cumsum(steps).max())
+
+
+def _number_run_over(raw: bytes, n: int) -> bool:
+    """Whether ``raw`` has a run of more than ``n`` number characters (one C-speed
+    substring search over a translated copy; a regex for such runs takes seconds)."""
+    return raw.translate(_NUMBER_MARKS).find(b"\x01" * (n + 1)) >= 0
 
 
 def load_json(raw: bytes, file: str, limits: Limits | None = None,
@@ -268,7 +307,7 @@ def load_json(raw: bytes, file: str, limits: Limits | None = None,
     hooks: dict[str, Any] = {}
     n = lim.max_number_chars
     int_digits = sys.get_int_max_str_digits() or sys.maxsize
-    if re.search(rb"[-+0-9.eE]{%d}" % (min(n, int_digits) + 1), raw):
+    if _number_run_over(raw, min(n, int_digits)):
         # Only then pay for a Python call per number (the common file has none so long).
 
         def parse_int(s: str) -> int | LongNumber:
@@ -372,7 +411,7 @@ def check_magnitude(values: npt.NDArray[np.float64], file: str,
         v = float(values[idx])
         raise LimitError(
             file, place(idx),
-            f"{what} {v:.6g} {unit} is beyond the {raise_hint('max_coordinate', lim)}",
+            f"{what} {v:.12g} {unit} is beyond the {raise_hint('max_coordinate', lim)}",
         )
 
 

@@ -174,7 +174,7 @@ def _check_coordinate(value: int | float, file: str, path: str) -> None:
     if -lim.max_coordinate <= value <= lim.max_coordinate:
         return
     if isinstance(value, float) or abs(value) < 10**300:
-        shown = f"{float(value):.6g}"
+        shown = f"{float(value):.12g}"
     else:
         shown = "an integer of more than 300 digits"
     raise LimitError(file, path, f"coordinate {shown} is beyond the "

@@ -31,6 +31,7 @@ from esec.recording.validate import (
     _check_cube_values,
     _check_header,
     _check_objects,
+    _check_time_values,
     _float_array,
     _freeze_points,
 )
@@ -135,6 +136,7 @@ class Recording:
         if not np.all(np.isfinite(times)):
             bad = int(np.flatnonzero(~np.isfinite(times))[0])
             raise RecordingError(src, f"times[{bad}]", f"expected a finite time, got {times[bad]}")
+        _check_time_values(times, src)
         back = np.flatnonzero(np.diff(times) <= 0)
         if back.size:
             f = int(back[0]) + 1

@@ -4,10 +4,7 @@ JSON path (such as ``frames[17].objects.c2.box[3]``)."""
 
 from __future__ import annotations
 
-import gzip
-import json
 import math
-import zlib
 from collections.abc import Mapping
 from itertools import chain as _chain
 from pathlib import Path
@@ -15,13 +12,14 @@ from typing import Any, Final, cast
 
 import numpy as np
 
-from esec.errors import RecordingError
+from esec.bounded import load_json, read_bytes
+from esec.errors import LimitError, RecordingError
 from esec.geometry import aabb_from_cube
+from esec.limits import Limits, current_limits, raise_hint, using_limits
 from esec.recording.model import Recording
 from esec.recording.objects import (
     _BIG,
     _BOX_NAMES,
-    _GZIP_MAGIC,
     FORMAT,
     ROLES,
     BoolArray,
@@ -36,104 +34,29 @@ from esec.recording.validate import (
     _finite,
     _key,
     _kind,
-    _NonFinite,
     _normalise,
     _number_list,
+    _quat_norm,
     _show,
 )
 
 
-class _DupDict(dict[str, Any]):
-    """A JSON object that had a repeated key (the parser would keep only the last)."""
-
-    dup: str = ""
-
-
 def _loads(text: str, file: str) -> Any:
-    flags: list[str] = []
-
-    def constant(name: str) -> _NonFinite:
-        flags.append("nonfinite")
-        return _NonFinite(name)
-
-    def pairs_hook(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-        d = dict(pairs)
-        if len(d) == len(pairs):
-            return d
-        dd = _DupDict(d)
-        seen: set[str] = set()
-        for k, _ in pairs:
-            if k in seen:
-                dd.dup = k
-                break
-            seen.add(k)
-        flags.append("dup")
-        return dd
-
-    if not text.strip():
-        raise RecordingError(file, "", "empty file; expected a JSON object")
-    try:
-        doc = json.loads(text, parse_constant=constant, object_pairs_hook=pairs_hook)
-    except json.JSONDecodeError as exc:
-        raise RecordingError(
-            file, f"line {exc.lineno}, column {exc.colno}", f"invalid JSON: {exc.msg}"
-        ) from None
-    except RecursionError:
-        raise RecordingError(file, "", "invalid JSON: nested too deeply") from None
-    if flags:
-        _raise_first_oddity(doc, "", file)
-    return doc
+    """Parse recording text as the file reader does (NaN literals keep a path)."""
+    return load_json(text.encode("utf-8", "surrogatepass"), file, None, "a JSON object")
 
 
-def _raise_first_oddity(value: Any, path: str, file: str) -> None:
-    """Find, in document order, the first NaN/Infinity literal or repeated key and raise."""
-    if isinstance(value, _NonFinite):
-        raise RecordingError(
-            file,
-            path or "(top level)",
-            f"expected a finite number, got {value.text} (not allowed in JSON)",
-        )
-    if isinstance(value, _DupDict):
-        raise RecordingError(
-            file, path or "(top level)", f"duplicate key {_show(value.dup)} in one JSON object"
-        )
-    if isinstance(value, dict):
-        for k, v in value.items():
-            _raise_first_oddity(v, _key(path, k), file)
-    elif isinstance(value, list):
-        for k, v in enumerate(value):
-            _raise_first_oddity(v, f"{path}[{k}]", file)
-
-
-def read_recording(path: str | Path) -> Recording:
-    """Read one recording file, ``.json`` or gzip-compressed ``.json.gz``."""
+def read_recording(path: str | Path, limits: Limits | None = None) -> Recording:
+    """Read one recording file, ``.json`` or gzip-compressed ``.json.gz``, within
+    ``limits`` (default :func:`~esec.limits.current_limits`: size after decompression,
+    nesting, number length, coordinate and time magnitude)."""
+    lim = limits if limits is not None else current_limits()
     file = str(path)
-    p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except FileNotFoundError:
-        raise RecordingError(file, "", "no such file") from None
-    except IsADirectoryError:
-        raise RecordingError(
-            file, "", "is a directory; expected a .json or .json.gz file"
-        ) from None
-    except PermissionError:
-        raise RecordingError(file, "", "permission denied") from None
-    except OSError as exc:
-        raise RecordingError(file, "", f"cannot read: {exc.strerror or exc}") from None
-    if p.name.endswith(".gz"):
-        try:
-            raw = gzip.decompress(raw)
-        except (gzip.BadGzipFile, EOFError, zlib.error) as exc:
-            raise RecordingError(
-                file, "", f"not a valid gzip file (the name ends in .gz): {exc}"
-            ) from None
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        hint = "; it looks gzip-compressed: name it .json.gz" if raw[:2] == _GZIP_MAGIC else ""
-        raise RecordingError(file, f"byte {exc.start}", f"not UTF-8 text{hint}") from None
-    return recording_from_json(_loads(text, file), file)
+    if Path(path).is_dir():
+        raise RecordingError(file, "", "is a directory; expected a .json or .json.gz file")
+    with using_limits(lim):
+        doc = load_json(read_bytes(path, lim), file, lim, "a JSON object")
+        return recording_from_json(doc, file)
 
 
 def _objects_from_json(value: object, file: str) -> tuple[ObjectInfo, ...]:
@@ -258,6 +181,8 @@ def _arrays_from_frames(
 def _collect_fast(frames: list[Any], index: Mapping[str, int]) -> _Collected | None:
     """The frames' values as arrays, or ``None`` at the first doubt (no message needed)."""
     n = len(index)
+    lim = current_limits()
+    t_max = lim.max_time
     times: list[float] = []
     box_vals: list[Any] = []
     box_at: list[int] = []
@@ -268,7 +193,7 @@ def _collect_fast(frames: list[Any], index: Mapping[str, int]) -> _Collected | N
         if not isinstance(frame, dict):
             return None
         t = frame.get("t")
-        if not (type(t) is float or type(t) is int) or not (prev < t <= _BIG and t >= -_BIG):
+        if not (type(t) is float or type(t) is int) or not (prev < t <= t_max and t >= -t_max):
             return None
         prev = t
         times.append(t)
@@ -290,15 +215,16 @@ def _collect_fast(frames: list[Any], index: Mapping[str, int]) -> _Collected | N
                 cube_at.append(base + i)
             else:
                 return None
-    box_flat = _bulk(box_vals, 6)
+    c_max = lim.max_coordinate
+    box_flat = _bulk(box_vals, 6, c_max)
     if box_flat is None or np.any(box_flat[:, 3:] < box_flat[:, :3]):
         return None
     if cube_vals and set(map(type, cube_vals)) != {dict}:
         return None
     try:
-        center = _bulk([c["center"] for c in cube_vals], 3)
-        size = _bulk([c["size"] for c in cube_vals], 3)
-        quat = _bulk([c["quat"] for c in cube_vals], 4)
+        center = _bulk([c["center"] for c in cube_vals], 3, c_max)
+        size = _bulk([c["size"] for c in cube_vals], 3, c_max)
+        quat = _bulk([c["quat"] for c in cube_vals], 4, _BIG)
     except KeyError:
         return None
     if center is None or size is None or quat is None or not _cube_values_ok(size, quat):
@@ -338,8 +264,9 @@ def _collect_checked(frames: list[Any], index: Mapping[str, int]) -> _Collected:
 _PLAIN_NUMBERS: Final = frozenset({int, float})
 
 
-def _bulk(values: list[Any], width: int) -> FloatArray | None:
-    """``values`` as a (K, width) finite float array, or ``None`` if anything is off."""
+def _bulk(values: list[Any], width: int, bound: float) -> FloatArray | None:
+    """``values`` as a (K, width) float array within ``±bound``, or ``None`` if anything
+    is off."""
     if not values:
         return np.empty((0, width))
     if set(map(type, values)) != {list} or set(map(len, values)) != {width}:
@@ -351,11 +278,20 @@ def _bulk(values: list[Any], width: int) -> FloatArray | None:
         arr = np.array(values, dtype=np.float64)
     except (OverflowError, ValueError, TypeError):
         return None
-    return arr if bool(np.all(np.isfinite(arr))) else None
+    return arr if bool(np.all(np.abs(arr) <= bound)) else None  # NaN fails too
 
 
 def _cube_values_ok(size: FloatArray, quat: FloatArray) -> bool:
-    return bool(np.all(size > 0) and np.all(np.linalg.norm(quat, axis=-1) > 0))
+    return bool(np.all(size > 0) and np.all(np.max(np.abs(quat), axis=-1) > 0))
+
+
+def _coordinates(values: list[float], file: str, path: str) -> None:
+    """Each value within ``max_coordinate``, refused at ``path[k]``."""
+    lim = current_limits()
+    for k, v in enumerate(values):
+        if not -lim.max_coordinate <= v <= lim.max_coordinate:
+            raise LimitError(file, f"{path}[{k}]", f"coordinate {v:.12g} m is beyond the "
+                             f"{raise_hint('max_coordinate', lim)}")
 
 
 def _check_frames(frames: list[Any], index: Mapping[str, int], file: str) -> None:
@@ -370,6 +306,10 @@ def _check_frames(frames: list[Any], index: Mapping[str, int], file: str) -> Non
         if "t" not in frame:
             raise RecordingError(file, f"{where}.t", "missing; expected the time in seconds")
         t = _finite(frame["t"], file, f"{where}.t", "a finite time in seconds")
+        lim = current_limits()
+        if not -lim.max_time <= t <= lim.max_time:
+            raise LimitError(file, f"{where}.t", f"time {t:.12g} s is beyond the "
+                             f"{raise_hint('max_time', lim)}")
         if prev is not None and not t > prev:
             raise RecordingError(
                 file,
@@ -405,6 +345,7 @@ def _check_geometry(
         box = _number_list(
             geom["box"], 6, file, f"{where}.box", "[xmin, ymin, zmin, xmax, ymax, zmax]"
         )
+        _coordinates(box, file, f"{where}.box")
         for a in range(3):
             if box[a + 3] < box[a]:
                 raise RecordingError(
@@ -426,13 +367,15 @@ def _check_geometry(
     for name in ("center", "size", "quat"):
         if name not in cube:
             raise RecordingError(file, f"{cw}.{name}", "missing; a cube has center, size and quat")
-    _number_list(cube["center"], 3, file, f"{cw}.center", "[x, y, z]")
+    _coordinates(_number_list(cube["center"], 3, file, f"{cw}.center", "[x, y, z]"), file,
+                 f"{cw}.center")
     size = _number_list(cube["size"], 3, file, f"{cw}.size", "[sx, sy, sz]")
     for k, s in enumerate(size):
         if not s > 0:
             raise RecordingError(
                 file, f"{cw}.size[{k}]", f"expected a positive edge length, got {s!r}"
             )
+    _coordinates(size, file, f"{cw}.size")
     quat = _number_list(cube["quat"], 4, file, f"{cw}.quat", "[w, x, y, z]")
-    if not np.linalg.norm(np.asarray(quat)) > 0:
+    if not _quat_norm(np.asarray(quat))[0][0] > 0:
         raise RecordingError(file, f"{cw}.quat", "a zero quaternion is not a rotation")

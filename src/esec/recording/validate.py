@@ -4,13 +4,16 @@
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Mapping, Sequence
 from types import MappingProxyType
-from typing import cast
+from typing import Final, cast
 
 import numpy as np
 
-from esec.errors import RecordingError
+from esec.bounded import NonFinite as _NonFinite
+from esec.errors import LimitError, RecordingError
+from esec.limits import current_limits, raise_hint
 from esec.recording.objects import (
     _BIG,
     _BOX_NAMES,
@@ -24,6 +27,8 @@ from esec.recording.objects import (
     FloatArray,
     ObjectInfo,
 )
+
+_SURROGATE: Final = re.compile("[\ud800-\udfff]")
 
 
 def _kind(value: object) -> str:
@@ -95,6 +100,10 @@ def _check_header(fps: object, units: object, up: object, label: object, file: s
     """The recording-level fields (format spec, table "Shape")."""
     if not _is_number(fps) or not 0 < cast(float, fps) <= _BIG:
         raise RecordingError(file, "fps", f"expected a positive finite number, got {_show(fps)}")
+    lim = current_limits()
+    if cast(float, fps) > lim.max_fps:
+        # 2e19 fps would overflow the frame counts of the 0.5 s window in extraction.
+        raise LimitError(file, "fps", f"{_show(fps)} is beyond the {raise_hint('max_fps', lim)}")
     if units != "m":
         raise RecordingError(
             file, "units", f'expected "m" (metres, the only unit of {FORMAT}), got {_show(units)}'
@@ -120,6 +129,10 @@ def _check_objects(objects: Sequence[ObjectInfo], file: str) -> None:
         if not isinstance(o.id, str) or not o.id:
             raise RecordingError(
                 file, f"{where}.id", f"expected a non-empty string, got {_show(o.id)}"
+            )
+        if _SURROGATE.search(o.id):
+            raise RecordingError(
+                file, f"{where}.id", "a lone surrogate in the id; expected valid Unicode text"
             )
         if o.id in first:
             raise RecordingError(
@@ -155,16 +168,33 @@ def _check_objects(objects: Sequence[ObjectInfo], file: str) -> None:
         if o.parent not in first:
             raise RecordingError(file, where, f"unknown object id {_show(o.parent)}")
         parent_of[o.id] = o.parent
-    for i, o in enumerate(objects):
-        # Follow the parent links; returning to o.id means a cycle (a fragment of itself).
-        seen = [o.id]
-        cur = parent_of.get(o.id)
-        while cur is not None and cur not in seen:
-            seen.append(cur)
+    _check_parent_cycles(objects, parent_of, first, file)
+
+
+def _check_parent_cycles(objects: Sequence[ObjectInfo], parent_of: Mapping[str, str],
+                         first: Mapping[str, int], file: str) -> None:
+    """Parent chains must not loop. One traversal (each object is walked once): reported
+    at the first object in order that lies on a loop, the loop written from there."""
+    state: dict[str, int] = {}  # 1: on the walk being followed, 2: finished
+    best: list[str] | None = None
+    for o in objects:
+        walk: list[str] = []
+        cur: str | None = o.id
+        while cur is not None and cur not in state:
+            state[cur] = 1
+            walk.append(cur)
             cur = parent_of.get(cur)
-        if cur == o.id:
-            loop = " -> ".join([*seen, o.id])
-            raise RecordingError(file, f"objects[{i}].parent", f"parent cycle {loop}")
+        if cur is not None and state[cur] == 1:  # came back into this walk: a loop
+            loop = walk[walk.index(cur):]
+            start = min(range(len(loop)), key=lambda k: first[loop[k]])
+            loop = loop[start:] + loop[:start]
+            if best is None or first[loop[0]] < first[best[0]]:
+                best = loop
+        for w in walk:
+            state[w] = 2
+    if best is not None:
+        text = " -> ".join(_show(x).strip('"') for x in [*best, best[0]])
+        raise RecordingError(file, f"objects[{first[best[0]]}].parent", f"parent cycle {text}")
 
 
 def _float_array(value: object, name: str, file: str) -> FloatArray:
@@ -185,6 +215,7 @@ def _check_box_values(boxes: FloatArray, visible: BoolArray, file: str) -> None:
             f"boxes[{f}, {n}, {k}]",
             f"expected a finite number for a visible object, got {boxes[f, n, k]}",
         )
+    _check_magnitude(boxes, visible[..., None], file, "boxes")
     inverted = visible[..., None] & (boxes[..., 3:] < boxes[..., :3])
     if np.any(inverted):
         f, n, a = (int(v) for v in np.argwhere(inverted)[0])
@@ -196,12 +227,50 @@ def _check_box_values(boxes: FloatArray, visible: BoolArray, file: str) -> None:
         )
 
 
+def _check_magnitude(values: FloatArray, where: BoolArray, file: str, name: str) -> None:
+    """Finite values of ``values[where]`` within ``max_coordinate``, refused at
+    ``name[f, n, k]``: beyond it squared distances overflow."""
+    lim = current_limits()
+    with np.errstate(invalid="ignore"):
+        big = where & (np.abs(values) > lim.max_coordinate) & np.isfinite(values)
+    if np.any(big):
+        idx = tuple(int(v) for v in np.argwhere(big)[0])
+        raise LimitError(
+            file, f"{name}[{', '.join(map(str, idx))}]",
+            f"coordinate {values[idx]:.12g} m is beyond the {raise_hint('max_coordinate', lim)}",
+        )
+
+
+def _check_time_values(times: FloatArray, file: str) -> None:
+    """|t| within ``max_time`` (finite times are checked before)."""
+    lim = current_limits()
+    big = np.abs(times) > lim.max_time
+    if np.any(big):
+        f = int(np.flatnonzero(big)[0])
+        raise LimitError(
+            file, f"times[{f}]", f"time {times[f]:.12g} s is beyond the "
+            f"{raise_hint('max_time', lim)}"
+        )
+
+
+def _quat_norm(quat: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``(scale, norm of quat / scale)`` along the last axis, scale the largest |component|:
+    no overflow for [1e200, 0, 0, 0], no underflow to zero for [1e-170, 0, 0, 0]."""
+    scale = np.max(np.abs(quat), axis=-1, keepdims=True)
+    safe = np.where(scale > 0, scale, 1.0)
+    return scale, np.linalg.norm(quat / safe, axis=-1, keepdims=True)
+
+
 def _check_cube_values(cubes: FloatArray, has: BoolArray, file: str) -> None:
     """Finite cubes with positive sizes and unit quaternions."""
     c = cubes[has]
     where = np.argwhere(has)
+    _check_magnitude(cubes[..., :6], has[..., None], file, "cubes")
     bad = ~np.all(np.isfinite(c), axis=-1) | np.any(c[:, 3:6] <= 0, axis=-1)
-    bad |= np.abs(np.linalg.norm(c[:, 6:], axis=-1) - 1.0) > 1e-9
+    if c.size and not np.any(bad):
+        scale, norm = _quat_norm(c[:, 6:])
+        # scale above 2 is no unit quaternion; clipping keeps scale * norm from overflowing
+        bad |= (np.abs(np.minimum(scale, 2.0) * norm - 1.0) > 1e-9)[:, 0]
     if np.any(bad):
         f, n = (int(v) for v in where[int(np.flatnonzero(bad)[0])])
         raise RecordingError(
@@ -267,24 +336,15 @@ def _cloud(value: object, file: str, path: str) -> FloatArray:
 
 
 def _normalise(quat: FloatArray) -> FloatArray:
-    """Unit quaternions; already-unit ones are kept bit for bit so that writing and reading
-    again gives the same numbers."""
-    norm = np.linalg.norm(quat, axis=-1, keepdims=True)
-    unit = np.abs(norm - 1.0) <= 4 * np.finfo(np.float64).eps
-    return np.where(unit, quat, quat / norm)
+    """Unit quaternions (non-zero input); already-unit ones are kept bit for bit so that
+    writing and reading again gives the same numbers. Scaled by the largest component
+    first, so that [1e200, 0, 0, 0] and [1e-170, 0, 0, 0] are the identity rotation."""
+    scale, norm = _quat_norm(quat)
+    unit = np.abs(np.minimum(scale, 2.0) * norm - 1.0) <= 4 * np.finfo(np.float64).eps
+    safe = np.where(scale > 0, scale, 1.0)
+    return np.where(unit, quat, quat / safe / norm)
 
 
 
 
 
-
-class _NonFinite:
-    """What the JSON parser gives for NaN/Infinity literals, so the reader can name the path."""
-
-    __slots__ = ("text",)
-
-    def __init__(self, text: str) -> None:
-        self.text = text
-
-    def __repr__(self) -> str:
-        return self.text
