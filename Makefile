@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench fuzz clean
+.PHONY: demo study test lint bench fuzz clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PY) -m venv $(VENV) || python3 -m venv $(VENV)
@@ -14,6 +14,17 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/esec demo
+
+# The human prediction study (thesis ch. 5) in the browser, on simulated scenes: open the
+# printed address; /researcher shows progress. Scenes and database stay in $(STUDY_DIR).
+STUDY_DIR ?= study-run
+STUDY_PER_CLASS ?= 3
+STUDY_PORT ?= 8000
+study: $(STAMP)
+	@test -d $(STUDY_DIR)/scenes || $(BIN)/esec simulate --out $(STUDY_DIR)/scenes \
+		--per-class $(STUDY_PER_CLASS) --seed 5
+	$(BIN)/esec study serve --scenes $(STUDY_DIR)/scenes --db $(STUDY_DIR)/study.sqlite \
+		--port $(STUDY_PORT)
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
@@ -39,4 +50,5 @@ fuzz: $(STAMP)
 	  $(BIN)/python tests/fuzz_harness.py --summary .fuzz-tally.jsonl; exit $$rc
 
 clean:
-	rm -rf $(VENV) build src/*.egg-info .pytest_cache .mypy_cache .hypothesis .fuzz-tally.jsonl
+	rm -rf $(VENV) build study-run src/*.egg-info .pytest_cache .mypy_cache .hypothesis \
+	  .fuzz-tally.jsonl

@@ -30,7 +30,9 @@ def parent_chains() -> None:
     for n in (500, 1000, 2000, 20000):
         objs = [ObjectInfo(f"o{i}", parent=f"o{i + 1}" if i + 1 < n else None)
                 for i in range(n)]
-        print(f"parent chain of {n} objects: {_seconds(lambda: _check_objects(objs, 'b')):.4f} s")
+        start = time.perf_counter()
+        _check_objects(objs, "chain")
+        print(f"parent chain of {n} objects: {time.perf_counter() - start:.4f} s")
 
 
 def gzip_bomb(tmp: Path) -> None:

@@ -169,7 +169,8 @@ def summary(path: Path) -> str:
     commands = Counter(r["command"] for r in rows)
     slowest = max((r["seconds"] or 0.0 for r in rows), default=0.0)
     lines = [
-        f"fuzz: {len(rows)} cases run ({', '.join(f'{k} {v}' for k, v in sorted(commands.items()))})",
+        f"fuzz: {len(rows)} cases run "
+        f"({', '.join(f'{k} {v}' for k, v in sorted(commands.items()))})",
         f"fuzz: {codes.get(0, 0)} exit 0, {codes.get(2, 0)} exit 2 with one error line",
         f"fuzz: {by.get('traceback', 0)} tracebacks, {by.get('timeout', 0)} timeouts "
         f"(bound {CASE_SECONDS:g} s), {by.get('memory', 0)} memory errors (bound "

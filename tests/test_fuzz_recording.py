@@ -13,10 +13,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from fuzz_harness import Sandbox
-from fuzz_strategies import FUZZ, coordinates, mutations, numbers, odd_text
 from hypothesis import given
 from hypothesis import strategies as st
+
+from fuzz_harness import Sandbox
+from fuzz_strategies import FUZZ, coordinates, mutations, numbers, odd_text
 
 FIXTURE = Path(__file__).parent / "fixtures" / "put_on_top.json"
 COMMANDS = [["validate"], ["extract"], ["extract", "--json"], ["extract", "--sec"]]

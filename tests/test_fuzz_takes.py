@@ -15,12 +15,12 @@ from typing import Any
 
 import numpy as np
 import pytest
-from fuzz_harness import Sandbox
-from fuzz_strategies import FUZZ, coordinates, mutations, odd_text
 from hypothesis import given
 from hypothesis import strategies as st
 
 from esec.readers.pcd import lzf_compress
+from fuzz_harness import Sandbox
+from fuzz_strategies import FUZZ, coordinates, mutations, odd_text
 
 
 @pytest.fixture(scope="module")
