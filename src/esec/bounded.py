@@ -32,7 +32,6 @@ __all__ = [
     "LongNumber",
     "NonFinite",
     "check_magnitude",
-    "first_index",
     "frame_gaps",
     "json_key",
     "load_json",
@@ -413,12 +412,6 @@ def check_magnitude(values: npt.NDArray[np.float64], file: str,
             file, place(idx),
             f"{what} {v:.12g} {unit} is beyond the {raise_hint('max_coordinate', lim)}",
         )
-
-
-def first_index(mask: npt.NDArray[np.bool_]) -> tuple[int, ...] | None:
-    """Index of the first True of ``mask`` in C order, or ``None``."""
-    hits = np.argwhere(mask)
-    return tuple(int(i) for i in hits[0]) if hits.size else None
 
 
 def frame_gaps(numbers: Sequence[int], max_listed: int = 10) -> str:
