@@ -3,7 +3,8 @@
 The sandbox is one long-lived child Python process (imports paid once) with an address
 space limit; each case runs :func:`esec.cli.main` in-process there with a wall-clock
 alarm, stdout/stderr captured and every warning recorded. A case is ``ok`` when it ends
-in exit 0, or in exit 2 with exactly one stderr line and no traceback, within the time
+in exit 0, or in exit 2 with exactly one error line (besides ``esec: warning:`` lines) and
+no traceback, within the time
 and memory bounds and without a numpy RuntimeWarning. Anything else is a finding:
 ``traceback``, ``timeout``, ``memory``, ``warning``, ``bad-exit``, ``bad-output`` or
 ``crash`` (the child died).
@@ -45,6 +46,12 @@ def _alarm(signum: int, frame: Any) -> None:
     raise _Timeout
 
 
+def _error_lines(stderr: str) -> list[str]:
+    """The lines of stderr that are not plausibility warnings (``esec: warning: ...``,
+    which a command may print before it fails)."""
+    return [ln for ln in stderr.splitlines() if not ln.startswith("esec: warning: ")]
+
+
 def run_case(argv: list[str], seconds: float) -> dict[str, Any]:
     """Run one command line in this process and judge it (the sandbox's side)."""
     from esec.cli import main
@@ -78,7 +85,7 @@ def run_case(argv: list[str], seconds: float) -> dict[str, Any]:
             outcome, detail = "warning", numpy_warnings[0]
         elif code not in (0, 2):
             outcome, detail = "bad-exit", f"exit {code}: {stderr[-500:]}"
-        elif "Traceback" in stderr or (code == 2 and len(stderr.splitlines()) != 1):
+        elif "Traceback" in stderr or (code == 2 and len(_error_lines(stderr)) != 1):
             outcome, detail = "bad-output", stderr[-1000:]
     return {"argv": argv, "code": code, "outcome": outcome, "detail": detail,
             "stderr": stderr[-1000:], "seconds": round(time.perf_counter() - start, 3)}

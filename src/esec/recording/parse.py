@@ -51,12 +51,18 @@ def read_recording(path: str | Path, limits: Limits | None = None) -> Recording:
     ``limits`` (default :func:`~esec.limits.current_limits`: size after decompression,
     nesting, number length, coordinate and time magnitude)."""
     lim = limits if limits is not None else current_limits()
+    with using_limits(lim):
+        return recording_from_json(read_document(path, lim), str(path))
+
+
+def read_document(path: str | Path, limits: Limits | None = None) -> Any:
+    """The parsed JSON document of a recording file (``.json`` or ``.json.gz``), with the
+    file-level errors of :func:`read_recording`; the document is not yet validated."""
+    lim = limits if limits is not None else current_limits()
     file = str(path)
     if Path(path).is_dir():
         raise RecordingError(file, "", "is a directory; expected a .json or .json.gz file")
-    with using_limits(lim):
-        doc = load_json(read_bytes(path, lim), file, lim, "a JSON object")
-        return recording_from_json(doc, file)
+    return load_json(read_bytes(path, lim), file, lim, "a JSON object")
 
 
 def _objects_from_json(value: object, file: str) -> tuple[ObjectInfo, ...]:
