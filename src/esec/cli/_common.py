@@ -21,7 +21,7 @@ from typing import Any, TypeVar
 
 import click
 
-from esec.errors import DatasetError, EsecError, ParameterError, RecordingError
+from esec.errors import DatasetError, EsecError, ParameterError, RecordingError, one_line
 from esec.fileio import ProgressCallback, progress_to
 from esec.params import PROFILES, Params
 
@@ -61,7 +61,7 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 def warn(message: str) -> None:
     """One warning line on stderr (never on stdout, which may be piped JSON)."""
-    print(f"esec: warning: {message}", file=sys.stderr, flush=True)
+    print(f"esec: warning: {one_line(message)}", file=sys.stderr, flush=True)
 
 
 def deprecated(old: str, new: str) -> None:

@@ -84,6 +84,8 @@ def _near_miss(key: str, known: Sequence[str]) -> str | None:
     """The known field ``key`` is probably a typo of, or None."""
     if key in known or len(key) < 2:
         return None
+    if len(key) > max(map(len, known)) + 2:
+        return None  # the distance is at least the length difference: no near miss
     best = min(known, key=lambda k: (_distance(key.lower(), k), k))
     limit = 1 if len(best) <= 4 else 2
     return best if _distance(key.lower(), best) <= limit else None
