@@ -14,19 +14,18 @@ import numpy as np
 
 from esec.bounded import load_json, read_bytes
 from esec.errors import LimitError, RecordingError
-from esec.geometry import aabb_from_cube
+from esec.geometry import Up, aabb_from_cube
 from esec.limits import Limits, current_limits, raise_hint, using_limits
 from esec.recording.model import Recording
 from esec.recording.objects import (
     _BIG,
     _BOX_NAMES,
+    DECLARED_ROLES,
     FORMAT,
-    ROLES,
     BoolArray,
     FloatArray,
     ObjectInfo,
     Role,
-    Up,
 )
 from esec.recording.validate import (
     _check_header,
@@ -83,7 +82,7 @@ def _objects_from_json(value: object, file: str) -> tuple[ObjectInfo, ...]:
                 file, f"{where}.id", f"expected a non-empty string, got {_show(oid)}"
             )
         role = entry.get("role")
-        if role is not None and role not in ROLES:
+        if role is not None and role not in DECLARED_ROLES:
             raise RecordingError(
                 file, f"{where}.role", f'expected "hand" or "ground", got {_show(role)}'
             )

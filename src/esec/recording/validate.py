@@ -13,6 +13,7 @@ import numpy as np
 
 from esec.bounded import NonFinite as _NonFinite
 from esec.errors import LimitError, RecordingError
+from esec.geometry import UP_AXES
 from esec.limits import current_limits, raise_hint
 from esec.recording.objects import (
     _BIG,
@@ -20,9 +21,8 @@ from esec.recording.objects import (
     _COLOR,
     _LABEL,
     _PLAIN_KEY,
+    DECLARED_ROLES,
     FORMAT,
-    ROLES,
-    UP_AXES,
     BoolArray,
     FloatArray,
     ObjectInfo,
@@ -140,7 +140,7 @@ def _check_objects(objects: Sequence[ObjectInfo], file: str) -> None:
             )
         first[o.id] = i
         if o.role is not None:
-            if o.role not in ROLES:
+            if o.role not in DECLARED_ROLES:
                 raise RecordingError(
                     file, f"{where}.role", f'expected "hand" or "ground", got {_show(o.role)}'
                 )
