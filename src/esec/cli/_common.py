@@ -23,7 +23,7 @@ import click
 
 from esec.errors import DatasetError, EsecError, ParameterError, RecordingError, one_line
 from esec.fileio import ProgressCallback, progress_to
-from esec.params import PROFILES, Params
+from esec.params import DEFAULT_PROFILE, PROFILES, Params
 
 __all__ = [
     "PERCENT_KEYS",
@@ -294,7 +294,7 @@ def workers_option(f: F) -> F:
 class Tuning:
     """The parameter profile and the overrides given on the command line."""
 
-    profile: str = "thesis"
+    profile: str = DEFAULT_PROFILE
     overrides: tuple[str, ...] = ()
     min_hold: int | None = None
 
@@ -345,7 +345,7 @@ def params_setup(profile: str, params: Params) -> dict[str, object]:
     return {"profile": profile, "parameters": changed}
 
 
-def tuning_options(min_hold: bool = True, profile: str = "thesis") -> Callable[[F], F]:
+def tuning_options(min_hold: bool = True, profile: str = DEFAULT_PROFILE) -> Callable[[F], F]:
     """``--profile NAME``, ``--param NAME=VALUE`` (repeatable) and ``--min-hold N``; the
     command receives them as ``tuning: Tuning``."""
 
@@ -556,6 +556,10 @@ def take_folders(src: str | Path, fmt: str) -> list[Path]:
     """The take folders under ``src``: ``src`` itself when it is a take, else every folder
     below it that is one (KIT: has ``3d_objects/``; MANIAC: has ``*_pc.pcd`` files)."""
     root = Path(src)
+    if fmt == "kit-bimanual":
+        from esec.readers.kit import kit_take_folders
+
+        return kit_take_folders(root)  # siblings such as spatial_relations are not takes
     if not root.is_dir():
         what = "no such folder" if not root.exists() else "not a folder"
         raise DatasetError(f"{root}: {what}; expected a take folder or a folder of takes")
@@ -579,18 +583,10 @@ def ground_truth_path(gt: str | Path, take: Path, root: Path) -> Path:
     ``gt/<the take's path>.json`` for the longest tail of the take's path that exists (the
     data set mirrors ``subject_1/task_1_k_cooking/take_0`` in both trees), so that ``gt``
     may be the ground-truth root or any folder below it."""
-    g = Path(gt)
-    if g.is_file():
-        return g
-    if not g.is_dir():
-        raise DatasetError(f"{g}: no such file or folder; expected a ground-truth file or folder")
-    parts = take.resolve().parts[1:]
-    for k in range(len(parts), 0, -1):
-        cand = g.joinpath(*parts[-k:-1], parts[-1] + ".json")
-        if cand.is_file():
-            return cand
-    rel = take.relative_to(root) if take != root else Path(take.name)
-    raise DatasetError(f"{take}: no ground-truth file {g / rel}.json (or a shorter tail) in {g}")
+    from esec.readers.kit import kit_ground_truth_file
+
+    del root  # the take's own path, as given and with links resolved, is matched
+    return kit_ground_truth_file(gt, take)
 
 
 # ---------------------------------------------------------------- training data
