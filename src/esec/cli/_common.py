@@ -21,7 +21,7 @@ from typing import Any, TypeVar
 
 import click
 
-from esec.errors import DatasetError, EsecError, ParameterError, RecordingError
+from esec.errors import DatasetError, EsecError, ParameterError, RecordingError, one_line
 from esec.fileio import ProgressCallback, progress_to
 from esec.params import DEFAULT_PROFILE, PROFILES, Params
 
@@ -63,7 +63,7 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 def warn(message: str) -> None:
     """One warning line on stderr (never on stdout, which may be piped JSON)."""
-    print(f"esec: warning: {message}", file=sys.stderr, flush=True)
+    print(f"esec: warning: {one_line(message)}", file=sys.stderr, flush=True)
 
 
 def deprecated(old: str, new: str) -> None:
@@ -593,15 +593,19 @@ def ground_truth_path(gt: str | Path, take: Path, root: Path) -> Path:
 
 
 def training_samples(train: str | None, library: bool, library_dir: str | None,
-                     params: Params, workers: int | None, strict: bool = False
-                     ) -> list[Any]:
+                     params: Params, workers: int | None, strict: bool = False,
+                     fmt: str | None = None) -> list[Any]:
     """Samples to train a nearest-chain model on: the labelled recordings of ``--train
-    DIR``, the packaged library's ideal chains (``--library``) and/or a folder of ``.esec``
-    chains (``--library-dir DIR``)."""
+    DIR`` (its MANIAC demonstrations with ``fmt`` ``maniac-graph``), the packaged library's
+    ideal chains (``--library``) and/or a folder of ``.esec`` chains (``--library-dir DIR``)."""
     from esec.learn.samples import library_samples, samples_from_dataset
 
     out: list[Any] = []
-    if train:
+    if train and fmt == "maniac-graph":
+        from esec.keyframes import samples_from_graph_dataset
+
+        out.extend(samples_from_graph_dataset(train, params))
+    elif train:
         check_dataset(train, strict)
         out.extend(samples_from_dataset(train, params, workers))
     if library:

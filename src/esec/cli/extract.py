@@ -11,6 +11,7 @@ explain``) adds, per column, its frame, its sentence and the rows that changed.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import click
 
@@ -70,6 +71,8 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
     ("changes")."""
     take = None
     params = tuning.params()
+    if source.fmt == "maniac-graph":
+        return _extract_graph(recording, as_json, sec, params)
     if source.fmt:
         # A take folder: --hand picks the side; the Ground is the inferred plane.
         take, rec = replace(source, hand=hand).recording(recording)
@@ -119,6 +122,26 @@ def explain(recording: str, sec: bool, tuning: Tuning, hand: str | None,
     print(f"{kind} of {rec.source}: {chain.n_columns} columns")
     print()
     print("\n".join(explanation_lines(chain)))
+    return 0
+
+
+def _extract_graph(folder: str, as_json: bool, sec: bool, params: Any) -> int:
+    """The chain of a MANIAC demonstration folder (kind ``sec+dsr``), its roles and what
+    the reader decided (inferred hand and ground, fragments, SEC.dat)."""
+    from esec.keyframes import extraction_from_graph
+    from esec.readers.maniac_graph import read_keyframe_graph
+
+    ge = extraction_from_graph(read_keyframe_graph(folder), params)
+    if as_json:
+        chain = sec_from_chain(ge.chain) if sec else ge.chain
+        doc = chain.to_json()
+        doc["how"] = {k: ge.roles.how.get(k) for k in ("hand", "ground", "1", "2", "3")}
+        doc["notes"] = list(ge.notes)
+        emit_json(doc)
+        return 0
+    print(text_from_extraction(Extraction(ge.chain, ge.roles), sec, folder))
+    for note in ge.notes:
+        print(f"note: {note}")
     return 0
 
 

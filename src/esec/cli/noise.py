@@ -20,7 +20,7 @@ from esec.cli._common import (
 )
 from esec.errors import DatasetError, ParameterError
 from esec.learn.chain_method import library_grammar
-from esec.learn.noise import NoiseRates, noise_rates, total_rates
+from esec.learn.noise import rates_by_class, total_rates
 from esec.learn.samples import samples_from_paths
 from esec.recording import dataset_paths
 
@@ -66,19 +66,15 @@ def noise(clean: str, noisy: str, denoise: str, workers: int | None, as_json: bo
                                      workers=workers or 1, label="extracting clean")
         noisy_s = samples_from_paths([noisy_paths[k] for k in common], noisy_root, params,
                                      workers=workers or 1, label="extracting noisy")
-    grammar = library_grammar()
     per_method: dict[str, dict[str, object]] = {}
     for m in methods:
-        per_class: dict[str, list[NoiseRates]] = {}
-        for c, n in zip(clean_s, noisy_s, strict=True):
-            frames = min(c.n_frames, n.n_frames)
-            per_class.setdefault(n.label, []).append(
-                noise_rates(n.chain, c.chain, frames, grammar, m)  # type: ignore[arg-type]
-            )
-        total = total_rates([r for v in per_class.values() for r in v])
+        # The grammar: learned from the noisy chains (no label, no clean chain) with the
+        # library's as prior.
+        per_class = rates_by_class(noisy_s, clean_s, m, library_grammar(), params)  # type: ignore[arg-type]
+        total = total_rates(list(per_class.values()))
         per_method[m] = {
             **total.to_json(),
-            "per_class": {k: total_rates(v).to_json() for k, v in sorted(per_class.items())},
+            "per_class": {k: v.to_json() for k, v in per_class.items()},
         }
     doc: dict[str, object] = {"recordings": len(common), "methods": per_method}
     if as_json:
@@ -93,7 +89,7 @@ def noise(clean: str, noisy: str, denoise: str, workers: int | None, as_json: bo
         print(f"\n{m}: {r['false_events']} false events of {r['events']}, "
               f"{_pct(r['detection_rate'])} detected, "  # type: ignore[arg-type]
               f"{_pct(r['correction_rate'])} of those "  # type: ignore[arg-type]
-              f"corrected; {r['false_alarms']} false alarms among {r['flagged']} flagged cells; "
+              f"corrected; {r['false_alarms']} true events rejected; "
               f"cell-frames unlike the clean chain {r['wrong_frames_before']} -> "
               f"{r['wrong_frames_after']}")
         for k, v in pc.items():

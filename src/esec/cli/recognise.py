@@ -43,6 +43,11 @@ F = Callable[..., Any]
 def _query(path: str, params: Params, source: Source, strict: bool) -> Any:
     from esec.learn.samples import sample_from_recording
 
+    if source.fmt == "maniac-graph":
+        from esec.keyframes import sample_from_graph
+        from esec.readers.maniac_graph import read_keyframe_graph
+
+        return sample_from_graph(read_keyframe_graph(path, label="unlabelled"), params)
     if source.fmt:
         # A query's label is never used; "?" is not a valid label.
         rec = replace(source.recording(path, params)[1], label="unlabelled")
@@ -87,9 +92,8 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
     refuse_reader_options(source)
     params = tuning.params()
     with terminal_progress():
-        model = chain_model(sec, denoise, params,
-                            training_samples(train, library, library_dir, params, workers,
-                                             strict))
+        model = chain_model(sec, denoise, params, training_samples(
+            train, library, library_dir, params, workers, strict, source.fmt))
         out: list[dict[str, Any]] = []
         for path in recordings:
             result = model.classification(_query(path, params, source, strict))
@@ -121,9 +125,8 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
     params = tuning.params()
     docs = []
     with terminal_progress():
-        model = chain_model(sec, denoise, params,
-                            training_samples(train, library, library_dir, params, workers,
-                                             strict))
+        model = chain_model(sec, denoise, params, training_samples(
+            train, library, library_dir, params, workers, strict, source.fmt))
         for path in recordings:
             s = _query(path, params, source, strict)
             p = model.predict_early(s)
@@ -238,7 +241,8 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
     takes evaluated episode by episode against --ground-truth."""
     import esec.baselines  # noqa: F401  (registers the "hmm" method)
 
-    if source.fmt:
+    graphs = source.fmt == "maniac-graph"
+    if source.fmt and not graphs:
         for name, opt in (("cv", "--cv"), ("train_fraction", "--train-fraction"),
                           ("seed", "--seed"), ("method", "--method"), ("denoise", "--denoise"),
                           ("report", "--report")):
@@ -253,6 +257,13 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
     from esec.learn.evaluation_json import json_from_evaluations
     from esec.learn.samples import samples_from_dataset
     from esec.learn.splits import monte_carlo_splits
+
+    def load(folder: str) -> list[Any]:
+        if graphs:  # MANIAC key-frame graphs: <ACTION>_SECs/ folders at any depth
+            from esec.keyframes import samples_from_graph_dataset
+
+            return samples_from_graph_dataset(folder, params)
+        return samples_from_dataset(folder, params, workers)
     from esec.report.evaluation import summary_table, write_report
 
     params = tuning.params()
@@ -263,8 +274,9 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
     setup: dict[str, Any]
     with terminal_progress():
         if dataset:
-            check_dataset(dataset, strict)
-            samples = samples_from_dataset(dataset, params, workers)
+            if not graphs:
+                check_dataset(dataset, strict)
+            samples = load(dataset)
             splits = monte_carlo_splits([s.label for s in samples], cv, train_fraction, seed)
             setup = {"dataset": dataset, "cv": cv, "train_fraction": train_fraction,
                      "seed": seed}
@@ -275,10 +287,11 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
             fail_unless_applies(given("train_fraction"), "--train-fraction", False,
                                 "with DATASET")
             fail_unless_applies(given("seed"), "--seed", False, "with DATASET")
-            check_dataset(train, strict)
-            check_dataset(test, strict)
-            tr = samples_from_dataset(train, params, workers)
-            te = samples_from_dataset(test, params, workers)
+            if not graphs:
+                check_dataset(train, strict)
+                check_dataset(test, strict)
+            tr = load(train)
+            te = load(test)
             samples = tr + te
             splits = [(np.arange(len(tr)), np.arange(len(tr), len(samples)))]
             setup = {"train": train, "test": test}
@@ -289,6 +302,8 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
         if not samples:
             raise DatasetError("no recordings to evaluate")
         setup.update(params_setup(tuning.profile, params))
+        if graphs:
+            setup["from"] = "maniac-graph"
         evaluations = evaluate_methods(samples, splits, methods, denoisers, params)
         doc = {**json_from_evaluations(evaluations), "setup": setup}
         if report:

@@ -13,7 +13,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from esec.chain import Chain
 from esec.denoise import CausalDenoiser, check_denoiser, denoise_chain
-from esec.grammar import Grammar
+from esec.grammar import Grammar, learned_grammar
 from esec.learn.classify import ChainClassifier, Classification, Labels, checked_labels
 from esec.learn.predict import OnlinePredictor, Prediction
 from esec.learn.recogniser import labels_of
@@ -45,7 +45,8 @@ def denoised_stream(chain: Chain, denoiser: CausalDenoiser) -> Chain:
             accepted.append(chain.accepted_frames[c])
     if not cols:
         return chain
-    return Chain(np.stack(cols, axis=1), tuple(frames), tuple(accepted), chain.roles, chain.name)
+    return Chain(np.stack(cols, axis=1), tuple(frames), tuple(accepted), chain.roles, chain.name,
+                 static_rows=chain.static_rows)
 
 
 class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
@@ -58,7 +59,9 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     sees the future.
 
     Learned: ``predictor_`` (:class:`OnlinePredictor`), ``classifier_`` (its
-    :class:`ChainClassifier`), ``classes_``.
+    :class:`ChainClassifier`), ``classes_``; with a denoiser, ``grammar_``: the grammar
+    learned from the training chains with the library's as prior
+    (:func:`esec.grammar.learned_grammar`). It uses no label, and never a test chain.
     """
 
     def __init__(
@@ -74,23 +77,39 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
             "" if self.denoise == "none" else f"+{self.denoise}"
         )
 
-    def _offline(self, chain: Chain) -> Chain:
+    def _params(self) -> Params:
+        return self.params if self.params is not None else Params()
+
+    def _offline(self, sample: Sample) -> Chain:
         if self.denoise == "none":
-            return chain
-        return denoise_chain(chain, library_grammar(), self.denoise).chain  # type: ignore[arg-type]
+            return sample.chain
+        p = self._params()
+        return denoise_chain(
+            sample.chain, self.grammar_, self.denoise,  # type: ignore[arg-type]
+            p.denoise_cell_error, sample.n_frames, p.denoise_event_weight,
+        ).chain
 
     def causal_denoiser(self) -> CausalDenoiser | None:
-        """A fresh causal denoiser of this method (None without denoising)."""
+        """A fresh causal denoiser of this fitted method (None without denoising)."""
         if self.denoise == "none":
             return None
-        return CausalDenoiser(library_grammar(), self.denoise)  # type: ignore[arg-type]
+        check_is_fitted(self)
+        p = self._params()
+        return CausalDenoiser(
+            self.grammar_, self.denoise,  # type: ignore[arg-type]
+            p.denoise_cell_error, p.denoise_event_weight,
+        )
 
     def fit(self, X: Sequence[Sample], y: Sequence[str] | None = None) -> ChainMethod:
         check_denoiser(self.denoise)
         samples = list(X)
         labels = checked_labels(len(samples), labels_of(samples, y), "recording")
+        if self.denoise != "none":
+            self.grammar_: Grammar = learned_grammar(
+                [s.chain for s in samples], library_grammar(), self._params().grammar_prior_weight
+            )
         self.predictor_ = OnlinePredictor(sec=self.sec, params=self.params).fit(
-            [self._offline(s.chain) for s in samples], labels
+            [self._offline(s) for s in samples], labels
         )
         self.classifier_: ChainClassifier = self.predictor_.classifier_
         self.classes_: Labels = self.predictor_.classes_
@@ -99,7 +118,7 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     def classification(self, sample: Sample) -> Classification:
         """Label, best similarity and per-class scores of the whole (denoised) chain."""
         check_is_fitted(self)
-        return self.classifier_.classify(self._offline(sample.chain))
+        return self.classifier_.classify(self._offline(sample))
 
     def predict(self, X: Sequence[Sample]) -> Labels:
         """The whole-recording label of every sample."""

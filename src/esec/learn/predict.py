@@ -27,7 +27,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 
 from esec.chain import N_PAIRS, Chain, sec_from_chain
-from esec.compare import column_d_from_cells
+from esec.compare import column_d_from_cells, compared_matrix
 from esec.errors import ChainError
 from esec.learn.classify import ChainClassifier, Labels, scores_from_similarities
 from esec.params import Params
@@ -255,8 +255,10 @@ def prediction_from_chain(
     if model.sec and not chain.sec:
         chain = sec_from_chain(chain)
     stream = PredictionStream(model, params)
+    # A sec+dsr chain (no measured static rows) is compared on its touch and dynamic rows.
+    cells = compared_matrix(chain, model.sec) if chain.n_columns else chain.matrix
     for c in range(chain.n_columns):
-        stream.push(chain.matrix[:, c], chain.accepted_frames[c])
+        stream.push(cells[:, c], chain.accepted_frames[c])
     return prediction_from_stream(stream, first, last)
 
 

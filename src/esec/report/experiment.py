@@ -19,7 +19,7 @@ from esec.fileio import atomic_write_text
 from esec.learn.chain_method import library_grammar
 from esec.learn.evaluate import evaluate, evaluate_methods
 from esec.learn.evaluation_json import json_from_evaluation, json_from_evaluations
-from esec.learn.noise import NoiseRates, noise_rates, total_rates
+from esec.learn.noise import NoiseRates, rates_by_class, total_rates
 from esec.learn.registry import method_factory
 from esec.learn.samples import Sample, samples_from_dataset
 from esec.learn.splits import monte_carlo_splits
@@ -185,13 +185,10 @@ def run_experiment(cfg: ExperimentConfig) -> tuple[Path, str]:
         sweeps.extend(_rule_sweep(samples, cfg))
         sweeps.append("")
         if level != "none":
-            grammar = library_grammar()
             by: dict[str, NoiseRates] = {}
             for m in ("greedy", "viterbi"):
-                by[m] = total_rates([
-                    noise_rates(n.chain, c.chain, min(n.n_frames, c.n_frames), grammar, m)
-                    for n, c in zip(samples, clean, strict=True)
-                ])
+                by[m] = total_rates(list(rates_by_class(
+                    samples, clean, m, library_grammar(), cfg.params).values()))
             rates[level] = by
     index = out / "README.md"
     lines = ["# Experiments on simulated VR cube scenes", "",
