@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -212,14 +211,12 @@ def test_bad_options_are_parameter_errors(kwargs: dict[str, object]) -> None:
         HMMClassifier(**kwargs)  # type: ignore[arg-type]
 
 
-def test_three_hundred_recordings_train_and_predict_in_well_under_a_minute() -> None:
-    x, y = dataset(("circle", "push", "lift"), 100, seed=11)
-    t0 = time.perf_counter()
+def test_three_classes_are_told_apart_on_held_out_trajectories() -> None:
+    # Speed is measured in benchmarks/, not here (the machine is shared).
+    x, y = dataset(("circle", "push", "lift"), 20, seed=11)
+    xt, yt = dataset(("circle", "push", "lift"), 10, seed=12)
     clf = HMMClassifier(random_state=0).fit(x, y)
-    pred = clf.predict(x)
-    elapsed = time.perf_counter() - t0
-    assert elapsed < 30.0
-    assert np.mean(pred == np.array(y)) >= 0.9
+    assert np.mean(clf.predict(xt) == np.array(yt)) >= 0.9
     assert Params().hmm_prediction_window == pytest.approx(1 / 3)
 
 
