@@ -28,7 +28,7 @@ import numpy as np
 from esec.episodes import contact_from_recording, episodes_from_take, results_from_takes
 from esec.errors import EsecError
 from esec.fileio import atomic_write_text
-from esec.params import DEFAULT_PROFILE, PROFILES, Params
+from esec.params import PROFILES, Params
 from esec.readers.kit import (
     TruthSegment,
     kit_ground_truth_file,
@@ -177,7 +177,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("takes")
     ap.add_argument("ground_truth")
     ap.add_argument("--out", default="docs/experiments/real-kit.md")
-    ap.add_argument("--profile", default=DEFAULT_PROFILE, choices=sorted(PROFILES))
+    ap.add_argument("--profile", default="robust", choices=sorted(PROFILES))
     args = ap.parse_args(argv)
     try:
         text = real_kit_report(args.takes, args.ground_truth, PROFILES[args.profile],
