@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo study test lint bench fuzz clean
+.PHONY: demo study test browser lint bench fuzz clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PY) -m venv $(VENV) || python3 -m venv $(VENV)
@@ -26,7 +26,15 @@ study: $(STAMP)
 	$(BIN)/esec study serve --scenes $(STUDY_DIR)/scenes --db $(STUDY_DIR)/study.sqlite \
 		--port $(STUDY_PORT)
 
-test: $(STAMP)
+# The browser tests drive Debian's Chromium (Playwright's own download is not reachable).
+CHROMIUM := $(shell command -v chromium 2>/dev/null)
+browser:
+ifeq ($(CHROMIUM),)
+	DEBIAN_FRONTEND=noninteractive apt-get update -q
+	DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium
+endif
+
+test: $(STAMP) browser
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/mypy
 	$(BIN)/python -m pytest -n 2 -m "not slow"
