@@ -18,14 +18,21 @@ FIXTURE = Path(__file__).parent / "fixtures" / "put_on_top.json"
 CHAIN_KEYS = {"format", "name", "roles", "rows", "columns", "frames", "accepted_frames", "sec"}
 ROLE_KEYS = {"hand", "ground", "1", "2", "3"}
 EVAL_KEYS = {"method", "tests", "accuracy", "predicted_correctly", "prediction_power_mean",
-             "prediction_power_median", "per_class", "confusion"}
+             "prediction_power_median", "per_class", "confusion", "recordings"}
+#: Under the calibrated rule (the default) besides EVAL_KEYS.
+CURVE_KEYS = {"curve", "operating_point"}
+RECORDING_KEYS = {"recording", "split", "true_label", "label", "predicted",
+                  "answer_before_end", "decided_by", "decision_frame", "decision_column",
+                  "prediction_power"}
 EVAL_CLASS_KEYS = {"tests", "accuracy", "predicted_correctly", "prediction_power_mean",
                    "prediction_power_median"}
 NOISE_KEYS = {"events", "false_events", "detected", "corrected", "false_alarms", "flagged",
               "wrong_frames_before", "wrong_frames_after", "detection_rate", "correction_rate"}
 PREDICT_KEYS = {"file", "label", "decision_frame", "decision_column", "prediction_power",
                 "event_prediction_power", "stable_from_frame", "rule", "first_frame",
-                "last_frame"}
+                "last_frame", "prediction_rule", "belief_threshold", "target_precision",
+                "trajectory"}
+TRAJECTORY_KEYS = {"frame", "column", "answer", "label", "probabilities", "scores"}
 
 
 @pytest.fixture(scope="module")
@@ -94,23 +101,35 @@ def test_classify(capsys: pytest.CaptureFixture[str], dataset: Path) -> None:
 def test_predict(capsys: pytest.CaptureFixture[str], dataset: Path) -> None:
     doc = run_json(capsys, "predict", "--train", dataset, FIXTURE, "--json", "--workers", "1")
     assert isinstance(doc, dict) and set(doc) == PREDICT_KEYS  # one recording: one object
-    doc = run_json(capsys, "predict", "--library", FIXTURE, EXAMPLES / "push.json", "--json")
+    assert doc["trajectory"] and all(set(t) == TRAJECTORY_KEYS for t in doc["trajectory"])
+    assert [t["column"] for t in doc["trajectory"]] == list(range(1, len(doc["trajectory"]) + 1))
+    for t in doc["trajectory"]:  # a distribution over the trained classes, after each column
+        assert set(t["probabilities"]) == {"push", "put_on_top"}
+        assert sum(t["probabilities"].values()) == pytest.approx(1.0, abs=1e-5)
+        assert all(0 <= v <= 1 for v in t["scores"].values())  # fractions, like all shares
+    doc = run_json(capsys, "predict", "--library", FIXTURE, EXAMPLES / "push.json", "--json",
+                   "--rule", "thesis")
     assert isinstance(doc, list) and [set(d) for d in doc] == [PREDICT_KEYS] * 2
+    assert all(t["probabilities"] is None for d in doc for t in d["trajectory"])
 
 
 def test_evaluate(capsys: pytest.CaptureFixture[str], dataset: Path) -> None:
     doc = run_json(capsys, "evaluate", dataset, "--cv", "2", "--method", "esec,sec",
                    "--json", "--workers", "1")
-    assert set(doc) == EVAL_KEYS | {"methods", "setup"}
+    assert set(doc) == EVAL_KEYS | CURVE_KEYS | {"methods", "setup"}
     assert set(doc["methods"]) == {"esec", "sec"}
-    assert set(doc["methods"]["sec"]) == EVAL_KEYS
+    assert set(doc["methods"]["sec"]) == EVAL_KEYS | CURVE_KEYS
     assert set(doc["per_class"]["push"]) == EVAL_CLASS_KEYS
     assert set(doc["confusion"]) == {"labels", "matrix"}
     assert set(doc["setup"]) == {"dataset", "cv", "train_fraction", "seed", "profile",
-                                 "parameters"}
+                                 "parameters", "rule", "target_precision"}
+    assert len(doc["recordings"]) == doc["tests"]
+    assert all(set(r) == RECORDING_KEYS for r in doc["recordings"])
     doc = run_json(capsys, "evaluate", "--train", dataset, "--test", dataset, "--json",
-                   "--workers", "1")
-    assert set(doc["setup"]) == {"train", "test", "profile", "parameters"}
+                   "--workers", "1", "--rule", "thesis")
+    assert set(doc["setup"]) == {"train", "test", "profile", "parameters", "rule",
+                                 "target_precision"}
+    assert set(doc) == EVAL_KEYS | {"methods", "setup"}  # no curve under the thesis' rule
 
 
 def test_noise(capsys: pytest.CaptureFixture[str], dataset: Path) -> None:

@@ -120,7 +120,7 @@ def test_true_labels_and_trained_episodes(take: Take, truth: Truth) -> None:
     recs = truth_recordings(take, truth)
     assert [(s, r.label) for s, _, r in recs] == [
         ("left", "hold"), ("right", "pour"), ("right", "pick_and_place")]
-    model = chain_method("esec").fit([sample_from_recording(r) for _, _, r in recs])
+    model = chain_method("esec", rule="thesis").fit([sample_from_recording(r) for _, _, r in recs])
     results = analyse_episodes(take, model, truth=truth)
     assert [r.true_label for r in results] == ["pour", "pick_and_place", "hold"]
     # trained on this take's own episodes: each detected episode finds its own class
@@ -135,7 +135,7 @@ def test_true_labels_and_trained_episodes(take: Take, truth: Truth) -> None:
 
 
 def test_library_classification_is_mapped_to_the_data_set(take: Take) -> None:
-    model = chain_method("esec").fit(library_samples())
+    model = chain_method("esec", rule="thesis").fit(library_samples())
     results = analyse_episodes(take, model)
     assert all(r.true_label is None for r in results)
     assert all(r.label == kit_label_from_library(r.raw_label) for r in results)
@@ -143,7 +143,7 @@ def test_library_classification_is_mapped_to_the_data_set(take: Take) -> None:
 
 
 def test_excluding_the_other_hand_changes_only_the_objects(take: Take) -> None:
-    model = chain_method("esec").fit(library_samples())
+    model = chain_method("esec", rule="thesis").fit(library_samples())
     a = analyse_episodes(take, model, exclude_other_hand=True)
     b = analyse_episodes(take, model)
     assert [(r.hand, r.start_frame, r.end_frame) for r in a] == [
@@ -157,7 +157,7 @@ def test_millimetre_take_gives_the_same_episodes(tmp_path: Path, take: Take) -> 
 
 def test_missing_frames_keep_data_set_frame_numbers(tmp_path: Path) -> None:
     t = read_kit_take(write_take(tmp_path / "gap", skip=tuple(range(0, 10))))
-    model = chain_method("esec").fit(library_samples())
+    model = chain_method("esec", rule="thesis").fit(library_samples())
     r = analyse_episodes(t, model)
     assert r[0].touch_frame == 30  # data-set numbering, not the recording's frame index
 

@@ -130,7 +130,11 @@ def test_convert_take_extract_classify_predict(data: Path, tmp_path: Path,
     assert "hand: left_hand" in out and "inferred: support plane" in out
     assert main(["classify", str(take), "--from", "kit-bimanual", "--library"]) == 0
     assert "% similar)" in capsys.readouterr().out
-    assert main(["predict", str(take), "--from", "kit-bimanual", "--library", "--json"]) == 0
+    # One ideal chain per class cannot calibrate the belief: an error naming the way out.
+    assert main(["predict", str(take), "--from", "kit-bimanual", "--library", "--json"]) == 2
+    assert "--rule thesis" in capsys.readouterr().err
+    assert main(["predict", str(take), "--from", "kit-bimanual", "--library", "--json",
+                 "--rule", "thesis"]) == 0
     assert "decision_frame" in json.loads(capsys.readouterr().out)
 
 

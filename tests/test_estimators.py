@@ -162,7 +162,7 @@ def test_evaluate_reports_progress_and_prints_nothing(capsys: pytest.CaptureFixt
     samples = _samples()
     calls: list[tuple[str, int, int]] = []
     splits = [(np.array([0, 2]), np.array([1, 3])), (np.array([1, 3]), np.array([0, 2]))]
-    ev = evaluate(samples, method_factory("esec"), splits,
+    ev = evaluate(samples, method_factory("esec", rule="thesis"), splits,
                   lambda label, d, t: calls.append((label, d, t)), "ev")
     assert calls == [("ev", k, 4) for k in range(5)]
     assert capsys.readouterr() == ("", "")

@@ -253,7 +253,7 @@ def _samples(kinds: tuple[str, ...], per_class: int, seed: int) -> list[Sample]:
 
 
 def test_hmm_is_an_evaluation_method_registered_as_hmm() -> None:
-    assert isinstance(METHODS["hmm"].build("none", None), HMMMethod)
+    assert isinstance(METHODS["hmm"].build("none", None, "thesis", 0.95), HMMMethod)
     samples = _samples(("circle", "push"), 6, seed=21)
     splits = monte_carlo_splits([s.label for s in samples], repetitions=2, seed=0)
     result = json_from_evaluation(evaluate(samples, method_factory("hmm"), splits))

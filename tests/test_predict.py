@@ -19,7 +19,7 @@ def _model(params: Params | None = None) -> OnlinePredictor:
         chain_of([C0, C1, C3], "b1"),
         chain_of([C0, C4], "c1"),
     ]
-    return OnlinePredictor(params=params).fit(chains, ["a", "a", "b", "c"])
+    return OnlinePredictor(params=params, rule="thesis").fit(chains, ["a", "a", "b", "c"])
 
 
 def test_decides_when_the_candidates_share_one_class() -> None:

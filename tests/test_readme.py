@@ -148,10 +148,11 @@ def test_a_frame_carries_the_cubes_and_clouds() -> None:
 @pytest.mark.parametrize("kind", ["cubes", "clouds"])
 def test_readme_live_prediction_decides_as_offline(kind: str,
                                                    monkeypatch: pytest.MonkeyPatch) -> None:
-    # Trained on variants of the two scenes (the hand's second stop moved by 3 cm);
-    # queried on the scenes themselves, which are not in the training set.
-    train = [esec.sample_from_recording(cube_recording(dx=0.03)),
-             esec.sample_from_recording(cloud_recording(dx=0.03))]
+    # Trained on variants of the two scenes (the hand's second stop moved by 2 or 3 cm:
+    # two per class, which the calibrated rule's cross-validation needs); queried on the
+    # scenes themselves, which are not in the training set.
+    train = [esec.sample_from_recording(make(dx=dx))
+             for make in (cube_recording, cloud_recording) for dx in (0.02, 0.03)]
     monkeypatch.setattr(esec, "samples_from_dataset", lambda folder: train)
     rec = RECORDINGS[kind]()
     ns = run_block(readme_library_blocks()[1], rec, monkeypatch, rec=rec)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from esec.learn.predict import Decision
 from esec.learn.registry import chain_method
 from esec.learn.samples import sample_from_recording
 from esec.learn.stream import FramePredictor
@@ -21,15 +22,16 @@ def data() -> tuple[list[Recording], list[Recording]]:
     return train, test
 
 
-@pytest.mark.parametrize("profile", ["thesis", "mavre"])
+@pytest.mark.parametrize(("profile", "rule"), [("thesis", "calibrated"), ("mavre", "thesis")])
 @pytest.mark.parametrize("denoise", ["none", "greedy", "viterbi"])
 @pytest.mark.parametrize("sec", [False, True])
 def test_streaming_equals_offline_and_decides_at_the_decision_frame(
-    data: tuple[list[Recording], list[Recording]], denoise: str, sec: bool, profile: str
+    data: tuple[list[Recording], list[Recording]], denoise: str, sec: bool, profile: str,
+    rule: str,
 ) -> None:
     train, test = data
     params = PROFILES[profile]
-    method = chain_method("sec" if sec else "esec", denoise, params).fit(
+    method = chain_method("sec" if sec else "esec", denoise, params, rule).fit(
         [sample_from_recording(r, params) for r in train]
     )
     for rec in test:
@@ -52,3 +54,48 @@ def test_streaming_equals_offline_and_decides_at_the_decision_frame(
             frame, decision = first_decided
             assert frame == offline.decision_frame
             assert (decision.label, decision.column) == (offline.label, offline.decision_column)
+
+
+def test_on_decision_fires_once_during_the_deciding_frame(
+    data: tuple[list[Recording], list[Recording]]
+) -> None:
+    train, test = data
+    method = chain_method("esec").fit([sample_from_recording(r) for r in train])
+    for rec in test:
+        calls: list[tuple[int, str]] = []
+        live: FramePredictor | None = None
+
+        def act(decision: Decision) -> None:
+            assert live is not None
+            calls.append((live.frame, decision.label))
+
+        live = FramePredictor(method, rec.objects, rec.fps, rec.up, on_decision=act)
+        answers = [live.push(rec.frame(f)).answer for f in range(rec.n_frames)]
+        final = live.finish()
+        assert len(calls) == 1
+        if final.rule == "end":  # never decided while frames came: called by finish()
+            assert set(answers) == {"not yet"}
+        else:
+            frame, label = calls[0]
+            assert (frame, label) == (final.decision_frame, final.label)
+            assert set(answers[:frame]) == {"not yet"}
+            assert set(answers[frame:]) == {final.label}
+
+
+def test_the_belief_is_a_distribution_after_every_frame(
+    data: tuple[list[Recording], list[Recording]]
+) -> None:
+    train, test = data
+    method = chain_method("esec").fit([sample_from_recording(r) for r in train])
+    rec = test[0]
+    live = FramePredictor(method, rec.objects, rec.fps, rec.up)
+    seen = 0
+    for f in range(rec.n_frames):
+        p = live.push(rec.frame(f)).probabilities
+        if p is not None:
+            seen += 1
+            assert set(p) == set(ACTIONS) and abs(sum(p.values()) - 1) < 1e-9
+    assert seen > rec.n_frames // 2  # from the first column on, every frame has one
+    thesis = chain_method("esec", rule="thesis").fit([sample_from_recording(r) for r in train])
+    live = FramePredictor(thesis, rec.objects, rec.fps, rec.up)
+    assert all(live.push(rec.frame(f)).probabilities is None for f in range(rec.n_frames))

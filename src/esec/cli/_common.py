@@ -44,6 +44,7 @@ __all__ = [
     "read_checked",
     "refuse_reader_options",
     "report_findings",
+    "rule_options",
     "source_options",
     "split_list",
     "strict_option",
@@ -615,16 +616,32 @@ def training_samples(train: str | None, library: bool, library_dir: str | None,
     return out
 
 
-def chain_model(sec: bool, denoise: str, params: Params, samples: Sequence[Any]) -> Any:
+def chain_model(sec: bool, denoise: str, params: Params, samples: Sequence[Any],
+                rule: str = "calibrated", target_precision: float = 0.95) -> Any:
     """The nearest-chain recogniser (ESEC or SEC, with a grammar denoiser) fitted on
-    ``samples``; an error when there are none."""
+    ``samples`` with the prediction ``rule``; an error when there are none."""
     from esec.learn.registry import chain_method
 
     if not samples:
         raise ParameterError(
             "expected training data: --train DIR, --library, --library-dir DIR, or several"
         )
-    return chain_method("sec" if sec else "esec", denoise, params).fit(list(samples))
+    return chain_method("sec" if sec else "esec", denoise, params, rule,
+                        target_precision).fit(list(samples))
+
+
+def rule_options(f: F) -> F:
+    """``--rule thesis|calibrated`` and ``--target-precision P`` of the early prediction
+    (``esec.learn.predict``)."""
+    f = click.option(
+        "--target-precision", type=float, default=0.95, metavar="P", show_default=True,
+        help="calibrated rule: the share of decisions that must be right in "
+        "cross-validation on the training data (a fraction)")(f)
+    return click.option(
+        "--rule", type=click.Choice(["calibrated", "thesis"]), default="calibrated",
+        show_default=True,
+        help="early decision: a calibrated belief reaching the threshold for the target "
+        "precision (needs 2+ training recordings per class), or the thesis' rule (§4.10)")(f)
 
 
 def folder_library_samples(folder: str) -> list[Any]:

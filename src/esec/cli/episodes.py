@@ -69,7 +69,8 @@ def episodes(take: str, ground_truth: str | None, train: str | None, library: bo
         truth = None if not ground_truth else read_kit_ground_truth(ground_truth)
         use_library = library or not (train or library_dir)
         model = chain_model(sec, "none", params,
-                            training_samples(train, use_library, library_dir, params, None))
+                            training_samples(train, use_library, library_dir, params, None),
+                            rule="thesis")
         results = analyse_episodes(the_take, model, truth=truth, params=params,
                                    exclude_other_hand=source.exclude_other_hand)
     if as_json:

@@ -21,8 +21,10 @@ from esec.cli._common import (
     ground_truth_path,
     json_option,
     params_setup,
+    plot_path,
     read_checked,
     refuse_reader_options,
+    rule_options,
     source_options,
     split_list,
     strict_option,
@@ -30,6 +32,7 @@ from esec.cli._common import (
     terminal_progress,
     training_samples,
     tuning_options,
+    warn,
     workers_option,
 )
 from esec.errors import DatasetError, ParameterError
@@ -92,8 +95,9 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
     refuse_reader_options(source)
     params = tuning.params()
     with terminal_progress():
+        # Whole-chain classification uses no prediction rule: none is fitted.
         model = chain_model(sec, denoise, params, training_samples(
-            train, library, library_dir, params, workers, strict, source.fmt))
+            train, library, library_dir, params, workers, strict, source.fmt), rule="thesis")
         out: list[dict[str, Any]] = []
         for path in recordings:
             result = model.classification(_query(path, params, source, strict))
@@ -111,22 +115,47 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
     return 0
 
 
+def _trajectory(p: Any) -> list[dict[str, Any]]:
+    """The belief after every column: frame, column, the answer then ("not yet", a class,
+    "unknown"), the running best guess, the probability (calibrated rule) and prefix
+    similarity per class."""
+    return [{
+        "frame": b.frame,
+        "column": b.columns,
+        "answer": b.answer,
+        "label": b.label,
+        "probabilities": (None if b.probabilities is None
+                          else {k: round(v, 6) for k, v in b.probabilities.items()}),
+        "scores": {k: round(v, 4) for k, v in b.scores.items()},
+    } for b in p.beliefs]
+
+
 @click.command("predict", short_help="predict recordings' actions online, as early as possible")
 @click.argument("recordings", nargs=-1, required=True, metavar="RECORDING...")
 @_recogniser_options
+@rule_options
 def predict(recordings: tuple[str, ...], train: str | None, library: bool,
             library_dir: str | None, sec: bool, denoise: str, tuning: Tuning,
-            workers: int | None, as_json: bool, source: Source, strict: bool) -> int:
-    """Replay each recording frame by frame and name its action as soon as the chain so
-    far leaves one candidate (thesis §4.10): the decision frame and column, the
-    prediction power P_F (eq. 7) and the frame from which the answer no longer changed.
-    JSON: one object for one recording (as before), a list of them for several."""
+            workers: int | None, as_json: bool, source: Source, strict: bool, rule: str,
+            target_precision: float) -> int:
+    """Replay each recording frame by frame and name its action as early as possible.
+
+    The default --rule calibrated keeps a probability per trained class after every event
+    column and decides once the top one reaches the threshold that cross-validation on the
+    training data fitted for --target-precision; until then the answer is "not yet", and
+    "unknown" when no trained action is similar enough. --rule thesis decides as soon as
+    the chain so far leaves one candidate class (thesis §4.10). Reports the decision frame
+    and column, the prediction power P_F (eq. 7) and the frame from which the answer no
+    longer changed. JSON: one object for one recording (as before), a list of them for
+    several; each carries the belief trajectory (frame, column, probabilities)."""
     refuse_reader_options(source)
     params = tuning.params()
     docs = []
     with terminal_progress():
         model = chain_model(sec, denoise, params, training_samples(
-            train, library, library_dir, params, workers, strict, source.fmt))
+            train, library, library_dir, params, workers, strict, source.fmt),
+            rule, target_precision)
+        cal = model.predictor_.calibration_
         for path in recordings:
             s = _query(path, params, source, strict)
             p = model.predict_early(s)
@@ -139,16 +168,27 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
                 "event_prediction_power": round(p.event_prediction_power, 4),
                 "stable_from_frame": p.stable_from_frame,
                 "rule": p.rule,
+                "prediction_rule": rule,
+                "belief_threshold": None if cal is None else cal.threshold,
+                "target_precision": target_precision if cal is not None else None,
                 "first_frame": s.first,
                 "last_frame": s.last,
+                "trajectory": _trajectory(p),
             })
     if as_json:
         emit_json(docs[0] if len(docs) == 1 else docs, fractions=True)
         return 0
+    if cal is not None and cal.cv_precision is None:
+        warn(f"calibrated rule: no belief threshold reached the target precision "
+             f"{target_precision} in cross-validation on the training data; it decides "
+             "only at belief 1 or at the end")
     for d in docs:
+        how = {"end": "not decided before the end", "floor": "no trained action is similar "
+               "enough", "belief": f"belief >= {d['belief_threshold']:.3f}"}.get(
+                   d["rule"], f"by {d['rule']}")
         print(
             f"{d['file']}: {d['label']} at frame {d['decision_frame']} (event column "
-            f"{d['decision_column']}, by {d['rule']}); prediction power "
+            f"{d['decision_column']}, {how}); prediction power "
             f"{d['prediction_power']:.1f}%; stable from frame {d['stable_from_frame']}"
         )
     return 0
@@ -186,7 +226,7 @@ def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
         loto = not train and not library and not library_dir
         model = None if loto else chain_model(
             False, "none", params,
-            training_samples(train, library, library_dir, params, workers))
+            training_samples(train, library, library_dir, params, workers), rule="thesis")
         results = results_from_takes(takes, model, params=params,
                                      exclude_other_hand=source.exclude_other_hand)
     ev = evaluation_from_results(results)
@@ -227,25 +267,32 @@ def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
               "(without --train, --library or --library-dir: leave-one-take-out)")
 @click.option("--library-dir", metavar="DIR",
               help="with --from kit-bimanual: classify against a folder of .esec chains")
+@click.option("--plot", metavar="FILE",
+              help="the earliness/accuracy curve of the calibrated rule (.png, .pdf, .svg)")
+@rule_options
 @source_options(hand=False)
 @json_option()
 @strict_option
 def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
              train_fraction: float, seed: int, method: str, denoise: str, tuning: Tuning,
              workers: int | None, report: str | None, ground_truth: str | None,
-             library: bool, library_dir: str | None, source: Source, as_json: bool,
-             strict: bool) -> int:
+             library: bool, library_dir: str | None, plot: str | None, rule: str,
+             target_precision: float, source: Source, as_json: bool, strict: bool) -> int:
     """Monte Carlo cross-validation on DATASET (one sub-folder per class), or --train DIR
     --test DIR. Reports accuracy, share predicted correctly and the frame-based prediction
-    power P_F (thesis eq. 7) per class. With --from kit-bimanual, DATASET is a folder of
-    takes evaluated episode by episode against --ground-truth."""
+    power P_F (thesis eq. 7) per class and, under the calibrated rule (default), the
+    earliness/accuracy curve over belief thresholds with the fitted operating point
+    (--plot FILE draws it). With --from kit-bimanual, DATASET is a folder of takes
+    evaluated episode by episode against --ground-truth (thesis' rule). JSON: every share
+    is a fraction; "recordings" lists each test recording's result."""
     import esec.baselines  # noqa: F401  (registers the "hmm" method)
 
     graphs = source.fmt == "maniac-graph"
     if source.fmt and not graphs:
         for name, opt in (("cv", "--cv"), ("train_fraction", "--train-fraction"),
                           ("seed", "--seed"), ("method", "--method"), ("denoise", "--denoise"),
-                          ("report", "--report")):
+                          ("report", "--report"), ("plot", "--plot"), ("rule", "--rule"),
+                          ("target_precision", "--target-precision")):
             fail_unless_applies(given(name), opt, False, "without --from")
         return _evaluate_takes(dataset, train, test, library, library_dir, ground_truth,
                                tuning, workers, as_json, source)
@@ -264,11 +311,15 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
 
             return samples_from_graph_dataset(folder, params)
         return samples_from_dataset(folder, params, workers)
-    from esec.report.evaluation import summary_table, write_report
+    from esec.report.evaluation import curve_table, plot_curve, summary_table, write_report
 
     params = tuning.params()
     methods = split_list(method, "--method")
     denoisers = split_list(denoise, "--denoise")
+    if plot:
+        plot_path(plot, "--plot")
+        if rule != "calibrated":
+            raise ParameterError("--plot: the earliness/accuracy curve needs --rule calibrated")
     if dataset and (train or test):
         raise ParameterError("give either DATASET (cross-validation) or --train and --test")
     setup: dict[str, Any]
@@ -304,16 +355,28 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
         setup.update(params_setup(tuning.profile, params))
         if graphs:
             setup["from"] = "maniac-graph"
-        evaluations = evaluate_methods(samples, splits, methods, denoisers, params)
+        setup.update({"rule": rule, "target_precision": target_precision})
+        evaluations = evaluate_methods(samples, splits, methods, denoisers, params,
+                                       rule=rule, target_precision=target_precision)
         doc = {**json_from_evaluations(evaluations), "setup": setup}
         if report:
             write_report(Path(report), doc, samples)
+        if plot:
+            if not curve_table(doc):
+                raise ParameterError("--plot: no method has an earliness/accuracy curve "
+                                     "(the calibrated rule applies to esec and sec)")
+            plot_curve(doc, plot)
     if as_json:
         emit_json(doc, fractions=True)
     else:
         print(summary_table(doc))
+        curve = curve_table(doc)
+        if curve:
+            print("\n" + curve)
         if report:
             print(f"\nreport: {report}")
+        if plot:
+            print(f"plot: {plot}")
     return 0
 
 

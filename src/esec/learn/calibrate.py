@@ -12,12 +12,17 @@ other folds, which gives held-out belief trajectories. From them
 
 - the temperature T minimises the mean log loss (each recording weighs the same, whatever
   its number of columns);
-- the decision threshold τ is the smallest top belief at which "decide at the first
-  column whose top belief reaches τ" is right in at least ``target_precision`` of the
-  held-out recordings that decide (``docs/spec-notes.md``, "Calibrated prediction");
-- per class, the similarity floor is a low quantile of the whole-chain similarity of
-  held-out recordings of that class to it; a recording whose best class scores below that
-  class' floor is "unknown" (an action the model was not trained on).
+- per class c, the similarity floor is a low quantile (``floor_quantile``) of the lowest
+  prefix similarity a held-out recording of c ever has to c. A column at which no class
+  reaches its floor answers "unknown" (an action the model was not trained on);
+- the decision threshold τ is the smallest top belief from which on (every higher
+  threshold too) "decide at the first column whose top belief reaches τ" names the right
+  class in at least ``target_precision`` of the held-out recordings that decide
+  (``docs/spec-notes.md``, "Calibrated prediction").
+
+The rule per column (:func:`answer_of_row`): "unknown" when no class is at or above its
+floor; the top class when its belief reaches τ and it is at or above its own floor; else
+"not yet".
 """
 
 from __future__ import annotations
@@ -31,20 +36,24 @@ from scipy.optimize import minimize_scalar
 from sklearn.model_selection import StratifiedKFold
 
 from esec.chain import N_PAIRS, Chain, sec_from_chain
-from esec.compare import column_d_from_cells
+from esec.compare import column_d_from_cells, compared_matrix
 from esec.errors import DatasetError
 from esec.learn.classify import ChainClassifier
 
 __all__ = [
+    "CURVE_THRESHOLDS",
+    "NOT_YET",
     "UNKNOWN",
     "Calibration",
     "CurvePoint",
     "Trajectory",
+    "answer_of_row",
     "belief_from_scores",
     "calibration_from_trajectories",
-    "curve_from_trajectories",
+    "curve_from_outcomes",
     "cv_trajectories",
     "decision_index",
+    "outcomes_over_thresholds",
     "prefix_scores",
 ]
 
@@ -52,6 +61,12 @@ Floats = npt.NDArray[np.float64]
 
 #: The answer for a recording of an action the model was not trained on.
 UNKNOWN = "unknown"
+#: The answer before the belief has reached the threshold.
+NOT_YET = "not yet"
+#: The thresholds of the earliness/accuracy curve (``esec evaluate``).
+CURVE_THRESHOLDS: tuple[float, ...] = (
+    0.3, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, 0.98, 0.99, 0.995, 0.999, 0.9999,
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,11 +83,13 @@ class Trajectory:
     last: int
 
 
-def belief_from_scores(scores: Floats, temperature: float) -> Floats:
+def belief_from_scores(scores: Floats, temperature: float, start: int = 1) -> Floats:
     """Probabilities ``(k, C)`` from per-class prefix similarities ``(k, C)`` (module
-    docstring): row k is the belief after k + 1 columns."""
-    k = np.arange(1, scores.shape[0] + 1, dtype=np.float64)[:, None]
-    z = k * np.asarray(scores, dtype=np.float64) / (100.0 * temperature)
+    docstring): row i is the belief after ``start + i`` columns."""
+    s = np.asarray(scores, dtype=np.float64)
+    k = np.arange(start, start + s.shape[0], dtype=np.float64)[:, None]
+    # A class absent from a training fold has score -inf: probability 0.
+    z = np.where(np.isfinite(s), k * s / (100.0 * temperature), -np.inf)
     z -= z.max(axis=1, keepdims=True)
     e = np.exp(z)
     return np.asarray(e / e.sum(axis=1, keepdims=True), dtype=np.float64)
@@ -84,12 +101,72 @@ def decision_index(belief: Floats, threshold: float) -> int | None:
     return int(hit[0]) if hit.size else None
 
 
+@dataclass(frozen=True)
+class Calibration:
+    """The fitted belief and decision: temperature, threshold, per-class floors (percent
+    similarity, in class order) and the held-out precision the threshold reached (None:
+    the target was not reached, and the threshold is 1)."""
+
+    temperature: float
+    threshold: float
+    floors: tuple[float, ...]
+    cv_precision: float | None
+
+
+def answer_of_row(
+    probabilities: Floats, scores: Floats, floors: Floats, threshold: float
+) -> int | None:
+    """The rule at one column (module docstring): a class index, -1 for "unknown", None
+    for "not yet"."""
+    ok = np.asarray(scores) >= np.asarray(floors)
+    if not ok.any():
+        return -1
+    top = int(np.argmax(probabilities))
+    if probabilities[top] >= threshold and ok[top]:
+        return top
+    return None
+
+
+def _rows(probs: Floats, scores: Floats, floors: Floats) -> tuple[Floats, npt.NDArray[np.intp],
+                                                                   int]:
+    """Per row: the top belief where the top class is at or above its floor (else -1),
+    the top class, and the first row where no class is (len(rows) if none)."""
+    ok = scores >= floors[None, :]
+    top = np.argmax(probs, axis=1)
+    p_top = probs[np.arange(len(top)), top]
+    eligible = np.where(ok[np.arange(len(top)), top], p_top, -1.0)
+    none = np.flatnonzero(~ok.any(axis=1))
+    return eligible, top, int(none[0]) if none.size else len(top)
+
+
+def outcomes_over_thresholds(
+    probs: Floats, scores: Floats, floors: Floats, thresholds: Sequence[float] | Floats
+) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+    """For each threshold, the row at which the rule decides (``len(probs)``: not before
+    the end) and the answer there (a class index, -1 "unknown"; the last row's top class
+    when undecided), all at once."""
+    n = probs.shape[0]
+    taus = np.asarray(thresholds, dtype=np.float64)
+    if n == 0:
+        return np.zeros(taus.size, dtype=np.intp), np.full(taus.size, -1, dtype=np.intp)
+    eligible, top, unknown_row = _rows(probs, scores, floors)
+    reach = np.maximum.accumulate(eligible)  # non-decreasing: first row reaching each τ
+    row = np.searchsorted(reach, taus, side="left").astype(np.intp)
+    label = np.where(row < n, top[np.minimum(row, n - 1)], top[-1]).astype(np.intp)
+    unknown_first = (unknown_row < n) & (unknown_row <= row)
+    row = np.where(unknown_first, unknown_row, row).astype(np.intp)
+    label = np.where(unknown_first, -1, label).astype(np.intp)
+    return row, label
+
+
 def prefix_scores(model: ChainClassifier, chain: Chain) -> Floats:
     """Per-class best prefix similarity ``(k, C)`` after each of the chain's k columns,
     the scores :class:`~esec.learn.predict.PredictionStream` reports, for all columns at
-    once (the same sums of eq. 4 over the first k columns)."""
+    once (the same sums of eq. 4 over the first k columns, on the same rows)."""
     stack = model.stack_
-    m = chain.matrix if not model.sec or chain.sec else sec_from_chain(chain).matrix
+    if model.sec and not chain.sec:
+        chain = sec_from_chain(chain)
+    m = compared_matrix(chain, model.sec) if chain.n_columns else chain.matrix
     n = m.shape[1]
     d = np.stack([
         column_d_from_cells(m[:, c], stack.cells[:, min(c, stack.width - 1), :])
@@ -109,15 +186,19 @@ def cv_trajectories(
     n_splits: int, random_state: int,
 ) -> list[Trajectory]:
     """Held-out belief trajectories of every training chain by stratified ``n_splits``-fold
-    cross-validation on the training chains alone."""
+    cross-validation on the training chains alone (fewer folds when a class has fewer
+    recordings, at least 2 each)."""
     y = np.array(labels, dtype=np.str_)
+    # SEC columns are their own events (fewer, other frames): stream those.
+    chains = [sec_from_chain(c) if sec and not c.sec else c for c in chains]
     counts = {c: int(np.sum(y == c)) for c in classes}
     few = [c for c, n in counts.items() if n < 2]
     if few:
         raise DatasetError(
-            f"calibrated rule: class {few[0]!r} has {counts[few[0]]} training recording; "
-            "its belief is fitted by cross-validation and needs at least 2 "
-            "(use the thesis' rule)"
+            f"calibrated rule: class {few[0]!r} has {counts[few[0]]} training recording(s); "
+            "its belief, threshold and floor are fitted by cross-validation on the training "
+            "data and need at least 2 per class: train on more recordings, or use the "
+            "thesis' rule (--rule thesis; rule='thesis')"
         )
     k = max(2, min(int(n_splits), min(counts.values())))
     folds = StratifiedKFold(n_splits=k, shuffle=True, random_state=random_state)
@@ -141,17 +222,6 @@ def cv_trajectories(
     return out
 
 
-@dataclass(frozen=True)
-class Calibration:
-    """The fitted belief and decision: temperature, threshold, per-class floors (percent
-    similarity) and the held-out precision the threshold reached."""
-
-    temperature: float
-    threshold: float
-    floors: tuple[float, ...]
-    cv_precision: float | None
-
-
 def _log_loss(trajs: Sequence[Trajectory], temperature: float) -> float:
     total = 0.0
     for t in trajs:
@@ -168,75 +238,72 @@ def _fit_temperature(trajs: Sequence[Trajectory]) -> float:
     return float(np.exp(res.x))
 
 
-def _precision(trajs: Sequence[Trajectory], beliefs: Sequence[Floats], tau: float
-               ) -> tuple[int, int]:
-    right = decided = 0
-    for t, b in zip(trajs, beliefs, strict=True):
-        d = decision_index(b, tau)
-        if d is None:
-            continue
-        decided += 1
-        right += int(np.argmax(b[d])) == t.true
-    return right, decided
+def _floors(trajs: Sequence[Trajectory], n_classes: int, quantile: float) -> Floats:
+    floors = np.zeros(n_classes)
+    for c in range(n_classes):
+        lowest = [float(t.scores[:, c].min()) for t in trajs
+                  if t.true == c and t.scores.size and np.isfinite(t.scores[:, c]).all()]
+        # A class never held out with finite scores keeps floor 0: never "unknown" by it.
+        floors[c] = float(np.quantile(lowest, quantile)) if lowest else 0.0
+    return floors
 
 
 def calibration_from_trajectories(
     trajs: Sequence[Trajectory], n_classes: int, target_precision: float, floor_quantile: float
 ) -> Calibration:
-    """Temperature, threshold and floors from held-out trajectories (module docstring)."""
+    """Temperature, floors and threshold from held-out trajectories (module docstring)."""
     temperature = _fit_temperature(trajs)
+    floors = _floors(trajs, n_classes, floor_quantile)
     beliefs = [belief_from_scores(t.scores, temperature) for t in trajs]
-    # Candidate thresholds: every top belief seen, in increasing order; the smallest one
-    # whose held-out precision reaches the target wins (earliest decisions).
-    tops = np.unique(np.concatenate([b.max(axis=1) for b in beliefs]))
+    # Candidate thresholds: every top belief seen (and above chance), increasing.
+    tops = np.unique(np.concatenate([b.max(axis=1) for b in beliefs if b.size] or [[]]))
     tops = tops[tops >= 1.0 / n_classes]
-    threshold, reached = 1.0, None
-    for tau in tops:
-        right, decided = _precision(trajs, beliefs, float(tau))
-        if decided and right / decided >= target_precision:
-            threshold, reached = float(tau), right / decided
-            break
-    floors = []
-    for c in range(n_classes):
-        own = np.array([t.final[c] for t in trajs if t.true == c and np.isfinite(t.final[c])])
-        floors.append(float(np.quantile(own, floor_quantile)) if own.size else 0.0)
-    return Calibration(temperature, threshold, tuple(floors), reached)
+    right = np.zeros(tops.size)
+    decided = np.zeros(tops.size)
+    for t, b in zip(trajs, beliefs, strict=True):
+        row, label = outcomes_over_thresholds(b, t.scores, floors, tops)
+        named = (row < b.shape[0]) & (label >= 0)  # a class named before the end
+        decided += named
+        right += named & (label == t.true)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        precision = np.where(decided > 0, right / np.maximum(decided, 1), 1.0)
+    # The smallest τ from which on the held-out precision stays at or above the target, so
+    # that one lucky threshold below a worse stretch is not chosen.
+    good = precision >= target_precision
+    from_here = np.flip(np.logical_and.accumulate(np.flip(good)))
+    usable = from_here & (decided > 0)
+    if usable.any():
+        i = int(np.flatnonzero(usable)[0])
+        threshold, reached = float(tops[i]), float(precision[i])
+    else:
+        threshold, reached = 1.0, None
+    return Calibration(temperature, threshold, tuple(float(f) for f in floors), reached)
 
 
 @dataclass(frozen=True)
 class CurvePoint:
-    """Earliness against correctness at one threshold: the share of recordings decided
-    right (at the threshold or, never reaching it, at the end) and the mean P_F of the
-    right decisions."""
+    """Earliness against correctness at one threshold: the share of recordings answered
+    right (decided at the threshold or, never reaching it, by the end), the mean P_F of
+    the right answers (percent) and the share decided before the end."""
 
     threshold: float
     predicted_correctly: float
     prediction_power_mean: float | None
-    decided_early: float  # share of recordings whose belief reached the threshold
+    decided_early: float
 
 
-def curve_from_trajectories(
-    beliefs: Sequence[tuple[int, Floats, Sequence[int], int, int, int]],
-    thresholds: Sequence[float],
+def curve_from_outcomes(
+    outcomes: Sequence[Sequence[tuple[bool, bool, float]]], thresholds: Sequence[float]
 ) -> list[CurvePoint]:
-    """For each threshold: ``beliefs`` holds per recording (true class, belief (k, C),
-    column frames, first, last, class at the end)."""
-    from esec.learn.predict import prediction_power
-
+    """The curve from per-recording outcomes at each threshold: (right, decided before
+    the end, P_F)."""
     out = []
-    n = max(1, len(beliefs))
-    for tau in thresholds:
-        right, early, powers = 0, 0, []
-        for true, b, frames, first, last, end_class in beliefs:
-            d = decision_index(b, tau) if b.size else None
-            if d is None:
-                label, power = end_class, 0.0
-            else:
-                early += 1
-                label, power = int(np.argmax(b[d])), prediction_power(frames[d], first, last)
-            if label == true:
-                right += 1
-                powers.append(power)
-        out.append(CurvePoint(float(tau), right / n,
-                              float(np.mean(powers)) if powers else None, early / n))
+    n = max(1, len(outcomes))
+    for j, tau in enumerate(thresholds):
+        rows = [o[j] for o in outcomes]
+        powers = [p for right, _, p in rows if right]
+        out.append(CurvePoint(
+            float(tau), sum(r for r, _, _ in rows) / n,
+            float(np.mean(powers)) if powers else None, sum(e for _, e, _ in rows) / n,
+        ))
     return out

@@ -15,7 +15,7 @@ from esec.chain import Chain
 from esec.denoise import CausalDenoiser, check_denoiser, denoise_chain
 from esec.grammar import Grammar, learned_grammar
 from esec.learn.classify import ChainClassifier, Classification, Labels, checked_labels
-from esec.learn.predict import OnlinePredictor, Prediction
+from esec.learn.predict import OnlinePredictor, Prediction, check_rule
 from esec.learn.recogniser import labels_of
 from esec.learn.samples import Sample
 from esec.params import Params
@@ -58,6 +58,10 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     classification and causally (column by column) for prediction, so that prediction never
     sees the future.
 
+    ``rule`` and ``target_precision`` choose the prediction rule
+    (:class:`~esec.learn.predict.OnlinePredictor`): the calibrated belief (default) or the
+    thesis' rule.
+
     Learned: ``predictor_`` (:class:`OnlinePredictor`), ``classifier_`` (its
     :class:`ChainClassifier`), ``classes_``; with a denoiser, ``grammar_``: the grammar
     learned from the training chains with the library's as prior
@@ -65,11 +69,14 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     """
 
     def __init__(
-        self, sec: bool = False, denoise: str = "none", params: Params | None = None
+        self, sec: bool = False, denoise: str = "none", params: Params | None = None,
+        rule: str = "calibrated", target_precision: float = 0.95,
     ) -> None:
         self.sec = sec
         self.denoise = denoise
         self.params = params
+        self.rule = rule
+        self.target_precision = target_precision
 
     @property
     def name(self) -> str:
@@ -102,13 +109,17 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
 
     def fit(self, X: Sequence[Sample], y: Sequence[str] | None = None) -> ChainMethod:
         check_denoiser(self.denoise)
+        check_rule(self.rule)
         samples = list(X)
         labels = checked_labels(len(samples), labels_of(samples, y), "recording")
         if self.denoise != "none":
             self.grammar_: Grammar = learned_grammar(
                 [s.chain for s in samples], library_grammar(), self._params().grammar_prior_weight
             )
-        self.predictor_ = OnlinePredictor(sec=self.sec, params=self.params).fit(
+        self.predictor_ = OnlinePredictor(
+            sec=self.sec, params=self.params, rule=self.rule,
+            target_precision=self.target_precision,
+        ).fit(
             [self._offline(s) for s in samples], labels
         )
         self.classifier_: ChainClassifier = self.predictor_.classifier_

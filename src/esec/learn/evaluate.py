@@ -5,6 +5,10 @@ A method (:class:`~esec.learn.recogniser.Recogniser`, built by name from
 :data:`esec.learn.registry.METHODS`) is fitted on each split's training samples; every
 test sample is classified whole and predicted online. The results are typed; their JSON
 form is :func:`esec.learn.evaluation_json.json_from_evaluations`.
+
+Under the calibrated rule every early prediction is also replayed at each threshold of
+:data:`~esec.learn.calibrate.CURVE_THRESHOLDS` (:attr:`Evaluation.curve`): how many
+recordings are answered right, and how early, if the decision threshold were that one.
 """
 
 from __future__ import annotations
@@ -20,7 +24,14 @@ from sklearn.metrics import confusion_matrix
 
 from esec.errors import DatasetError
 from esec.fileio import Progress, ProgressCallback
-from esec.learn.recogniser import Recogniser
+from esec.learn.calibrate import (
+    CURVE_THRESHOLDS,
+    CurvePoint,
+    curve_from_outcomes,
+    outcomes_over_thresholds,
+)
+from esec.learn.predict import Prediction, prediction_power
+from esec.learn.recogniser import EarlyAnswer, Recogniser
 from esec.learn.registry import METHODS, method_factory
 from esec.learn.samples import Sample
 from esec.learn.splits import Split
@@ -32,7 +43,12 @@ __all__ = [
     "TestResult",
     "evaluate",
     "evaluate_methods",
+    "outcomes_of_prediction",
 ]
+
+#: One early prediction replayed at one threshold: answered right, decided before the
+#: end, and its P_F (percent).
+Outcome = tuple[bool, bool, float]
 
 
 @dataclass(frozen=True)
@@ -43,9 +59,13 @@ class TestResult:
     split: int
     true_label: str
     label: str  # whole-recording classification
-    predicted: str  # the early (online) decision
+    predicted: str  # the early (online) decision ("unknown" included)
     decision_frame: int
     prediction_power: float  # P_F of the early decision, eq. 7
+    decision_column: int | None = None  # None for methods without event columns (HMM)
+    decided_by: str | None = None  # the part of the rule that decided ("end": never before)
+    belief_threshold: float | None = None  # the calibrated rule's fitted threshold
+    curve: tuple[Outcome, ...] | None = None  # replayed at each of CURVE_THRESHOLDS
 
 
 @dataclass(frozen=True)
@@ -98,6 +118,61 @@ class Evaluation:
     def per_class(self) -> Mapping[str, ClassSummary]:
         return {c: _summary([r for r in self.results if r.true_label == c]) for c in self.classes}
 
+    @cached_property
+    def curve(self) -> tuple[CurvePoint, ...]:
+        """Predicted correctly and mean P_F at each of :data:`CURVE_THRESHOLDS` (empty
+        unless every result was predicted by the calibrated rule)."""
+        if not self.results or any(r.curve is None for r in self.results):
+            return ()
+        return tuple(curve_from_outcomes(
+            [r.curve for r in self.results if r.curve is not None], CURVE_THRESHOLDS
+        ))
+
+    @cached_property
+    def thresholds(self) -> tuple[float, ...]:
+        """The calibrated rule's fitted threshold of each split (empty under another
+        rule): the operating point of :attr:`curve`."""
+        by_split = {r.split: r.belief_threshold for r in self.results}
+        return tuple(t for _, t in sorted(by_split.items()) if t is not None)
+
+
+def outcomes_of_prediction(p: Prediction, true_label: str,
+                           thresholds: Sequence[float] = CURVE_THRESHOLDS
+                           ) -> tuple[Outcome, ...] | None:
+    """``p`` (calibrated) replayed at each threshold: right, decided before the end, P_F.
+    None when ``p`` was not made by the calibrated rule."""
+    cal = p.calibration
+    if cal is None:
+        return None
+    if not p.beliefs:
+        return tuple((False, False, 0.0) for _ in thresholds)
+    classes = list(p.beliefs[0].scores)
+    scores = np.array([[b.scores[c] for c in classes] for b in p.beliefs])
+    probs = np.array([[(b.probabilities or {})[c] for c in classes] for b in p.beliefs])
+    rows, labels = outcomes_over_thresholds(probs, scores, np.asarray(cal.floors), thresholds)
+    out = []
+    n = len(p.beliefs)
+    for row, lab in zip(rows, labels, strict=True):
+        early = bool(row < n)
+        answer = "unknown" if lab < 0 else classes[int(lab)]
+        power = (prediction_power(p.beliefs[int(row)].frame, p.first_frame, p.last_frame)
+                 if early else 0.0)
+        out.append((answer == true_label, early, power))
+    return tuple(out)
+
+
+def _result(name: str, split: int, true_label: str, label: str, early: EarlyAnswer
+            ) -> TestResult:
+    if isinstance(early, Prediction):
+        cal = early.calibration
+        return TestResult(
+            name, split, true_label, label, early.label, int(early.decision_frame),
+            float(early.prediction_power), early.decision_column, early.rule,
+            None if cal is None else cal.threshold, outcomes_of_prediction(early, true_label),
+        )
+    return TestResult(name, split, true_label, label, early.label, int(early.decision_frame),
+                      float(early.prediction_power))
+
 
 def evaluate(
     samples: Sequence[Sample],
@@ -125,11 +200,7 @@ def evaluate(
         for s, label in zip(tests, labels, strict=True):
             if label not in known:
                 raise DatasetError(f"{s.name}: method returned unknown class {label!r}")
-            early = model.predict_early(s)
-            results.append(TestResult(
-                s.name, k, s.label, label, early.label, int(early.decision_frame),
-                float(early.prediction_power),
-            ))
+            results.append(_result(s.name, k, s.label, label, model.predict_early(s)))
             bar.advance()
         if tests:
             confusion += confusion_matrix(
@@ -145,11 +216,14 @@ def evaluate_methods(
     denoisers: Sequence[str] = ("none",),
     params: Params | None = None,
     progress: ProgressCallback | None = None,
+    rule: str = "calibrated",
+    target_precision: float = 0.95,
 ) -> tuple[Evaluation, ...]:
     """Every named method on the same splits, the denoisable ones once per denoiser; one
-    progress label per method ("evaluating esec+greedy")."""
+    progress label per method ("evaluating esec+greedy"). ``rule`` and
+    ``target_precision`` choose the chain methods' prediction rule."""
     factories = [
-        (m if d == "none" else f"{m}+{d}", method_factory(m, d, params))
+        (m if d == "none" else f"{m}+{d}", method_factory(m, d, params, rule, target_precision))
         for m in methods
         for d in (denoisers if m in METHODS and METHODS[m].denoisable else ("none",))
     ]  # built first, so that a wrong name fails before any work

@@ -11,13 +11,19 @@ Prediction"). The predictor only ever sees columns that have happened: it never 
 The decision frame F gives the frame-based prediction power P_F = (1 − (F − first)/L)·100
 (eq. 7), with L from the frame the hand appears to the frame it leaves.
 
+That is the thesis' rule (``rule="thesis"``). The default, ``rule="calibrated"``
+(:mod:`esec.learn.calibrate`), turns the prefix similarities into a class belief after every
+column and decides once the top belief reaches a threshold fitted by cross-validation on
+the training data to reach ``target_precision``; until then the answer is "not yet", and
+when no trained class is similar enough it is "unknown".
+
 :class:`OnlinePredictor` is the estimator (fit on chains and labels); each observed action
 is followed by a :class:`PredictionStream` from :meth:`OnlinePredictor.stream`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -28,30 +34,57 @@ from sklearn.utils.validation import check_is_fitted
 
 from esec.chain import N_PAIRS, Chain, sec_from_chain
 from esec.compare import column_d_from_cells, compared_matrix
-from esec.errors import ChainError
-from esec.learn.classify import ChainClassifier, Labels, scores_from_similarities
+from esec.errors import ChainError, ParameterError
+from esec.learn.calibrate import (
+    NOT_YET,
+    UNKNOWN,
+    Calibration,
+    answer_of_row,
+    belief_from_scores,
+    calibration_from_trajectories,
+    cv_trajectories,
+)
+from esec.learn.classify import (
+    ChainClassifier,
+    Labels,
+    checked_labels,
+    scores_from_similarities,
+)
 from esec.params import Params
 
 __all__ = [
+    "NOT_YET",
+    "RULES",
+    "UNKNOWN",
     "Belief",
     "DecidedBy",
     "Decision",
+    "DecisionCallback",
     "OnlinePredictor",
     "Prediction",
     "PredictionStream",
+    "check_rule",
     "prediction_from_chain",
     "prediction_from_stream",
     "prediction_power",
 ]
 
-#: Which part of the thesis rule decided: a prefix shared by one class only, the
-#: similarity of the incomplete chains, or the end of the observation.
-DecidedBy = Literal["prefix", "similarity", "end"]
+#: Which part of the rule decided: the thesis' rule's prefix shared by one class only or
+#: similarity of the incomplete chains; the calibrated rule's belief reaching the threshold
+#: ("belief") or no class reaching its similarity floor ("floor": "unknown"); or the end of
+#: the observation ("end", either rule).
+DecidedBy = Literal["prefix", "similarity", "belief", "floor", "end"]
+
+#: The prediction rules: the calibrated belief (default) and the thesis' rule (§4.10).
+RULES: tuple[str, ...] = ("calibrated", "thesis")
 
 
 @dataclass(frozen=True)
 class Belief:
-    """What the predictor thinks after ``columns`` observed columns."""
+    """What the predictor thinks after ``columns`` observed columns: the running best
+    guess, the prefix similarity per class (percent) and, under the calibrated rule, the
+    probability per class; ``answer`` is the decided label ("unknown" included) or
+    "not yet"."""
 
     columns: int
     frame: int
@@ -59,6 +92,8 @@ class Belief:
     scores: dict[str, float]
     candidates: int  # training chains still sharing the whole observed prefix
     decided: bool
+    probabilities: dict[str, float] | None = None  # None under the thesis' rule
+    answer: str = NOT_YET
 
 
 @dataclass(frozen=True)
@@ -72,9 +107,15 @@ class Decision:
     rule: DecidedBy
 
 
+#: Called once, with the decision, when a stream decides (a robot acts on it).
+DecisionCallback = Callable[[Decision], object]
+
+
 @dataclass(frozen=True)
 class Prediction:
-    """Offline summary of one recording's early prediction."""
+    """Offline summary of one recording's early prediction (``label`` "unknown" when no
+    trained class was similar enough; ``rule`` "end" when the belief never reached the
+    threshold: the answer was "not yet" to the end)."""
 
     label: str
     decision_frame: int
@@ -85,6 +126,9 @@ class Prediction:
     event_prediction_power: float  # P_E, eq. 6
     stable_from_frame: int  # from here the running best guess stays on the decided label
     beliefs: tuple[Belief, ...]
+    first_frame: int = 0  # the frames at which the hand enters and leaves (eq. 7)
+    last_frame: int = 0
+    calibration: Calibration | None = None  # the calibrated rule's fitted parameters
 
 
 def prediction_power(frame: int, first: int, last: int) -> float:
@@ -97,31 +141,79 @@ def prediction_power(frame: int, first: int, last: int) -> float:
 
 
 class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
-    """Early action prediction by the thesis' rule (§4.10), a scikit-learn estimator.
+    """Early action prediction (thesis §4.10), a scikit-learn estimator.
 
     ``fit(X, y)`` takes chains and labels; ``predict(X)`` gives the label each chain's
-    online decision settles on; :meth:`predict_early` the whole :class:`Prediction` of one
-    chain; :meth:`stream` a fresh :class:`PredictionStream` to feed columns live.
-    ``sec`` compares SEC columns (10 touch values) instead of ESEC columns (30);
-    ``params`` carries the rule's thresholds (``prediction_margin``,
+    online decision settles on ("unknown" included); :meth:`predict_early` the whole
+    :class:`Prediction` of one chain; :meth:`stream` a fresh :class:`PredictionStream` to
+    feed columns live. ``sec`` compares SEC columns (10 touch values) instead of ESEC
+    columns (30); ``params`` carries the thesis rule's thresholds (``prediction_margin``,
     ``prediction_min_candidates``).
 
-    Learned: ``classifier_`` (the fitted :class:`ChainClassifier`), ``classes_``.
+    ``rule="calibrated"`` (default) fits, by stratified ``n_splits``-fold cross-validation
+    on the training chains only, the belief's temperature, the decision threshold reaching
+    ``target_precision`` on the held-out folds, and per class a similarity floor (the
+    ``floor_quantile`` of its held-out recordings' lowest prefix similarity); it needs at
+    least 2 training chains per class (else a :class:`~esec.errors.DatasetError` that names
+    the thesis' rule). ``rule="thesis"`` is the thesis' rule, unfitted.
+
+    Learned: ``classifier_`` (the fitted :class:`ChainClassifier`), ``classes_``,
+    ``calibration_`` (None under the thesis' rule), and under the calibrated rule
+    ``temperature_``, ``threshold_``, ``floors_`` (per class, percent) and
+    ``cv_precision_`` (the held-out precision reached; None when the target was not
+    reached and the threshold is 1).
     """
 
-    def __init__(self, sec: bool = False, params: Params | None = None) -> None:
+    def __init__(
+        self, sec: bool = False, params: Params | None = None, rule: str = "calibrated",
+        target_precision: float = 0.95, n_splits: int = 5, floor_quantile: float = 0.05,
+        random_state: int = 0,
+    ) -> None:
         self.sec = sec
         self.params = params
+        self.rule = rule
+        self.target_precision = target_precision
+        self.n_splits = n_splits
+        self.floor_quantile = floor_quantile
+        self.random_state = random_state
+
+    def _check(self) -> None:
+        check_rule(self.rule)
+        t = self.target_precision
+        if not isinstance(t, int | float) or not 0.0 < float(t) <= 1.0:
+            raise ParameterError(f"target precision: expected a number in (0, 1], got {t!r}")
+        q = self.floor_quantile
+        if not isinstance(q, int | float) or not 0.0 <= float(q) < 1.0:
+            raise ParameterError(f"floor quantile: expected a number in [0, 1), got {q!r}")
+        if not isinstance(self.n_splits, int) or self.n_splits < 2:
+            raise ParameterError(f"n_splits: expected an integer >= 2, got {self.n_splits!r}")
 
     def fit(self, X: Sequence[Chain], y: Sequence[str]) -> OnlinePredictor:
-        self.classifier_ = ChainClassifier(sec=self.sec).fit(X, y)
+        self._check()
+        chains = list(X)
+        self.classifier_ = ChainClassifier(sec=self.sec).fit(chains, y)
         self.classes_: Labels = self.classifier_.classes_
+        self.calibration_: Calibration | None = None
+        if self.rule == "calibrated":
+            classes = [str(c) for c in self.classes_]
+            labels = checked_labels(len(chains), y)
+            trajs = cv_trajectories(chains, labels, classes, bool(self.sec),
+                                    int(self.n_splits), int(self.random_state))
+            cal = calibration_from_trajectories(
+                trajs, len(classes), float(self.target_precision), float(self.floor_quantile)
+            )
+            self.calibration_ = cal
+            self.temperature_ = cal.temperature
+            self.threshold_ = cal.threshold
+            self.floors_ = dict(zip(classes, cal.floors, strict=True))
+            self.cv_precision_ = cal.cv_precision
         return self
 
-    def stream(self) -> PredictionStream:
-        """A new, empty stream of columns for one observed action."""
+    def stream(self, on_decision: DecisionCallback | None = None) -> PredictionStream:
+        """A new, empty stream of columns for one observed action; ``on_decision`` is
+        called once, with the :class:`Decision`, when it decides."""
         check_is_fitted(self)
-        return PredictionStream(self.classifier_, self.params)
+        return PredictionStream(self.classifier_, self.params, self.calibration_, on_decision)
 
     def predict_early(
         self, chain: Chain, first: int | None = None, last: int | None = None
@@ -135,27 +227,49 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
             first = chain.frames[0] if chain.n_columns else 0
         if last is None:
             last = chain.accepted_frames[-1] if chain.n_columns else 0
-        return prediction_from_chain(self.classifier_, chain, first, last, self.params)
+        return prediction_from_chain(self.classifier_, chain, first, last, self.params,
+                                     self.calibration_)
 
     def predict(self, X: Sequence[Chain]) -> Labels:
         """The label the online decision settles on, for every chain of ``X``."""
         return np.array([self.predict_early(c).label for c in X], dtype=np.str_)
 
 
+def check_rule(rule: object) -> str:
+    """``rule`` if it names a prediction rule (:data:`RULES`), else a ParameterError."""
+    if rule not in RULES:
+        raise ParameterError(f"rule: expected one of {', '.join(RULES)}, got {rule!r}")
+    return str(rule)
+
+
 class PredictionStream:
     """One observed action: feed its columns with :meth:`push`, read :attr:`decision`.
 
     ``model`` is a fitted :class:`ChainClassifier`; its ``sec`` flag decides whether ESEC
-    columns (30 values) or SEC columns (10 touch values) are expected.
+    columns (30 values) or SEC columns (10 touch values) are expected. With a
+    ``calibration`` the calibrated rule decides (module docstring), else the thesis' rule.
+    ``on_decision`` is called once, with the decision, when it is made.
     """
 
-    def __init__(self, model: ChainClassifier, params: Params | None = None) -> None:
+    def __init__(
+        self, model: ChainClassifier, params: Params | None = None,
+        calibration: Calibration | None = None, on_decision: DecisionCallback | None = None,
+    ) -> None:
         check_is_fitted(model)
         p = params if params is not None else Params()
         self.model = model
         self.classes = [str(c) for c in model.classes_]
         self.margin = float(p.prediction_margin)
         self.min_candidates = int(p.prediction_min_candidates)
+        self.calibration = calibration
+        if calibration is not None and len(calibration.floors) != len(self.classes):
+            raise ParameterError(
+                f"predictor: the calibration has {len(calibration.floors)} floors for "
+                f"{len(self.classes)} classes"
+            )
+        self._floors = (np.asarray(calibration.floors, dtype=np.float64)
+                        if calibration is not None else None)
+        self.on_decision = on_decision
         self.stack = model.stack_
         self.rows = int(self.stack.cells.shape[0])
         self.reset()
@@ -175,6 +289,11 @@ class PredictionStream:
     def n_columns(self) -> int:
         return len(self._columns)
 
+    @property
+    def answer(self) -> str:
+        """The decided label ("unknown" included), or "not yet"."""
+        return self.decision.label if self.decision is not None else NOT_YET
+
     def _prefix_similarities(self, col: npt.NDArray[np.int8]) -> npt.NDArray[np.float64]:
         """Eq. 5 of the k observed columns against every training chain cut to its first k
         columns (thesis §4.10, "similarity of incomplete chains"), incrementally.
@@ -189,6 +308,22 @@ class PredictionStream:
         self._d_total += column_d_from_cells(col, self.stack.cells[:, c, :])
         mean_d = self._d_total / (N_PAIRS * k)
         return np.asarray((1.0 - mean_d) * 100.0, dtype=np.float64)
+
+    def _thesis_rule(self, k: int, frame: int, cand: npt.NDArray[np.intp], label: str,
+                     per_class: npt.NDArray[np.float64]) -> Decision | None:
+        codes = self.model.label_codes_
+        if cand.size:
+            classes = np.unique(codes[cand])
+            if classes.size == 1 and cand.size >= self.min_candidates:
+                return Decision(self.classes[int(classes[0])], k, frame, "prefix")
+            return None
+        # The best class must lead every other by more than the margin (thesis: any
+        # lead; a tie waits for the next column).
+        top = per_class.max()
+        winners = np.flatnonzero(per_class >= top - max(self.margin, 1e-9))
+        if winners.size == 1:
+            return Decision(label, k, frame, "similarity")
+        return None
 
     def push(self, column: Sequence[int] | npt.NDArray[np.integer], frame: int) -> Belief:
         """Observe one new event column (its symbol codes) that started at ``frame``."""
@@ -211,21 +346,26 @@ class PredictionStream:
             cand = cand[ok]
             self._candidates = cand
         sims = self._prefix_similarities(col)
-        codes = self.model.label_codes_
-        best, per_class, _ = scores_from_similarities(sims, codes, self.classes)
+        best, per_class, _ = scores_from_similarities(sims, self.model.label_codes_,
+                                                      self.classes)
         label = self.classes[best]
+        probs = None
+        cal = self.calibration
+        if cal is not None:
+            probs = belief_from_scores(per_class[None, :], cal.temperature, start=k)[0]
         if self.decision is None:
-            if cand.size:
-                classes = np.unique(codes[cand])
-                if classes.size == 1 and cand.size >= self.min_candidates:
-                    self.decision = Decision(self.classes[int(classes[0])], k, int(frame), "prefix")
+            if cal is None:
+                self.decision = self._thesis_rule(k, int(frame), cand, label, per_class)
             else:
-                # The best class must lead every other by more than the margin (thesis: any
-                # lead; a tie waits for the next column).
-                top = per_class.max()
-                winners = np.flatnonzero(per_class >= top - max(self.margin, 1e-9))
-                if winners.size == 1:
-                    self.decision = Decision(label, k, int(frame), "similarity")
+                assert probs is not None and self._floors is not None
+                a = answer_of_row(probs, per_class, self._floors, cal.threshold)
+                if a is not None:
+                    self.decision = Decision(
+                        UNKNOWN if a < 0 else self.classes[a], k, int(frame),
+                        "floor" if a < 0 else "belief",
+                    )
+            if self.decision is not None and self.on_decision is not None:
+                self.on_decision(self.decision)
         belief = Belief(
             k,
             int(frame),
@@ -233,28 +373,36 @@ class PredictionStream:
             {c: float(s) for c, s in zip(self.classes, per_class, strict=True)},
             int(cand.size),
             self.decision is not None,
+            None if probs is None else {
+                c: float(v) for c, v in zip(self.classes, probs, strict=True)
+            },
+            self.answer,
         )
         self.beliefs.append(belief)
         return belief
 
     def finish(self, frame: int) -> Decision:
         """End of the observation: if still undecided, the best class of the whole chain
-        decides at ``frame`` (rule "end")."""
+        decides at ``frame`` (rule "end"); ``on_decision`` is called then."""
         if self.decision is None:
             if not self.beliefs:
                 raise ChainError("predictor: no column was observed")
             self.decision = Decision(self.beliefs[-1].label, self.n_columns, int(frame), "end")
+            if self.on_decision is not None:
+                self.on_decision(self.decision)
         return self.decision
 
 
 def prediction_from_chain(
-    model: ChainClassifier, chain: Chain, first: int, last: int, params: Params | None = None
+    model: ChainClassifier, chain: Chain, first: int, last: int, params: Params | None = None,
+    calibration: Calibration | None = None,
 ) -> Prediction:
-    """The thesis' rule run over a finished chain's columns, one by one, as a stream would
-    deliver them, against a fitted classifier (SEC columns when ``model.sec``)."""
+    """The rule (the calibrated one with a ``calibration``, else the thesis') run over a
+    finished chain's columns, one by one, as a stream would deliver them, against a fitted
+    classifier (SEC columns when ``model.sec``)."""
     if model.sec and not chain.sec:
         chain = sec_from_chain(chain)
-    stream = PredictionStream(model, params)
+    stream = PredictionStream(model, params, calibration)
     # A sec+dsr chain (no measured static rows) is compared on its touch and dynamic rows.
     cells = compared_matrix(chain, model.sec) if chain.n_columns else chain.matrix
     for c in range(chain.n_columns):
@@ -285,4 +433,7 @@ def prediction_from_stream(stream: PredictionStream, first: int, last: int) -> P
         event_prediction_power=(1.0 - decision.column / n) * 100.0 if n else 0.0,
         stable_from_frame=stable,
         beliefs=beliefs,
+        first_frame=int(first),
+        last_frame=int(last),
+        calibration=stream.calibration,
     )

@@ -13,21 +13,24 @@ from types import MappingProxyType
 from esec.denoise import check_denoiser
 from esec.errors import ParameterError
 from esec.learn.chain_method import ChainMethod
+from esec.learn.predict import check_rule
 from esec.learn.recogniser import Recogniser
 from esec.params import Params
 
 __all__ = ["METHODS", "MethodSpec", "chain_method", "method_factory"]
 
 
-def _esec(denoise: str, params: Params | None) -> Recogniser:
-    return ChainMethod(sec=False, denoise=denoise, params=params)
+def _esec(denoise: str, params: Params | None, rule: str, target: float) -> Recogniser:
+    return ChainMethod(sec=False, denoise=denoise, params=params, rule=rule,
+                       target_precision=target)
 
 
-def _sec(denoise: str, params: Params | None) -> Recogniser:
-    return ChainMethod(sec=True, denoise=denoise, params=params)
+def _sec(denoise: str, params: Params | None, rule: str, target: float) -> Recogniser:
+    return ChainMethod(sec=True, denoise=denoise, params=params, rule=rule,
+                       target_precision=target)
 
 
-def _hmm(denoise: str, params: Params | None) -> Recogniser:
+def _hmm(denoise: str, params: Params | None, rule: str, target: float) -> Recogniser:
     from esec.baselines.hmm import HMMClassifier, HMMMethod
 
     return HMMMethod(HMMClassifier(params=params))
@@ -35,27 +38,31 @@ def _hmm(denoise: str, params: Params | None) -> Recogniser:
 
 @dataclass(frozen=True)
 class MethodSpec:
-    """A named method: how to build an unfitted one, and whether it takes a denoiser."""
+    """A named method: how to build an unfitted one (from a denoiser, the parameters, the
+    prediction rule and its target precision), whether it takes a denoiser, and whether it
+    has the chain methods' prediction rules (the HMM predicts by its own window)."""
 
     name: str
     summary: str
     denoisable: bool
-    build: Callable[[str, Params | None], Recogniser]
+    build: Callable[[str, Params | None, str, float], Recogniser]
+    has_rule: bool = True
 
 
 #: Every recognition method, by name.
 METHODS: Mapping[str, MethodSpec] = MappingProxyType({
     "esec": MethodSpec("esec", "nearest ESEC (thesis §4.9-4.10)", True, _esec),
     "sec": MethodSpec("sec", "nearest SEC, touch rows only (thesis §4.7)", True, _sec),
-    "hmm": MethodSpec("hmm", "hand-trajectory HMMs (thesis App. B)", False, _hmm),
+    "hmm": MethodSpec("hmm", "hand-trajectory HMMs (thesis App. B)", False, _hmm, False),
 })
 
 
 def method_factory(
-    name: str, denoise: str = "none", params: Params | None = None
+    name: str, denoise: str = "none", params: Params | None = None,
+    rule: str = "calibrated", target_precision: float = 0.95,
 ) -> Callable[[], Recogniser]:
-    """A factory of unfitted ``name`` methods (checked now, so that a wrong name or
-    denoiser fails before any work)."""
+    """A factory of unfitted ``name`` methods (checked now, so that a wrong name,
+    denoiser or rule fails before any work); ``rule`` applies to esec and sec."""
     spec = METHODS.get(name)
     if spec is None:
         raise ParameterError(
@@ -64,12 +71,19 @@ def method_factory(
     check_denoiser(denoise)
     if denoise != "none" and not spec.denoisable:
         raise ParameterError(f"method {name}: takes no denoiser, got {denoise!r}")
-    return lambda: spec.build(denoise, params)
+    check_rule(rule)
+    return lambda: spec.build(denoise, params, rule, target_precision)
 
 
-def chain_method(name: str, denoise: str = "none", params: Params | None = None) -> ChainMethod:
-    """An unfitted ESEC or SEC method (``params`` carries the prediction rule)."""
+def chain_method(
+    name: str, denoise: str = "none", params: Params | None = None,
+    rule: str = "calibrated", target_precision: float = 0.95,
+) -> ChainMethod:
+    """An unfitted ESEC or SEC method (``params`` carries the thesis rule's thresholds;
+    ``rule`` the prediction rule: calibrated or thesis)."""
     if name not in ("esec", "sec"):
         raise ParameterError(f"method: expected esec or sec, got {name!r}")
     check_denoiser(denoise)
-    return ChainMethod(sec=name == "sec", denoise=denoise, params=params)
+    check_rule(rule)
+    return ChainMethod(sec=name == "sec", denoise=denoise, params=params, rule=rule,
+                       target_precision=target_precision)

@@ -4,7 +4,9 @@
 (relations, roles, columns), the causal denoiser of the method, and the
 :class:`~esec.learn.predict.PredictionStream` — so that a robot (or the browser viewer) can
 feed one frame at a time and read, after each frame, the columns that appeared, the running
-best guess and, once, the decision. It gives exactly the answer of the offline path
+best guess, the class belief (calibrated rule) and, once, the decision; or pass
+``on_decision`` to be called at that moment (thesis ch. 3: a robot that helps once it knows
+the action). It gives exactly the answer of the offline path
 (:meth:`ChainMethod.predict_early` on the batch chain); tests check it.
 """
 
@@ -20,8 +22,10 @@ from esec.chain import ChainBuilder, Column
 from esec.chain.stream import frame_of
 from esec.learn.chain_method import ChainMethod
 from esec.learn.predict import (
+    NOT_YET,
     Belief,
     Decision,
+    DecisionCallback,
     Prediction,
     prediction_from_stream,
 )
@@ -35,13 +39,24 @@ __all__ = ["FrameBelief", "FramePredictor"]
 
 @dataclass(frozen=True)
 class FrameBelief:
-    """After one frame: the new chain columns (symbol codes), the running guess and the
+    """After one frame: the new chain columns (symbol codes), the belief after the latest
+    column (running guess, per-class similarity and, calibrated, probability) and the
     decision once made (it never changes afterwards)."""
 
     frame: int
     new_columns: tuple[Column, ...]
     belief: Belief | None  # None until the first column
     decision: Decision | None
+
+    @property
+    def answer(self) -> str:
+        """The decided label ("unknown" included), or "not yet"."""
+        return self.decision.label if self.decision is not None else NOT_YET
+
+    @property
+    def probabilities(self) -> dict[str, float] | None:
+        """The class belief now (None before the first column or under the thesis' rule)."""
+        return None if self.belief is None else self.belief.probabilities
 
 
 class FramePredictor:
@@ -50,6 +65,8 @@ class FramePredictor:
 
     ``method`` is a fitted :class:`ChainMethod` (ESEC or SEC, with or without denoising).
     The Hand must be declared in ``objects`` or given in ``roles`` (as for ChainBuilder).
+    ``on_decision`` is called once, with the :class:`Decision`, during the :meth:`push`
+    (or :meth:`finish`) that decides.
     """
 
     def __init__(
@@ -61,12 +78,13 @@ class FramePredictor:
         params: Params | None = None,
         roles: Mapping[str, str] | None = None,
         name: str = "",
+        on_decision: DecisionCallback | None = None,
     ) -> None:
         self.method = method
         p = params if params is not None else method.params
         self.builder = ChainBuilder(objects, fps, up, p, roles, name)
         self.denoiser = method.causal_denoiser()
-        self.predictor = method.predictor_.stream()
+        self.predictor = method.predictor_.stream(on_decision)
         self.frame = -1
         self._last_sec: npt.NDArray[np.int8] | None = None
 

@@ -21,7 +21,7 @@ from esec.fileio import atomic_write_bytes, atomic_write_text
 from esec.learn.samples import Sample
 from esec.symbols import Symbol
 
-__all__ = ["THESIS_TABLE_5_1", "summary_table", "write_report"]
+__all__ = ["THESIS_TABLE_5_1", "curve_table", "plot_curve", "summary_table", "write_report"]
 
 #: The thesis' figures this report sets ours beside (cited in :mod:`esec.thesis`).
 THESIS_TABLE_5_1: Final[Mapping[str, tuple[float, float]]] = thesis.TABLE_5_1
@@ -63,6 +63,68 @@ def summary_table(doc: Mapping[str, Any]) -> str:
         lines.append(f"{c:<12} " + " ".join(f"{x:>14}" for x in cells))
     lines.append("(cells: accuracy / P_F mean)")
     return "\n".join(lines)
+
+
+def curve_table(doc: Mapping[str, Any]) -> str:
+    """The earliness/accuracy curve of every calibrated method as plain text: at each
+    belief threshold the share predicted correctly, the mean P_F of the right answers and
+    the share decided before the end; the fitted operating point last ("" when no method
+    has a curve)."""
+    methods: Mapping[str, Any] = doc.get("methods") or {doc.get("method", "esec"): doc}
+    blocks = []
+    for name, m in methods.items():
+        if not m.get("curve"):
+            continue
+        op = m["operating_point"]
+        lines = [f"{name}: earliness/accuracy over belief thresholds",
+                 f"{'threshold':>10} {'predicted':>9} {'P_F mean':>9} {'decided early':>13}"]
+        for p in m["curve"]:
+            lines.append(f"{p['belief_threshold']:>10.4f} {_pct(p['predicted_correctly']):>9} "
+                         f"{_pp(p['prediction_power_mean']):>9} {_pct(p['decided_early']):>13}")
+        tau = op["belief_threshold"]
+        lines.append(f"{'fitted':>10} {_pct(op['predicted_correctly']):>9} "
+                     f"{_pp(op['prediction_power_mean']):>9}   (operating point: mean fitted "
+                     f"threshold {'–' if tau is None else f'{tau:.4f}'})")
+        blocks.append("\n".join(lines))
+    return "\n\n".join(blocks)
+
+
+def plot_curve(doc: Mapping[str, Any], path: str | Path) -> None:
+    """Predicted correctly against mean P_F over the belief thresholds, one line per
+    calibrated method, the fitted operating point marked; the format follows the file's
+    extension (:func:`esec.report.figures.save_figure`)."""
+    from esec.report.figures import pyplot, save_figure
+
+    plt = pyplot()
+    methods: Mapping[str, Any] = doc.get("methods") or {doc.get("method", "esec"): doc}
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for name, m in methods.items():
+        if not m.get("curve"):
+            continue
+        pts = [p for p in m["curve"] if p["prediction_power_mean"] is not None]
+        x = [p["prediction_power_mean"] for p in pts]
+        y = [100 * p["predicted_correctly"] for p in pts]
+        (line,) = ax.plot(x, y, marker="o", ms=3, label=name)
+        for p, xi, yi in zip(pts, x, y, strict=True):
+            if p["belief_threshold"] in (0.5, 0.9, 0.99, 0.999):
+                ax.annotate(f"{p['belief_threshold']:g}", (xi, yi), fontsize=7,
+                            textcoords="offset points", xytext=(3, 3))
+        op = m["operating_point"]
+        if op["prediction_power_mean"] is not None and op["predicted_correctly"] is not None:
+            ax.plot([op["prediction_power_mean"]], [100 * op["predicted_correctly"]],
+                    marker="*", ms=14, color=line.get_color(), markeredgecolor="black",
+                    linestyle="none", label=f"{name}: fitted threshold")
+        if m.get("accuracy") is not None:
+            ax.axhline(100 * m["accuracy"], color=line.get_color(), linestyle=":",
+                       linewidth=1, label=f"{name}: whole-chain accuracy")
+    ax.set_xlabel("mean prediction power P_F of the right answers (%)")
+    ax.set_ylabel("predicted correctly (%)")
+    ax.set_xlim(0, 100)
+    ax.set_ylim(0, 100)
+    ax.legend(fontsize=7, loc="lower left")
+    ax.set_title("earliness against correctness over belief thresholds")
+    save_figure(fig, path)
+    plt.close(fig)
 
 
 def _pyplot() -> Any:
@@ -242,6 +304,10 @@ def report_markdown(doc: Mapping[str, Any], images: Mapping[str, str]) -> str:
             f"{f'{kit[0]}% ({kit[1]}%)' if kit else '–'} |"
         )
     out.append("")
+    curve = curve_table(doc)
+    if curve:
+        out += ["## Earliness against correctness (calibrated rule)", "", "```", curve, "```",
+                "", "![earliness/accuracy curve](" + images["curve"] + ")", ""]
     out += ["## Confusion matrices", ""]
     for name in methods:
         out += [f"![confusion {name}](" + images[f"confusion:{name}"] + ")", ""]
@@ -264,4 +330,7 @@ def write_report(path: Path, doc: Mapping[str, Any], samples: Sequence[Sample]) 
     _plot_power(methods, folder / images["power"])
     _plot_methods(methods, folder / images["methods"])
     _plot_chains(samples, folder / images["chains"])
+    if curve_table(doc):
+        images["curve"] = f"{stem}-curve.png"
+        plot_curve(doc, folder / images["curve"])
     atomic_write_text(path, report_markdown(doc, images))
