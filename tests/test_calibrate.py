@@ -3,19 +3,28 @@ fitted from the training data alone."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
-from esec.errors import DatasetError
+from esec.errors import DatasetError, ParameterError
 from esec.learn.calibrate import (
+    CURVE_THRESHOLDS,
+    answer_of_row,
     belief_from_scores,
     calibration_from_trajectories,
     cv_trajectories,
     decision_index,
+    outcomes_over_thresholds,
     prefix_scores,
 )
 from esec.learn.classify import ChainClassifier
-from esec.learn.predict import PredictionStream
+from esec.learn.evaluate import evaluate
+from esec.learn.predict import OnlinePredictor, PredictionStream
+from esec.learn.registry import method_factory
+from esec.learn.samples import Sample
+from esec.symbols import Symbol
 from learn_helpers import C0, C1, C2, C3, C4, C5, chain_of
 
 TRAIN = [
@@ -68,3 +77,111 @@ def test_parameters_come_from_the_training_data_only() -> None:
 def test_a_class_with_one_recording_cannot_be_calibrated() -> None:
     with pytest.raises(DatasetError, match=r"class 'c' has 1 training recording"):
         cv_trajectories(TRAIN[:7], LABELS[:7], CLASSES, False, 3, 0)
+
+
+def test_the_vectorised_replay_is_the_column_rule() -> None:
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        k, c = int(rng.integers(1, 8)), int(rng.integers(2, 5))
+        scores = rng.uniform(60, 100, (k, c))
+        probs = belief_from_scores(scores, float(rng.uniform(0.05, 2)))
+        floors = rng.uniform(60, 100, c)
+        taus = [0.3, 0.5, 0.9, 0.99]
+        rows, labels = outcomes_over_thresholds(probs, scores, floors, taus)
+        for tau, row, label in zip(taus, rows, labels, strict=True):
+            want: tuple[int, int | None] | None = next(
+                ((r, a) for r in range(k)
+                 if (a := answer_of_row(probs[r], scores[r], floors, tau)) is not None),
+                None)
+            if want is None:  # undecided: the last column's answer
+                want = (k, answer_of_row(probs[-1], scores[-1], floors, tau, last=True))
+            assert (int(row), int(label)) == want
+
+
+def test_evaluate_never_shows_a_test_recording_to_the_calibration(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # Every chain the fit streams or fits on is recorded; none may be a test chain.
+    import esec.learn.calibrate as cal
+
+    seen: set[int] = set()
+    fitted = ChainClassifier.fit
+    scored = cal.prefix_scores
+
+    def fit(self: ChainClassifier, X: Any, y: Any) -> ChainClassifier:
+        seen.update(id(c) for c in X)
+        return fitted(self, X, y)
+
+    def score(model: ChainClassifier, chain: Any) -> Any:
+        seen.add(id(chain))
+        return scored(model, chain)
+
+    samples = [Sample(f"{c.name}.json", lab, c, 0, 40, 41, 10.0)
+               for c, lab in zip(TRAIN, LABELS, strict=True)]
+    samples += [Sample(f"t{k}.json", lab, chain_of(cols, f"t{k}", frames=range(len(cols))),
+                       0, 40, 41, 10.0)
+                for k, (cols, lab) in enumerate([([C0, C1, C2, C5], "a"),
+                                                  ([C0, C5, C3, C4], "b"),
+                                                  ([C0, C4, C5, C1], "c")])]
+    splits = [(np.arange(9), np.arange(9, 12))]
+    monkeypatch.setattr(ChainClassifier, "fit", fit)
+    monkeypatch.setattr(cal, "prefix_scores", score)
+    ev = evaluate(samples, method_factory("esec"), splits)
+    train_ids = {id(s.chain) for s in samples[:9]}
+    test_ids = {id(s.chain) for s in samples[9:]}
+    assert train_ids <= seen  # the recorder works: every training chain was used...
+    assert not seen & test_ids  # ...and no test chain ever was
+    assert ev.thresholds and all(r.belief_threshold == ev.thresholds[0] for r in ev.results)
+    assert len(ev.curve) == len(CURVE_THRESHOLDS)
+
+
+def test_an_action_never_trained_on_is_unknown() -> None:
+    model = OnlinePredictor(n_splits=3).fit(TRAIN, LABELS)
+    # Far from every training chain: the hand touches another object in every column.
+    novel = chain_of([{3: Symbol.T, 1: Symbol.T, 11: Symbol.To},
+                      {3: Symbol.N, 1: Symbol.T, 11: Symbol.Ab, 21: Symbol.MA},
+                      {3: Symbol.N, 1: Symbol.N, 2: Symbol.T, 12: Symbol.In}], frames=[0, 5, 9])
+    p = model.predict_early(novel)
+    assert (p.label, p.rule) == ("unknown", "floor")
+    assert all(b.answer == "not yet" for b in p.beliefs)  # decided only at the end
+    known = model.predict_early(chain_of([C0, C1, C2], frames=[0, 5, 9]))
+    assert known.label == "a"
+
+
+def test_held_out_decisions_at_a_belief_of_095_are_right() -> None:
+    # Simulated demonstrations: the predictor is fitted on one seed's recordings and
+    # tested on another seed's; of the recordings whose belief reaches 0.95, 90% or more
+    # must name the true action.
+    from esec.learn.chain_method import ChainMethod
+    from esec.learn.samples import sample_from_recording
+    from esec.sim import simulate_action
+
+    actions = ("push", "put_on_top", "take_down", "shake", "hide", "uncover")
+    train = [sample_from_recording(simulate_action(a, seed=11, index=i, noise="low"))
+             for a in actions for i in range(4)]
+    test = [sample_from_recording(simulate_action(a, seed=12, index=i, noise="low"))
+            for a in actions for i in range(2)]
+    model = ChainMethod().fit(train)
+    decided = right = 0
+    for s in test:
+        for b in model.predict_early(s).beliefs:
+            probs = b.probabilities
+            assert probs is not None
+            top = max(probs, key=lambda c: probs[c])
+            if probs[top] >= 0.95:
+                decided += 1
+                right += top == s.label
+                break
+    assert decided >= 3
+    assert right / decided >= 0.9
+
+
+def test_rule_and_target_are_checked_at_fit() -> None:
+    with pytest.raises(ParameterError, match="rule: expected one of calibrated, thesis"):
+        OnlinePredictor(rule="bayes").fit(TRAIN, LABELS)
+    with pytest.raises(ParameterError, match="target precision"):
+        OnlinePredictor(target_precision=95).fit(TRAIN, LABELS)
+    fitted = OnlinePredictor(n_splits=3, target_precision=0.9).fit(TRAIN, LABELS)
+    assert 1 / 3 <= fitted.threshold_ <= 1 and set(fitted.floors_) == set(CLASSES)
+    assert fitted.cv_precision_ is None or fitted.cv_precision_ >= 0.9
+    assert OnlinePredictor(rule="thesis").fit(TRAIN, LABELS).calibration_ is None

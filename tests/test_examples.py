@@ -9,7 +9,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 
-import cooperating_robot  # noqa: E402
+import cooperating_robot
 
 
 @pytest.mark.parametrize("action", ["put_on_top", "take_down"])

@@ -192,3 +192,65 @@ def _by_label(recs: list[esec.Recording]) -> dict[str, list[esec.Recording]]:
     for r in recs:
         out.setdefault(r.label or "", []).append(r)
     return out
+
+
+def test_predict_rule_and_the_library_alone(dataset: Path, queries: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    query = str(sorted((queries / "push").iterdir())[0])
+    # One ideal chain per class cannot be cross-validated: one line naming the way out.
+    code, out, err = _run(["predict", "--library", query], capsys)
+    assert code == 2 and out == ""
+    assert "at least 2 per class" in err
+    assert "--rule thesis" in err and "Traceback" not in err
+    code, out, _ = _run(["predict", "--library", query, "--rule", "thesis", "--json"], capsys)
+    assert code == 0 and json.loads(out)["rule"] in ("prefix", "similarity", "end")
+    code, out, _ = _run(["predict", "--train", str(dataset), query, "--json", "--workers", "1",
+                         "--target-precision", "0.8"], capsys)
+    doc = json.loads(out)
+    assert code == 0 and doc["prediction_rule"] == "calibrated"
+    assert doc["target_precision"] == 0.8 and 1 / 3 <= doc["belief_threshold"] <= 1
+    # Before the decision column the answer is "not yet"; from it on, the decided label.
+    col = doc["decision_column"]
+    assert [t["answer"] for t in doc["trajectory"]] == (
+        ["not yet"] * (col - 1) + [doc["label"]] * (len(doc["trajectory"]) - col + 1)
+        if doc["rule"] == "belief" else ["not yet"] * len(doc["trajectory"]))
+    code, _, err = _run(["predict", "--train", str(dataset), query, "--workers", "1",
+                         "--target-precision", "1.5"], capsys)
+    assert code == 2 and "target precision" in err
+
+
+def test_evaluate_curve_table_plot_and_fractions(
+    dataset: Path, queries: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "curve.txt"
+    code, _, err = _run(["evaluate", "--train", str(dataset), "--test", str(queries),
+                         "--plot", str(bad), "--workers", "1"], capsys)
+    assert code == 2 and "--plot" in err and not bad.exists()
+    code, _, err = _run(["evaluate", "--train", str(dataset), "--test", str(queries),
+                         "--plot", str(tmp_path / "c.svg"), "--rule", "thesis"], capsys)
+    assert code == 2 and "--rule calibrated" in err
+    plot = tmp_path / "curve.svg"
+    code, out, _ = _run(["evaluate", "--train", str(dataset), "--test", str(queries),
+                         "--plot", str(plot), "--workers", "1"], capsys)
+    assert code == 0 and "earliness/accuracy over belief thresholds" in out
+    assert "fitted" in out and plot.read_bytes().lstrip().startswith(b"<?xml")
+    code, out, _ = _run(["evaluate", "--train", str(dataset), "--test", str(queries),
+                         "--json", "--workers", "1"], capsys)
+    doc = json.loads(out)
+    # Shares and P_F are fractions everywhere in the JSON, the curve and the list included.
+    assert all(0 <= p["prediction_power_mean"] <= 1 for p in doc["curve"]
+               if p["prediction_power_mean"] is not None)
+    assert all(0 <= p["predicted_correctly"] <= 1 for p in doc["curve"])
+    assert [p["belief_threshold"] for p in doc["curve"]] == sorted(
+        p["belief_threshold"] for p in doc["curve"])
+    assert len(doc["recordings"]) == doc["tests"] == 3
+    for r in doc["recordings"]:
+        assert 0 <= r["prediction_power"] <= 1
+        assert r["true_label"] == Path(r["recording"]).parent.name
+        assert r["answer_before_end"] in (*ACTIONS, "not yet", "unknown")
+        assert (r["answer_before_end"] == "not yet") == (r["decided_by"] == "end")
+    right = sum(r["predicted"] == r["true_label"] for r in doc["recordings"])
+    assert doc["predicted_correctly"] == pytest.approx(right / 3)
+    op = doc["operating_point"]
+    assert op["predicted_correctly"] == doc["predicted_correctly"]
+    assert len(op["belief_thresholds"]) == 1 and 0 < op["belief_threshold"] <= 1

@@ -56,22 +56,30 @@ def test_streaming_equals_offline_and_decides_at_the_decision_frame(
             assert (decision.label, decision.column) == (offline.label, offline.decision_column)
 
 
+class _Recorder:
+    """Notes, at each call, the frame the live predictor is on."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[int, str]] = []
+        self.live: FramePredictor | None = None
+
+    def __call__(self, decision: Decision) -> None:
+        assert self.live is not None
+        self.calls.append((self.live.frame, decision.label))
+
+
 def test_on_decision_fires_once_during_the_deciding_frame(
     data: tuple[list[Recording], list[Recording]]
 ) -> None:
     train, test = data
     method = chain_method("esec").fit([sample_from_recording(r) for r in train])
     for rec in test:
-        calls: list[tuple[int, str]] = []
-        live: FramePredictor | None = None
-
-        def act(decision: Decision) -> None:
-            assert live is not None
-            calls.append((live.frame, decision.label))
-
-        live = FramePredictor(method, rec.objects, rec.fps, rec.up, on_decision=act)
+        robot = _Recorder()
+        live = FramePredictor(method, rec.objects, rec.fps, rec.up, on_decision=robot)
+        robot.live = live
         answers = [live.push(rec.frame(f)).answer for f in range(rec.n_frames)]
         final = live.finish()
+        calls = robot.calls
         assert len(calls) == 1
         if final.rule == "end":  # never decided while frames came: called by finish()
             assert set(answers) == {"not yet"}

@@ -12,17 +12,19 @@ other folds, which gives held-out belief trajectories. From them
 
 - the temperature T minimises the mean log loss (each recording weighs the same, whatever
   its number of columns);
-- per class c, the similarity floor is a low quantile (``floor_quantile``) of the lowest
-  prefix similarity a held-out recording of c ever has to c. A column at which no class
-  reaches its floor answers "unknown" (an action the model was not trained on);
+- per class c, the similarity floor is a low quantile (``floor_quantile``) of the
+  similarity of held-out recordings of c to c over their whole observation (the prefix
+  similarity at their last column). A class below its floor is never named: a recording
+  whose best class is below that class' floor at its end is "unknown" (an action the model
+  was not trained on);
 - the decision threshold τ is the smallest top belief from which on (every higher
   threshold too) "decide at the first column whose top belief reaches τ" names the right
   class in at least ``target_precision`` of the held-out recordings that decide
   (``docs/spec-notes.md``, "Calibrated prediction").
 
-The rule per column (:func:`answer_of_row`): "unknown" when no class is at or above its
-floor; the top class when its belief reaches τ and it is at or above its own floor; else
-"not yet".
+The rule per column (:func:`answer_of_row`): the top class when its belief reaches τ and
+its similarity is at or above its floor; else "not yet". At the end of the observation an
+undecided recording gets its best class if that is at or above its floor, else "unknown".
 """
 
 from __future__ import annotations
@@ -114,48 +116,37 @@ class Calibration:
 
 
 def answer_of_row(
-    probabilities: Floats, scores: Floats, floors: Floats, threshold: float
+    probabilities: Floats, scores: Floats, floors: Floats, threshold: float, last: bool = False
 ) -> int | None:
     """The rule at one column (module docstring): a class index, -1 for "unknown", None
-    for "not yet"."""
-    ok = np.asarray(scores) >= np.asarray(floors)
-    if not ok.any():
-        return -1
+    for "not yet". ``last``: the observation has ended, so "not yet" is no answer."""
     top = int(np.argmax(probabilities))
-    if probabilities[top] >= threshold and ok[top]:
+    known = scores[top] >= floors[top]
+    if known and probabilities[top] >= threshold:
         return top
+    if last:
+        return top if known else -1
     return None
-
-
-def _rows(probs: Floats, scores: Floats, floors: Floats) -> tuple[Floats, npt.NDArray[np.intp],
-                                                                   int]:
-    """Per row: the top belief where the top class is at or above its floor (else -1),
-    the top class, and the first row where no class is (len(rows) if none)."""
-    ok = scores >= floors[None, :]
-    top = np.argmax(probs, axis=1)
-    p_top = probs[np.arange(len(top)), top]
-    eligible = np.where(ok[np.arange(len(top)), top], p_top, -1.0)
-    none = np.flatnonzero(~ok.any(axis=1))
-    return eligible, top, int(none[0]) if none.size else len(top)
 
 
 def outcomes_over_thresholds(
     probs: Floats, scores: Floats, floors: Floats, thresholds: Sequence[float] | Floats
 ) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
     """For each threshold, the row at which the rule decides (``len(probs)``: not before
-    the end) and the answer there (a class index, -1 "unknown"; the last row's top class
-    when undecided), all at once."""
+    the end) and the answer there (a class index, -1 "unknown"), all at once; the same
+    answers as :func:`answer_of_row` column by column."""
     n = probs.shape[0]
     taus = np.asarray(thresholds, dtype=np.float64)
     if n == 0:
         return np.zeros(taus.size, dtype=np.intp), np.full(taus.size, -1, dtype=np.intp)
-    eligible, top, unknown_row = _rows(probs, scores, floors)
+    rows = np.arange(n)
+    top = np.argmax(probs, axis=1)
+    known = scores[rows, top] >= floors[top]
+    eligible = np.where(known, probs[rows, top], -1.0)
     reach = np.maximum.accumulate(eligible)  # non-decreasing: first row reaching each τ
     row = np.searchsorted(reach, taus, side="left").astype(np.intp)
-    label = np.where(row < n, top[np.minimum(row, n - 1)], top[-1]).astype(np.intp)
-    unknown_first = (unknown_row < n) & (unknown_row <= row)
-    row = np.where(unknown_first, unknown_row, row).astype(np.intp)
-    label = np.where(unknown_first, -1, label).astype(np.intp)
+    at_end = int(top[-1]) if known[-1] else -1
+    label = np.where(row < n, top[np.minimum(row, n - 1)], at_end).astype(np.intp)
     return row, label
 
 
@@ -241,8 +232,8 @@ def _fit_temperature(trajs: Sequence[Trajectory]) -> float:
 def _floors(trajs: Sequence[Trajectory], n_classes: int, quantile: float) -> Floats:
     floors = np.zeros(n_classes)
     for c in range(n_classes):
-        lowest = [float(t.scores[:, c].min()) for t in trajs
-                  if t.true == c and t.scores.size and np.isfinite(t.scores[:, c]).all()]
+        lowest = [float(t.scores[-1, c]) for t in trajs
+                  if t.true == c and t.scores.size and np.isfinite(t.scores[-1, c])]
         # A class never held out with finite scores keeps floor 0: never "unknown" by it.
         floors[c] = float(np.quantile(lowest, quantile)) if lowest else 0.0
     return floors

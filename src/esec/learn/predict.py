@@ -71,8 +71,8 @@ __all__ = [
 
 #: Which part of the rule decided: the thesis' rule's prefix shared by one class only or
 #: similarity of the incomplete chains; the calibrated rule's belief reaching the threshold
-#: ("belief") or no class reaching its similarity floor ("floor": "unknown"); or the end of
-#: the observation ("end", either rule).
+#: ("belief"); the end of the observation ("end", either rule), or under the calibrated
+#: rule the end with the best class below its similarity floor ("floor": "unknown").
 DecidedBy = Literal["prefix", "similarity", "belief", "floor", "end"]
 
 #: The prediction rules: the calibrated belief (default) and the thesis' rule (§4.10).
@@ -360,10 +360,7 @@ class PredictionStream:
                 assert probs is not None and self._floors is not None
                 a = answer_of_row(probs, per_class, self._floors, cal.threshold)
                 if a is not None:
-                    self.decision = Decision(
-                        UNKNOWN if a < 0 else self.classes[a], k, int(frame),
-                        "floor" if a < 0 else "belief",
-                    )
+                    self.decision = Decision(self.classes[a], k, int(frame), "belief")
             if self.decision is not None and self.on_decision is not None:
                 self.on_decision(self.decision)
         belief = Belief(
@@ -387,7 +384,19 @@ class PredictionStream:
         if self.decision is None:
             if not self.beliefs:
                 raise ChainError("predictor: no column was observed")
-            self.decision = Decision(self.beliefs[-1].label, self.n_columns, int(frame), "end")
+            last = self.beliefs[-1]
+            label, rule = last.label, "end"
+            if self.calibration is not None and last.probabilities is not None:
+                assert self._floors is not None
+                probs = np.array([last.probabilities[c] for c in self.classes])
+                scores = np.array([last.scores[c] for c in self.classes])
+                a = answer_of_row(probs, scores, self._floors, 2.0, last=True)
+                assert a is not None
+                if a < 0:
+                    label, rule = UNKNOWN, "floor"
+                else:
+                    label = self.classes[a]
+            self.decision = Decision(label, self.n_columns, int(frame), rule)  # type: ignore[arg-type]
             if self.on_decision is not None:
                 self.on_decision(self.decision)
         return self.decision
