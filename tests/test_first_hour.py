@@ -155,3 +155,17 @@ def test_an_unknown_plot_extension_is_refused_before_any_work(
     assert code == 2 and out == "" and err.count("\n") == 1
     assert "--plot" in err and "'.jpg'" in err and ".png, .pdf, .svg" in err
     assert not (tmp_path / "t.jpg").exists()
+
+
+def test_view_shows_the_warnings_once_and_strict_writes_nothing(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = write_doc(put_on_top_doc(scale=1000.0), tmp_path / "mm.json")
+    page = tmp_path / "page.html"
+    code, out, err = run(capsys, "view", path, "--out", page)
+    assert code == 0 and page.exists() and out == f"wrote {page}\n"
+    lines = _warnings(err)
+    assert len(lines) == 1 and lines[0].startswith(f"esec: warning: {path}: units: ")
+    page.unlink()
+    code, out, err = run(capsys, "view", "--strict", path, "--out", page)
+    assert code == 2 and out == "" and not page.exists()
+    assert err.startswith(f"esec: error: {path}: units: ") and err.count("\n") == 1

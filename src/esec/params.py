@@ -12,7 +12,8 @@ from typing import Any
 
 from esec.errors import ParameterError
 
-__all__ = ["DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "MAVRE", "PROFILES", "ROBUST", "Params"]
+__all__ = ["DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "MAVRE", "PROFILES", "ROBUST", "Params",
+           "changed_parameters"]
 
 #: The distances the dynamic relations' GC/MA/S test may measure (``Params.dynamic_distance``).
 DYNAMIC_DISTANCES: tuple[str, ...] = ("centre", "gap")
@@ -330,3 +331,11 @@ DEFAULT_PROFILE = "thesis"
 #: Named parameter sets, selectable with ``--profile``: ``thesis`` is every default (the
 #: literal reproduction of the printed rules).
 PROFILES: dict[str, Params] = {"thesis": Params(), "mavre": MAVRE, "robust": ROBUST}
+
+
+def changed_parameters(params: Params) -> dict[str, Any]:
+    """Every parameter of ``params`` whose value differs from the default (``Params()``,
+    the thesis' values), by name: what a report records beside the profile's name."""
+    default = Params()
+    return {f.name: getattr(params, f.name) for f in fields(Params)
+            if getattr(params, f.name) != getattr(default, f.name)}

@@ -78,6 +78,14 @@ class HoldFilter:
         if self.min_hold <= 1:
             self._last = self._out = r[-1].copy()
             return r.copy()
+        if k == 1 and self._out is not None and self._last is not None \
+                and self._run is not None:
+            # One streamed frame: the block rule below, without its (K, ...) machinery.
+            x = r[0]
+            run1 = np.where(x != self._last, 1, self._run + 1)
+            out1 = np.where(run1 >= self.min_hold, x, self._out).astype(r.dtype, copy=False)
+            self._last, self._run, self._out = x.copy(), run1, out1
+            return out1[None].copy()
         idx = np.arange(k).reshape((k,) + (1,) * (r.ndim - 1))
         change = np.ones(r.shape, dtype=np.bool_)
         change[1:] = r[1:] != r[:-1]
@@ -151,6 +159,8 @@ class EventGrouper:
         if k == 0:
             return out
         g0 = self._f + 1
+        if k == 1 and self._current is not None:
+            return self._push_one(m[0], g0)
         changed = np.ones(k, dtype=np.bool_)
         changed[1:] = np.any(m[1:] != m[:-1], axis=1)
         if self._last is not None:
@@ -185,6 +195,25 @@ class EventGrouper:
             pos = end + 1
         self._f = g0 + k - 1
         self._last = m[-1].copy()
+        return out
+
+    def _push_one(self, row: npt.NDArray[Any], g: int) -> list[Event]:
+        """``push_block`` of one frame ``g`` after the first (the streaming hot path)."""
+        out: list[Event] = []
+        changed = not np.array_equal(row, self._last)
+        if self.window == 1:
+            if changed:
+                self._current = row.copy()
+                out.append((g, g, row.copy()))
+        else:
+            if self._open is None and changed:
+                self._open = g
+            if self._open is not None and self._open + self.window - 1 == g:
+                event = self._close(row, g)
+                if event is not None:
+                    out.append(event)
+        self._f = g
+        self._last = row.copy()
         return out
 
     def _close(self, column: npt.NDArray[Any], f: int) -> Event | None:

@@ -210,17 +210,19 @@ class ChainCore:
                 [o.id for o in self.objects], self._parents, self._hand, self._ground
             )
         # Roles change only where touch or visibility does, and only until 1, 2, 3 are given.
-        volume = (
-            np.zeros((k, self.n)) if bx is None else np.prod(bx[..., 3:] - bx[..., :3], axis=-1)
-        )
-        steps = np.ones(k, dtype=np.bool_)
-        steps[1:] = np.any(t[1:] != t[:-1], axis=1) | np.any(vis[1:] != vis[:-1], axis=1)
         segments: list[int] = []  # block frames at which roles were handed out
-        for g in np.flatnonzero(steps):
-            if self._tracker.full:
-                break
-            if self._tracker.step(f0 + int(g), t[g], vis[g], volume[g]):
-                segments.append(int(g))
+        if not self._tracker.full:
+            volume = (
+                np.zeros((k, self.n)) if bx is None
+                else np.prod(bx[..., 3:] - bx[..., :3], axis=-1)
+            )
+            steps = np.ones(k, dtype=np.bool_)
+            steps[1:] = np.any(t[1:] != t[:-1], axis=1) | np.any(vis[1:] != vis[:-1], axis=1)
+            for g in np.flatnonzero(steps):
+                if self._tracker.full:
+                    break
+                if self._tracker.step(f0 + int(g), t[g], vis[g], volume[g]):
+                    segments.append(int(g))
         rows_all, pcol_all, flip_all, start_all = self._live_pairs()
         columns = np.full((k, N_ROWS), _U, dtype=np.int8)
         for a, b in itertools.pairwise([0, *segments, k]):

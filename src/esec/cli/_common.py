@@ -23,7 +23,7 @@ import click
 
 from esec.errors import DatasetError, EsecError, ParameterError, RecordingError, one_line
 from esec.fileio import ProgressCallback, progress_to
-from esec.params import DEFAULT_PROFILE, PROFILES, Params
+from esec.params import DEFAULT_PROFILE, PROFILES, Params, changed_parameters
 
 __all__ = [
     "PERCENT_KEYS",
@@ -339,10 +339,7 @@ class Tuning:
 def params_setup(profile: str, params: Params) -> dict[str, object]:
     """What a report records about its parameters: the profile's name and every parameter
     whose value differs from the default (``Params()``), with its value."""
-    default = Params()
-    changed = {f.name: getattr(params, f.name) for f in fields(Params)
-               if getattr(params, f.name) != getattr(default, f.name)}
-    return {"profile": profile, "parameters": changed}
+    return {"profile": profile, "parameters": changed_parameters(params)}
 
 
 def tuning_options(min_hold: bool = True, profile: str = DEFAULT_PROFILE) -> Callable[[F], F]:

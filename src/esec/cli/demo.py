@@ -48,13 +48,13 @@ def _command(name: str, help_text: str, out: str, per_class: int, noise: str, cv
     @click.option("--seed", type=int, default=0, show_default=True, help="random seed")
     @click.option("--workers", type=int, default=None, metavar="N",
                   help="processes for extraction (default: number of cores)")
-    @tuning_options(profile="mavre")
+    @tuning_options()
     def run(out: str, per_class: int, noise: str, cv: int, seed: int, workers: int | None,
             tuning: Tuning) -> int:
         start = time.monotonic()
         cfg = ExperimentConfig(Path(out), per_class=per_class, noise_levels=_levels(noise),
                                cv=cv, seed=seed, denoisers=denoisers, workers=workers,
-                               params=tuning.params())
+                               params=tuning.params(), profile=tuning.profile)
         with terminal_progress():
             index, summary = run_experiment(cfg)
         print(summary)

@@ -8,7 +8,13 @@ from pathlib import Path
 
 import click
 
-from esec.cli._common import Tuning, terminal_progress, tuning_options
+from esec.cli._common import (
+    Tuning,
+    read_checked,
+    strict_option,
+    terminal_progress,
+    tuning_options,
+)
 from esec.errors import ParameterError
 
 __all__ = ["register"]
@@ -25,9 +31,10 @@ __all__ = ["register"]
 @click.option("--host", default="127.0.0.1", show_default=True, help="with --serve")
 @click.option("--port", type=int, default=8000, show_default=True,
               help="with --serve; 0 picks a free port")
+@strict_option
 @tuning_options()
 def view(recording: str, train: str | None, out: str | None, serve: bool, host: str,
-         port: int, tuning: Tuning) -> int:
+         port: int, strict: bool, tuning: Tuning) -> int:
     """Write (or serve) a page that replays RECORDING in 3-D with play, pause, scrub and
     speed: objects in their recorded colours, the hand and the ground marked, and the ESEC
     matrix below growing column by column, the current column highlighted. The page works
@@ -39,8 +46,9 @@ def view(recording: str, train: str | None, out: str | None, serve: bool, host: 
         raise ParameterError("--out and --serve: expected one of them, not both")
     if serve:
         check_port(port)
+    rec = read_checked(recording, strict)
     with terminal_progress():
-        html = view_page(recording, train, tuning.params())
+        html = view_page(rec, train, tuning.params())
     if serve:
         run_app(page_app(html), host, port, announce=lambda line: click.echo(line, err=True))
         return 0

@@ -23,7 +23,7 @@ from esec.learn.noise import NoiseRates, rates_by_class, total_rates
 from esec.learn.registry import method_factory
 from esec.learn.samples import Sample, samples_from_dataset
 from esec.learn.splits import monte_carlo_splits
-from esec.params import Params
+from esec.params import DEFAULT_PROFILE, Params, changed_parameters
 from esec.report.evaluation import summary_table, write_report
 from esec.sim import simulate_dataset
 
@@ -41,6 +41,8 @@ class ExperimentConfig:
     denoisers: tuple[str, ...] = ("none", "greedy", "viterbi")
     workers: int | None = None
     params: Params = field(default_factory=Params)
+    #: The name of the profile ``params`` came from (recorded in every report's setup).
+    profile: str = DEFAULT_PROFILE
 
 
 def _noise_table(rates: dict[str, dict[str, NoiseRates]]) -> list[str]:
@@ -174,7 +176,9 @@ def run_experiment(cfg: ExperimentConfig) -> tuple[Path, str]:
                    else samples_from_dataset(data / level, cfg.params, cfg.workers))
         doc = _evaluate_all(samples, cfg)
         doc["setup"] = {"data": f"simulated, noise {level}", "per_class": cfg.per_class,
-                        "cv": cfg.cv, "train_fraction": "2/3", "seed": cfg.seed}
+                        "cv": cfg.cv, "train_fraction": "2/3", "seed": cfg.seed,
+                        "profile": cfg.profile,
+                        "parameters": changed_parameters(cfg.params)}
         report = out / f"noise-{level}.md"
         write_report(report, doc, samples)
         summaries.append(f"noise {level}:\n{summary_table(doc)}")
