@@ -200,7 +200,7 @@ class EventGrouper:
     def _push_one(self, row: npt.NDArray[Any], g: int) -> list[Event]:
         """``push_block`` of one frame ``g`` after the first (the streaming hot path)."""
         out: list[Event] = []
-        changed = not np.array_equal(row, self._last)
+        changed = self._last is None or not np.array_equal(row, self._last)
         if self.window == 1:
             if changed:
                 self._current = row.copy()
