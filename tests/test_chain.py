@@ -3,6 +3,7 @@ columns, the temporal filter (thesis §4.2-4.3; spec-notes "Roles and chains")."
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 
 import numpy as np
@@ -16,6 +17,7 @@ from esec.chain import (
     ROW_LABELS,
     Chain,
     HoldFilter,
+    chain_from_json,
     esec_from_relations,
     hold_filter,
     row_index,
@@ -103,6 +105,10 @@ def test_rows_undefined_until_roles_and_columns_on_change() -> None:
     # Rows of pairs whose roles never exist stay U.
     assert np.all(chain.matrix[row_index(Aspect.TOUCH, ("2", "3"))] == S.U)
     assert chain.roles == {"hand": "hand", "ground": "table", "1": "c1", "2": None, "3": None}
+    # to_dict() is the esec.chain/1 document, to_json() its text; both read back the same.
+    doc = chain.to_dict()
+    assert isinstance(doc, dict) and json.loads(chain.to_json()) == doc
+    assert chain_from_json(json.loads(chain.to_json(indent=1))).equals(chain)
 
 
 def test_converse_applies_only_to_reversed_pairs() -> None:

@@ -58,7 +58,7 @@ def test_two_clusters_at_the_thesis_cut() -> None:
     # 19 cells differ fully, and pair 0 of column 2 in touch only.
     assert cl.linkage[-1, 2] == pytest.approx((19 + (1 / 3) ** 0.5) / 20)
     assert cl.zero_distance_pairs() == []
-    doc = cl.to_json()
+    doc = cl.to_dict()
     assert doc["clusters"] == [["a1", "a2"], ["b1", "b2"]]
     assert doc["framework"] == "ESEC"
 

@@ -127,7 +127,7 @@ def test_true_labels_and_trained_episodes(take: Take, truth: Truth) -> None:
     assert [r.label for r in results] == ["pour", "pick_and_place", "hold"]
     ev = evaluation_from_results(results)
     assert ev.episodes == 3 and ev.correct == 3 and ev.unmatched == 0
-    doc = results[0].to_json()
+    doc = results[0].to_dict()
     assert list(doc)[:7] == ["hand", "start_frame", "end_frame", "label", "true_label",
                              "decision_frame", "prediction_power"]
     assert doc["start_frame"] <= doc["decision_frame"] <= doc["end_frame"]

@@ -82,7 +82,7 @@ def test_column_problems_use_the_validator() -> None:
 
 
 def test_json_and_comparison(grammar: Grammar) -> None:
-    doc = grammar.to_json()
+    doc = grammar.to_dict()
     assert doc["rules"]["N"] == ["N", "T"]
     assert doc["rules"]["T"] == ["tr"]
     assert doc["counts"]["O"] == {"O": 1, "To": 2}

@@ -130,7 +130,7 @@ def test_json_round_trip_keeps_the_kind(tmp_path: Path) -> None:
 
     ext = extraction_from_graph(read_keyframe_graph(
         write_demo(tmp_path / "PUT_ON_TOP_SECs" / "D_01", *put_on_top())))
-    back = chain_from_json(ext.chain.to_json())
+    back = chain_from_json(ext.chain.to_dict())
     assert back.kind == "sec+dsr" and back.equals(ext.chain)
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import json
 import re
 from collections.abc import Callable
 from pathlib import Path
@@ -117,7 +118,15 @@ def test_readme_streaming_equals_batch(kind: str, monkeypatch: pytest.MonkeyPatc
     assert (streamed.frames, streamed.accepted_frames, streamed.roles) == (
         batch.frames, batch.accepted_frames, batch.roles)
     assert batch.equals(esec.chain_from_recording(rec))
-    assert capsys.readouterr().out  # the example prints the tables and the columns
+    out = capsys.readouterr().out
+    # The example prints the SEC's JSON text and each streamed column in the thesis'
+    # spelling: "frame S1 S2 ... S30", never raw int8 codes.
+    assert json.loads(out.split("\n")[-2 - streamed.n_columns])["format"] == "esec.chain/1"
+    lines = out.splitlines()[-streamed.n_columns:]
+    for line, c in zip(lines, range(streamed.n_columns), strict=True):
+        frame, *symbols = line.split()
+        assert int(frame) == streamed.frames[c]
+        assert symbols == [esec.Symbol(int(x)).name for x in streamed.matrix[:, c]]
 
 
 def test_the_cube_and_cloud_recordings_need_their_geometry() -> None:

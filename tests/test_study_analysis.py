@@ -92,7 +92,7 @@ def test_removal_rule_by_hand() -> None:
 
 def test_analysis_by_hand(catalogue: SceneCatalogue) -> None:
     a = analyse(_trials(), catalogue)
-    out = a.to_json()
+    out = a.to_dict()
     assert out["participants"] == ["p1", "p2", "p3", "p4", "p6"]
     assert out["removed"] == ["p5"]
     assert out["motor_time_s"] == 0.3
@@ -176,15 +176,15 @@ def test_esec_column_offsets_and_predictability(catalogue: SceneCatalogue, tmp_p
 
 def test_export_import_round_trip(catalogue: SceneCatalogue, tmp_path: Path) -> None:
     trials = _trials()
-    before = analyse(trials, catalogue).to_json()
+    before = analyse(trials, catalogue).to_dict()
     files = write_results_dir(tmp_path / "results", trials)
     assert [f.name for f in files] == [f"p{i}.txt" for i in range(1, 7)]
     line = (tmp_path / "results" / "p1.txt").read_text().splitlines()[0]
     assert line == ("ANSWER: correct: yes, time: 2.300000, guess: Chop, action: Chop, "
                     "file: chop/a.json")
     again = read_results_dir(tmp_path / "results", catalogue)
-    assert analyse(again, catalogue).to_json() == before
+    assert analyse(again, catalogue).to_dict() == before
     store = StudyStore(tmp_path / "s.sqlite")
     store.import_trials(again)
-    assert analyse(store.trials(), catalogue).to_json() == before
+    assert analyse(store.trials(), catalogue).to_dict() == before
     assert math.isclose(store.trials("p4")[2].time, 25.0)

@@ -71,7 +71,7 @@ def test_tree_structure() -> None:
 
 def test_json_shape_and_text() -> None:
     tree = tree_from_chains(LIBRARY)
-    doc = tree.to_json()
+    doc = tree.to_dict()
     assert set(doc) == {"actions", "distinguishable", "mean_prediction_power"}
     assert set(doc["actions"]["d"]) == {"column", "columns", "prediction_power",
                                         "distinguishable"}

@@ -242,7 +242,7 @@ class EpisodeResult:
     prediction_power: float
     chain: Chain
 
-    def to_json(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """The documented keys first, then the extras."""
         return {
             "hand": self.hand,
@@ -362,7 +362,7 @@ class EpisodeEvaluation:
     predicted: int
     unmatched: int
 
-    def to_json(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "episodes": self.episodes,
             "accuracy": self.correct / self.episodes if self.episodes else None,

@@ -297,7 +297,7 @@ class Grammar:
         order = [Symbol[s] for s in TABLE3_SYMBOLS if Symbol[s] in used]
         return order + sorted(used - set(order))
 
-    def to_json(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         self._require_fit()
         syms = self.symbols()
         rules: dict[str, list[str]] = {}

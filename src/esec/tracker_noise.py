@@ -68,7 +68,7 @@ class NoiseEstimate:
     frames: int
     exact: bool
 
-    def to_json(self) -> dict[str, float | int | bool]:
+    def to_dict(self) -> dict[str, float | int | bool]:
         return {
             "position_m": round(self.position, 6),
             "size_m": round(self.size, 6),

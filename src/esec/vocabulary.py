@@ -109,7 +109,7 @@ class RowChange:
         return (f"{ASPECT_NAMES[self.aspect]} {self.pair[0]},{self.pair[1]} "
                 f"{self.before.name}→{self.after.name}")
 
-    def to_json(self) -> dict[str, str]:
+    def to_dict(self) -> dict[str, str]:
         return {"row": f"{ASPECT_NAMES[self.aspect]}:{self.pair[0]},{self.pair[1]}",
                 "from": self.before.name, "to": self.after.name}
 
@@ -123,9 +123,9 @@ class ColumnChange:
     rows: tuple[RowChange, ...]
     sentence: str
 
-    def to_json(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         return {"column": self.column + 1, "frame": self.frame,
-                "rows": [r.to_json() for r in self.rows], "sentence": self.sentence}
+                "rows": [r.to_dict() for r in self.rows], "sentence": self.sentence}
 
 
 def role_names(roles: Mapping[str, str | None]) -> dict[str, str]:

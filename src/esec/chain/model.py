@@ -8,6 +8,7 @@ own event columns (thesis §4.2).
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Final
@@ -135,7 +136,7 @@ class Chain:
             np.array_equal(self.matrix, other.matrix)
         )
 
-    def to_json(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """The ``esec.chain/1`` JSON form (``docs/architecture.md``); ``static_rows`` only
         when false."""
         doc: dict[str, Any] = {
@@ -151,6 +152,11 @@ class Chain:
         if not self.static_rows and not self.sec:
             doc["static_rows"] = False
         return doc
+
+    def to_json(self, indent: int | None = None) -> str:
+        """The ``esec.chain/1`` JSON text (:meth:`to_dict`, serialised), as ``.esec`` files
+        hold it."""
+        return json.dumps(self.to_dict(), indent=indent)
 
     def to_table(self) -> str:
         """Text layout like the thesis' figures: row labels left, column numbers below."""

@@ -39,7 +39,7 @@ from esec.roles import (
     pair_lookup,
     parent_indices,
 )
-from esec.symbols import Symbol
+from esec.symbols import Symbol, spell
 
 _ROLE_KEY: Final = {"H": "hand", "G": "ground", "1": "1", "2": "2", "3": "3"}
 
@@ -51,6 +51,11 @@ class Column(NamedTuple):
     symbols: Codes
     frame: int
     accepted_frame: int
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """The 30 symbols spelled as in the thesis' figures (``"N"``, ``"To"``, ``"MT"``)."""
+        return tuple(spell(int(s)) for s in self.symbols)
 
 
 

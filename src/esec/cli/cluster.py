@@ -75,7 +75,7 @@ def cluster(sec: bool, plot: str | None, cut: float | None, online: bool,
         other = clustering_from_chains(chains, sec=not sec, params=params)
         plot_dendrograms([result, other], plot_path(plot, "--plot"))
     if as_json:
-        emit_json(result.to_json(), indent=1)
+        emit_json(result.to_dict(), indent=1)
     else:
         print(result.to_text())
         if plot:

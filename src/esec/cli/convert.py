@@ -113,7 +113,7 @@ def _convert_graphs(src: str, out: str, source: Source) -> int:
     with terminal_progress():
         for folder in folders:  # everything is read before anything is written
             ge = extraction_from_graph(read_keyframe_graph(folder))
-            doc = ge.chain.to_json()
+            doc = ge.chain.to_dict()
             doc["how"] = {k: ge.roles.how.get(k) for k in ("hand", "ground", "1", "2", "3")}
             doc["notes"] = list(ge.notes)
             rel = folder.relative_to(src) if folder != Path(src) else Path(folder.name)

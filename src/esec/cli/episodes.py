@@ -75,7 +75,7 @@ def episodes(take: str, ground_truth: str | None, train: str | None, library: bo
     if as_json:
         if the_take.ground is not None:
             print(f"esec: {the_take.source}: ground {the_take.ground.how}", file=sys.stderr)
-        emit_json([r.to_json() for r in results], fractions=True)
+        emit_json([r.to_dict() for r in results], fractions=True)
         return 0
     print(the_take.describe())
     if not the_take.hands and results:

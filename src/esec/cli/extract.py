@@ -90,10 +90,10 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
     noise = noise_from_recording(rec, params) if params.robust else None
     if as_json:
         chain = sec_from_chain(ex.chain) if sec else ex.chain
-        doc = chain.to_json()
+        doc = chain.to_dict()
         doc["how"] = {k: ex.roles.how.get(k) for k in ("hand", "ground", "1", "2", "3")}
-        doc["changes"] = [c.to_json() for c in column_changes(chain)]
-        doc["noise"] = None if noise is None else noise.to_json()
+        doc["changes"] = [c.to_dict() for c in column_changes(chain)]
+        doc["noise"] = None if noise is None else noise.to_dict()
         emit_json(doc)
     else:
         print(text_from_extraction(ex, sec, rec.source, explain))
@@ -134,7 +134,7 @@ def _extract_graph(folder: str, as_json: bool, sec: bool, params: Any) -> int:
     ge = extraction_from_graph(read_keyframe_graph(folder), params)
     if as_json:
         chain = sec_from_chain(ge.chain) if sec else ge.chain
-        doc = chain.to_json()
+        doc = chain.to_dict()
         doc["how"] = {k: ge.roles.how.get(k) for k in ("hand", "ground", "1", "2", "3")}
         doc["notes"] = list(ge.notes)
         emit_json(doc)

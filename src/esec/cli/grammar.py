@@ -42,9 +42,9 @@ def grammar(thesis_alphabet: bool, as_json: bool, library: LibrarySource) -> int
         chains = [thesis_alphabet_from_chain(c) for c in chains]
     learned = Grammar().fit(chains)
     if as_json:
-        emit_json(learned.to_json(), indent=1)
+        emit_json(learned.to_dict(), indent=1)
         return 0
-    doc = learned.to_json()
+    doc = learned.to_dict()
     print(f"grammar of {learned.n_chains_} chains (thesis Appendix A)")
     for aspect, symbols in doc["start"].items():
         print(f"  start rule, {aspect} rows: st -> {' | '.join(symbols)}")

@@ -21,8 +21,8 @@ __all__ = ["action_to_json", "register"]
 
 
 def action_to_json(act: LibraryAction) -> dict[str, Any]:
-    """``Chain.to_json()`` of the action plus its library metadata (extra keys only)."""
-    doc = act.chain.to_json()
+    """``Chain.to_dict()`` of the action plus its library metadata (extra keys only)."""
+    doc = act.chain.to_dict()
     doc.update(
         {
             "number": act.number,

@@ -73,8 +73,8 @@ def noise(clean: str, noisy: str, denoise: str, workers: int | None, as_json: bo
         per_class = rates_by_class(noisy_s, clean_s, m, library_grammar(), params)  # type: ignore[arg-type]
         total = total_rates(list(per_class.values()))
         per_method[m] = {
-            **total.to_json(),
-            "per_class": {k: v.to_json() for k, v in per_class.items()},
+            **total.to_dict(),
+            "per_class": {k: v.to_dict() for k, v in per_class.items()},
         }
     doc: dict[str, object] = {"recordings": len(common), "methods": per_method}
     if as_json:

@@ -195,7 +195,7 @@ def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
                  ([f"--train {train}"] if train else [])
                  + (["the theoretical library"] if library else [])
                  + ([f"--library-dir {library_dir}"] if library_dir else [])))
-    doc: dict[str, Any] = {"takes": len(folders), "setup": setup, **ev.to_json()}
+    doc: dict[str, Any] = {"takes": len(folders), "setup": setup, **ev.to_dict()}
     if as_json:
         emit_json(doc, fractions=True)
     else:

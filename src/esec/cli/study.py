@@ -138,7 +138,7 @@ def analyse(results: str | None, db: str | None, scenes: str, train: str | None,
         path = write_study_report(result, report, source)
         click.echo(f"report: {path}", err=as_json)
     if as_json:
-        emit_json(result.to_json(), indent=1, fractions=True)
+        emit_json(result.to_dict(), indent=1, fractions=True)
         return 0
 
     def pct(v: float | None) -> str:

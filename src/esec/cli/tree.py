@@ -22,7 +22,7 @@ def tree(sec: bool, as_json: bool, library: LibrarySource) -> int:
     is unique and its prediction power P_E = (1 - E/N)*100."""
     result = tree_from_chains(library.chains(), sec=sec)
     if as_json:
-        emit_json(result.to_json(), indent=1, fractions=True)
+        emit_json(result.to_dict(), indent=1, fractions=True)
     else:
         print(result.to_text())
     return 0

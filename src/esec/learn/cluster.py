@@ -65,7 +65,7 @@ class Clustering:
         i, j = np.nonzero(np.triu(self.similarity >= 100.0, k=1))
         return [(self.names[a], self.names[b]) for a, b in zip(i, j, strict=True)]
 
-    def to_json(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "framework": "SEC" if self.sec else "ESEC",
             "cut": self.cut,

@@ -64,7 +64,7 @@ class NoiseRates:
     def correction_rate(self) -> float | None:
         return self.corrected / self.detected if self.detected else None
 
-    def to_json(self) -> dict[str, float | int | None]:
+    def to_dict(self) -> dict[str, float | int | None]:
         return {
             "events": self.events, "false_events": self.false_events,
             "detected": self.detected, "corrected": self.corrected,

@@ -91,7 +91,7 @@ class PredictionTree:
                 counts[a.column] = counts.get(a.column, 0) + 1
         return dict(sorted(counts.items()))
 
-    def to_json(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """The ``esec tree --json`` document."""
         return {
             "actions": {

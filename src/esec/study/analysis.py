@@ -113,7 +113,7 @@ def _learning(by_k: Mapping[int, Sequence[float]]) -> list[dict[str, float | int
 
 @dataclass(frozen=True)
 class StudyAnalysis:
-    """Everything :func:`analyse` found; :meth:`to_json` is the ``--json`` output."""
+    """Everything :func:`analyse` found; :meth:`to_dict` is the ``--json`` output."""
 
     participants: tuple[str, ...]
     removed: tuple[str, ...]
@@ -139,7 +139,7 @@ class StudyAnalysis:
             counts[lo] = counts.get(lo, 0) + 1
         return dict(sorted(counts.items()))
 
-    def to_json(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """The analysis on the library's percent scale; the command line's ``--json``
         turns every ``predictability_*`` and ``person_medians`` value into a fraction."""
         out: dict[str, Any] = {
