@@ -265,6 +265,69 @@ def test_lay_turns_the_block_a_quarter_on_the_table() -> None:
     assert np.allclose(b[:, tool, 2], s.table_top, atol=1e-6)
 
 
+def _obb_gap(scene: Scene, i: int, j: int) -> Floats:
+    """Gap of two objects' oriented boxes per frame (separating axes, esec.geometry)."""
+    from esec.geometry import obb_gap
+
+    n = scene.centres.shape[0]
+
+    def cube(k: int) -> Floats:
+        size = np.broadcast_to(scene.sizes[k], (n, 3))
+        out: Floats = np.concatenate((scene.centres[:, k], size, scene.quats[:, k]), axis=1)
+        return out
+
+    out: Floats = obb_gap(cube(i), cube(j))
+    return out
+
+
+def test_the_hand_keeps_touching_the_block_it_lays_down() -> None:
+    """All through the quarter turn the hand's pushing edge stays on the turning face: it
+    neither loses the block half-way nor sinks into it (a hand riding the face's centre
+    came up to 8 mm off it at 60 degrees)."""
+    for style in ("a", "b"):
+        for k in range(3):
+            s = scene_for("lay", seed=4, index=k, style=style)
+            hand, tool = s.index(Cast.HAND), s.index(Cast.TOOL)
+            held = s.held()[:, tool]
+            g = _obb_gap(s, hand, tool)[held]
+            assert float(np.max(g)) <= 1e-6, (style, k)
+            assert float(np.min(g)) >= -0.0025, (style, k)
+
+
+@pytest.mark.parametrize("action", ACTIONS)
+def test_the_hand_leaves_the_scene_at_the_end(action: str) -> None:
+    """Thesis ch. 5: after the action the hand "untouches the object and leaves the
+    scene": it is out of sight, or back at rest beyond arm's reach (more than 1 m) of the
+    table's centre and of every object it used."""
+    for style in ("a", "b"):
+        s = scene_for(action, seed=8, style=style)
+        hand = s.index(Cast.HAND)
+        if not s.visible[-1, hand]:
+            continue
+        used = [
+            i for i, o in enumerate(s.objects)
+            if o.cast in (Cast.TOOL, Cast.TARGET, Cast.PIECE) and s.visible[-1, i]
+        ]
+        centre = s.centres[-1, s.index(Cast.GROUND)]
+        ends = s.centres[-1, [*used, s.index(Cast.GROUND)]]
+        far = np.linalg.norm(ends - s.centres[-1, hand], axis=1)
+        assert float(np.min(far)) > 1.0, (style, far)
+        assert float(np.linalg.norm((s.centres[-1, hand] - centre)[:2])) > 1.0
+
+
+@pytest.mark.parametrize("action", ["chop", "cut"])
+def test_the_knife_touches_the_table_once_in_chop_never_in_cut(action: str) -> None:
+    """Thesis ch. 5: chop strikes through the target to the table, cut does not; once the
+    target is divided the knife leaves the pieces and is put down beside them. So the
+    knife meets the table where it lay, (chop) at the strike, and where it is put down."""
+    for style in ("a", "b"):
+        for k in range(2):
+            s = scene_for(action, seed=10, index=k, style=style)
+            g = _obb_gap(s, s.index(Cast.TOOL), s.index(Cast.GROUND)) <= 1e-6
+            runs = int(np.count_nonzero(np.diff(g.astype(np.int8)) == 1)) + int(g[0])
+            assert runs == (3 if action == "chop" else 2), (style, k, runs)
+
+
 def test_push_slides_the_block_along_the_table() -> None:
     s = scene_for("push", seed=5)
     tool = s.index(Cast.TOOL)
@@ -315,7 +378,7 @@ def test_styles_have_disjoint_ranges() -> None:
         "pause",
         "size",
         "lift",
-        "retreat",
+        "backoff",
         "loop_freq",
         "loop_amp",
         "standoff",

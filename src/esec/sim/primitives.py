@@ -6,9 +6,9 @@ a random side; the peak speed ``v`` of a move of length ``L`` gives its duration
 move to a pre-grasp point beside the object, perhaps a hesitation, and a slow final
 approach to contact; now and then the hand lets go and grasps again. Carrying lifts the
 object clear of everything on a smooth arc and sets it down, either in one move or with a
-slow last descent. A retreat backs off and moves away; sometimes the hand leaves the
-tracked area. All parameters come from the scene's :class:`~esec.sim.style.Style`, the same
-ranges for every action.
+slow last descent. A retreat backs off and moves back to rest beyond arm's reach, where
+the hand started; sometimes the hand leaves the tracked area. All parameters come from
+the scene's :class:`~esec.sim.style.Style`, the same ranges for every action.
 """
 
 from __future__ import annotations
@@ -112,23 +112,38 @@ def _hesitate(b: Build) -> None:
         b.tl.hold(b.u(b.style.hesitation))
 
 
+#: Where a resting hand is: this far (m) from the table's centre and from every object of
+#: the action, beyond arm's reach (the thesis' VR scenes start and end with the hand away
+#: from the blocks, thesis ch. 5).
+_REST = (1.05, 1.5)
+
+
+def _rest_point(b: Build, near: Sequence[int], toward: FloatArray | None = None) -> FloatArray:
+    """A point where the hand rests beside the person: ``_REST`` from the table's centre
+    and from the objects ``near``, 8-45 cm above the table top; with ``toward`` (a
+    horizontal direction), within ±57° of it from the table's centre when possible."""
+    centre = b.tl.pos[b.table]
+    base = None if toward is None else float(np.arctan2(toward[1], toward[0]))
+    for attempt in range(200):
+        if base is not None and attempt < 100:
+            ang = base + b.u((-1.0, 1.0))
+        else:
+            ang = b.u((0.0, 2.0 * np.pi))
+        r = b.u(_REST)
+        xy = centre[:2] + r * np.array([np.cos(ang), np.sin(ang)])
+        p = np.array([xy[0], xy[1], b.table_top + b.u((0.08, 0.45))])
+        if all(np.linalg.norm(p - b.tl.pos[i]) > _REST[0] for i in near):
+            return p
+    raise Retry
+
+
 def enter(b: Build, near: Sequence[int]) -> None:
     """Start the hand at rest beside the person, beyond arm's reach of the objects ``near``
-    and of the table's centre (1.05-1.5 m): the thesis' VR scenes start with the hand
-    away from the blocks (thesis ch. 5)."""
-    centre = b.tl.pos[b.table]
-    for _ in range(100):
-        ang = b.u((0.0, 2.0 * np.pi))
-        r = b.u((1.05, 1.5))
-        xy = centre[:2] + r * np.array([np.cos(ang), np.sin(ang)])
-        z = b.table_top + b.u((0.08, 0.45))
-        p = np.array([xy[0], xy[1], z])
-        if all(np.linalg.norm(p - b.tl.pos[i]) > 1.05 for i in near):
-            b.tl.place(b.hand, p)
-            b.tl.pos[b.hand] = p
-            b.tl.hold(b.u(b.style.pause))
-            return
-    raise Retry
+    and of the table's centre (:func:`_rest_point`)."""
+    p = _rest_point(b, near)
+    b.tl.place(b.hand, p)
+    b.tl.pos[b.hand] = p
+    b.tl.hold(b.u(b.style.pause))
 
 
 def grasp_centre(b: Build, obj: int, axis: int, sign: float, overlap: float) -> FloatArray:
@@ -230,23 +245,21 @@ def let_go(b: Build, obj: int) -> None:
 
 
 def retreat(b: Build, last: int, upward: bool = False) -> None:
-    """Back off from ``last`` (up, or away from it and up) and move away to the style's
-    retreat distance; with the style's probability the hand then leaves the tracked area."""
+    """Back off from ``last`` (up, or away from it and up) by the style's back-off, then
+    move back to rest beside the person, beyond arm's reach as at the start, on the side
+    the hand backed off to (:func:`_rest_point`); with the style's probability the hand
+    then leaves the tracked area."""
     hand = b.tl.pos[b.hand]
     away = hand - b.tl.pos[last]
     away[2] = 0.0
     norm = float(np.linalg.norm(away))
     away = away / norm if norm > 1e-6 else side(0, 1.0)
-    if upward:
-        back = hand + UP * b.u((0.03, 0.08))
-    else:
-        back = hand + away * b.u((0.02, 0.06)) + UP * b.u((0.0, 0.04))
-    ang = b.u((-1.0, 1.0))
-    rot = np.array([[np.cos(ang), -np.sin(ang), 0.0], [np.sin(ang), np.cos(ang), 0.0], [0, 0, 1]])
-    direction = rot @ away
-    dist = b.u(b.style.retreat)
-    far = b.tl.pos[last] + direction * dist
-    far[2] = b.table_top + b.u((0.15, 0.5))
+    off = b.u(b.style.backoff)
+    back = hand + UP * off if upward else hand + away * off + UP * b.u((0.0, 0.04))
+    near = [
+        i for i in range(len(b.objects)) if i not in (b.hand, b.table) and b.tl.is_shown(i)
+    ]
+    far = _rest_point(b, near, toward=away)
     if b.chance(0.5):
         fine_move(b, back)
         free_move(b, far)
@@ -303,7 +316,14 @@ def tip_over(b: Build, obj: int, axis: int, sign: float) -> None:
     c0 = b.tl.pos[obj].copy()
     pivot = c0 + e * half[axis] - UP * half[2]
     rel_c = c0 - pivot
-    rel_h = b.tl.pos[b.hand] - pivot
+    # The hand does not turn: it pushes with the lower edge of its face (the edge on the
+    # block's face at grasp height), and that edge stays on the same point of the turning
+    # face. Everything of the block in the hand's height lies beyond that point (the face
+    # leans away from the hand, the top face further still), so the hand keeps touching
+    # it without sinking in: a push does not lose contact half-way.
+    hh = b.tl.half(b.hand)
+    corner = hh[axis] * e - hh[2] * UP
+    rel_edge = b.tl.pos[b.hand] + corner - pivot
 
     def span(tau: FloatArray, hand: FloatArray) -> tuple[FloatArray, FloatArray]:
         q = quat_about_axis(k, 0.5 * np.pi * minimum_jerk(tau))
@@ -311,11 +331,8 @@ def tip_over(b: Build, obj: int, axis: int, sign: float) -> None:
 
     def hand_path(tau: FloatArray) -> FloatArray:
         q = quat_about_axis(k, 0.5 * np.pi * minimum_jerk(tau))
-        # The hand rides the pushed face, lifted off it so that it does not sink into the
-        # turned box.
-        lift = np.abs(rotate(q, -e)) @ b.tl.half(b.hand) - b.tl.half(b.hand)[axis]
-        out: FloatArray = pivot + rotate(q, rel_h) + rotate(q, -e) * lift[:, None]
+        out: FloatArray = pivot + rotate(q, rel_edge) - corner
         return out
 
-    arc = 0.5 * np.pi * float(np.linalg.norm(rel_h))
+    arc = 0.5 * np.pi * float(np.linalg.norm(rel_edge))
     b.tl.drive(obj, span, hand_path, max(_MIN_T, 1.875 * arc / b.u(b.style.peak_speed) * 1.5))

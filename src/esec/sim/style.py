@@ -61,8 +61,8 @@ class Style:
     loop_amp: Range
     #: Number of distractor cubes.
     distractors: tuple[int, int]
-    #: How far the hand retreats from the last object it touched.
-    retreat: Range
+    #: How far the hand backs off from the last object it touched before it moves away.
+    backoff: Range
     #: Probability that the hand leaves the tracked area at the end (Absent).
     absent_p: float
 
@@ -90,7 +90,7 @@ STYLES: Final[dict[StyleName, Style]] = {
         loop_freq=(1.2, 2.2),
         loop_amp=(0.012, 0.025),
         distractors=(2, 5),
-        retreat=(0.35, 0.9),
+        backoff=(0.015, 0.04),
         absent_p=0.3,
     ),
     StyleName.B: Style(
@@ -109,7 +109,7 @@ STYLES: Final[dict[StyleName, Style]] = {
         loop_freq=(2.5, 4.0),
         loop_amp=(0.03, 0.05),
         distractors=(5, 9),
-        retreat=(1.0, 1.6),
+        backoff=(0.045, 0.09),
         absent_p=0.5,
     ),
 }

@@ -101,7 +101,8 @@ def _put_aside(b: Build, knife: int, ref: int) -> None:
 
 def chop(b: Build) -> None:
     """Chop: the knife comes down onto the target and strikes through it to the table;
-    the target falls apart; a few more strokes; the knife is put aside."""
+    the target falls apart, the knife comes back up out of the pieces and is put aside
+    (thesis ch. 5, "Chop": once the target is divided the tool untouches the pieces)."""
     knife, target, cut_axis = _knife_and_target(b)
     p.enter(b, [knife, target])
     _take_knife(b, knife, target, float(b.tl.size[target][2]))
@@ -111,10 +112,6 @@ def chop(b: Build) -> None:
     b.tl.hold(b.u((0.05, 0.3)))
     depth = float(b.tl.size[target][2])
     p.strokes(b, depth, 1, at_bottom=lambda: _split(b, knife, target, cut_axis))
-    n = int(b.rng.integers(0, 3))
-    if n:
-        b.tl.hold(b.u((0.05, 0.3)))
-        p.strokes(b, depth, n)
     _put_aside(b, knife, target)
 
 
