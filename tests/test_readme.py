@@ -167,7 +167,7 @@ def test_readme_live_prediction_decides_as_offline(kind: str,
     ns = run_block(readme_library_blocks()[1], rec, monkeypatch, rec=rec)
     offline = ns["method"].predict_early(esec.sample_from_recording(rec))
     belief = ns["belief"]
-    if offline.rule == "end":
+    if offline.rule in ("end", "floor"):  # decided only by the end of the recording
         assert belief.decision is None
     else:
         assert belief.decision is not None and belief.frame == offline.decision_frame

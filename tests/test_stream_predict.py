@@ -47,7 +47,7 @@ def test_streaming_equals_offline_and_decides_at_the_decision_frame(
         assert final.decision_frame == offline.decision_frame
         assert final.decision_column == offline.decision_column
         assert final.prediction_power == pytest.approx(offline.prediction_power)
-        if offline.rule != "end":
+        if offline.rule not in ("end", "floor"):  # decided while frames came
             # The decision appeared while frame F was pushed — not before, and it was
             # taken from frames up to F only.
             assert first_decided is not None
@@ -81,7 +81,7 @@ def test_on_decision_fires_once_during_the_deciding_frame(
         final = live.finish()
         calls = robot.calls
         assert len(calls) == 1
-        if final.rule == "end":  # never decided while frames came: called by finish()
+        if final.rule in ("end", "floor"):  # never decided while frames came: by finish()
             assert set(answers) == {"not yet"}
         else:
             frame, label = calls[0]
