@@ -248,8 +248,9 @@ def test_the_target_falls_apart_in_two_pieces_at_the_knife(action: str) -> None:
     whole = b[first - 1, target]
     lo = np.minimum(b[first, pieces[0]], b[first, pieces[1]])[:3]
     hi = np.maximum(b[first, pieces[0]], b[first, pieces[1]])[3:]
-    # The pieces cover the target, one of them slid away by at most 1.5 cm.
-    assert np.all(lo <= whole[:3] + 1e-6) and np.all(hi >= whole[3:] - 1e-6)
+    # The pieces cover the target (sizes are kept to 0.1 mm), one of them slid away by at
+    # most 1.5 cm.
+    assert np.all(lo <= whole[:3] + 1e-4) and np.all(hi >= whole[3:] - 1e-4)
     assert float(np.max(hi - lo - (whole[3:] - whole[:3]))) <= 0.0151
     knife = s.index(Cast.TOOL)
     assert float(np.min(gap(b[first, knife], b[first, pieces]))) == 0.0
@@ -292,6 +293,24 @@ def test_the_hand_keeps_touching_the_block_it_lays_down() -> None:
             g = _obb_gap(s, hand, tool)[held]
             assert float(np.max(g)) <= 1e-6, (style, k)
             assert float(np.min(g)) >= -0.0025, (style, k)
+
+
+@pytest.mark.parametrize("action", ACTIONS)
+def test_the_hand_starts_above_the_table_away_from_the_blocks(action: str) -> None:
+    """The first columns of every chapter-5 matrix: the hand is no neighbour of anything
+    (O, Q), then Above the Ground and Stable in one column, so it starts above the table
+    beyond arm's reach (more than 1 m) of the table's centre and of the blocks."""
+    for style in ("a", "b"):
+        s = scene_for(action, seed=8, style=style)
+        hand, ground = s.index(Cast.HAND), s.index(Cast.GROUND)
+        b = s.boxes()
+        assert np.all(b[0, hand, :2] >= b[0, ground, :2])
+        assert np.all(b[0, hand, 3:5] <= b[0, ground, 3:5]) and b[0, hand, 2] > b[0, ground, 5]
+        used = [ground] + [
+            i for i, o in enumerate(s.objects) if o.cast in (Cast.TOOL, Cast.TARGET)
+        ]
+        far = np.linalg.norm(s.centres[0, used] - s.centres[0, hand], axis=1)
+        assert float(np.min(far)) > 1.0, (style, far)
 
 
 @pytest.mark.parametrize("action", ACTIONS)

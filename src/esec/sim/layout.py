@@ -36,7 +36,7 @@ _AREA = (0.1, 0.42)
 def stage(b: Build) -> None:
     """The table (the Ground; its top at ``b.table_top``) and the hand cube."""
     rng = b.rng
-    size = np.round([rng.uniform(1.2, 2.4), rng.uniform(0.9, 1.6), 0.04], 4)
+    size = np.round([rng.uniform(2.3, 3.2), rng.uniform(0.9, 1.6), 0.04], 4)
     b.add(Cast.GROUND, size, [0.0, 0.0, b.table_top - 0.02])
     hs = b.u(b.style.hand_size)
     b.add(Cast.HAND, [hs, hs, hs], [0.0, 0.0, b.table_top + 1.0])

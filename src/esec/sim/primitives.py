@@ -119,19 +119,21 @@ _REST = (1.05, 1.5)
 
 
 def _rest_point(b: Build, near: Sequence[int], toward: FloatArray | None = None) -> FloatArray:
-    """A point where the hand rests beside the person: ``_REST`` from the table's centre
-    and from the objects ``near``, 8-45 cm above the table top; with ``toward`` (a
-    horizontal direction), within ±57° of it from the table's centre when possible."""
+    """A point where the hand rests, away from the blocks: above the table (5 cm in from
+    its edge), ``_REST`` from its centre and from the objects ``near``, 8-45 cm above
+    its top; with ``toward`` (a horizontal direction), on that side of the table's centre
+    when possible."""
     centre = b.tl.pos[b.table]
-    base = None if toward is None else float(np.arctan2(toward[1], toward[0]))
-    for attempt in range(200):
-        if base is not None and attempt < 100:
-            ang = base + b.u((-1.0, 1.0))
-        else:
-            ang = b.u((0.0, 2.0 * np.pi))
+    edge = b.tl.half(b.table)[:2] - 0.05
+    for attempt in range(400):
+        ang = b.u((0.0, 2.0 * np.pi))
         r = b.u(_REST)
-        xy = centre[:2] + r * np.array([np.cos(ang), np.sin(ang)])
-        p = np.array([xy[0], xy[1], b.table_top + b.u((0.08, 0.45))])
+        off = r * np.array([np.cos(ang), np.sin(ang)])
+        if np.any(np.abs(off) > edge):
+            continue
+        if toward is not None and attempt < 200 and float(off @ toward[:2]) <= 0.0:
+            continue
+        p = np.array([centre[0] + off[0], centre[1] + off[1], b.table_top + b.u((0.08, 0.45))])
         if all(np.linalg.norm(p - b.tl.pos[i]) > _REST[0] for i in near):
             return p
     raise Retry
