@@ -133,11 +133,13 @@ def _comparison(level: str, doc: dict[str, Any]) -> list[str]:
             f"- HMM: P_F {pf('hmm'):.1f}% with {ok('hmm'):.1f}% predicted correctly (thesis "
             f"MANIAC {_maniac('hmm')}, KIT {_kit('hmm')}). Against ESEC here it predicts "
             f"{'earlier' if pf('hmm') > pf('esec') else 'later'} (the thesis: later); the "
-            "simulator draws each action's hand path from one family of "
-            "way-points (a put is always a lift, a carry and a lower; a shake always "
-            "oscillates), so the trajectory alone separates classes early, while real hands "
-            "vary far more. Its 'predicted correctly' equals its accuracy because its last "
-            "window is the whole recording (Appendix B)."
+            "simulator draws every action's hand motion from one shared pool of "
+            "primitives with the same ranges (reach, grasp, carry, loops, retreat: "
+            "`esec.sim.primitives`), so what the trajectory still tells is what the object "
+            "does with the hand (a shake oscillates in the air, a push stays on the table); "
+            "across simulator styles the HMM falls far below ESEC "
+            "(`docs/experiments/cross-domain.md`). Its 'predicted correctly' equals its "
+            "accuracy because its last window is the whole recording (Appendix B)."
         )
     lines.append(
         f"- ESEC's P_F ({pf('esec'):.1f}%) is below the thesis' VR figure (Table 5.1: "
