@@ -34,17 +34,18 @@ SIZES = (1000, 10000, 100000)
 
 
 def _noisy(chain: Chain, length: int, rng: np.random.Generator) -> Chain:
-    """``chain`` stretched to ``length`` columns by inserting copies of its columns with a
-    few cells changed (events a noisy extraction adds), then 2 % of all cells changed."""
-    m = chain.matrix.copy()
-    while m.shape[1] < length:
-        at = int(rng.integers(0, m.shape[1]))
-        col = m[:, at].copy()
-        hit = rng.random(col.shape) < 0.1
-        col[hit] = rng.integers(3, 21, int(hit.sum()))
-        m = np.insert(m, at + 1, col, axis=1)
-    hit = rng.random(m.shape) < 0.02
-    m[hit] = rng.integers(3, 21, int(hit.sum()))
+    """``chain`` stretched to ``length`` columns by copies of its columns, each placed right
+    after its original with a tenth of its cells changed (events a noisy extraction adds),
+    then 2 % of all cells changed. Vectorised: building 100 000 chains takes seconds."""
+    m0 = chain.matrix
+    c = m0.shape[1]
+    order = np.sort(np.concatenate([np.arange(c), rng.integers(0, c, max(0, length - c))]))
+    m = m0[:, order]
+    copies = np.ones(order.size, dtype=np.bool_)
+    copies[np.searchsorted(order, np.arange(c))] = False  # the first of each run: original
+    hit = (rng.random(m.shape) < 0.1) & copies[None, :]
+    hit |= rng.random(m.shape) < 0.02
+    m = np.where(hit, rng.integers(3, 21, m.shape), m).astype(m0.dtype)
     return Chain(m)
 
 

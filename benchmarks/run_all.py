@@ -94,18 +94,18 @@ def _profile(make: Callable[[], Callable[[], object]], top: int = 20) -> str:
 
 
 def _measure(quick: bool) -> tuple[dict[str, Any], list[Row]]:
-    frames = 600 if quick else 3000
+    frames = 300 if quick else 3000
     print("streaming ...", file=sys.stderr, flush=True)
     stream = bench_stream.run(frames)
     print("point clouds ...", file=sys.stderr, flush=True)
-    points = bench_points.run(60 if quick else 300)
-    noisy = bench_points.run(40 if quick else 150, jitter=0.001)
+    points = bench_points.run(20 if quick else 300)
+    noisy = bench_points.run(15 if quick else 150, jitter=0.001)
     print("batch ...", file=sys.stderr, flush=True)
-    batch = bench_batch.run(20, 4000 if quick else 20000)
+    batch = bench_batch.run(20, 1500 if quick else 20000)
     print("recognition ...", file=sys.stderr, flush=True)
-    recog = bench_recognition.run(repeat=5 if quick else 15)
+    recog = bench_recognition.run(repeat=3 if quick else 15)
     print("evaluate ...", file=sys.stderr, flush=True)
-    ev = bench_evaluate.run(10 if quick else 30, 5 if quick else 20)
+    ev = bench_evaluate.run(3 if quick else 30, 2 if quick else 20)
     sb = stream["boxes"]
     results: dict[str, Any] = {
         "stream_ms_per_frame": {n: sb[n]["median_ms"] for n in sb},

@@ -1,8 +1,8 @@
 """``benchmarks/run_all.py`` (``make bench``) writes the speed figures.
 
-A smoke run with ``--quick`` (short runs, about 15 s): the JSON has the issue's keys with
-positive medians and the report names the machine and every figure. No timing is
-asserted: the figures depend on the machine.
+A smoke run with ``--quick`` (short runs, about a minute of CPU time): the JSON has the
+issue's keys with positive medians and the report names the machine and every figure. No
+timing is asserted: the figures depend on the machine.
 """
 
 from __future__ import annotations
