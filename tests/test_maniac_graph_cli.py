@@ -83,3 +83,62 @@ def test_malformed_graph_is_one_error_line(tmp_path: Path) -> None:
     assert_one_error_line(esec("convert", tmp_path, "--from", "maniac-graph", "--out", out),
                           "GraphML.xml")
     assert not out.exists()  # nothing half written
+
+
+def test_evaluate_sets_the_thesis_maniac_figures_beside_its_own(dataset: Path) -> None:
+    from esec import thesis
+
+    proc = esec("evaluate", dataset, "--from", "maniac-graph", "--cv", "2", "--method",
+                "sec,esec,hmm", "--denoise", "none,greedy", "--json")
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    rows = {r["method"]: r for r in doc["beside_thesis_maniac"]}
+    assert set(rows) == set(doc["methods"]) == {"sec", "sec+greedy", "esec", "esec+greedy",
+                                                "hmm"}
+    for name, row in rows.items():
+        m = doc["methods"][name]
+        # ours: the evaluation's own figures, the accuracy being the confusion's diagonal
+        conf = m["confusion"]["matrix"]
+        diagonal = sum(conf[i][i] for i in range(len(conf)))
+        assert row["ours"]["accuracy"] == pytest.approx(diagonal / sum(map(sum, conf)))
+        assert row["ours"]["prediction_power_mean"] == m["prediction_power_mean"]
+        assert row["ours"]["predicted_correctly"] == m["predicted_correctly"]
+        # the thesis': esec.thesis, noisy beside "esec", noise-reduced beside "+greedy"
+        base, _, denoiser = name.partition("+")
+        pf, share = thesis.PREDICTION["MANIAC"][base]
+        assert row["thesis"]["prediction_power_mean"] == pytest.approx(pf / 100)
+        assert row["thesis"]["predicted_correctly"] == pytest.approx(share / 100)
+        if base == "hmm":
+            assert row["thesis"]["accuracy"] is None
+        else:
+            noisy, denoised = thesis.CLASSIFICATION[base]
+            assert row["thesis"]["accuracy"] == pytest.approx(
+                (denoised if denoiser else noisy) / 100)
+    # on these two well-separated actions esec is right where the thesis was not
+    assert rows["esec"]["ours"]["accuracy"] == 1.0 != rows["esec"]["thesis"]["accuracy"]
+
+
+def test_evaluate_prints_the_thesis_maniac_figures(dataset: Path) -> None:
+    proc = esec("evaluate", dataset, "--from", "maniac-graph", "--cv", "2", "--method",
+                "esec", "--denoise", "none,greedy")
+    assert proc.returncode == 0, proc.stderr
+    lines = {ln.split()[0]: ln for ln in proc.stdout.splitlines()[-3:]}
+    assert "86.00% (noisy)" in lines["esec"] and "62.69%" in lines["esec"]
+    assert "91.62% (denoised)" in lines["esec+greedy"]
+
+
+def test_thesis_side_is_read_from_esec_thesis(monkeypatch: pytest.MonkeyPatch) -> None:
+    from types import MappingProxyType
+
+    from esec import thesis
+    from esec.report.maniac import beside_thesis_maniac
+
+    monkeypatch.setattr(thesis, "CLASSIFICATION", MappingProxyType({"esec": (10.0, 20.0)}))
+    monkeypatch.setattr(thesis, "PREDICTION", MappingProxyType(
+        {"MANIAC": {"esec": (30.0, 40.0)}, "KIT": {}}))
+    ours = {"accuracy": 0.5, "predicted_correctly": 0.25, "prediction_power_mean": 12.5}
+    rows = beside_thesis_maniac({"esec": ours, "esec+viterbi": ours, "sec": ours})
+    assert [r["thesis"]["accuracy"] for r in rows] == [0.1, 0.2, None]
+    assert rows[1]["thesis"]["prediction_power_mean"] == 30.0
+    assert rows[2]["thesis"]["prediction_power_mean"] is None
+    assert all(r["ours"] == ours for r in rows)

@@ -306,6 +306,10 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
             setup["from"] = "maniac-graph"
         evaluations = evaluate_methods(samples, splits, methods, denoisers, params)
         doc = {**json_from_evaluations(evaluations), "setup": setup}
+        if graphs:  # the thesis' MANIAC figures beside ours (esec.report.maniac)
+            from esec.report.maniac import THESIS_MANIAC_KEY, beside_thesis_maniac
+
+            doc[THESIS_MANIAC_KEY] = beside_thesis_maniac(doc["methods"])
         if report:
             write_report(Path(report), doc, samples)
     if as_json:

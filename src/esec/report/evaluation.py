@@ -19,6 +19,7 @@ from esec import thesis
 from esec.chain import N_ROWS, ROW_LABELS, Chain
 from esec.fileio import atomic_write_bytes, atomic_write_text
 from esec.learn.samples import Sample
+from esec.report.maniac import THESIS_MANIAC_KEY, maniac_table
 from esec.symbols import Symbol
 
 __all__ = ["THESIS_TABLE_5_1", "summary_table", "write_report"]
@@ -62,6 +63,10 @@ def summary_table(doc: Mapping[str, Any]) -> str:
             cells.append(f"{_pct(pc.get('accuracy'))}/{_pp(pc.get('prediction_power_mean'))}")
         lines.append(f"{c:<12} " + " ".join(f"{x:>14}" for x in cells))
     lines.append("(cells: accuracy / P_F mean)")
+    beside = doc.get(THESIS_MANIAC_KEY)
+    if beside:
+        lines += ["", "beside the thesis' MANIAC figures (§5.3 Fig. 8 accuracy noisy / "
+                  "denoised; §5.4.2 Fig. 10 predicted correctly, P_F):", maniac_table(beside)]
     return "\n".join(lines)
 
 
@@ -242,6 +247,11 @@ def report_markdown(doc: Mapping[str, Any], images: Mapping[str, str]) -> str:
             f"{f'{kit[0]}% ({kit[1]}%)' if kit else '–'} |"
         )
     out.append("")
+    beside = doc.get(THESIS_MANIAC_KEY)
+    if beside:
+        out += ["## MANIAC demonstrations beside the thesis (§5.3 Fig. 8, §5.4.2 Fig. 10)", "",
+                "Thesis accuracy: noisy tables beside a method without denoiser, noise-reduced "
+                "ones beside greedy and viterbi.", "", maniac_table(beside, markdown=True), ""]
     out += ["## Confusion matrices", ""]
     for name in methods:
         out += [f"![confusion {name}](" + images[f"confusion:{name}"] + ")", ""]
