@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -55,39 +56,43 @@ def _plot_speed_accuracy(a: StudyAnalysis, path: Path) -> None:
 
 
 def _plot_learning(a: StudyAnalysis, path: Path) -> None:
-    plt = _pyplot()
-    keys = [*a.actions, "all"]
-    cols = 4
-    rows = math.ceil(len(keys) / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False)
-    for ax, key in zip(axes.flat, keys, strict=False):
+    def draw(ax: Any, key: str) -> None:
         pts = a.learning[key]
         ax.bar([q["trial"] for q in pts], [q["predictability_mean"] for q in pts],
                yerr=[q["predictability_std"] for q in pts], color="tab:blue", ecolor="grey",
                capsize=1)
-        ax.set_title("all actions" if key == "all" else display_name(key), fontsize=9)
         ax.set_ylim(0, 100)
+
+    _panel_grid([*a.actions, "all"], path,
+                "predictability by trial number (thesis Figs. 5.8, 5.9)", draw)
+
+
+def _panel_grid(keys: list[str], path: Path, title: str,
+                draw: Callable[[Any, str], None]) -> None:
+    """One small panel per key (an action, or "all"), four to a row, ``draw(ax, key)``
+    filling each."""
+    plt = _pyplot()
+    cols = 4
+    rows = max(1, math.ceil(len(keys) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False)
+    for ax, key in zip(axes.flat, keys, strict=False):
+        draw(ax, key)
+        ax.set_title("all actions" if key == "all" else display_name(key), fontsize=9)
     for ax in list(axes.flat)[len(keys):]:
         ax.axis("off")
-    fig.suptitle("predictability by trial number (thesis Figs. 5.8, 5.9)")
+    fig.suptitle(title)
     _save(fig, path)
 
 
 def _plot_histograms(a: StudyAnalysis, path: Path) -> None:
-    plt = _pyplot()
-    cols = 4
-    rows = max(1, math.ceil(len(a.actions) / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False)
-    for ax, act in zip(axes.flat, a.actions, strict=False):
+    def draw(ax: Any, act: str) -> None:
         hist = a.histogram(act)
         ax.bar(list(hist), list(hist.values()), width=HISTOGRAM_BIN, align="edge",
                color="tab:green", edgecolor="black")
-        ax.set_title(display_name(act), fontsize=9)
         ax.set_xlim(0, 100)
-    for ax in list(axes.flat)[len(a.actions):]:
-        ax.axis("off")
-    fig.suptitle("participants' median predictability, bins of 3 (thesis Fig. 5.10)")
-    _save(fig, path)
+
+    _panel_grid(list(a.actions), path, "participants' median predictability, bins of 3 "
+                     "(thesis Fig. 5.10)", draw)
 
 
 def _plot_human_vs_esec(a: StudyAnalysis, path: Path) -> None:
@@ -111,21 +116,15 @@ def _plot_human_vs_esec(a: StudyAnalysis, path: Path) -> None:
 
 
 def _plot_columns(a: StudyAnalysis, path: Path) -> None:
-    plt = _pyplot()
-    cols = 4
-    rows = max(1, math.ceil(len(a.actions) / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False)
-    for ax, act in zip(axes.flat, a.actions, strict=False):
+    def draw(ax: Any, act: str) -> None:
         hist = a.human_columns[act]
         ax.bar(list(hist), list(hist.values()), color="tab:purple")
-        ax.set_title(display_name(act), fontsize=9)
         if a.columns_relative:
             ax.axvline(0, color="red", linewidth=1)
-    for ax in list(axes.flat)[len(a.actions):]:
-        ax.axis("off")
+
     what = "column − ESEC's decision column" if a.columns_relative else "ESEC column"
-    fig.suptitle(f"human decision, mapped onto the scene's ESEC: {what} (thesis Fig. 5.14)")
-    _save(fig, path)
+    _panel_grid(list(a.actions), path, "human decision, mapped onto the scene's ESEC: "
+                     f"{what} (thesis Fig. 5.14)", draw)
 
 
 def write_study_report(analysis: StudyAnalysis, folder: str | Path, source: str) -> Path:
