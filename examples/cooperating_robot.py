@@ -8,7 +8,7 @@ simulated demonstrations per action, then watches one new recording frame by fra
 A calibrated decision is taken only when the belief reaches the threshold fitted for the
 target precision; "unknown" makes the robot hold still instead of guessing.
 
-    python examples/cooperating_robot.py [--action put_on_top] [--per-class 4] [--demo 1]
+    python examples/cooperating_robot.py [--action push] [--per-class 4] [--demo 1]
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ class Robot:
         self.acted.append((decision.frame, decision.label, what))
 
 
-def watch(action: str = "put_on_top", per_class: int = 4, seed: int = 3, demo: int = 1,
+def watch(action: str = "push", per_class: int = 4, seed: int = 3, demo: int = 1,
           actions: tuple[str, ...] = ACTIONS) -> tuple[Robot, Prediction, int]:
     """Train on ``per_class`` simulated demonstrations of each of ``actions``, then watch
     a new demonstration (number ``demo``) of ``action``. Returns the robot, the full
@@ -60,7 +60,7 @@ def watch(action: str = "put_on_top", per_class: int = 4, seed: int = 3, demo: i
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    parser.add_argument("--action", default="put_on_top", choices=ACTIONS)
+    parser.add_argument("--action", default="push", choices=ACTIONS)
     parser.add_argument("--per-class", type=int, default=4)
     parser.add_argument("--seed", type=int, default=3)
     parser.add_argument("--demo", type=int, default=1, help="which new demonstration")

@@ -12,7 +12,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 import cooperating_robot
 
 
-@pytest.mark.parametrize("action", ["put_on_top", "take_down"])
+@pytest.mark.parametrize("action", ["push", "take_down"])
 def test_the_robot_joins_in_once_before_the_action_ends(action: str) -> None:
     robot, prediction, n_frames = cooperating_robot.watch(action, per_class=3, seed=3, demo=1)
     assert len(robot.acted) == 1  # once, never again

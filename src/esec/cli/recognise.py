@@ -373,10 +373,10 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
     if as_json:
         emit_json(doc, fractions=True)
     else:
-        print(summary_table(doc))
         curve = curve_table(doc)
-        if curve:
-            print("\n" + curve)
+        if curve:  # before the summary, whose last lines scripts read (MANIAC figures)
+            print(curve + "\n")
+        print(summary_table(doc))
         if report:
             print(f"\nreport: {report}")
         if plot:
