@@ -4,10 +4,11 @@ the other, for ESEC, SEC and the HMM on hand trajectories, at each tracker/noise
 Styles ``a`` and ``b`` (``esec.sim.style``) draw speeds, path shapes, pauses, sizes and
 retreats from disjoint ranges, so a recogniser that learned the timing or the hand's path
 of one style does not carry over. Chains are extracted with the default parameter profile
-(``--profile NAME``: one of ``esec.params.PROFILES``).
+(``--profile NAMES``: one or more of ``esec.params.PROFILES``, comma-separated, a block of
+rows each; the simulated recordings are the same for every profile).
 Writes a Markdown table (``--out``, default ``docs/experiments/cross-domain.md``) and prints
 it. Usage: ``python benchmarks/cross_domain.py [--per-class 10] [--seed 0]
-[--profiles vr/none,vr/low,vr/high,mocap/none,rgbd/none] [--profile NAME] [--out FILE]``.
+[--profiles vr/none,vr/low,vr/high,mocap/none,rgbd/none] [--profile NAMES] [--out FILE]``.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -22,18 +24,20 @@ import numpy as np
 from esec.baselines.hmm import HMMMethod
 from esec.learn.classify import ChainClassifier
 from esec.learn.samples import Sample, sample_from_recording
-from esec.params import PROFILES, Params
+from esec.params import DEFAULT_PROFILE, PROFILES, Params
 from esec.sim import ACTIONS, simulate_action
 
 
 def _samples(
-    style: str, tracker: str, noise: str, per_class: int, seed: int, params: Params | None
-) -> list[Sample]:
-    out = []
+    style: str, tracker: str, noise: str, per_class: int, seed: int, params: Sequence[Params]
+) -> list[list[Sample]]:
+    """The samples of every recording, one list per parameter profile."""
+    out: list[list[Sample]] = [[] for _ in params]
     for a in ACTIONS:
         for k in range(per_class):
             rec = simulate_action(a, seed, noise, index=k, style=style, tracker=tracker)
-            out.append(sample_from_recording(rec, params))
+            for got, p in zip(out, params, strict=True):
+                got.append(sample_from_recording(rec, p))
     return out
 
 
@@ -45,7 +49,7 @@ def _accuracies(train: list[Sample], test: list[Sample]) -> tuple[float, float, 
     hmm = HMMMethod().fit(train)
     acc_esec = esec.score([s.chain for s in test], truth)
     acc_sec = sec.score([s.chain for s in test], truth)
-    acc_hmm = float(np.mean([hmm.classify(s) == s.label for s in test]))
+    acc_hmm = float(np.mean(hmm.predict(test) == np.array(truth)))
     return acc_esec, acc_sec, acc_hmm
 
 
@@ -54,18 +58,25 @@ def main() -> int:
     ap.add_argument("--per-class", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--profiles", default="vr/none,vr/low,vr/high,mocap/none,rgbd/none")
-    ap.add_argument("--profile", default=None, choices=sorted(PROFILES))
+    ap.add_argument("--profile", default=None, help="comma-separated names of esec.params.PROFILES")
     ap.add_argument("--out", type=Path, default=Path("docs/experiments/cross-domain.md"))
     args = ap.parse_args()
     profiles = [tuple(p.split("/")) for p in args.profiles.split(",")]
-    params = None if args.profile is None else PROFILES[args.profile]
+    names = [DEFAULT_PROFILE] if args.profile is None else args.profile.split(",")
+    unknown = [n for n in names if n not in PROFILES]
+    if unknown:
+        print(f"--profile: unknown profile {unknown[0]!r}; expected one of "
+              f"{', '.join(sorted(PROFILES))}", file=sys.stderr)
+        return 2
+    params = [PROFILES[n] for n in names]
     t0 = time.perf_counter()
     rows = []
     for tracker, noise in profiles:
         data = {st: _samples(st, tracker, noise, args.per_class, args.seed, params) for st in "ab"}
-        ab = _accuracies(data["a"], data["b"])
-        ba = _accuracies(data["b"], data["a"])
-        rows.append((tracker, noise, ab, ba))
+        for k, name in enumerate(names):
+            ab = _accuracies(data["a"][k], data["b"][k])
+            ba = _accuracies(data["b"][k], data["a"][k])
+            rows.append((name, tracker, noise, ab, ba))
         if sys.stderr.isatty():
             print(f"{tracker}/{noise} done ({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
     n = args.per_class * len(ACTIONS)
@@ -78,20 +89,20 @@ def main() -> int:
         + f"`: {n} recordings per style "
         f"({args.per_class} per action, ten actions of thesis ch. 5), simulated by `esec.sim` "
         "in style `a` and style `b` (disjoint ranges of speeds, path shapes, pauses, sizes "
-        "and retreats), seen by the tracker model and noise level of each row; chains "
-        "extracted with "
-        + ("the default parameter profile" if args.profile is None else f"profile `{args.profile}`")
-        + ". Accuracy of the nearest-chain "
+        "and back-offs; `docs/spec-notes.md`, \"Simulator\"), seen by the tracker model and "
+        "noise level of each row; chains extracted with the parameter profile of each row "
+        f"(the default is `{DEFAULT_PROFILE}`). Accuracy of the nearest-chain "
         "classifier on ESEC and on SEC (thesis §4.9) and of the HMM on hand trajectories, "
         "trained on one style and tested on the other.",
         "",
-        "| tracker | noise | ESEC a→b | ESEC b→a | SEC a→b | SEC b→a | HMM a→b | HMM b→a |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "| profile | tracker | noise | ESEC a→b | ESEC b→a | SEC a→b | SEC b→a | HMM a→b "
+        "| HMM b→a |",
+        "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
-    for tracker, noise, ab, ba in rows:
+    for name, tracker, noise, ab, ba in rows:
         lines.append(
-            f"| {tracker} | {noise} | {ab[0]:.0%} | {ba[0]:.0%} | {ab[1]:.0%} | {ba[1]:.0%} "
-            f"| {ab[2]:.0%} | {ba[2]:.0%} |"
+            f"| {name} | {tracker} | {noise} | {ab[0]:.0%} | {ba[0]:.0%} | {ab[1]:.0%} "
+            f"| {ba[1]:.0%} | {ab[2]:.0%} | {ba[2]:.0%} |"
         )
     lines += ["", f"Run time {time.perf_counter() - t0:.0f} s.", ""]
     text = "\n".join(lines)
