@@ -14,6 +14,11 @@ Two measurements, each on recordings the fitted parameters never saw:
 
     python benchmarks/calibration.py held-out DIR [--belief 0.95]
     python benchmarks/calibration.py open-set DIR [--leave CLASS]
+    python benchmarks/calibration.py summary EVALUATE.json...   # `esec evaluate --json` files
+
+``summary`` prints one markdown row per file: accuracy, predicted correctly, its share of
+the accuracy, mean P_F of the right early answers, the share answered "unknown" and the
+share decided before the end (from the file's ``recordings``).
 
 Library code prints nothing; this script prints its figures (markdown tables).
 """
@@ -107,17 +112,40 @@ def open_set(samples: Sequence[Sample], leave: str | None, fraction: float, seed
           f"{known_unknown} of {known_n} ({100 * known_unknown / max(1, known_n):.1f}%) |")
 
 
+def summary(paths: Sequence[str]) -> None:
+    import json
+
+    print("| file | rule | accuracy | predicted correctly | of accuracy | P_F mean | unknown "
+          "| decided before the end |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for path in paths:
+        with open(path, encoding="utf-8") as f:
+            doc = json.load(f)
+        recs = doc["recordings"]
+        n = max(1, len(recs))
+        unknown = sum(r["predicted"] == UNKNOWN for r in recs) / n
+        early = sum(r["decided_by"] not in ("end", "floor") for r in recs) / n
+        acc, pc, pf = doc["accuracy"], doc["predicted_correctly"], doc["prediction_power_mean"]
+        print(f"| {path} | {doc['setup'].get('rule')} | {100 * acc:.1f}% | {100 * pc:.1f}% | "
+              f"{100 * pc / acc if acc else 0:.0f}% | "
+              f"{'-' if pf is None else f'{100 * pf:.1f}%'} | {100 * unknown:.1f}% | "
+              f"{100 * early:.1f}% |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    parser.add_argument("mode", choices=["held-out", "open-set"])
-    parser.add_argument("dataset")
+    parser.add_argument("mode", choices=["held-out", "open-set", "summary"])
+    parser.add_argument("dataset", nargs="+", help="DIR, or evaluate JSON files (summary)")
     parser.add_argument("--belief", type=float, default=0.95)
     parser.add_argument("--leave", default=None, help="open-set: the one class to leave out")
     parser.add_argument("--train-fraction", type=float, default=2 / 3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=1)
     args = parser.parse_args()
-    samples = samples_from_dataset(args.dataset, workers=args.workers)
+    if args.mode == "summary":
+        summary(args.dataset)
+        return
+    samples = samples_from_dataset(args.dataset[0], workers=args.workers)
     if args.mode == "held-out":
         held_out(samples, args.train_fraction, args.seed, args.belief)
     else:

@@ -74,13 +74,11 @@ CURVE_THRESHOLDS: tuple[float, ...] = (
 @dataclass(frozen=True, eq=False)
 class Trajectory:
     """One held-out recording: per-class prefix similarities after each column
-    ``scores (k, C)``, the frames at which the columns became known, and the whole-chain
-    best similarity per class ``final (C,)``."""
+    ``scores (k, C)`` and the frames at which the columns became known."""
 
     true: int  # class index
     scores: Floats
     frames: tuple[int, ...]
-    final: Floats
     first: int
     last: int
 
@@ -202,11 +200,8 @@ def cv_trajectories(
             chain = chains[i]
             rows = np.full((chain.n_columns, len(classes)), -np.inf)
             rows[:, cols] = prefix_scores(model, chain)
-            final = np.full(len(classes), -np.inf)
-            whole = model.classify(chain).scores
-            final[cols] = [whole[str(m)] for m in model.classes_]
             out.append(Trajectory(
-                index[str(y[i])], rows, tuple(chain.accepted_frames), final,
+                index[str(y[i])], rows, tuple(chain.accepted_frames),
                 chain.frames[0] if chain.n_columns else 0,
                 chain.accepted_frames[-1] if chain.n_columns else 0,
             ))

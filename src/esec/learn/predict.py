@@ -153,7 +153,9 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     ``rule="calibrated"`` (default) fits, by stratified ``n_splits``-fold cross-validation
     on the training chains only, the belief's temperature, the decision threshold reaching
     ``target_precision`` on the held-out folds, and per class a similarity floor (the
-    ``floor_quantile`` of its held-out recordings' lowest prefix similarity); it needs at
+    ``floor_quantile`` of its held-out recordings' similarity to it over their whole
+    observation: below it, a class is never named, and a recording whose best class is
+    below its floor at the end is "unknown"); it needs at
     least 2 training chains per class (else a :class:`~esec.errors.DatasetError` that names
     the thesis' rule). ``rule="thesis"`` is the thesis' rule, unfitted.
 
