@@ -77,13 +77,13 @@ def test_noise_estimate_measures_jitter() -> None:
     centres = np.array([[0.0, 0, 0], [0.3, 0, 0], [0.6, 0, 0], [0.9, 0, 0]])
     boxes = _box(np.broadcast_to(centres, (n, 4, 3)), 0.1) + rng.normal(0, sigma, (n, 4, 6))
     vis = np.ones((n, 4), dtype=bool)
-    _, exact, est = noise_per_frame(boxes, vis, 30.0, ROBUST)
+    _, _, exact, est = noise_per_frame(boxes, vis, 30.0, ROBUST)
     # Faces jitter by sigma: centres by sigma/sqrt(2), edge lengths by sigma*sqrt(2).
     assert abs(est.position - sigma / np.sqrt(2)) < 0.25 * sigma
     assert abs(est.size - sigma * np.sqrt(2)) < 0.25 * sigma
     assert not est.exact and not exact[-1]
     clean = _box(np.broadcast_to(centres, (n, 4, 3)), 0.1)
-    _, exact0, est0 = noise_per_frame(clean, vis, 30.0, ROBUST)
+    _, _, exact0, est0 = noise_per_frame(clean, vis, 30.0, ROBUST)
     assert est0.gap == 0.0 and est0.exact and exact0.all()
 
 
@@ -176,3 +176,103 @@ def test_streaming_equals_batch_robust(seed: int, fps: float, noise: float, drop
     for f in range(rec.n_frames):
         builder.push(rec.frame(f))
     assert builder.finish().equals(chain_from_recording(rec, ROBUST))
+
+
+def _readme_like(fps: float = 2.0) -> object:
+    """Exact boxes at 2 fps, written by hand: the hand jumps tens of centimetres a frame,
+    the blue cube rests throughout."""
+    hand = [[-0.2, 0, 0.4], [-0.2, 0, 0.1], [-0.2, 0, 0.2], [0.2, 0, 0.26], [0.2, 0, 0.16],
+            [0.2, 0, 0.36]]
+    red = [[-0.2, 0, 0.03], [-0.2, 0, 0.03], [-0.2, 0, 0.13], [0.2, 0, 0.19], [0.2, 0, 0.09],
+           [0.2, 0, 0.09]]
+    blue = [[0.2, 0, 0.03]] * 6
+    table = np.tile([-0.5, -0.5, -0.04, 0.5, 0.5, 0.0], (6, 1))
+    boxes = np.stack([_box(np.array(hand), 0.08), table, _box(np.array(red), 0.06),
+                      _box(np.array(blue), 0.06)], axis=1)
+    return recording_from_boxes(["hand", "table", "red", "blue"], boxes, fps=fps,
+                                roles={"hand": "hand", "ground": "table"})
+
+
+def test_coarse_exact_recording_is_exact() -> None:
+    """Motion is not jitter: at 2 fps the moving hand's second differences are decimetres,
+    but the resting cube shows none, so the recording is exact and keeps the exact rules
+    (the robust chain is the thesis chain up to the box-gap distance of GC/MA/S)."""
+    rec = _readme_like()
+    rel = relations_from_recording(rec, ROBUST)
+    assert rel.noise is not None and rel.noise.exact and rel.noise.gap == 0.0
+    thesis = relations_from_recording(rec, Params(dynamic_distance="gap"))
+    assert np.array_equal(rel.touch, thesis.touch)
+    assert np.array_equal(rel.static, thesis.static)
+
+
+def test_one_frozen_box_does_not_make_a_camera_exact() -> None:
+    """Five jittering objects and one whose box the tracker repeats exactly: the noise is
+    the lower quartile of the objects' medians, not the smallest."""
+    rng = np.random.default_rng(5)
+    n = 90
+    centres = np.array([[0.3 * k, 0, 0.05] for k in range(6)])
+    boxes = _box(np.broadcast_to(centres, (n, 6, 3)), 0.1) + rng.normal(0, 0.002, (n, 6, 6))
+    boxes[:, 5] = boxes[0, 5]
+    _, size, exact, est = noise_per_frame(boxes, np.ones((n, 6), dtype=bool), 30.0, ROBUST)
+    assert not est.exact and est.gap > 0.001 and size[-1] > ROBUST.evidence_noise
+    assert not exact[-1]
+
+
+def _grasp_scene(hold: float, leave: float, noise: float, seed: int = 0) -> object:
+    """A hand comes from 30 cm to a cup (1 s), holds it still until ``hold`` s, lifts it
+    10 cm, puts it back at ``hold`` + 2 s and, from ``leave`` s, draws back (the boxes
+    overlap for 0.3 s more: a camera's hand box is larger than the hand)."""
+    fps = 30.0
+    t = np.arange(0, leave + 2.0, 1 / fps)
+    rng = np.random.default_rng(seed)
+    cup = np.tile([0.0, 0.0, 0.05], (t.size, 1))
+    up_down = np.clip(np.minimum(t - hold, hold + 2.0 - t), 0, 0.5) * 0.2
+    cup[:, 2] += up_down
+    hand = cup + np.array([0.08, 0.0, 0.0])  # overlaps the cup's box by 2 cm
+    hand[:, 0] += np.clip(1.0 - t, 0, None) * 0.3
+    hand[:, 0] += np.clip(t - leave, 0, None) * 0.2
+    table = np.tile([-1, -1, -0.02, 1, 1, 0.0], (t.size, 1))
+    boxes = np.stack([_box(hand, 0.1), table, _box(cup, 0.1)], axis=1)
+    boxes[:, [0, 2]] += rng.normal(0, noise, (t.size, 2, 6))
+    return recording_from_boxes(["hand", "table", "cup"], boxes, fps=fps,
+                                roles={"hand": "hand", "ground": "table"})
+
+
+def test_a_held_still_object_is_touched_and_released() -> None:
+    """Camera-like boxes: the hand that arrived at the cup holds it while both are still
+    (no co-motion yet), and lets go when it draws back although the boxes still overlap."""
+    rec = _grasp_scene(hold=2.5, leave=5.0, noise=0.003)
+    t = np.asarray(rec.times)  # type: ignore[attr-defined]
+    touch = relations_from_recording(rec, ROBUST).touch[:, pair_lookup(3)[0, 2]] == Symbol.T
+    assert not touch[t < 0.6].any()
+    assert touch[(t > 1.6) & (t < 2.5)].all()  # still, before the lift
+    assert touch[(t > 2.5) & (t < 4.9)].all()
+    assert not touch[t > 5.6].any()
+    first = float(t[np.argmax(touch)])
+    assert 0.9 <= first <= 1.6
+
+
+def test_a_held_object_stays_held_when_its_box_detaches() -> None:
+    """A whisk held in the hand whose box the camera cuts to its lower part, 6 cm below the
+    hand, while the two move together: still held (``hold_slack``)."""
+    rng = np.random.default_rng(2)
+    fps, n = 30.0, 180
+    t = np.arange(n) / fps
+    whisk = np.tile([0.0, 0.0, 0.1], (n, 1))
+    whisk[:, 0] += np.clip(t - 1.0, 0, None) * 0.1
+    hand = whisk + np.array([0.0, 0.0, 0.09])
+    hand[:, 2] += np.clip(1.0 - t, 0, None) * 0.3  # arrives from above at 1 s
+    cut = t > 3.0
+    whisk_boxes = _box(whisk, 0.1)
+    whisk_boxes[cut, 5] -= 0.06  # only the lower part is segmented: 6 cm gap to the hand
+    whisk_boxes[cut, 2] -= 0.06
+    table = np.tile([-1, -1, -0.02, 1, 1, 0.0], (n, 1))
+    boxes = np.stack([_box(hand, 0.1), table, whisk_boxes], axis=1)
+    boxes[:, [0, 2]] += rng.normal(0, 0.003, (n, 2, 6))
+    rec = recording_from_boxes(["hand", "table", "whisk"], boxes, fps=fps,
+                               roles={"hand": "hand", "ground": "table"})
+    lut = pair_lookup(3)
+    touch = relations_from_recording(rec, ROBUST).touch[:, lut[0, 2]] == Symbol.T
+    assert touch[(t > 2.0) & (t < 5.9)].all()
+    strict = relations_from_recording(rec, ROBUST.with_(hold_slack=0.0)).touch[:, lut[0, 2]]
+    assert not (strict[(t > 3.5)] == Symbol.T).any()

@@ -118,6 +118,11 @@ def _robust_contact(rec: Recording, h: int, p: Params) -> Bools:
     for k in range(rec.n_objects):
         if k != h:
             out[:, k] = rel.touch[:, lut[h, k]] == Symbol.T
+    # The minimum duration delays the decision, not the event: an accepted change began
+    # duration - 1 frames before it was accepted (the episode is cut after the fact).
+    lag = min(p.duration_frames(rec.fps) - 1, max(0, rec.n_frames - 1))
+    if lag > 0:
+        out = np.concatenate((out[lag:], np.repeat(out[-1:], lag, axis=0)))
     return out
 
 

@@ -151,6 +151,9 @@ class _Tol:
     dist_on: Floats
     dist_off: Floats
     inside: Floats
+    far: Floats
+    depart: Floats
+    hold: Floats
     evidence: Bools
 
 
@@ -164,6 +167,9 @@ def _tolerances(sigma: Floats, evidence: Bools, p: Params) -> _Tol:
         dist_on=p.distance_threshold + p.distance_noise_scale * sigma,
         dist_off=p.distance_release * p.distance_threshold + p.distance_noise_scale * sigma,
         inside=p.inside_margin + ks,
+        far=p.contact_tolerance + p.approach_gap + ks,
+        depart=p.departure_distance + ks,
+        hold=p.contact_tolerance + p.contact_release + p.hold_slack + ks,
         evidence=evidence,
     )
 
@@ -196,6 +202,20 @@ def _comove(d_i: Floats, d_j: Floats, mov_i: Bools, mov_j: Bools, ratio: float) 
     return out
 
 
+def _rest_depart(
+    rel: Floats, now: Floats, d_i: Floats, d_j: Floats, move_on: Floats, away: Floats,
+    both: Bools,
+) -> tuple[Bools, Bools]:
+    """Over the short window, from the change ``rel`` of the centre offset ``now``: the pair
+    at rest relative to each other (``rest``), and one of them moving away from the other
+    (the centre distance grows by more than ``away``) while that one rests (``depart``)."""
+    r = _norm(rel)
+    still = (_norm(d_i) <= move_on) | (_norm(d_j) <= move_on)
+    rest: Bools = (r <= move_on) & both
+    depart: Bools = (_norm(now) - _norm(now - rel) > away) & still & both
+    return rest, depart
+
+
 def _codes(
     touch: Bools, static: Codes, gc: Bools, ma: Bools, mov_i: Bools, mov_j: Bools,
     cen: Floats, radius: float,
@@ -222,13 +242,15 @@ def _unpack(x: npt.NDArray[np.int16]) -> tuple[Codes, Codes, Codes]:
 
 
 def _needs_evidence(
-    noisy: npt.ArrayLike, eff: npt.ArrayLike, unknown: npt.ArrayLike, p: Params
+    noisy: npt.ArrayLike, size: npt.ArrayLike, unknown: npt.ArrayLike, p: Params
 ) -> Bools:
-    """Contact needs evidence where the measured gap noise σ exceeds
-    ``Params.evidence_noise`` (a box tracker that is not exact: there an overlap says
-    nothing by itself) and in the first frames, before the noise has been measured."""
+    """Contact needs evidence where the measured box-size spread σ_s exceeds
+    ``Params.evidence_noise`` (boxes fitted to segments, which grow over a neighbour: there
+    an overlap says nothing by itself; rigid trackers keep their box sizes) and in the
+    first frames, before the noise has been measured."""
     out: Bools = (p.comotion_ratio > 0) & (
-        (np.asarray(noisy, dtype=np.bool_) & (np.asarray(eff, dtype=np.float64) > p.evidence_noise))
+        (np.asarray(noisy, dtype=np.bool_)
+         & (np.asarray(size, dtype=np.float64) > p.evidence_noise))
         | np.asarray(unknown, dtype=np.bool_)
     )
     return out
@@ -298,7 +320,9 @@ def robust_relations(
     n_frames, n = raw_vis.shape
     raw_canon = canonical_boxes(boxes, up)
     exact_geometry = cubes is not None or points is not None
-    sigma, exact, est = noise_per_frame(raw_canon, raw_vis, fps, p, _ground_indices(objects))
+    sigma, size, exact, est = noise_per_frame(
+        raw_canon, raw_vis, fps, p, _ground_indices(objects)
+    )
     bridge = 0 if exact_geometry else p.duration_frames(fps) - 1
     canon, vis = bridge_gaps(raw_canon, raw_vis, bridge)
     starts = _run_starts(vis)
@@ -306,18 +330,21 @@ def robust_relations(
     absent_destroyed = (~(vis[:, i0] & vis[:, j0]), absent_destroyed[1])
     if p.noise_scale <= 0:
         sigma = np.zeros(n_frames)
+        size = np.zeros(n_frames)
         exact = np.ones(n_frames, dtype=np.bool_)
     noisy = ~exact & (not exact_geometry)
     alpha = ema_alpha(p.smoothing_time, fps)
     smooth = _smooth_batch(canon, vis, np.where(noisy, alpha, 1.0))
     eff = np.where(noisy, sigma * smoothing_gain(alpha), 0.0)
     unknown = (np.arange(n_frames) < _UNMEASURED) & (p.noise_scale > 0) & (not exact_geometry)
-    tol = _tolerances(eff[:, None], _needs_evidence(noisy, sigma, unknown, p)[:, None], p)
+    tol = _tolerances(eff[:, None], _needs_evidence(noisy, size, unknown, p)[:, None], p)
     k = p.window_frames(fps)
+    kr = p.rest_frames(fps)
     frames = np.arange(n_frames, dtype=np.intp)[:, None]
     ref_obj = np.maximum(np.maximum(frames - k, 0), starts)
     cen = _centres(smooth)
     disp = cen - cen[ref_obj, np.arange(n)[None, :]]
+    disp_r = cen - cen[np.maximum(np.maximum(frames - kr, 0), starts), np.arange(n)[None, :]]
     mov_on, mov_off = _moves_events(disp, tol, vis)
     moving = latch(mov_on, mov_off)
     i, j = pairs[:, 0], pairs[:, 1]
@@ -326,7 +353,8 @@ def robust_relations(
     t = np.empty((n_frames, n_pairs), dtype=_I8)
     s = np.empty_like(t)
     d = np.empty_like(t)
-    state = np.zeros((4, n_pairs), dtype=np.bool_)  # near, held, gc, ma before the block
+    # near, held, gc, ma, approach token before the block
+    state = np.zeros((5, n_pairs), dtype=np.bool_)
     caches = (None, None) if points is None else (CloudCache(), CloudCache())
     raw = np.where(raw_vis[..., None], boxes, np.nan)
     step = max(1, _BLOCK // max(1, n_pairs))
@@ -352,13 +380,21 @@ def robust_relations(
         near = latch(enter & both, ~keep | ~both, state[0])
         mi, mj = moving[sl, i], moving[sl, j]
         together = _comove(disp[sl, i], disp[sl, j], mi, mj, p.comotion_ratio)
-        held = latch(near & together, ~near, state[1])
-        touch = near & (~ev | support | held)
+        ref_r = np.maximum(np.maximum(fr - kr, 0), np.maximum(starts[sl, i], starts[sl, j]))
+        off_now = cen[sl, i] - cen[sl, j]
+        rel = off_now - (cen[ref_r, i[None, :]] - cen[ref_r, j[None, :]])
+        rest, depart = _rest_depart(rel, off_now, disp_r[sl, i], disp_r[sl, j], tol.move_on[sl],
+                                    tol.depart[sl], both)
+        token = latch(both & (gap > tol.far[sl]), ~both | (near & rest), state[4])
+        token_before = np.concatenate((state[4][None], token[:-1]))
+        gone = ~both | depart | ~(gap <= tol.hold[sl])
+        held = latch((near & together) | (near & rest & token_before), gone, state[1])
+        touch = np.where(ev, (near & support) | held, near)
         static = static_from_boxes(now_i, now_j, touch, p, tol.inside[sl])
         don, doff = tol.dist_on[sl], tol.dist_off[sl]
         gc = latch((delta < -don) & both, ~(delta <= -doff) | ~both, state[2])
         ma = latch((delta > don) & both, ~(delta >= doff) | ~both, state[3])
-        state = np.stack((near[-1], held[-1], gc[-1], ma[-1]))
+        state = np.stack((near[-1], held[-1], gc[-1], ma[-1], token[-1]))
         dynamic = _codes(touch, static, gc, ma, mi, mj, dist, p.neighbour_radius)
         t[sl] = mask_from_presence(touch_symbols(touch), absent[sl], destroyed[sl])
         s[sl] = mask_from_presence(static, absent[sl], destroyed[sl])
@@ -449,6 +485,7 @@ class RobustTracker:
         n = len(objects)
         self.n = n
         self.window = p.window_frames(fps)
+        self.rest = p.rest_frames(fps)
         self.alpha = ema_alpha(p.smoothing_time, fps)
         self.meter = NoiseMeter(fps, p, _ground_indices(objects))
         self.smoother = _Smoother(n)
@@ -459,6 +496,7 @@ class RobustTracker:
         self._moving = np.zeros(n, dtype=np.bool_)
         self._near = np.zeros(n_pairs, dtype=np.bool_)
         self._held = np.zeros(n_pairs, dtype=np.bool_)
+        self._token = np.zeros(n_pairs, dtype=np.bool_)
         self._gc = np.zeros(n_pairs, dtype=np.bool_)
         self._ma = np.zeros(n_pairs, dtype=np.bool_)
         self._dwell_frames = p.duration_frames(fps)
@@ -500,6 +538,7 @@ class RobustTracker:
         i0, j0 = self.pairs[:, 0], self.pairs[:, 1]
         absent = ~(v[i0] & v[j0])
         sig, exact = (est.gap, est.exact) if p.noise_scale > 0 else (0.0, True)
+        size = est.size if p.noise_scale > 0 else 0.0
         noisy = (not exact) and not exact_geometry
         alpha = self.alpha if noisy else 1.0
         smooth = self.smoother.push(canon, v, alpha)
@@ -507,7 +546,7 @@ class RobustTracker:
         tol = _tolerances(
             np.float64(eff),  # type: ignore[arg-type]
             _needs_evidence(
-                noisy, sig, f < _UNMEASURED and p.noise_scale > 0 and not exact_geometry, p
+                noisy, size, f < _UNMEASURED and p.noise_scale > 0 and not exact_geometry, p
             ),
             p,
         )
@@ -540,11 +579,24 @@ class RobustTracker:
             keep = gap <= tol.leave
         on, off = enter & both, ~keep | ~both
         self._near = np.where(on, True, np.where(off, False, self._near))
+        near = self._near
         mi, mj = self._moving[i], self._moving[j]
         together = _comove(disp[i], disp[j], mi, mj, p.comotion_ratio)
-        self._held = np.where(self._near & together, True,
-                              np.where(~self._near, False, self._held))
-        touch = self._near & (~tol.evidence | support | self._held)
+        ref_o = np.maximum(np.maximum(f - self.rest, 0), self._starts)
+        disp_r = cen - _centres(self._ring[ref_o % w, np.arange(self.n)])
+        ref_r = np.maximum(np.maximum(f - self.rest, 0), np.maximum(self._starts[i],
+                                                                   self._starts[j]))
+        off_now = cen[i] - cen[j]
+        rel = off_now - (_centres(self._ring[ref_r % w, i]) - _centres(self._ring[ref_r % w, j]))
+        rest, depart = _rest_depart(rel, off_now, disp_r[i], disp_r[j], tol.move_on, tol.depart,
+                                    both)
+        token_before = self._token
+        self._token = np.where(both & (gap > tol.far), True,
+                               np.where(~both | (near & rest), False, self._token))
+        gone = ~both | depart | ~(gap <= tol.hold)
+        self._held = np.where((near & together) | (near & rest & token_before), True,
+                              np.where(gone, False, self._held))
+        touch = np.where(tol.evidence, (near & support) | self._held, near)
         static = static_from_boxes(now_i, now_j, touch, p, tol.inside)
         gc_on, gc_off = (delta < -tol.dist_on) & both, ~(delta <= -tol.dist_off) | ~both
         ma_on, ma_off = (delta > tol.dist_on) & both, ~(delta >= tol.dist_off) | ~both

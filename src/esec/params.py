@@ -154,9 +154,25 @@ class Params:
     #: together (relative displacement over the window at most this fraction of the
     #: larger displacement; then until they separate). 0 = off (every overlap touches).
     comotion_ratio: float = 0.0
-    #: Contact needs that evidence on recordings whose measured gap noise exceeds this
-    #: (metres): camera boxes; millimetre motion capture below it keeps the exact test.
-    evidence_noise: float = 0.001
+    #: Contact needs that evidence on recordings whose measured box-size spread exceeds
+    #: this (metres): boxes fitted to camera segments grow over their neighbours; rigid
+    #: trackers (motion capture, VR), whose boxes keep their size, keep the exact test.
+    evidence_noise: float = 0.0003
+    #: Contact from evidence, arrival: a hand that came from further than this gap (metres)
+    #: and stops at an object (relative displacement over ``rest_window`` within the
+    #: movement threshold) holds it, even before it moves it (a grasp, a hold).
+    approach_gap: float = 0.03
+    #: The short window (seconds) of arrival and departure: "at rest relative to each
+    #: other" and "moves away from it" are measured over it.
+    rest_window: float = 0.2
+    #: Contact from evidence, departure: while the boxes still overlap, a touch from
+    #: evidence ends when one of the two moves more than this (metres) relative to the
+    #: other over ``rest_window`` while the other rests (the hand lets go and leaves).
+    departure_distance: float = 0.02
+    #: Contact from evidence: an object held (moved with the hand, or arrived at) stays
+    #: held while the gap stays within the leave tolerance plus this (metres): a camera
+    #: segments a held whisk in a bowl as a box centimetres below the hand.
+    hold_slack: float = 0.0
 
     def __post_init__(self) -> None:
         if self.dynamic_distance not in DYNAMIC_DISTANCES:
@@ -217,7 +233,8 @@ class Params:
             )
         for name in ("contact_release", "smoothing_time", "min_duration", "noise_scale",
                      "distance_noise_scale", "evidence_noise",
-                     "noise_floor", "comotion_ratio"):
+                     "noise_floor", "comotion_ratio", "approach_gap", "rest_window",
+                     "departure_distance", "hold_slack"):
             if getattr(self, name) < 0:
                 raise ParameterError(
                     f"parameter {name}: expected a number >= 0, got {getattr(self, name)}"
@@ -274,6 +291,10 @@ class Params:
         """The minimum duration in frames at ``fps`` (1 = off)."""
         return max(1, round(self.min_duration * fps))
 
+    def rest_frames(self, fps: float) -> int:
+        """The arrival/departure window in frames (at least 1, at most the dynamic window)."""
+        return max(1, min(round(self.rest_window * fps), self.window_frames(fps)))
+
     def event_frames(self, fps: float) -> int:
         """The event window in frames (1 = off: every change opens a column)."""
         return max(1, round(self.event_window * fps))
@@ -319,13 +340,14 @@ ROBUST: Params = Params(
     min_duration=0.2,
     noise_scale=3.0,
     comotion_ratio=0.5,
+    hold_slack=0.12,
     episode_merge_gap=1.5,
 )
 
-#: The profile every command uses unless ``--profile`` names another. ``robust`` is not the
-#: default yet: it reports a hand touching the table in the README's 2 fps put on top
-#: (spec-notes "Robust relations").
-DEFAULT_PROFILE = "thesis"
+#: The profile every command uses unless ``--profile`` names another: ``robust`` (on exact
+#: recordings it keeps the exact tests, so the README's hand-written 2 fps put on top gives
+#: the thesis' chain; spec-notes "Robust relations").
+DEFAULT_PROFILE = "robust"
 
 #: Named parameter sets, selectable with ``--profile``: ``thesis`` is every default (the
 #: literal reproduction of the printed rules).

@@ -1,16 +1,19 @@
 """How noisy is this tracker? Measured from what the recording shows.
 
-Two statistics of the boxes, both robust to the few objects that really move:
+Two statistics of the boxes, both robust to the objects that really move:
 
-* **position jitter** σ_p: the median norm of the second difference of every object's box
+* **position jitter** σ_p: per object, the median norm of the second difference of its box
   centre, ``|c_f - 2 c_{f-1} + c_{f-2}|``. A resting object's second difference is pure
-  noise; smooth motion adds only ``a·dt²`` (1 mm at 1 m/s² and 30 fps), and the moving
-  objects are a minority of the object-frames, so the median is the resting objects'. For
-  white noise of standard deviation σ per axis the norm follows σ·√6·χ₃, whose median is
-  σ·√6·1.538, hence ``σ_p = median / 3.77``.
-* **box-size spread** σ_s: the median absolute frame-to-frame change of each box's edge
-  lengths (segmentation that grows and shrinks a box); for white noise of deviation σ per
-  edge the change is N(0, 2σ²), whose median absolute value is 0.954σ.
+  noise; smooth motion adds ``a·dt²`` (1 mm at 1 m/s² and 30 fps, but 25 cm for a
+  hand-written recording at 2 fps whose hand jumps 40 cm a frame). The tracker's noise is
+  what its stillest objects show: the lower quartile of the objects' medians (the smallest
+  of up to four objects, the second smallest of five to eight, ...), so that objects that
+  move in most frames do not count and one frozen box among jittering ones does not make a
+  camera exact. For white noise of standard deviation σ per axis the norm follows σ·√6·χ₃,
+  whose median is σ·√6·1.538, hence ``σ_p = median / 3.77``.
+* **box-size spread** σ_s: the same over the absolute frame-to-frame changes of each box's
+  edge lengths (segmentation that grows and shrinks a box); for white noise of deviation σ
+  per edge the change is N(0, 2σ²), whose median absolute value is 0.954σ.
 
 The noise of a gap between two boxes along one axis is then
 ``σ_g = sqrt(2 σ_p² + σ_s² / 2)`` (each face moves with its centre and half its size).
@@ -44,11 +47,13 @@ __all__ = [
     "noise_from_recording",
     "noise_per_frame",
     "noise_samples",
+    "stillest_median",
     "window_frames_of_noise",
 ]
 
 Floats = npt.NDArray[np.float64]
 Bools = npt.NDArray[np.bool_]
+Ints = npt.NDArray[np.intp]
 
 #: median of sqrt(6)·chi_3 (second difference of white noise, 3 axes).
 _D2_MEDIAN: Final = 3.7672
@@ -97,31 +102,47 @@ def window_frames_of_noise(params: Params, fps: float) -> int:
 
 
 def noise_samples(boxes: npt.ArrayLike, visible: npt.ArrayLike, frame: int
-                  ) -> tuple[Floats, Floats]:
-    """The samples frame ``frame`` adds: second-difference norms of the centres of objects
-    visible in the last three frames of ``boxes (3, N, 6)`` and absolute edge changes of
-    those visible in the last two (``boxes[-1]`` is frame ``frame``)."""
+                  ) -> tuple[Floats, Ints, Floats, Ints]:
+    """The samples frame ``frame`` adds and the object index of each: second-difference
+    norms of the centres of objects visible in the last three frames of ``boxes (3, N, 6)``
+    and absolute edge changes of those visible in the last two (``boxes[-1]`` is frame
+    ``frame``)."""
     b = np.asarray(boxes, dtype=np.float64)
     v = np.asarray(visible, dtype=np.bool_)
-    d2 = np.zeros(0)
-    ds = np.zeros(0)
+    d2, d2_obj = np.zeros(0), np.zeros(0, dtype=np.intp)
+    ds, ds_obj = np.zeros(0), np.zeros(0, dtype=np.intp)
     if frame >= 1 and b.shape[0] >= 2:
         both = v[-1] & v[-2]
         size_now = b[-1, both, 3:] - b[-1, both, :3]
         size_then = b[-2, both, 3:] - b[-2, both, :3]
         ds = np.abs(size_now - size_then).ravel()
+        ds_obj = np.repeat(np.flatnonzero(both), 3)
     if frame >= 2 and b.shape[0] >= 3:
         three = v[-1] & v[-2] & v[-3]
         c = 0.5 * (b[-3:, three, :3] + b[-3:, three, 3:])
         d = c[2] - 2.0 * c[1] + c[0]
         dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
         d2 = np.sqrt(dx * dx + dy * dy + dz * dz)
-    return d2, ds
+        d2_obj = np.flatnonzero(three)
+    return d2, d2_obj, ds, ds_obj
 
 
-def _estimate(d2: Floats, ds: Floats, frames: int, floor: float) -> NoiseEstimate:
-    pos = float(np.median(d2)) / _D2_MEDIAN if d2.size else 0.0
-    size = float(np.median(ds)) / _D1_MEDIAN if ds.size else 0.0
+def stillest_median(samples: Floats, objects: Ints) -> float:
+    """The lower quartile (``method="lower"``: an observed value) of the per-object medians
+    of ``samples``; 0 without samples."""
+    if samples.size == 0:
+        return 0.0
+    order = np.argsort(objects, kind="stable")
+    obj, x = objects[order], samples[order]
+    cuts = np.flatnonzero(np.diff(obj)) + 1
+    medians = np.array([np.median(g) for g in np.split(x, cuts)])
+    return float(np.quantile(medians, 0.25, method="lower"))
+
+
+def _estimate(d2: Floats, d2_obj: Ints, ds: Floats, ds_obj: Ints, frames: int, floor: float
+              ) -> NoiseEstimate:
+    pos = stillest_median(d2, d2_obj) / _D2_MEDIAN
+    size = stillest_median(ds, ds_obj) / _D1_MEDIAN
     gap = gap_noise(pos, size)
     return NoiseEstimate(pos, size, gap, frames, gap <= floor)
 
@@ -135,7 +156,9 @@ class NoiseMeter:
         self.floor = params.noise_floor
         self._ignore = np.asarray(list(ignore), dtype=np.intp)
         self._d2: list[Floats] = []
+        self._d2_obj: list[Ints] = []
         self._ds: list[Floats] = []
+        self._ds_obj: list[Ints] = []
         self._last: list[tuple[Floats, Bools]] = []
         self._frame = 0
         self.estimate = NoiseEstimate(0.0, 0.0, 0.0, 0, True)
@@ -149,13 +172,16 @@ class NoiseMeter:
         v = np.asarray(visible, dtype=np.bool_).copy()
         v[self._ignore] = False
         self._last = [*self._last[-2:], (b, v)]
-        d2, ds = noise_samples(
+        d2, d2_obj, ds, ds_obj = noise_samples(
             np.stack([x for x, _ in self._last]), np.stack([y for _, y in self._last]), f
         )
         self._d2.append(d2)
+        self._d2_obj.append(d2_obj)
         self._ds.append(ds)
+        self._ds_obj.append(ds_obj)
         self.estimate = _estimate(
-            np.concatenate(self._d2), np.concatenate(self._ds), f + 1, self.floor
+            np.concatenate(self._d2), np.concatenate(self._d2_obj),
+            np.concatenate(self._ds), np.concatenate(self._ds_obj), f + 1, self.floor,
         )
         return self.estimate
 
@@ -166,22 +192,25 @@ def noise_per_frame(
     fps: float,
     params: Params,
     ignore: Sequence[int] = (),
-) -> tuple[Floats, Bools, NoiseEstimate]:
-    """Batch form of :class:`NoiseMeter`: the gap noise σ_g ``(F,)`` and the exact flag
-    ``(F,)`` used at every frame of ``boxes (F, N, 6)``, and the final (frozen) estimate."""
+) -> tuple[Floats, Floats, Bools, NoiseEstimate]:
+    """Batch form of :class:`NoiseMeter`: the gap noise σ_g ``(F,)``, the box-size spread
+    σ_s ``(F,)`` and the exact flag ``(F,)`` used at every frame of ``boxes (F, N, 6)``, and
+    the final (frozen) estimate."""
     b = np.asarray(boxes, dtype=np.float64)
     n_frames = b.shape[0]
     meter = NoiseMeter(fps, params, ignore)
     sigma = np.zeros(n_frames)
+    size = np.zeros(n_frames)
     exact = np.ones(n_frames, dtype=np.bool_)
     v = np.asarray(visible, dtype=np.bool_)
     for f in range(min(n_frames, meter.window)):
         est = meter.push(b[f], v[f])
-        sigma[f], exact[f] = est.gap, est.exact
+        sigma[f], size[f], exact[f] = est.gap, est.size, est.exact
     if n_frames > meter.window:
         sigma[meter.window:] = meter.estimate.gap
+        size[meter.window:] = meter.estimate.size
         exact[meter.window:] = meter.estimate.exact
-    return sigma, exact, meter.estimate
+    return sigma, size, exact, meter.estimate
 
 
 def noise_from_recording(rec: Recording, params: Params) -> NoiseEstimate:
@@ -192,5 +221,5 @@ def noise_from_recording(rec: Recording, params: Params) -> NoiseEstimate:
     visible = np.asarray(rec.visible, dtype=np.bool_)
     ignore = [k for k, o in enumerate(rec.objects)
               if getattr(o, "role", None) == "ground"]
-    _, _, est = noise_per_frame(boxes, visible, float(rec.fps), params, ignore)
+    *_, est = noise_per_frame(boxes, visible, float(rec.fps), params, ignore)
     return est
