@@ -28,6 +28,7 @@ thesis: spec-notes "Robust relations".
 
 from __future__ import annotations
 
+import bisect
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Final
@@ -139,12 +140,27 @@ def stillest_median(samples: Floats, objects: Ints) -> float:
     return float(np.quantile(medians, 0.25, method="lower"))
 
 
-def _estimate(d2: Floats, d2_obj: Ints, ds: Floats, ds_obj: Ints, frames: int, floor: float
-              ) -> NoiseEstimate:
-    pos = stillest_median(d2, d2_obj) / _D2_MEDIAN
-    size = stillest_median(ds, ds_obj) / _D1_MEDIAN
-    gap = gap_noise(pos, size)
-    return NoiseEstimate(pos, size, gap, frames, gap <= floor)
+class _Medians:
+    """Per-object sorted samples, so that each frame's per-object medians cost a lookup
+    (the batch path pushes every frame of the noise window through the same code)."""
+
+    def __init__(self) -> None:
+        self._sorted: dict[int, list[float]] = {}
+
+    def add(self, samples: Floats, objects: Ints) -> None:
+        for x, o in zip(samples.tolist(), objects.tolist(), strict=True):
+            bisect.insort(self._sorted.setdefault(o, []), x)
+
+    def stillest(self) -> float:
+        """:func:`stillest_median` of every sample added so far."""
+        if not self._sorted:
+            return 0.0
+        meds = []
+        for xs in self._sorted.values():
+            m = len(xs) // 2
+            meds.append(xs[m] if len(xs) % 2 else 0.5 * (xs[m - 1] + xs[m]))
+        meds.sort()
+        return meds[int(0.25 * (len(meds) - 1))]
 
 
 class NoiseMeter:
@@ -155,10 +171,8 @@ class NoiseMeter:
         self.window = window_frames_of_noise(params, fps)
         self.floor = params.noise_floor
         self._ignore = np.asarray(list(ignore), dtype=np.intp)
-        self._d2: list[Floats] = []
-        self._d2_obj: list[Ints] = []
-        self._ds: list[Floats] = []
-        self._ds_obj: list[Ints] = []
+        self._d2 = _Medians()
+        self._ds = _Medians()
         self._last: list[tuple[Floats, Bools]] = []
         self._frame = 0
         self.estimate = NoiseEstimate(0.0, 0.0, 0.0, 0, True)
@@ -175,14 +189,12 @@ class NoiseMeter:
         d2, d2_obj, ds, ds_obj = noise_samples(
             np.stack([x for x, _ in self._last]), np.stack([y for _, y in self._last]), f
         )
-        self._d2.append(d2)
-        self._d2_obj.append(d2_obj)
-        self._ds.append(ds)
-        self._ds_obj.append(ds_obj)
-        self.estimate = _estimate(
-            np.concatenate(self._d2), np.concatenate(self._d2_obj),
-            np.concatenate(self._ds), np.concatenate(self._ds_obj), f + 1, self.floor,
-        )
+        self._d2.add(d2, d2_obj)
+        self._ds.add(ds, ds_obj)
+        pos = self._d2.stillest() / _D2_MEDIAN
+        size = self._ds.stillest() / _D1_MEDIAN
+        gap = gap_noise(pos, size)
+        self.estimate = NoiseEstimate(pos, size, gap, f + 1, gap <= self.floor)
         return self.estimate
 
 
