@@ -39,7 +39,7 @@ from esec.roles import (
     pair_lookup,
     parent_indices,
 )
-from esec.symbols import Symbol
+from esec.symbols import Symbol, spell
 
 _ROLE_KEY: Final = {"H": "hand", "G": "ground", "1": "1", "2": "2", "3": "3"}
 
@@ -51,6 +51,11 @@ class Column(NamedTuple):
     symbols: Codes
     frame: int
     accepted_frame: int
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """The 30 symbols spelled as in the thesis' figures (``"N"``, ``"To"``, ``"MT"``)."""
+        return tuple(spell(int(s)) for s in self.symbols)
 
 
 
@@ -210,17 +215,19 @@ class ChainCore:
                 [o.id for o in self.objects], self._parents, self._hand, self._ground
             )
         # Roles change only where touch or visibility does, and only until 1, 2, 3 are given.
-        volume = (
-            np.zeros((k, self.n)) if bx is None else np.prod(bx[..., 3:] - bx[..., :3], axis=-1)
-        )
-        steps = np.ones(k, dtype=np.bool_)
-        steps[1:] = np.any(t[1:] != t[:-1], axis=1) | np.any(vis[1:] != vis[:-1], axis=1)
         segments: list[int] = []  # block frames at which roles were handed out
-        for g in np.flatnonzero(steps):
-            if self._tracker.full:
-                break
-            if self._tracker.step(f0 + int(g), t[g], vis[g], volume[g]):
-                segments.append(int(g))
+        if not self._tracker.full:
+            volume = (
+                np.zeros((k, self.n)) if bx is None
+                else np.prod(bx[..., 3:] - bx[..., :3], axis=-1)
+            )
+            steps = np.ones(k, dtype=np.bool_)
+            steps[1:] = np.any(t[1:] != t[:-1], axis=1) | np.any(vis[1:] != vis[:-1], axis=1)
+            for g in np.flatnonzero(steps):
+                if self._tracker.full:
+                    break
+                if self._tracker.step(f0 + int(g), t[g], vis[g], volume[g]):
+                    segments.append(int(g))
         rows_all, pcol_all, flip_all, start_all = self._live_pairs()
         columns = np.full((k, N_ROWS), _U, dtype=np.int8)
         for a, b in itertools.pairwise([0, *segments, k]):
