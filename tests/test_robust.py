@@ -276,3 +276,26 @@ def test_a_held_object_stays_held_when_its_box_detaches() -> None:
     assert touch[(t > 2.0) & (t < 5.9)].all()
     strict = relations_from_recording(rec, ROBUST.with_(hold_slack=0.0)).touch[:, lut[0, 2]]
     assert not (strict[(t > 3.5)] == Symbol.T).any()
+
+
+def test_an_object_set_down_beside_another_is_not_touching_it() -> None:
+    """Camera boxes: the hand carries a cup 30 cm and sets it down so that its box overlaps
+    a bowl's by 1 cm, then leaves. Cup and bowl only rest beside each other (arrival is a
+    hand's evidence), while the hand held the cup."""
+    rng = np.random.default_rng(4)
+    fps, n = 30.0, 180
+    t = np.arange(n) / fps
+    cup = np.tile([0.39, 0.0, 0.05], (n, 1))
+    cup[:, 0] -= np.clip(3.0 - t, 0, 2.0) * 0.15  # carried from 0.09 to 0.39 (1-3 s)
+    hand = cup + np.array([0.0, 0.0, 0.09])
+    hand[:, 2] += np.clip(t - 3.5, 0, None) * 0.3
+    bowl = np.tile([0.5, 0.0, 0.05], (n, 1))
+    table = np.tile([-1, -1, -0.02, 1, 1, 0.0], (n, 1))
+    boxes = np.stack([_box(hand, 0.1), table, _box(cup, 0.1), _box(bowl, 0.14)], axis=1)
+    boxes[:, [0, 2, 3]] += rng.normal(0, 0.003, (n, 3, 6))
+    rec = recording_from_boxes(["hand", "table", "cup", "bowl"], boxes, fps=fps,
+                               roles={"hand": "hand", "ground": "table"})
+    lut = pair_lookup(4)
+    rel = relations_from_recording(rec, ROBUST)
+    assert (rel.touch[(t > 1.5) & (t < 3.4), lut[0, 2]] == Symbol.T).all()
+    assert not (rel.touch[t > 3.2, lut[2, 3]] == Symbol.T).any()

@@ -285,6 +285,17 @@ def _ground_indices(objects: Sequence[_Obj]) -> list[int]:
     return [k for k, o in enumerate(objects) if getattr(o, "role", None) == "ground"]
 
 
+def _may_arrive(objects: Sequence[_Obj], pairs: Ints) -> Bools:
+    """Pairs whose contact may begin by arrival: those with a declared hand, or every pair
+    when the recording declares none (a camera take whose hands are known by name only).
+    An object set down beside another and left there is not touching it."""
+    hands = np.array([getattr(o, "role", None) == "hand" for o in objects], dtype=np.bool_)
+    if not hands.any():
+        return np.ones(pairs.shape[0], dtype=np.bool_)
+    out: Bools = hands[pairs[:, 0]] | hands[pairs[:, 1]]
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class RobustRelations:
     """Codes ``(F, P)`` of the robust rules and the tracker noise they measured."""
@@ -353,6 +364,7 @@ def robust_relations(
     t = np.empty((n_frames, n_pairs), dtype=_I8)
     s = np.empty_like(t)
     d = np.empty_like(t)
+    may_arrive = _may_arrive(objects, pairs)
     # near, held, gc, ma, approach token before the block
     state = np.zeros((5, n_pairs), dtype=np.bool_)
     caches = (None, None) if points is None else (CloudCache(), CloudCache())
@@ -388,7 +400,8 @@ def robust_relations(
         token = latch(both & (gap > tol.far[sl]), ~both | (near & rest), state[4])
         token_before = np.concatenate((state[4][None], token[:-1]))
         gone = ~both | depart | ~(gap <= tol.hold[sl])
-        held = latch((near & together) | (near & rest & token_before), gone, state[1])
+        arrive = near & rest & token_before & may_arrive
+        held = latch((near & together) | arrive, gone, state[1])
         touch = np.where(ev, (near & support) | held, near)
         static = static_from_boxes(now_i, now_j, touch, p, tol.inside[sl])
         don, doff = tol.dist_on[sl], tol.dist_off[sl]
@@ -497,6 +510,7 @@ class RobustTracker:
         self._near = np.zeros(n_pairs, dtype=np.bool_)
         self._held = np.zeros(n_pairs, dtype=np.bool_)
         self._token = np.zeros(n_pairs, dtype=np.bool_)
+        self._may_arrive = _may_arrive(objects, pairs)
         self._gc = np.zeros(n_pairs, dtype=np.bool_)
         self._ma = np.zeros(n_pairs, dtype=np.bool_)
         self._dwell_frames = p.duration_frames(fps)
@@ -594,7 +608,8 @@ class RobustTracker:
         self._token = np.where(both & (gap > tol.far), True,
                                np.where(~both | (near & rest), False, self._token))
         gone = ~both | depart | ~(gap <= tol.hold)
-        self._held = np.where((near & together) | (near & rest & token_before), True,
+        arrive = near & rest & token_before & self._may_arrive
+        self._held = np.where((near & together) | arrive, True,
                               np.where(gone, False, self._held))
         touch = np.where(tol.evidence, (near & support) | self._held, near)
         static = static_from_boxes(now_i, now_j, touch, p, tol.inside)

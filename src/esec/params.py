@@ -323,14 +323,15 @@ class Params:
 #: spec-notes "Simulator", "MAVRE profile".
 MAVRE: Params = Params(event_window=0.25, dynamic_distance="gap", min_hold_frames=5)
 
-#: The thesis' rules made robust to motion and tracker noise (``--profile robust``; not yet the
-#: default: on coarse hand-written recordings, 2 fps, it invents events, see spec-notes "Robust
-#: relations"), chosen on esec's simulator (every noise level), point-cloud scenes and real ZED
-#: camera takes at once (spec-notes "Robust profile"): hysteresis of contact (+1 cm to let go), of
-#: "moves" and of GC/MA/S (release at half the threshold); a 0.2 s minimum duration of every pair's
-#: triple; the box-gap distance for GC/MA/S and a 0.25 s event window (as MAVRE); tolerances + 3 σ
-#: of the measured noise, 0.1 s smoothing, and contact from evidence (support or co-motion) on
-#: noisy box trackers.
+#: The thesis' rules made robust to motion and tracker noise, the default profile of every
+#: command (``--profile thesis`` is the literal printed rules), chosen on the README's 2 fps
+#: hand-written recording, esec's simulator (clean and noisy) and real ZED camera takes at once
+#: (spec-notes "Robust relations"): hysteresis of contact (+1 cm to let go), of "moves" and of
+#: GC/MA/S (release at half the threshold); a 0.1 s minimum duration of every pair's triple;
+#: the box-gap distance for GC/MA/S and a 0.25 s event window (as MAVRE); tolerances + 3 σ of
+#: the measured noise, 0.1 s smoothing, and on boxes fitted to camera segments contact from
+#: evidence (support, co-motion, or a hand that arrived and stays; held through a 12 cm slack
+#: until it departs). Exact recordings keep the exact tests.
 ROBUST: Params = Params(
     event_window=0.25,
     dynamic_distance="gap",
