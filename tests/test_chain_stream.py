@@ -4,6 +4,7 @@ chain_from_recording (columns, start frames, accepted frames, roles), filter on 
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,9 +22,9 @@ from esec.chain import (
     event_columns,
     extraction_from_recording,
 )
-from esec.errors import ChainError
+from esec.errors import ChainError, RecordingError
 from esec.params import Params
-from esec.recording import Frame, ObjectInfo, Recording, recording_from_boxes
+from esec.recording import Frame, ObjectInfo, Recording, read_recording, recording_from_boxes
 from esec.symbols import Symbol
 
 TABLE = np.array([-1.0, -1.0, -0.05, 1.0, 1.0, 0.0])
@@ -319,3 +320,17 @@ def test_core_gives_the_same_chain_however_frames_are_blocked(
     for got in (per_frame.finish(), blocked.finish()):
         assert got.equals(want) and got.frames == want.frames
         assert got.accepted_frames == want.accepted_frames and got.roles == want.roles
+
+
+FIXTURE = Path(__file__).parent / "fixtures" / "put_on_top.json"
+
+
+@pytest.mark.parametrize("times", [(0.0, float("nan")), (0.0, float("inf")), (1.0, 0.5),
+                                   (0.5, 0.5)])
+def test_a_stream_refuses_frame_times_a_file_may_not_hold(times: tuple[float, float]) -> None:
+    rec = read_recording(FIXTURE)
+    builder = ChainBuilder(rec.objects, rec.fps, rec.up)
+    first, second = rec.frame(0), rec.frame(1)
+    builder.push(Frame(times[0], first.boxes, first.visible))
+    with pytest.raises(RecordingError, match=r"frame 1: t: expected"):
+        builder.push(Frame(times[1], second.boxes, second.visible))

@@ -169,3 +169,39 @@ def test_view_shows_the_warnings_once_and_strict_writes_nothing(
     code, out, err = run(capsys, "view", "--strict", path, "--out", page)
     assert code == 2 and out == "" and not page.exists()
     assert err.startswith(f"esec: error: {path}: units: ") and err.count("\n") == 1
+
+
+def test_a_truncated_file_is_called_truncated(tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    whole = write_doc(put_on_top_doc(), tmp_path / "whole.json").read_text()
+    for cut, name in ((whole.index('"label"') + 4, "in_a_string.json"),
+                      (whole.rindex("]") - 1, "after_a_number.json")):
+        path = tmp_path / name
+        path.write_text(whole[:cut])
+        code, out, err = run(capsys, "validate", path)
+        assert code == 2 and out == "" and err.count("\n") == 1
+        assert err.startswith(f"esec: error: {path}: line ") and "truncated?" in err
+    # An error in the middle of a file is not called a truncation.
+    broken = tmp_path / "broken.json"
+    broken.write_text(whole.replace('"fps"', '"fps" "', 1))
+    code, _, err = run(capsys, "validate", broken)
+    assert code == 2 and "invalid JSON" in err and "(truncated?)" not in err
+
+
+def test_json_numbers_carry_no_binary_noise(tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    path = write_doc(put_on_top_doc(), tmp_path / "r.json")
+    code, out, _ = run(capsys, "classify", path, "--library", "--json")
+    assert code == 0
+    numbers = re.findall(r"\d+\.\d+(?:e-?\d+)?", out)
+    assert numbers and all(len(n.split(".")[1].split("e")[0]) <= 12 for n in numbers)
+
+
+def test_workers_must_be_positive_and_a_fraction_threshold_warns(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run(capsys, "evaluate", tmp_path, "--workers", "0")
+    assert code == 2 and out == "" and "--workers" in err
+    code, out, err = run(capsys, "cluster", "--online", "--threshold", "0.5", "--json")
+    assert code == 0 and json.loads(out)["clusters"]
+    assert _warnings(err) == ["esec: warning: --threshold 0.5 is read as 0.5 % similarity; "
+                              "for 50 % write --threshold 50"]

@@ -37,6 +37,8 @@ _HOME: dict[str, str] = {
     "recording_from_boxes": "esec.recording",
     "recording_from_points": "esec.recording",
     "write_recording": "esec.recording",
+    "PlausibilityWarning": "esec.recording.plausibility",
+    "read_recording_checked": "esec.recording.plausibility",
     # parameters
     "PROFILES": "esec.params",
     "Params": "esec.params",
@@ -97,6 +99,7 @@ __all__ = [
     "ObjectInfo",
     "ParameterError",
     "Params",
+    "PlausibilityWarning",
     "Prediction",
     "Recording",
     "RecordingError",
@@ -111,6 +114,7 @@ __all__ = [
     "load_library",
     "read_dataset",
     "read_recording",
+    "read_recording_checked",
     "recording_from_boxes",
     "recording_from_points",
     "sample_from_recording",
@@ -154,6 +158,7 @@ if TYPE_CHECKING:  # what static checkers see; at run time the names load lazily
         recording_from_points,
         write_recording,
     )
+    from esec.recording.plausibility import PlausibilityWarning, read_recording_checked
     from esec.sim import simulate_action, simulate_dataset
     from esec.symbols import Aspect, Symbol
 

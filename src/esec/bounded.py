@@ -327,8 +327,13 @@ def load_json(raw: bytes, file: str, limits: Limits | None = None,
     try:
         doc = json.loads(text, parse_constant=constant, object_pairs_hook=pairs_hook, **hooks)
     except json.JSONDecodeError as exc:
+        # An error at the very end of the text means the document stops early: say so,
+        # since "Expecting ',' delimiter" does not suggest a truncated file.
+        ends = not text[exc.pos:].strip() or exc.msg.startswith("Unterminated string")
+        what = (f"the file ends before the JSON does (truncated?): {exc.msg}" if ends
+                else exc.msg)
         raise RecordingError(
-            file, f"line {exc.lineno}, column {exc.colno}", f"invalid JSON: {exc.msg}"
+            file, f"line {exc.lineno}, column {exc.colno}", f"invalid JSON: {what}"
         ) from None
     except RecursionError:  # only when max_depth was raised beyond what Python can parse
         raise LimitError(file, "", "invalid JSON: nested too deeply for the parser") from None

@@ -110,6 +110,8 @@ class Chain:
         return ROW_LABELS[:N_PAIRS] if self.sec else ROW_LABELS
 
     def column(self, c: int) -> tuple[str, ...]:
+        """The 30 symbols of column ``c`` (counted from 0; the text output and the thesis'
+        figures number columns from 1), spelled as in the thesis."""
         return tuple(spell(v) for v in self.matrix[:, c])
 
     def prefix(self, n_columns: int) -> Chain:

@@ -26,7 +26,7 @@ from esec.chain.model import (
     PAIRS,
     Chain,
 )
-from esec.errors import ChainError
+from esec.errors import ChainError, RecordingError
 from esec.params import Params
 from esec.recording.model import Frame
 from esec.recording.objects import ObjectLike
@@ -324,6 +324,8 @@ class ChainBuilder:
         self.up = up
         self._tracker = RelationTracker(objects, fps, up, self.params)
         self._core = ChainCore(objects, self.params, roles, name, fps=fps)
+        self.fps = fps
+        self._last_time = -math.inf
 
     def push(
         self,
@@ -335,9 +337,11 @@ class ChainBuilder:
         """The columns that became final with ``frame``. The old form ``push(boxes,
         visible, cubes=None, points=None)`` still works but warns: it lets a caller drop
         the cubes or clouds without a word."""
-        f = frame_of(frame, visible, cubes, points, "ChainBuilder.push")
+        f = frame_of(frame, visible, cubes, points, "ChainBuilder.push",
+                     time=self._core.frame_count / self.fps)
         if self._core.finished:
             raise ChainError(f"{self._core.source}: push after finish()")
+        self._last_time = check_frame_time(f.time, self._last_time, self._core.frame_count)
         rel = self._tracker.push(f.boxes, f.visible, f.cubes, f.points)
         # The tracker already holds this frame's canonical boxes (NaN where invisible).
         return self._core.push(
@@ -345,6 +349,8 @@ class ChainBuilder:
         )
 
     def finish(self) -> Chain:
+        """End of the stream: changes not yet held long enough are never accepted (as in
+        the batch path); returns the final chain. Pushing after it is an error."""
         return self._core.finish()
 
     @property
@@ -356,15 +362,29 @@ class ChainBuilder:
         return self._core.roles
 
 
+def check_frame_time(t: float, last: float, index: int) -> float:
+    """``t`` if it is a finite time after ``last``: a stream takes the frames a recording
+    file may hold (strictly increasing times, format ``frames[].t``), no others."""
+    if not math.isfinite(t):
+        raise RecordingError("<stream>", f"frame {index}: t", f"expected a finite time, got {t!r}")
+    if t <= last:
+        raise RecordingError(
+            "<stream>", f"frame {index}: t",
+            f"expected frames in strictly increasing t, got {t!r} after {last!r}",
+        )
+    return t
+
+
 def frame_of(
     frame: Frame | npt.ArrayLike,
     visible: npt.ArrayLike | None,
     cubes: npt.ArrayLike | None,
     points: Mapping[int, npt.NDArray[np.float64] | None] | None,
     where: str,
+    time: float,
 ) -> Frame:
-    """``frame`` itself, or a :class:`Frame` of the deprecated ``(boxes, visible, cubes,
-    points)`` form, with a :class:`DeprecationWarning`."""
+    """``frame`` itself, or a :class:`Frame` at ``time`` of the deprecated ``(boxes,
+    visible, cubes, points)`` form, with a :class:`DeprecationWarning`."""
     if isinstance(frame, Frame):
         if visible is not None or cubes is not None or points is not None:
             raise TypeError(f"{where}: pass a Frame alone (it already holds all the geometry)")
@@ -377,4 +397,4 @@ def frame_of(
         DeprecationWarning,
         stacklevel=3,
     )
-    return Frame(math.nan, np.asarray(frame), np.asarray(visible), cubes, points)  # type: ignore[arg-type]
+    return Frame(time, np.asarray(frame), np.asarray(visible), cubes, points)  # type: ignore[arg-type]

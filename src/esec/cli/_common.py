@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import json
+import math
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -95,10 +96,22 @@ def as_fractions(doc: Any, scaled: bool = False) -> Any:
     return doc
 
 
+def _tidy(doc: Any) -> Any:
+    """Every float rounded to 12 significant digits (binary noise: 76.6234 % / 100 prints
+    0.766234, not 0.7662340000000001; 1/3 of 100 % prints 0.333333333333)."""
+    if isinstance(doc, dict):
+        return {k: _tidy(v) for k, v in doc.items()}
+    if isinstance(doc, (list, tuple)):
+        return [_tidy(v) for v in doc]
+    if isinstance(doc, float) and math.isfinite(doc):
+        return float(f"{doc:.12g}")
+    return doc
+
+
 def emit_json(doc: object, indent: int | None = None, *, fractions: bool = False) -> None:
     """Print one JSON document on stdout; with ``fractions`` the library's percentages
     turned into fractions (:func:`as_fractions`)."""
-    print(json.dumps(as_fractions(doc) if fractions else doc, indent=indent), flush=True)
+    print(json.dumps(_tidy(as_fractions(doc) if fractions else doc), indent=indent), flush=True)
 
 
 def is_terminal(stream: Any) -> bool:
@@ -287,7 +300,7 @@ def json_option(help_text: str = "print JSON") -> Callable[[F], F]:
 
 
 def workers_option(f: F) -> F:
-    return click.option("--workers", type=int, default=None, metavar="N",
+    return click.option("--workers", type=click.IntRange(min=1), default=None, metavar="N",
                         help="processes for extraction (default: number of cores)")(f)
 
 

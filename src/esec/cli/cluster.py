@@ -11,6 +11,7 @@ from esec.cli._common import (
     json_option,
     library_folder_option,
     plot_path,
+    warn,
 )
 from esec.learn.cluster import (
     clustering_from_chains,
@@ -65,6 +66,10 @@ def cluster(sec: bool, plot: str | None, cut: float | None, online: bool,
     fail_unless_applies(plot is not None, "--plot", not online, "without --online")
     params = Params() if cut is None else Params().with_(cluster_cut_distance=cut)
     if threshold is not None:
+        if 0 < threshold < 1:
+            # JSON shares are fractions, this option is percent: 0.5 is most likely a slip.
+            warn(f"--threshold {threshold:g} is read as {threshold:g} % similarity; "
+                 f"for {100 * threshold:g} % write --threshold {100 * threshold:g}")
         params = params.with_(online_cluster_threshold=threshold)
     if online:
         return _online(library, params, sec, as_json)

@@ -53,7 +53,7 @@ def simulate(out: str, per_class: int, seed: int, noise: str, actions: str | Non
         paths = simulate_dataset(
             out, per_class, seed, noise, chosen, points, fps=fps, style=style, tracker=tracker
         )
-    print(f"wrote {len(paths)} recordings to {out}")
+    print(f"wrote {len(paths)} recording{'' if len(paths) == 1 else 's'} to {out}")
     return 0
 
 

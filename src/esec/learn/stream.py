@@ -117,7 +117,8 @@ class FramePredictor:
         """The belief after ``frame`` (a :class:`~esec.recording.Frame`, such as
         ``recording.frame(f)``). The old form ``push(boxes, visible, cubes=None,
         points=None)`` still works but warns."""
-        f = frame_of(frame, visible, cubes, points, "FramePredictor.push")
+        f = frame_of(frame, visible, cubes, points, "FramePredictor.push",
+                     time=(self.frame + 1) / self.builder.fps)
         self.frame += 1
         cols = self.builder.push(f)
         for col in cols:
