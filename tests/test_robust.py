@@ -299,3 +299,19 @@ def test_an_object_set_down_beside_another_is_not_touching_it() -> None:
     rel = relations_from_recording(rec, ROBUST)
     assert (rel.touch[(t > 1.5) & (t < 3.4), lut[0, 2]] == Symbol.T).all()
     assert not (rel.touch[t > 3.2, lut[2, 3]] == Symbol.T).any()
+
+
+def test_appearing_needs_no_minimum_duration() -> None:
+    """A cube that comes into view at frame 30 is present from frame 30, as in the thesis'
+    rules: the tracker says so, no minimum duration confirms it (other changes wait)."""
+    rec0 = _pick_and_place(30.0)
+    vis = np.asarray(rec0.visible).copy()  # type: ignore[attr-defined]
+    vis[:30, 2] = False
+    boxes = np.asarray(rec0.boxes)  # type: ignore[attr-defined]
+    rec = recording_from_boxes(["hand", "table", "cube"], boxes, vis, fps=30.0,
+                               roles={"hand": "hand", "ground": "table"})
+    col = pair_lookup(3)[1, 2]
+    robust = relations_from_recording(rec, ROBUST).touch[:, col]
+    thesis = relations_from_recording(rec, Params()).touch[:, col]
+    assert (robust[:30] == Symbol.A).all() and (thesis[:30] == Symbol.A).all()
+    assert robust[30] == thesis[30] == Symbol.T

@@ -99,9 +99,11 @@ def latch(on: npt.ArrayLike, off: npt.ArrayLike, initial: npt.ArrayLike | bool =
     return out
 
 
-def dwell(codes: npt.ArrayLike, frames: int) -> npt.NDArray[np.int16]:
+def dwell(codes: npt.ArrayLike, frames: int, at_once: npt.ArrayLike | None = None
+          ) -> npt.NDArray[np.int16]:
     """Minimum duration over frames (axis 0): a value is accepted once it has held
-    ``frames`` consecutive frames; frame 0 is taken as it is (causal)."""
+    ``frames`` consecutive frames; frame 0 is taken as it is (causal), and so is every
+    frame where ``at_once`` is True (a change that needs no confirmation)."""
     r = np.asarray(codes)
     if frames <= 1 or r.shape[0] == 0:
         return r.copy()
@@ -111,6 +113,8 @@ def dwell(codes: npt.ArrayLike, frames: int) -> npt.NDArray[np.int16]:
     change[1:] = r[1:] != r[:-1]
     run_start = np.maximum.accumulate(np.where(change, idx, 0), axis=0)
     stable = (idx - run_start + 1) >= frames
+    if at_once is not None:
+        stable |= np.asarray(at_once, dtype=np.bool_)
     stable[0] = True
     last_stable = np.maximum.accumulate(np.where(stable, idx, 0), axis=0)
     out: npt.NDArray[np.int16] = np.take_along_axis(r, last_stable, axis=0)
@@ -226,6 +230,20 @@ def _codes(
     apart = np.where(gc, _I8(Symbol.GC), np.where(ma, _I8(Symbol.MA), _I8(Symbol.S)))
     dyn = np.where(touch, together, apart)
     out: Codes = np.where((cen <= radius) | touch, dyn, _I8(Symbol.Q)).astype(_I8)
+    return out
+
+
+def _presence(t: npt.NDArray[np.integer]) -> Bools:
+    out: Bools = (t == _I8(Symbol.A)) | (t == _I8(Symbol.X))
+    return out
+
+
+def _presence_changes(t: Codes) -> Bools:
+    """Frames where a pair becomes absent or destroyed, or present again: the tracker says
+    so, no minimum duration confirms it (a new fragment is not Absent for a while)."""
+    pres = _presence(t)
+    out = np.zeros(t.shape, dtype=np.bool_)
+    out[1:] = pres[1:] != pres[:-1]
     return out
 
 
@@ -412,7 +430,7 @@ def robust_relations(
         t[sl] = mask_from_presence(touch_symbols(touch), absent[sl], destroyed[sl])
         s[sl] = mask_from_presence(static, absent[sl], destroyed[sl])
         d[sl] = mask_from_presence(dynamic, absent[sl], destroyed[sl])
-    t, s, d = _unpack(dwell(_pack(t, s, d), p.duration_frames(fps)))
+    t, s, d = _unpack(dwell(_pack(t, s, d), p.duration_frames(fps), _presence_changes(t)))
     return RobustRelations(t, s, d, est)
 
 
@@ -628,6 +646,8 @@ class RobustTracker:
             self._out = packed.copy()
         else:
             self._run = np.where(packed == self._last, self._run + 1, 1)
-            self._out = np.where(self._run >= self._dwell_frames, packed, self._out)
+            now = _presence(packed // (_PACK * _PACK))
+            at_once = now != _presence(self._last // (_PACK * _PACK))
+            self._out = np.where((self._run >= self._dwell_frames) | at_once, packed, self._out)
         self._last = packed
         return _unpack(self._out.astype(np.int16))
