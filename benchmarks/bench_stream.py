@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from esec.chain import ChainBuilder
+from esec.params import DEFAULT_PROFILE, PROFILES, Params
 from esec.recording import Frame
 from scenes import Scene, table_scene
 from timing import latency_stats, print_table
@@ -27,8 +28,9 @@ SIZES = (5, 10, 20, 50)
 _WARMUP = 30
 
 
-def _push_times(scene: Scene) -> tuple[list[float], int]:
-    builder = ChainBuilder(scene.objects, fps=scene.fps, up="+z")
+def _push_times(scene: Scene, params: Params | None = None) -> tuple[list[float], int]:
+    builder = ChainBuilder(scene.objects, fps=scene.fps, up="+z",
+                           params=params if params is not None else PROFILES[DEFAULT_PROFILE])
     visible = np.ones(scene.boxes.shape[1], dtype=bool)
     times = []
     clock = time.perf_counter
@@ -40,24 +42,27 @@ def _push_times(scene: Scene) -> tuple[list[float], int]:
     return times[_WARMUP:], builder.finish().n_columns
 
 
-def workload(key: str, frames: int = 1500) -> Callable[[], object]:
+def workload(key: str, frames: int = 1500, profile: str = DEFAULT_PROFILE
+             ) -> Callable[[], object]:
     """A callable that streams one scene (for profiling): ``key`` is an object count or
     ``cluttered``."""
     scene = (
         table_scene(10, frames, distractors=40) if key == "cluttered"
         else table_scene(int(key), frames)
     )
-    return lambda: _push_times(scene)
+    return lambda: _push_times(scene, PROFILES[profile])
 
 
-def run(frames: int = 3000, sizes: tuple[int, ...] = SIZES) -> dict[str, Any]:
+def run(frames: int = 3000, sizes: tuple[int, ...] = SIZES,
+        profile: str = DEFAULT_PROFILE) -> dict[str, Any]:
     """Latency figures: ``{"boxes": {n: {"median_ms", "p99_ms", "columns", "pairs"}},
     "cluttered": {...}}``."""
-    out: dict[str, Any] = {"boxes": {}, "frames": frames}
+    params = PROFILES[profile]
+    out: dict[str, Any] = {"boxes": {}, "frames": frames, "profile": profile}
     for n in sizes:
-        times, cols = _push_times(table_scene(n, frames + _WARMUP))
+        times, cols = _push_times(table_scene(n, frames + _WARMUP), params)
         out["boxes"][str(n)] = {**latency_stats(times), "columns": cols, "pairs": n * (n - 1) // 2}
-    times, cols = _push_times(table_scene(10, frames + _WARMUP, distractors=40))
+    times, cols = _push_times(table_scene(10, frames + _WARMUP, distractors=40), params)
     out["cluttered"] = {**latency_stats(times), "columns": cols, "pairs": 50 * 49 // 2}
     return out
 
@@ -66,8 +71,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--frames", type=int, default=3000)
     parser.add_argument("--objects", type=int, nargs="+", default=list(SIZES))
+    parser.add_argument("--profile", choices=sorted(PROFILES), default=DEFAULT_PROFILE)
     args = parser.parse_args()
-    res = run(args.frames, tuple(args.objects))
+    res = run(args.frames, tuple(args.objects), args.profile)
     named = [(f"{n} objects", r) for n, r in res["boxes"].items()]
     named.append(("10 + 40 distractors", res["cluttered"]))
     rows: list[list[object]] = [
@@ -75,7 +81,8 @@ def main() -> None:
          f"{1000.0 / r['median_ms']:.0f}", r["columns"]]
         for name, r in named
     ]
-    print(f"streaming ChainBuilder.push, {args.frames} frames per scene")
+    print(f"streaming ChainBuilder.push, {args.frames} frames per scene, "
+          f"profile {args.profile}")
     print_table(["scene", "pairs", "median ms/frame", "p99 ms/frame", "frames/s", "columns"],
                 rows)
 

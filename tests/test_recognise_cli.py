@@ -4,6 +4,7 @@ and clear errors."""
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -204,6 +205,10 @@ def test_predict_rule_and_the_library_alone(dataset: Path, queries: Path,
     assert "--rule thesis" in err and "Traceback" not in err
     code, out, _ = _run(["predict", "--library", query, "--rule", "thesis", "--json"], capsys)
     assert code == 0 and json.loads(out)["rule"] in ("prefix", "similarity", "end")
+    # The text form of the thesis' rule (no belief threshold) names how it decided.
+    code, out, err = _run(["predict", "--library", query, "--rule", "thesis"], capsys)
+    assert code == 0 and err == "" and out.startswith(f"{query}: ")
+    assert re.search(r"\((?:event column \d+, )?(?:by \w+|not decided before the end)\)", out)
     code, out, _ = _run(["predict", "--train", str(dataset), query, "--json", "--workers", "1",
                          "--target-precision", "0.8"], capsys)
     doc = json.loads(out)

@@ -183,9 +183,12 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
              f"{target_precision} in cross-validation on the training data; it decides "
              "only at belief 1 or at the end")
     for d in docs:
-        how = {"end": "not decided before the end", "floor": "no trained action is similar "
-               "enough", "belief": f"belief >= {d['belief_threshold']:.3f}"}.get(
-                   d["rule"], f"by {d['rule']}")
+        if d["rule"] == "belief":
+            how = f"belief >= {d['belief_threshold']:.3f}"
+        else:
+            how = {"end": "not decided before the end",
+                   "floor": "no trained action is similar enough"}.get(
+                       d["rule"], f"by {d['rule']}")
         print(
             f"{d['file']}: {d['label']} at frame {d['decision_frame']} (event column "
             f"{d['decision_column']}, {how}); prediction power "
