@@ -74,6 +74,23 @@ def test_a_long_event_is_kept_even_if_rare(grammar: Grammar, method: str) -> Non
     assert denoise_chain(long, grammar, method, n_frames=250).chain.equals(long)
 
 
+@pytest.mark.parametrize("method", ["greedy", "viterbi"])
+def test_the_margin_keeps_what_the_grammar_doubts_only_a_little(
+    grammar: Grammar, method: str
+) -> None:
+    chain = load_library()["push"].chain
+    frames = [0, 30, 60, 90, 120, 150]
+    tn = row_index(Aspect.TOUCH, ("H", "1"))
+    noisy = _blip(Chain(chain.matrix, tuple(frames)), 2, tn, Symbol.N, frames)
+    # One wrong cell for one frame: under the library grammar rejecting the flicker is
+    # more probable than keeping it, but by far fewer than 1000 nats.
+    assert denoise_chain(noisy, grammar, method, n_frames=200, margin=0.0).corrections
+    kept = denoise_chain(noisy, grammar, method, n_frames=200, margin=1000.0)
+    assert kept.corrections == () and kept.chain.equals(noisy)
+    stream = CausalDenoiser(grammar, method, margin=1000.0)  # type: ignore[arg-type]
+    assert all(stream.push(noisy.matrix[:, c]) is not None for c in range(noisy.n_columns))
+
+
 def test_learned_grammar_accepts_what_the_data_does(grammar: Grammar) -> None:
     chain = load_library()["push"].chain
     row = row_index(Aspect.STATIC, ("H", "G"))
@@ -104,6 +121,10 @@ def test_bad_options_are_clear_errors(grammar: Grammar) -> None:
         denoise_chain(chain, grammar, "viterbi", cell_error=1.5)
     with pytest.raises(ParameterError, match="cell error"):
         CausalDenoiser(grammar, "greedy", cell_error=0.0)
+    with pytest.raises(ParameterError, match="margin"):
+        denoise_chain(chain, grammar, "greedy", margin=-1.0)
+    with pytest.raises(ParameterError, match="margin"):
+        CausalDenoiser(grammar, "viterbi", margin=float("nan"))
 
 
 _NAMES = sorted(load_library())

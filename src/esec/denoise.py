@@ -194,12 +194,18 @@ class _Scorer:
         return out
 
 
+def _check_margin(margin: float) -> None:
+    if not (margin >= 0 and np.isfinite(margin)):
+        raise ParameterError(f"denoise margin: expected a number >= 0, got {margin}")
+
+
 def _reject_cost(d: npt.ArrayLike, w: float, cell_error: float) -> npt.NDArray[np.float64]:
     return np.asarray(d, dtype=np.float64) * w * float(np.log(cell_error))
 
 
 def _greedy(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], sc: _Scorer,
-            cell_error: float, look_ahead: bool = True) -> npt.NDArray[np.intp]:
+            cell_error: float, look_ahead: bool = True, margin: float = 0.0
+            ) -> npt.NDArray[np.intp]:
     """Index of the accepted column each observed column becomes (itself when kept)."""
     n = m.shape[1]
     src = np.arange(n)
@@ -213,14 +219,14 @@ def _greedy(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], sc: _Scorer,
             nxt = m[:, c + 1:c + 2]
             keep += float(sc.step(obs, nxt)[0])
             reject += float(sc.step(a, nxt)[0])
-        if keep >= reject:
+        if keep + margin >= reject:
             last = c
         src[c] = last
     return src
 
 
 def _viterbi(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], sc: _Scorer,
-             cell_error: float) -> npt.NDArray[np.intp]:
+             cell_error: float, margin: float = 0.0) -> npt.NDArray[np.intp]:
     """The most probable set of accepted columns: state = the last accepted column."""
     n = m.shape[1]
     best = np.full(n, -np.inf)
@@ -233,7 +239,7 @@ def _viterbi(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], sc: _Scorer,
         k = int(np.argmax(cand))
         back[c] = js[k]
         d = np.count_nonzero(m[:, js] != m[:, c:c + 1], axis=0)
-        best[js] += _reject_cost(d, float(w[c]), cell_error)
+        best[js] += _reject_cost(d, float(w[c]), cell_error) - margin
         best[c] = cand[k]
         if lo > 0:
             best[lo - 1] = -np.inf
@@ -248,11 +254,14 @@ def _viterbi(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], sc: _Scorer,
 def denoise_chain(
     chain: Chain, grammar: Grammar, method: DenoiseMethod = "greedy",
     cell_error: float = 0.05, n_frames: int | None = None, event_weight: float = 4.0,
+    margin: float = 0.0,
 ) -> Denoised:
     """Detect and correct false events of an extracted ESEC (offline). ``method`` is
     ``none``, ``greedy`` or ``viterbi`` (module docstring); ``n_frames`` is the length of
-    the recording (the last column's duration)."""
+    the recording (the last column's duration); ``margin`` the log-odds by which rejecting
+    a column must beat keeping it."""
     check_denoiser(method)
+    _check_margin(margin)
     if not 0 < cell_error < 1:
         raise ParameterError(f"denoise cell error: expected a number in (0, 1), got {cell_error}")
     m = _checked(chain)
@@ -261,8 +270,8 @@ def denoise_chain(
         return Denoised(chain, detected, ())
     w = _weights(chain, n_frames, event_weight)
     sc = _Scorer(grammar)
-    src = (_greedy(m, w, sc, cell_error) if method == "greedy"
-           else _viterbi(m, w, sc, cell_error))
+    src = (_greedy(m, w, sc, cell_error, margin=margin) if method == "greedy"
+           else _viterbi(m, w, sc, cell_error, margin))
     out = m[:, src]
     changed = np.argwhere(out != m)
     corrections = tuple(
@@ -289,8 +298,11 @@ class CausalDenoiser:
     ``event_weight`` frames, as a column without duration does offline)."""
 
     def __init__(self, grammar: Grammar, method: DenoiseMethod = "greedy",
-                 cell_error: float = 0.05, event_weight: float = 4.0) -> None:
+                 cell_error: float = 0.05, event_weight: float = 4.0,
+                 margin: float = 0.0) -> None:
         check_denoiser(method)
+        _check_margin(margin)
+        self.margin = float(margin)
         if not 0 < cell_error < 1:
             raise ParameterError(
                 f"denoise cell error: expected a number in (0, 1), got {cell_error}")
@@ -309,7 +321,7 @@ class CausalDenoiser:
         if self.method != "none" and self._last is not None:
             both = np.stack((self._last, col), axis=1)
             src = _greedy(both, np.full(2, self.event_weight), self.scorer, self.cell_error,
-                          look_ahead=False)
+                          look_ahead=False, margin=self.margin)
             if src[1] == 0:
                 return None
         self._last = col

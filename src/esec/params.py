@@ -118,6 +118,9 @@ class Params:
     #: duration (key-frame graphs, the library's chains); 4 keeps every library chain as it
     #: is under the library grammar (tested).
     denoise_event_weight: float = 4.0
+    #: Grammar denoising: the log-odds (nats) by which rejecting an observed column as noise
+    #: must beat keeping it (the conservative decision rule; spec-notes "Denoising").
+    denoise_margin: float = 8.0
     #: Grammar learned from data: weight, in transitions per symbol, of the library's
     #: probabilities as the prior of each rule (thesis Appendix A; spec-notes "Denoising").
     grammar_prior_weight: float = 5.0
@@ -246,6 +249,10 @@ class Params:
             raise ParameterError(
                 f"parameter denoise_event_weight: expected a positive number, "
                 f"got {self.denoise_event_weight}"
+            )
+        if not (self.denoise_margin >= 0 and math.isfinite(self.denoise_margin)):
+            raise ParameterError(
+                f"parameter denoise_margin: expected a number >= 0, got {self.denoise_margin}"
             )
         if self.grammar_prior_weight < 0:
             raise ParameterError(

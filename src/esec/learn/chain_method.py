@@ -86,7 +86,7 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         p = self._params()
         return denoise_chain(
             sample.chain, self.grammar_, self.denoise,  # type: ignore[arg-type]
-            p.denoise_cell_error, sample.n_frames, p.denoise_event_weight,
+            p.denoise_cell_error, sample.n_frames, p.denoise_event_weight, p.denoise_margin,
         ).chain
 
     def causal_denoiser(self) -> CausalDenoiser | None:
@@ -97,7 +97,7 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         p = self._params()
         return CausalDenoiser(
             self.grammar_, self.denoise,  # type: ignore[arg-type]
-            p.denoise_cell_error, p.denoise_event_weight,
+            p.denoise_cell_error, p.denoise_event_weight, p.denoise_margin,
         )
 
     def fit(self, X: Sequence[Sample], y: Sequence[str] | None = None) -> ChainMethod:
