@@ -14,6 +14,7 @@ from esec.denoise import CausalDenoiser, denoise_chain, detect_cells
 from esec.errors import ParameterError
 from esec.grammar import Grammar, learned_grammar
 from esec.library import library_chains, load_library
+from esec.params import Params
 from esec.symbols import Aspect, Symbol
 
 
@@ -125,6 +126,8 @@ def test_bad_options_are_clear_errors(grammar: Grammar) -> None:
         denoise_chain(chain, grammar, "greedy", margin=-1.0)
     with pytest.raises(ParameterError, match="margin"):
         CausalDenoiser(grammar, "viterbi", margin=float("nan"))
+    with pytest.raises(ParameterError, match="denoise_margin"):
+        Params(denoise_margin=-0.5)
 
 
 _NAMES = sorted(load_library())

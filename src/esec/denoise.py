@@ -15,7 +15,10 @@ one frame with probability ``cell_error`` (``Params.denoise_cell_error``), keepi
 ``c`` after the accepted column ``a`` scores ``L(a -> c)`` counted relative to staying
 (each changed row adds ``log P(b | a) - log P(a | a)``, unchanged rows add nothing) and
 the chain goes on from ``c``; rejecting it scores ``d(a, c) · w_c · log(cell_error)`` and
-the chain goes on from ``a`` (a rejected column is no event, so no transition). ``d`` is
+the chain goes on from ``a`` (a rejected column is no event, so no transition). A column is
+rejected only when rejecting beats keeping by at least ``margin`` nats
+(``Params.denoise_margin``): the conservative rule, so that a real but rare event the
+grammar merely doubts is left alone. ``d`` is
 the number of cells that differ, ``w_c`` the column's duration in frames
 (``Params.denoise_event_weight`` per column in a key-frame chain or a chain numbered by
 event, whose columns carry no duration). A long column is therefore kept unless the
