@@ -52,6 +52,8 @@ def test_a_detected_and_corrected_false_event_is_counted(grammar: Grammar) -> No
     assert r.detection_rate == 1.0 and r.correction_rate == 1.0
     assert r.false_alarms == 0
     assert r.wrong_frames_before == 1 and r.wrong_frames_after == 0
+    # the flicker lasts one frame and is one cell away from a true column
+    assert (r.one_frame, r.one_cell) == (1, 1)
 
 
 def test_a_legal_long_false_event_goes_undetected(grammar: Grammar) -> None:
@@ -66,6 +68,7 @@ def test_a_legal_long_false_event_goes_undetected(grammar: Grammar) -> None:
     assert detect_cells(noisy, grammar) == []
     r = noise_rates(noisy, clean, 200, grammar, "greedy")
     assert (r.false_events, r.detected, r.corrected) == (1, 0, 0)
+    assert (r.one_frame, r.one_cell) == (0, 1)
     total = total_rates([r, r])
     assert total.false_events == 2 and total.events == 2 * r.events
 

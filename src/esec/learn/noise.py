@@ -55,6 +55,8 @@ class NoiseRates:
     flagged: int  # cells the rule-based detector flags
     wrong_frames_before: int  # cell-frames that differ from the clean chain
     wrong_frames_after: int  # ... after denoising
+    one_frame: int = 0  # false events that last one frame
+    one_cell: int = 0  # false events one cell away from a column of the clean chain
 
     @property
     def detection_rate(self) -> float | None:
@@ -71,6 +73,7 @@ class NoiseRates:
             "false_alarms": self.false_alarms, "flagged": self.flagged,
             "wrong_frames_before": self.wrong_frames_before,
             "wrong_frames_after": self.wrong_frames_after,
+            "one_frame": self.one_frame, "one_cell": self.one_cell,
             "detection_rate": self.detection_rate, "correction_rate": self.correction_rate,
         }
 
@@ -88,13 +91,18 @@ def noise_rates(
         fixed[corr.row, corr.column] = int(corr.after)
     cells = detect_cells(noisy, grammar)
     rejected = {int(corr.column) for corr in den.corrections}
-    false_events = detected = corrected = false_alarms = 0
+    false_events = detected = corrected = false_alarms = one_frame = one_cell = 0
+    starts = np.asarray(noisy.frames)
+    durations = np.diff(np.append(starts, max(n_frames, int(starts[-1]) + 1)))
     for c in range(noisy.n_columns):
         is_true = noisy.matrix[:, c].tobytes() in true_columns
         if is_true:
             false_alarms += c in rejected
             continue
         false_events += 1
+        one_frame += int(durations[c] <= 1)
+        one_cell += int(np.min(np.count_nonzero(clean.matrix != noisy.matrix[:, c:c + 1],
+                                                axis=0)) == 1)
         if c in rejected:
             detected += 1
             corrected += fixed[:, c].tobytes() in true_columns
@@ -102,14 +110,14 @@ def noise_rates(
     before = int(np.count_nonzero(frames_from_chain(noisy, n_frames) != cf))
     after = int(np.count_nonzero(frames_from_chain(den.chain, n_frames) != cf))
     return NoiseRates(noisy.n_columns, false_events, detected, corrected, false_alarms,
-                      len(cells), before, after)
+                      len(cells), before, after, one_frame, one_cell)
 
 
 def total_rates(rates: Sequence[NoiseRates]) -> NoiseRates:
     """The rates pooled over many recordings (counts added)."""
     return NoiseRates(*(sum(getattr(r, f) for r in rates) for f in (
         "events", "false_events", "detected", "corrected", "false_alarms", "flagged",
-        "wrong_frames_before", "wrong_frames_after")))
+        "wrong_frames_before", "wrong_frames_after", "one_frame", "one_cell")))
 
 
 def rates_by_class(
