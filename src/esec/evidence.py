@@ -99,9 +99,11 @@ def latch(on: npt.ArrayLike, off: npt.ArrayLike, initial: npt.ArrayLike | bool =
     return out
 
 
-def dwell(codes: npt.ArrayLike, frames: int) -> npt.NDArray[np.int16]:
+def dwell(codes: npt.ArrayLike, frames: int, at_once: npt.ArrayLike | None = None
+          ) -> npt.NDArray[np.int16]:
     """Minimum duration over frames (axis 0): a value is accepted once it has held
-    ``frames`` consecutive frames; frame 0 is taken as it is (causal)."""
+    ``frames`` consecutive frames; frame 0 is taken as it is (causal), and so is every
+    frame where ``at_once`` is True (a change that needs no confirmation)."""
     r = np.asarray(codes)
     if frames <= 1 or r.shape[0] == 0:
         return r.copy()
@@ -111,6 +113,8 @@ def dwell(codes: npt.ArrayLike, frames: int) -> npt.NDArray[np.int16]:
     change[1:] = r[1:] != r[:-1]
     run_start = np.maximum.accumulate(np.where(change, idx, 0), axis=0)
     stable = (idx - run_start + 1) >= frames
+    if at_once is not None:
+        stable |= np.asarray(at_once, dtype=np.bool_)
     stable[0] = True
     last_stable = np.maximum.accumulate(np.where(stable, idx, 0), axis=0)
     out: npt.NDArray[np.int16] = np.take_along_axis(r, last_stable, axis=0)
@@ -151,6 +155,9 @@ class _Tol:
     dist_on: Floats
     dist_off: Floats
     inside: Floats
+    far: Floats
+    depart: Floats
+    hold: Floats
     evidence: Bools
 
 
@@ -164,6 +171,9 @@ def _tolerances(sigma: Floats, evidence: Bools, p: Params) -> _Tol:
         dist_on=p.distance_threshold + p.distance_noise_scale * sigma,
         dist_off=p.distance_release * p.distance_threshold + p.distance_noise_scale * sigma,
         inside=p.inside_margin + ks,
+        far=p.contact_tolerance + p.approach_gap + ks,
+        depart=p.departure_distance + ks,
+        hold=p.contact_tolerance + p.contact_release + p.hold_slack + ks,
         evidence=evidence,
     )
 
@@ -196,6 +206,20 @@ def _comove(d_i: Floats, d_j: Floats, mov_i: Bools, mov_j: Bools, ratio: float) 
     return out
 
 
+def _rest_depart(
+    rel: Floats, now: Floats, d_i: Floats, d_j: Floats, move_on: Floats, away: Floats,
+    both: Bools,
+) -> tuple[Bools, Bools]:
+    """Over the short window, from the change ``rel`` of the centre offset ``now``: the pair
+    at rest relative to each other (``rest``), and one of them moving away from the other
+    (the centre distance grows by more than ``away``) while that one rests (``depart``)."""
+    r = _norm(rel)
+    still = (_norm(d_i) <= move_on) | (_norm(d_j) <= move_on)
+    rest: Bools = (r <= move_on) & both
+    depart: Bools = (_norm(now) - _norm(now - rel) > away) & still & both
+    return rest, depart
+
+
 def _codes(
     touch: Bools, static: Codes, gc: Bools, ma: Bools, mov_i: Bools, mov_j: Bools,
     cen: Floats, radius: float,
@@ -206,6 +230,20 @@ def _codes(
     apart = np.where(gc, _I8(Symbol.GC), np.where(ma, _I8(Symbol.MA), _I8(Symbol.S)))
     dyn = np.where(touch, together, apart)
     out: Codes = np.where((cen <= radius) | touch, dyn, _I8(Symbol.Q)).astype(_I8)
+    return out
+
+
+def _presence(t: npt.NDArray[np.integer]) -> Bools:
+    out: Bools = (t == _I8(Symbol.A)) | (t == _I8(Symbol.X))
+    return out
+
+
+def _presence_changes(t: Codes) -> Bools:
+    """Frames where a pair becomes absent or destroyed, or present again: the tracker says
+    so, no minimum duration confirms it (a new fragment is not Absent for a while)."""
+    pres = _presence(t)
+    out = np.zeros(t.shape, dtype=np.bool_)
+    out[1:] = pres[1:] != pres[:-1]
     return out
 
 
@@ -222,13 +260,15 @@ def _unpack(x: npt.NDArray[np.int16]) -> tuple[Codes, Codes, Codes]:
 
 
 def _needs_evidence(
-    noisy: npt.ArrayLike, eff: npt.ArrayLike, unknown: npt.ArrayLike, p: Params
+    noisy: npt.ArrayLike, size: npt.ArrayLike, unknown: npt.ArrayLike, p: Params
 ) -> Bools:
-    """Contact needs evidence where the measured gap noise σ exceeds
-    ``Params.evidence_noise`` (a box tracker that is not exact: there an overlap says
-    nothing by itself) and in the first frames, before the noise has been measured."""
+    """Contact needs evidence where the measured box-size spread σ_s exceeds
+    ``Params.evidence_noise`` (boxes fitted to segments, which grow over a neighbour: there
+    an overlap says nothing by itself; rigid trackers keep their box sizes) and in the
+    first frames, before the noise has been measured."""
     out: Bools = (p.comotion_ratio > 0) & (
-        (np.asarray(noisy, dtype=np.bool_) & (np.asarray(eff, dtype=np.float64) > p.evidence_noise))
+        (np.asarray(noisy, dtype=np.bool_)
+         & (np.asarray(size, dtype=np.float64) > p.evidence_noise))
         | np.asarray(unknown, dtype=np.bool_)
     )
     return out
@@ -261,6 +301,17 @@ def bridge_gaps(canon: Floats, visible: Bools, frames: int) -> tuple[Floats, Boo
 
 def _ground_indices(objects: Sequence[_Obj]) -> list[int]:
     return [k for k, o in enumerate(objects) if getattr(o, "role", None) == "ground"]
+
+
+def _may_arrive(objects: Sequence[_Obj], pairs: Ints) -> Bools:
+    """Pairs whose contact may begin by arrival: those with a declared hand, or every pair
+    when the recording declares none (a camera take whose hands are known by name only).
+    An object set down beside another and left there is not touching it."""
+    hands = np.array([getattr(o, "role", None) == "hand" for o in objects], dtype=np.bool_)
+    if not hands.any():
+        return np.ones(pairs.shape[0], dtype=np.bool_)
+    out: Bools = hands[pairs[:, 0]] | hands[pairs[:, 1]]
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -298,7 +349,9 @@ def robust_relations(
     n_frames, n = raw_vis.shape
     raw_canon = canonical_boxes(boxes, up)
     exact_geometry = cubes is not None or points is not None
-    sigma, exact, est = noise_per_frame(raw_canon, raw_vis, fps, p, _ground_indices(objects))
+    sigma, size, exact, est = noise_per_frame(
+        raw_canon, raw_vis, fps, p, _ground_indices(objects)
+    )
     bridge = 0 if exact_geometry else p.duration_frames(fps) - 1
     canon, vis = bridge_gaps(raw_canon, raw_vis, bridge)
     starts = _run_starts(vis)
@@ -306,18 +359,21 @@ def robust_relations(
     absent_destroyed = (~(vis[:, i0] & vis[:, j0]), absent_destroyed[1])
     if p.noise_scale <= 0:
         sigma = np.zeros(n_frames)
+        size = np.zeros(n_frames)
         exact = np.ones(n_frames, dtype=np.bool_)
     noisy = ~exact & (not exact_geometry)
     alpha = ema_alpha(p.smoothing_time, fps)
     smooth = _smooth_batch(canon, vis, np.where(noisy, alpha, 1.0))
     eff = np.where(noisy, sigma * smoothing_gain(alpha), 0.0)
     unknown = (np.arange(n_frames) < _UNMEASURED) & (p.noise_scale > 0) & (not exact_geometry)
-    tol = _tolerances(eff[:, None], _needs_evidence(noisy, sigma, unknown, p)[:, None], p)
+    tol = _tolerances(eff[:, None], _needs_evidence(noisy, size, unknown, p)[:, None], p)
     k = p.window_frames(fps)
+    kr = p.rest_frames(fps)
     frames = np.arange(n_frames, dtype=np.intp)[:, None]
     ref_obj = np.maximum(np.maximum(frames - k, 0), starts)
     cen = _centres(smooth)
     disp = cen - cen[ref_obj, np.arange(n)[None, :]]
+    disp_r = cen - cen[np.maximum(np.maximum(frames - kr, 0), starts), np.arange(n)[None, :]]
     mov_on, mov_off = _moves_events(disp, tol, vis)
     moving = latch(mov_on, mov_off)
     i, j = pairs[:, 0], pairs[:, 1]
@@ -326,7 +382,9 @@ def robust_relations(
     t = np.empty((n_frames, n_pairs), dtype=_I8)
     s = np.empty_like(t)
     d = np.empty_like(t)
-    state = np.zeros((4, n_pairs), dtype=np.bool_)  # near, held, gc, ma before the block
+    may_arrive = _may_arrive(objects, pairs)
+    # near, held, gc, ma, approach token before the block
+    state = np.zeros((5, n_pairs), dtype=np.bool_)
     caches = (None, None) if points is None else (CloudCache(), CloudCache())
     raw = np.where(raw_vis[..., None], boxes, np.nan)
     step = max(1, _BLOCK // max(1, n_pairs))
@@ -352,18 +410,27 @@ def robust_relations(
         near = latch(enter & both, ~keep | ~both, state[0])
         mi, mj = moving[sl, i], moving[sl, j]
         together = _comove(disp[sl, i], disp[sl, j], mi, mj, p.comotion_ratio)
-        held = latch(near & together, ~near, state[1])
-        touch = near & (~ev | support | held)
+        ref_r = np.maximum(np.maximum(fr - kr, 0), np.maximum(starts[sl, i], starts[sl, j]))
+        off_now = cen[sl, i] - cen[sl, j]
+        rel = off_now - (cen[ref_r, i[None, :]] - cen[ref_r, j[None, :]])
+        rest, depart = _rest_depart(rel, off_now, disp_r[sl, i], disp_r[sl, j], tol.move_on[sl],
+                                    tol.depart[sl], both)
+        token = latch(both & (gap > tol.far[sl]), ~both | (near & rest), state[4])
+        token_before = np.concatenate((state[4][None], token[:-1]))
+        gone = ~both | depart | ~(gap <= tol.hold[sl])
+        arrive = near & rest & token_before & may_arrive
+        held = latch((near & together) | arrive, gone, state[1])
+        touch = np.where(ev, (near & support) | held, near)
         static = static_from_boxes(now_i, now_j, touch, p, tol.inside[sl])
         don, doff = tol.dist_on[sl], tol.dist_off[sl]
         gc = latch((delta < -don) & both, ~(delta <= -doff) | ~both, state[2])
         ma = latch((delta > don) & both, ~(delta >= doff) | ~both, state[3])
-        state = np.stack((near[-1], held[-1], gc[-1], ma[-1]))
+        state = np.stack((near[-1], held[-1], gc[-1], ma[-1], token[-1]))
         dynamic = _codes(touch, static, gc, ma, mi, mj, dist, p.neighbour_radius)
         t[sl] = mask_from_presence(touch_symbols(touch), absent[sl], destroyed[sl])
         s[sl] = mask_from_presence(static, absent[sl], destroyed[sl])
         d[sl] = mask_from_presence(dynamic, absent[sl], destroyed[sl])
-    t, s, d = _unpack(dwell(_pack(t, s, d), p.duration_frames(fps)))
+    t, s, d = _unpack(dwell(_pack(t, s, d), p.duration_frames(fps), _presence_changes(t)))
     return RobustRelations(t, s, d, est)
 
 
@@ -449,6 +516,7 @@ class RobustTracker:
         n = len(objects)
         self.n = n
         self.window = p.window_frames(fps)
+        self.rest = p.rest_frames(fps)
         self.alpha = ema_alpha(p.smoothing_time, fps)
         self.meter = NoiseMeter(fps, p, _ground_indices(objects))
         self.smoother = _Smoother(n)
@@ -459,6 +527,8 @@ class RobustTracker:
         self._moving = np.zeros(n, dtype=np.bool_)
         self._near = np.zeros(n_pairs, dtype=np.bool_)
         self._held = np.zeros(n_pairs, dtype=np.bool_)
+        self._token = np.zeros(n_pairs, dtype=np.bool_)
+        self._may_arrive = _may_arrive(objects, pairs)
         self._gc = np.zeros(n_pairs, dtype=np.bool_)
         self._ma = np.zeros(n_pairs, dtype=np.bool_)
         self._dwell_frames = p.duration_frames(fps)
@@ -500,6 +570,7 @@ class RobustTracker:
         i0, j0 = self.pairs[:, 0], self.pairs[:, 1]
         absent = ~(v[i0] & v[j0])
         sig, exact = (est.gap, est.exact) if p.noise_scale > 0 else (0.0, True)
+        size = est.size if p.noise_scale > 0 else 0.0
         noisy = (not exact) and not exact_geometry
         alpha = self.alpha if noisy else 1.0
         smooth = self.smoother.push(canon, v, alpha)
@@ -507,7 +578,7 @@ class RobustTracker:
         tol = _tolerances(
             np.float64(eff),  # type: ignore[arg-type]
             _needs_evidence(
-                noisy, sig, f < _UNMEASURED and p.noise_scale > 0 and not exact_geometry, p
+                noisy, size, f < _UNMEASURED and p.noise_scale > 0 and not exact_geometry, p
             ),
             p,
         )
@@ -540,11 +611,25 @@ class RobustTracker:
             keep = gap <= tol.leave
         on, off = enter & both, ~keep | ~both
         self._near = np.where(on, True, np.where(off, False, self._near))
+        near = self._near
         mi, mj = self._moving[i], self._moving[j]
         together = _comove(disp[i], disp[j], mi, mj, p.comotion_ratio)
-        self._held = np.where(self._near & together, True,
-                              np.where(~self._near, False, self._held))
-        touch = self._near & (~tol.evidence | support | self._held)
+        ref_o = np.maximum(np.maximum(f - self.rest, 0), self._starts)
+        disp_r = cen - _centres(self._ring[ref_o % w, np.arange(self.n)])
+        ref_r = np.maximum(np.maximum(f - self.rest, 0), np.maximum(self._starts[i],
+                                                                   self._starts[j]))
+        off_now = cen[i] - cen[j]
+        rel = off_now - (_centres(self._ring[ref_r % w, i]) - _centres(self._ring[ref_r % w, j]))
+        rest, depart = _rest_depart(rel, off_now, disp_r[i], disp_r[j], tol.move_on, tol.depart,
+                                    both)
+        token_before = self._token
+        self._token = np.where(both & (gap > tol.far), True,
+                               np.where(~both | (near & rest), False, self._token))
+        gone = ~both | depart | ~(gap <= tol.hold)
+        arrive = near & rest & token_before & self._may_arrive
+        self._held = np.where((near & together) | arrive, True,
+                              np.where(gone, False, self._held))
+        touch = np.where(tol.evidence, (near & support) | self._held, near)
         static = static_from_boxes(now_i, now_j, touch, p, tol.inside)
         gc_on, gc_off = (delta < -tol.dist_on) & both, ~(delta <= -tol.dist_off) | ~both
         ma_on, ma_off = (delta > tol.dist_on) & both, ~(delta >= tol.dist_off) | ~both
@@ -561,6 +646,8 @@ class RobustTracker:
             self._out = packed.copy()
         else:
             self._run = np.where(packed == self._last, self._run + 1, 1)
-            self._out = np.where(self._run >= self._dwell_frames, packed, self._out)
+            now = _presence(packed // (_PACK * _PACK))
+            at_once = now != _presence(self._last // (_PACK * _PACK))
+            self._out = np.where((self._run >= self._dwell_frames) | at_once, packed, self._out)
         self._last = packed
         return _unpack(self._out.astype(np.int16))
