@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from esec.learn.predict import Decision
@@ -107,3 +109,13 @@ def test_the_belief_is_a_distribution_after_every_frame(
     thesis = chain_method("esec", rule="thesis").fit([sample_from_recording(r) for r in train])
     live = FramePredictor(thesis, rec.objects, rec.fps, rec.up)
     assert all(live.push(rec.frame(f)).probabilities is None for f in range(rec.n_frames))
+
+
+def test_a_live_predictor_needs_a_fitted_method() -> None:
+    from sklearn.exceptions import NotFittedError
+
+    import esec
+
+    rec = esec.read_recording(Path(__file__).parent / "fixtures" / "put_on_top.json")
+    with pytest.raises(NotFittedError):
+        esec.FramePredictor(esec.chain_method("esec"), rec.objects, rec.fps, rec.up)

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from sklearn.utils.validation import check_is_fitted
 
 from esec.chain import ChainBuilder, Column
 from esec.chain.stream import frame_of
@@ -80,6 +81,7 @@ class FramePredictor:
         name: str = "",
         on_decision: DecisionCallback | None = None,
     ) -> None:
+        check_is_fitted(method)  # NotFittedError before fit, as every estimator gives
         self.method = method
         p = params if params is not None else method.params
         self.builder = ChainBuilder(objects, fps, up, p, roles, name)
