@@ -20,6 +20,7 @@ import numpy.typing as npt
 
 from esec.chain import ChainBuilder
 from esec.geometry import aabb_from_points
+from esec.params import DEFAULT_PROFILE, PROFILES
 from esec.recording import Frame
 from scenes import Scene, cloud_of_box, table_scene
 from timing import latency_stats, print_table
@@ -56,14 +57,15 @@ def _clouds(
 
 def _frame_times(scene: Scene, clouds: list[list[Floats]]) -> tuple[list[float], int]:
     n = len(scene.objects)
-    builder = ChainBuilder(scene.objects, fps=scene.fps, up="+z")
+    builder = ChainBuilder(scene.objects, fps=scene.fps, up="+z",
+                           params=PROFILES[DEFAULT_PROFILE])
     visible = np.ones(n, dtype=bool)
     times = []
     clock = time.perf_counter
-    for per_object in clouds:
+    for f, per_object in enumerate(clouds):
         t0 = clock()
         boxes = np.array([aabb_from_points(c) for c in per_object])
-        builder.push(Frame(0.0, boxes, visible, points=dict(enumerate(per_object))))
+        builder.push(Frame(f / scene.fps, boxes, visible, points=dict(enumerate(per_object))))
         times.append(clock() - t0)
     return times[_WARMUP:], builder.finish().n_columns
 
