@@ -54,7 +54,7 @@ def workload(key: str, frames: int = 1500, profile: str = DEFAULT_PROFILE
 
 
 def run(frames: int = 3000, sizes: tuple[int, ...] = SIZES,
-        profile: str = DEFAULT_PROFILE) -> dict[str, Any]:
+        profile: str = DEFAULT_PROFILE, cluttered: bool = True) -> dict[str, Any]:
     """Latency figures: ``{"boxes": {n: {"median_ms", "p99_ms", "columns", "pairs"}},
     "cluttered": {...}}``."""
     params = PROFILES[profile]
@@ -62,8 +62,9 @@ def run(frames: int = 3000, sizes: tuple[int, ...] = SIZES,
     for n in sizes:
         times, cols = _push_times(table_scene(n, frames + _WARMUP), params)
         out["boxes"][str(n)] = {**latency_stats(times), "columns": cols, "pairs": n * (n - 1) // 2}
-    times, cols = _push_times(table_scene(10, frames + _WARMUP, distractors=40), params)
-    out["cluttered"] = {**latency_stats(times), "columns": cols, "pairs": 50 * 49 // 2}
+    if cluttered:
+        times, cols = _push_times(table_scene(10, frames + _WARMUP, distractors=40), params)
+        out["cluttered"] = {**latency_stats(times), "columns": cols, "pairs": 50 * 49 // 2}
     return out
 
 

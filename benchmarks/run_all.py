@@ -104,7 +104,7 @@ def _measure(quick: bool) -> tuple[dict[str, Any], list[Row]]:
     print("batch ...", file=sys.stderr, flush=True)
     batch = bench_batch.run(20, 1500 if quick else 20000)
     print("the thesis' rules ...", file=sys.stderr, flush=True)
-    thesis_stream = bench_stream.run(frames, (10,), "thesis")["boxes"]
+    thesis_stream = bench_stream.run(frames, (10,), "thesis", cluttered=False)["boxes"]
     thesis_batch = bench_batch.run(20, 1500 if quick else 20000, profile="thesis")
     print("recognition ...", file=sys.stderr, flush=True)
     recog = bench_recognition.run(repeat=3 if quick else 15)
