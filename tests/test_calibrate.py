@@ -185,3 +185,50 @@ def test_rule_and_target_are_checked_at_fit() -> None:
     assert 1 / 3 <= fitted.threshold_ <= 1 and set(fitted.floors_) == set(CLASSES)
     assert fitted.cv_precision_ is None or fitted.cv_precision_ >= 0.9
     assert OnlinePredictor(rule="thesis").fit(TRAIN, LABELS).calibration_ is None
+
+
+def test_left_out_floors_separate_own_recordings_from_simulated_unknown_actions() -> None:
+    from esec.learn.calibrate import Trajectory
+
+    def traj(true: int, last: list[float]) -> Trajectory:
+        return Trajectory(true, np.array([[100.0, 100.0], last]), (0, 5), 0, 5)
+
+    trajs = [traj(0, [98.0, 90.0]), traj(0, [99.0, 91.0]), traj(0, [97.0, 92.0]),
+             traj(1, [80.0, 95.0]), traj(1, [81.0, 96.0])]
+    # Left-out recordings of other classes that class 0 would take, at 95 and 96: the
+    # lowest floor keeping all of class 0 and rejecting both is 97. Class 1 takes none:
+    # it keeps the quantile floor of its own recordings.
+    novel = [(1, np.array([96.0, -np.inf])), (1, np.array([95.0, -np.inf]))]
+    own = calibration_from_trajectories(trajs, 2, 0.95, 0.0)
+    left = calibration_from_trajectories(trajs, 2, 0.95, 0.0, "left-out", novel)
+    none = calibration_from_trajectories(trajs, 2, 0.95, 0.0, "none")
+    assert own.floors == (97.0, 95.0)
+    assert left.floors == (97.0, 95.0)
+    novel_above = [(1, np.array([97.5, -np.inf])), (1, np.array([98.5, -np.inf]))]
+    # Intruders above some own recordings: the floor that best separates both sides, each
+    # weighing the same (1/3 kept + 2/2 rejected beats 3/3 kept + 0/2 rejected).
+    assert calibration_from_trajectories(
+        trajs, 2, 0.95, 0.0, "left-out", novel_above).floors[0] == 99.0
+    assert none.floors == (0.0, 0.0)
+
+
+def test_left_out_scores_never_see_the_recordings_own_class() -> None:
+    from esec.learn.calibrate import left_out_scores
+
+    rows = left_out_scores(TRAIN, LABELS, CLASSES, False, "dtw")
+    assert len(rows) == len(TRAIN)
+    for (true, row), label in zip(rows, LABELS, strict=True):
+        assert CLASSES[true] == label
+        assert row[true] == -np.inf and np.all(np.isfinite(np.delete(row, true)))
+
+
+def test_floor_none_names_a_class_and_the_floor_is_checked() -> None:
+    novel = chain_of([{3: Symbol.T, 1: Symbol.T, 11: Symbol.To},
+                      {3: Symbol.N, 1: Symbol.T, 11: Symbol.Ab, 21: Symbol.MA},
+                      {3: Symbol.N, 1: Symbol.N, 2: Symbol.T, 12: Symbol.In}], frames=[0, 5, 9])
+    model = OnlinePredictor(n_splits=3, floor="none").fit(TRAIN, LABELS)
+    assert model.predict_early(novel).label in CLASSES
+    assert OnlinePredictor(n_splits=3, floor="left-out").fit(TRAIN, LABELS).predict_early(
+        novel).label == "unknown"
+    with pytest.raises(ParameterError, match="floor: expected one of own, left-out, none"):
+        OnlinePredictor(floor="lowest").fit(TRAIN, LABELS)

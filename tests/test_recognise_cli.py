@@ -14,6 +14,7 @@ import pytest
 
 import esec
 from esec.cli import main
+from esec.compare import aligned_similarity_to_many
 from esec.params import DEFAULT_PROFILE, PROFILES
 from esec.sim import simulate_dataset
 
@@ -41,11 +42,12 @@ def _run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str,
     return code, out.out, out.err
 
 
-def test_classify_json_shape(dataset: Path, queries: Path,
+@pytest.mark.parametrize("alignment", ["position", "dtw"])
+def test_classify_json_shape(dataset: Path, queries: Path, alignment: str,
                              capsys: pytest.CaptureFixture[str]) -> None:
     query = sorted((queries / "push").iterdir())[0]
     code, out, _ = _run(["classify", "--train", str(dataset), str(query), "--json",
-                         "--workers", "1"], capsys)
+                         "--workers", "1", "--alignment", alignment], capsys)
     assert code == 0
     doc = json.loads(out)
     assert isinstance(doc, list) and len(doc) == 1
@@ -60,8 +62,10 @@ def test_classify_json_shape(dataset: Path, queries: Path,
     train = {label: [esec.chain_from_recording(r, params) for r in recs]
              for label, recs in _by_label(esec.read_dataset(dataset)).items()}
     for label, chains in train.items():
-        assert row["scores"][label] == pytest.approx(
-            max(esec.similarity(chain, c) for c in chains) / 100)
+        # --alignment position is the thesis' eq. 5; dtw pairs the columns by warping.
+        sims = (aligned_similarity_to_many(chain, chains) if alignment == "dtw"
+                else [esec.similarity(chain, c) for c in chains])
+        assert row["scores"][label] == pytest.approx(max(sims) / 100)
     assert row["label"] == "push" == max(row["scores"], key=row["scores"].get)
     assert row["similarity"] == pytest.approx(row["scores"]["push"])
 

@@ -34,7 +34,11 @@ from esec.chain import N_PAIRS, Chain, sec_from_chain
 from esec.errors import ChainError
 
 __all__ = [
+    "ALIGNMENTS",
     "ChainStack",
+    "PrefixAligner",
+    "aligned_similarity_to_many",
+    "check_alignment",
     "column_d_from_cells",
     "compared_matrix",
     "similarity",
@@ -286,3 +290,86 @@ def similarity_matrix(chains: Sequence[Chain] | ChainStack, sec: bool = False) -
     out = np.minimum(out, out.T)
     np.fill_diagonal(out, 100.0)
     return out
+
+
+#: How columns of two chains are paired: ``position`` (thesis eq. 3-5: column j with
+#: column j, the shorter chain padded by its last column) or ``dtw`` (the columns aligned by
+#: dynamic time warping, so that an extra or a missing column shifts nothing after it;
+#: ``docs/spec-notes.md``, "Aligned similarity").
+ALIGNMENTS: Final = ("position", "dtw")
+
+
+def check_alignment(alignment: object) -> str:
+    """``alignment`` if it names a column pairing (:data:`ALIGNMENTS`), else a
+    ParameterError."""
+    from esec.errors import ParameterError
+
+    if alignment not in ALIGNMENTS:
+        raise ParameterError(
+            f"alignment: expected one of {', '.join(ALIGNMENTS)}, got {alignment!r}"
+        )
+    return str(alignment)
+
+
+class PrefixAligner:
+    """Dynamic time warping of a growing query chain against every chain of a stack, one
+    query column at a time (``docs/spec-notes.md``, "Aligned similarity").
+
+    The cost of pairing query column i with stored column j is the mean over the ten pairs
+    of the normalised d of eq. 3 (in [0, 1]). A warping path from (0, 0) pairs every column
+    of both sides with at least one of the other, in order; it steps diagonally (weight 2)
+    or along one side (weight 1), so every path to (i, j) weighs i + j + 2 and the weighted
+    mean cost of the best path is the symmetric DTW distance (Sakoe and Chiba's symmetric
+    form). ``Sim = (1 − D) · 100`` as in eq. 5: 100 for identical chains, in [0, 100].
+
+    After each :meth:`push` the aligner gives, per stored chain, the similarity of the
+    observed prefix to the stored chain's best-matching prefix (:attr:`prefix`, the end on
+    the stored side is free: the observed action may not be finished) and to the whole
+    stored chain (:attr:`whole`, both ends fixed: the finished chains' similarity).
+    """
+
+    def __init__(self, stack: ChainStack) -> None:
+        self.stack = stack
+        width = stack.width
+        self._valid = np.arange(width)[:, None] < stack.lengths[None, :]
+        self._last = (stack.lengths - 1).astype(np.intp)
+        self._flat = stack.cells.reshape(stack.cells.shape[0], -1)
+        self._row: Floats | None = None
+        self.k = 0
+        self.prefix: Floats = np.zeros(0)
+        self.whole: Floats = np.zeros(0)
+
+    def push(self, column: Cells) -> None:
+        """Add the next observed column ``(rows,)``."""
+        width, m = self.stack.width, self.stack.size
+        d = column_d_from_cells(column, self._flat).reshape(width, m) / N_PAIRS
+        prev = self._row
+        if prev is None:
+            row = np.cumsum(d, axis=0) + d[:1]
+        else:
+            a = prev + d
+            np.minimum(a[1:], prev[:-1] + 2.0 * d[1:], out=a[1:])
+            row = a
+            for j in range(1, width):
+                np.minimum(row[j], row[j - 1] + d[j], out=row[j])
+        self._row = row
+        self.k += 1
+        norm = (self.k + 1 + np.arange(width, dtype=np.float64))[:, None]
+        sims = np.where(self._valid, (1.0 - row / norm) * 100.0, -np.inf)
+        self.prefix = np.asarray(sims.max(axis=0), dtype=np.float64)
+        self.whole = np.asarray(sims[self._last, np.arange(m)], dtype=np.float64)
+
+
+def aligned_similarity_to_many(query: Chain, chains: ChainStack | Sequence[Chain],
+                               sec: bool = False) -> Floats:
+    """Similarity in percent of ``query`` to every chain with the columns aligned by
+    dynamic time warping (:class:`PrefixAligner`) instead of by position (eq. 3-5)."""
+    stack = chains if isinstance(chains, ChainStack) else stack_from_chains(chains, sec)
+    q = _prepare(query, stack.sec)
+    if q.shape[0] != stack.cells.shape[0]:
+        raise ChainError(f"chain {query.name!r}: kind {query.kind} compares {q.shape[0]} rows, "
+                         f"the chains it is compared with {stack.cells.shape[0]}")
+    aligner = PrefixAligner(stack)
+    for c in range(q.shape[1]):
+        aligner.push(q[:, c])
+    return aligner.whole

@@ -454,7 +454,8 @@ def results_from_takes(
         train = [s for j, group in enumerate(samples) if j != k for s in group]
         if not train:
             raise DatasetError(f"{take.source}: the other takes have no ground-truth episodes")
-        fold = chain_method("sec" if sec else "esec", rule="thesis").fit(train)
+        fold = chain_method("sec" if sec else "esec", rule="thesis",
+                            alignment="position").fit(train)
         out.extend(analyse_episodes(
             take, fold, truth=truth, params=p, exclude_other_hand=exclude_other_hand
         ))

@@ -31,6 +31,7 @@ __all__ = [
     "LibrarySource",
     "Source",
     "Tuning",
+    "alignment_option",
     "as_fractions",
     "chain_model",
     "check_dataset",
@@ -627,9 +628,11 @@ def training_samples(train: str | None, library: bool, library_dir: str | None,
 
 
 def chain_model(sec: bool, denoise: str, params: Params, samples: Sequence[Any],
-                rule: str = "calibrated", target_precision: float = 0.95) -> Any:
+                rule: str = "calibrated", target_precision: float = 0.95,
+                alignment: str = "dtw") -> Any:
     """The nearest-chain recogniser (ESEC or SEC, with a grammar denoiser) fitted on
-    ``samples`` with the prediction ``rule``; an error when there are none."""
+    ``samples`` with the prediction ``rule`` and the column ``alignment``; an error when
+    there are none."""
     from esec.learn.registry import chain_method
 
     if not samples:
@@ -637,12 +640,23 @@ def chain_model(sec: bool, denoise: str, params: Params, samples: Sequence[Any],
             "expected training data: --train DIR, --library, --library-dir DIR, or several"
         )
     return chain_method("sec" if sec else "esec", denoise, params, rule,
-                        target_precision).fit(list(samples))
+                        target_precision, alignment).fit(list(samples))
+
+
+def alignment_option(f: F) -> F:
+    """``--alignment dtw|position``: how the columns of two chains are paired
+    (``esec.compare.ALIGNMENTS``)."""
+    return click.option(
+        "--alignment", type=click.Choice(["dtw", "position"]), default="dtw",
+        show_default=True,
+        help="compare chains with their columns aligned by dynamic time warping, or by "
+        "position (the thesis' eq. 3-5)")(f)
 
 
 def rule_options(f: F) -> F:
-    """``--rule thesis|calibrated`` and ``--target-precision P`` of the early prediction
-    (``esec.learn.predict``)."""
+    """``--rule thesis|calibrated``, ``--target-precision P`` of the early prediction
+    (``esec.learn.predict``) and ``--alignment``."""
+    f = alignment_option(f)
     f = click.option(
         "--target-precision", type=float, default=0.95, metavar="P", show_default=True,
         help="calibrated rule: the share of decisions that must be right in "

@@ -13,6 +13,7 @@ import click
 from esec.cli._common import (
     Source,
     Tuning,
+    alignment_option,
     chain_model,
     check_dataset,
     emit_json,
@@ -85,9 +86,11 @@ def _recogniser_options(f: F) -> F:
 @click.command("classify", short_help="classify recordings by their nearest chain")
 @click.argument("recordings", nargs=-1, required=True, metavar="RECORDING...")
 @_recogniser_options
+@alignment_option
 def classify(recordings: tuple[str, ...], train: str | None, library: bool,
              library_dir: str | None, sec: bool, denoise: str, tuning: Tuning,
-             workers: int | None, as_json: bool, source: Source, strict: bool) -> int:
+             workers: int | None, as_json: bool, source: Source, strict: bool,
+             alignment: str) -> int:
     """Classify each recording (or take folder, with --from) as the action whose chain is
     most similar to its own: the chains of --train DIR's labelled recordings and/or the
     ideal chains of the library (thesis §4.9). JSON: one object per recording with the
@@ -97,7 +100,8 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
     with terminal_progress():
         # Whole-chain classification uses no prediction rule: none is fitted.
         model = chain_model(sec, denoise, params, training_samples(
-            train, library, library_dir, params, workers, strict, source.fmt), rule="thesis")
+            train, library, library_dir, params, workers, strict, source.fmt), rule="thesis",
+            alignment=alignment)
         out: list[dict[str, Any]] = []
         for path in recordings:
             result = model.classification(_query(path, params, source, strict))
@@ -137,7 +141,7 @@ def _trajectory(p: Any) -> list[dict[str, Any]]:
 def predict(recordings: tuple[str, ...], train: str | None, library: bool,
             library_dir: str | None, sec: bool, denoise: str, tuning: Tuning,
             workers: int | None, as_json: bool, source: Source, strict: bool, rule: str,
-            target_precision: float) -> int:
+            target_precision: float, alignment: str) -> int:
     """Replay each recording frame by frame and name its action as early as possible.
 
     The default --rule calibrated keeps a probability per trained class after every event
@@ -154,7 +158,7 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
     with terminal_progress():
         model = chain_model(sec, denoise, params, training_samples(
             train, library, library_dir, params, workers, strict, source.fmt),
-            rule, target_precision)
+            rule, target_precision, alignment)
         cal = model.predictor_.calibration_
         for path in recordings:
             s = _query(path, params, source, strict)
@@ -169,6 +173,7 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
                 "stable_from_frame": p.stable_from_frame,
                 "rule": p.rule,
                 "prediction_rule": rule,
+                "alignment": alignment,
                 "belief_threshold": None if cal is None else cal.threshold,
                 "target_precision": target_precision if cal is not None else None,
                 "first_frame": s.first,
@@ -229,7 +234,8 @@ def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
         loto = not train and not library and not library_dir
         model = None if loto else chain_model(
             False, "none", params,
-            training_samples(train, library, library_dir, params, workers), rule="thesis")
+            training_samples(train, library, library_dir, params, workers), rule="thesis",
+            alignment="position")
         results = results_from_takes(takes, model, params=params,
                                      exclude_other_hand=source.exclude_other_hand)
     ev = evaluation_from_results(results)
@@ -280,7 +286,8 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
              train_fraction: float, seed: int, method: str, denoise: str, tuning: Tuning,
              workers: int | None, report: str | None, ground_truth: str | None,
              library: bool, library_dir: str | None, plot: str | None, rule: str,
-             target_precision: float, source: Source, as_json: bool, strict: bool) -> int:
+             target_precision: float, alignment: str, source: Source, as_json: bool,
+             strict: bool) -> int:
     """Monte Carlo cross-validation on DATASET (one sub-folder per class), or --train DIR
     --test DIR. Reports accuracy, share predicted correctly and the frame-based prediction
     power P_F (thesis eq. 7) per class and, under the calibrated rule (default), the
@@ -295,7 +302,8 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
         for name, opt in (("cv", "--cv"), ("train_fraction", "--train-fraction"),
                           ("seed", "--seed"), ("method", "--method"), ("denoise", "--denoise"),
                           ("report", "--report"), ("plot", "--plot"), ("rule", "--rule"),
-                          ("target_precision", "--target-precision")):
+                          ("target_precision", "--target-precision"),
+                          ("alignment", "--alignment")):
             fail_unless_applies(given(name), opt, False, "without --from")
         return _evaluate_takes(dataset, train, test, library, library_dir, ground_truth,
                                tuning, workers, as_json, source)
@@ -358,9 +366,11 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
         setup.update(params_setup(tuning.profile, params))
         if graphs:
             setup["from"] = "maniac-graph"
-        setup.update({"rule": rule, "target_precision": target_precision})
+        setup.update({"rule": rule, "target_precision": target_precision,
+                      "alignment": alignment})
         evaluations = evaluate_methods(samples, splits, methods, denoisers, params,
-                                       rule=rule, target_precision=target_precision)
+                                       rule=rule, target_precision=target_precision,
+                                       alignment=alignment)
         doc = {**json_from_evaluations(evaluations), "setup": setup}
         if graphs:  # the thesis' MANIAC figures beside ours (esec.report.maniac)
             from esec.report.maniac import THESIS_MANIAC_KEY, beside_thesis_maniac

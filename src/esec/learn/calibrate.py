@@ -38,12 +38,13 @@ from scipy.optimize import minimize_scalar
 from sklearn.model_selection import StratifiedKFold
 
 from esec.chain import N_PAIRS, Chain, sec_from_chain
-from esec.compare import column_d_from_cells, compared_matrix
+from esec.compare import PrefixAligner, column_d_from_cells, compared_matrix
 from esec.errors import DatasetError
 from esec.learn.classify import ChainClassifier
 
 __all__ = [
     "CURVE_THRESHOLDS",
+    "FLOORS",
     "NOT_YET",
     "UNKNOWN",
     "Calibration",
@@ -55,12 +56,15 @@ __all__ = [
     "curve_from_outcomes",
     "cv_trajectories",
     "decision_index",
+    "left_out_scores",
     "outcomes_over_thresholds",
     "prefix_scores",
 ]
 
 Floats = npt.NDArray[np.float64]
 
+#: How the similarity floors are fitted (:func:`calibration_from_trajectories`).
+FLOORS: tuple[str, ...] = ("own", "left-out", "none")
 #: The answer for a recording of an action the model was not trained on.
 UNKNOWN = "unknown"
 #: The answer before the belief has reached the threshold.
@@ -157,11 +161,25 @@ def prefix_scores(model: ChainClassifier, chain: Chain) -> Floats:
         chain = sec_from_chain(chain)
     m = compared_matrix(chain, model.sec) if chain.n_columns else chain.matrix
     n = m.shape[1]
+    if getattr(model, "alignment", "position") == "dtw":
+        aligner = PrefixAligner(stack)
+        rows = []
+        for c in range(n):
+            aligner.push(m[:, c])
+            rows.append(aligner.prefix)
+        sims = np.stack(rows) if rows else np.zeros((0, stack.size))
+        return _per_class(sims, model)
     d = np.stack([
         column_d_from_cells(m[:, c], stack.cells[:, min(c, stack.width - 1), :])
         for c in range(n)
     ]) if n else np.zeros((0, stack.size))
     sims = (1.0 - np.cumsum(d, axis=0) / (N_PAIRS * np.arange(1, n + 1)[:, None])) * 100.0
+    return _per_class(sims, model)
+
+
+def _per_class(sims: Floats, model: ChainClassifier) -> Floats:
+    """The best of each class' training chains, per row of ``sims (k, n_train)``."""
+    n = sims.shape[0]
     out = np.full((n, len(model.classes_)), -np.inf)
     for ci in range(len(model.classes_)):
         members = model.label_codes_ == ci
@@ -172,7 +190,7 @@ def prefix_scores(model: ChainClassifier, chain: Chain) -> Floats:
 
 def cv_trajectories(
     chains: Sequence[Chain], labels: Sequence[str], classes: Sequence[str], sec: bool,
-    n_splits: int, random_state: int,
+    n_splits: int, random_state: int, alignment: str = "position",
 ) -> list[Trajectory]:
     """Held-out belief trajectories of every training chain by stratified ``n_splits``-fold
     cross-validation on the training chains alone (fewer folds when a class has fewer
@@ -194,7 +212,8 @@ def cv_trajectories(
     index = {c: i for i, c in enumerate(classes)}
     out: list[Trajectory] = []
     for train, test in folds.split(np.zeros(len(y)), y):
-        model = ChainClassifier(sec=sec).fit([chains[i] for i in train], y[train].tolist())
+        model = ChainClassifier(sec=sec, alignment=alignment).fit(
+            [chains[i] for i in train], y[train].tolist())
         cols = [index[str(c)] for c in model.classes_]
         for i in test:
             chain = chains[i]
@@ -224,22 +243,84 @@ def _fit_temperature(trajs: Sequence[Trajectory]) -> float:
     return float(np.exp(res.x))
 
 
+def _own(trajs: Sequence[Trajectory], c: int) -> list[float]:
+    """The similarity to class c of its held-out recordings over their whole observation."""
+    return [float(t.scores[-1, c]) for t in trajs
+            if t.true == c and t.scores.size and np.isfinite(t.scores[-1, c])]
+
+
 def _floors(trajs: Sequence[Trajectory], n_classes: int, quantile: float) -> Floats:
     floors = np.zeros(n_classes)
     for c in range(n_classes):
-        lowest = [float(t.scores[-1, c]) for t in trajs
-                  if t.true == c and t.scores.size and np.isfinite(t.scores[-1, c])]
+        lowest = _own(trajs, c)
         # A class never held out with finite scores keeps floor 0: never "unknown" by it.
         floors[c] = float(np.quantile(lowest, quantile)) if lowest else 0.0
     return floors
 
 
+def left_out_scores(
+    chains: Sequence[Chain], labels: Sequence[str], classes: Sequence[str], sec: bool,
+    alignment: str = "position",
+) -> list[tuple[int, Floats]]:
+    """Every training chain as an action the model was not trained on: its per-class
+    similarity over its whole observation (the last prefix row) against a model of the
+    other classes' training chains only (its own class scores -inf). Simulates unknown
+    actions without any test recording."""
+    y = np.array(labels, dtype=np.str_)
+    chains = [sec_from_chain(c) if sec and not c.sec else c for c in chains]
+    index = {c: i for i, c in enumerate(classes)}
+    out: list[tuple[int, Floats]] = []
+    for c in classes:
+        rest = np.flatnonzero(y != c)
+        if rest.size == 0:
+            continue
+        model = ChainClassifier(sec=sec, alignment=alignment).fit(
+            [chains[i] for i in rest], y[rest].tolist())
+        cols = [index[str(k)] for k in model.classes_]
+        for i in np.flatnonzero(y == c):
+            if not chains[i].n_columns:
+                continue
+            row = np.full(len(classes), -np.inf)
+            row[cols] = prefix_scores(model, chains[i])[-1]
+            out.append((index[c], row))
+    return out
+
+
+def _floors_left_out(
+    trajs: Sequence[Trajectory], novel: Sequence[tuple[int, Floats]], n_classes: int,
+    quantile: float,
+) -> Floats:
+    """Per class c, the floor that best separates c's own held-out recordings (kept: at or
+    above it) from the left-out recordings of other classes that c would take (their best
+    class is c; rejected: below it), each side weighing the same; the lowest such floor.
+    A class that takes no left-out recording keeps the ``quantile`` floor of its own."""
+    floors = _floors(trajs, n_classes, quantile)
+    for c in range(n_classes):
+        own = np.array(_own(trajs, c))
+        taken = np.array([float(s[c]) for _, s in novel if int(np.argmax(s)) == c])
+        if not own.size or not taken.size:
+            continue
+        candidates = np.unique(np.concatenate([own, taken]))
+        kept = (own[None, :] >= candidates[:, None]).mean(axis=1)
+        rejected = (taken[None, :] < candidates[:, None]).mean(axis=1)
+        floors[c] = float(candidates[int(np.argmax(kept + rejected))])
+    return floors
+
+
 def calibration_from_trajectories(
-    trajs: Sequence[Trajectory], n_classes: int, target_precision: float, floor_quantile: float
+    trajs: Sequence[Trajectory], n_classes: int, target_precision: float, floor_quantile: float,
+    floor: str = "own", novel: Sequence[tuple[int, Floats]] = (),
 ) -> Calibration:
-    """Temperature, floors and threshold from held-out trajectories (module docstring)."""
+    """Temperature, floors and threshold from held-out trajectories (module docstring);
+    ``floor`` ("own", "left-out" with the :func:`left_out_scores` ``novel``, "none")
+    chooses how the floors are fitted."""
     temperature = _fit_temperature(trajs)
-    floors = _floors(trajs, n_classes, floor_quantile)
+    if floor == "none":
+        floors = np.zeros(n_classes)  # similarities are in [0, 100]: never "unknown"
+    elif floor == "left-out":
+        floors = _floors_left_out(trajs, novel, n_classes, floor_quantile)
+    else:
+        floors = _floors(trajs, n_classes, floor_quantile)
     beliefs = [belief_from_scores(t.scores, temperature) for t in trajs]
     # Candidate thresholds: every top belief seen (and above chance), increasing.
     tops = np.unique(np.concatenate([b.max(axis=1) for b in beliefs if b.size] or [[]]))

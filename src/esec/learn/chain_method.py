@@ -12,6 +12,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 
 from esec.chain import Chain
+from esec.compare import check_alignment
 from esec.denoise import CausalDenoiser, check_denoiser, denoise_chain
 from esec.grammar import Grammar, learned_grammar
 from esec.learn.classify import ChainClassifier, Classification, Labels, checked_labels
@@ -60,7 +61,8 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
 
     ``rule`` and ``target_precision`` choose the prediction rule
     (:class:`~esec.learn.predict.OnlinePredictor`): the calibrated belief (default) or the
-    thesis' rule.
+    thesis' rule; ``alignment`` how prefixes and chains are compared: ``dtw`` (default,
+    columns aligned by dynamic time warping) or ``position`` (the thesis' eq. 3-5).
 
     Learned: ``predictor_`` (:class:`OnlinePredictor`), ``classifier_`` (its
     :class:`ChainClassifier`), ``classes_``; with a denoiser, ``grammar_``: the grammar
@@ -70,9 +72,10 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
 
     def __init__(
         self, sec: bool = False, denoise: str = "none", params: Params | None = None,
-        rule: str = "calibrated", target_precision: float = 0.95,
+        rule: str = "calibrated", target_precision: float = 0.95, alignment: str = "dtw",
     ) -> None:
         self.sec = sec
+        self.alignment = alignment
         self.denoise = denoise
         self.params = params
         self.rule = rule
@@ -110,6 +113,7 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     def fit(self, X: Sequence[Sample], y: Sequence[str] | None = None) -> ChainMethod:
         check_denoiser(self.denoise)
         check_rule(self.rule)
+        check_alignment(self.alignment)
         samples = list(X)
         labels = checked_labels(len(samples), labels_of(samples, y), "recording")
         if self.denoise != "none":
@@ -118,7 +122,7 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
             )
         self.predictor_ = OnlinePredictor(
             sec=self.sec, params=self.params, rule=self.rule,
-            target_precision=self.target_precision,
+            target_precision=self.target_precision, alignment=self.alignment,
         ).fit(
             [self._offline(s) for s in samples], labels
         )

@@ -17,7 +17,13 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 
 from esec.chain import Chain
-from esec.compare import ChainStack, similarity_to_many, stack_from_chains
+from esec.compare import (
+    ChainStack,
+    aligned_similarity_to_many,
+    check_alignment,
+    similarity_to_many,
+    stack_from_chains,
+)
 from esec.errors import DatasetError
 
 __all__ = [
@@ -78,16 +84,20 @@ class ChainClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     """Nearest-chain classifier, a scikit-learn estimator (thesis §4.9).
 
     ``X`` is a sequence of :class:`~esec.chain.Chain`, ``y`` their labels. ``sec=True``
-    compares SECs (the touch rows with their own event columns, §4.7).
+    compares SECs (the touch rows with their own event columns, §4.7). ``alignment``
+    pairs the columns by ``position`` (eq. 3-5, the thesis) or by ``dtw`` (dynamic time
+    warping, :func:`esec.compare.aligned_similarity_to_many`).
 
     Learned: ``classes_`` (sorted labels), ``label_codes_`` (class index of every training
     chain), ``stack_`` (the training chains as one padded array).
     """
 
-    def __init__(self, sec: bool = False) -> None:
+    def __init__(self, sec: bool = False, alignment: str = "position") -> None:
         self.sec = sec
+        self.alignment = alignment
 
     def fit(self, X: Sequence[Chain], y: Sequence[str]) -> ChainClassifier:
+        check_alignment(self.alignment)
         chains = list(X)
         labels = checked_labels(len(chains), y)
         bad = [i for i, c in enumerate(chains) if not isinstance(c, Chain)]
@@ -105,6 +115,8 @@ class ChainClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     def similarities(self, chain: Chain) -> Floats:
         """Similarity of ``chain`` to every training chain, in training order."""
         check_is_fitted(self)
+        if self.alignment == "dtw":
+            return aligned_similarity_to_many(chain, self.stack_)
         return similarity_to_many(chain, self.stack_)
 
     def classify(self, chain: Chain) -> Classification:

@@ -218,12 +218,15 @@ def evaluate_methods(
     progress: ProgressCallback | None = None,
     rule: str = "calibrated",
     target_precision: float = 0.95,
+    alignment: str = "dtw",
 ) -> tuple[Evaluation, ...]:
     """Every named method on the same splits, the denoisable ones once per denoiser; one
     progress label per method ("evaluating esec+greedy"). ``rule`` and
-    ``target_precision`` choose the chain methods' prediction rule."""
+    ``target_precision`` choose the chain methods' prediction rule, ``alignment`` their
+    column pairing (dtw, or the thesis' position)."""
     factories = [
-        (m if d == "none" else f"{m}+{d}", method_factory(m, d, params, rule, target_precision))
+        (m if d == "none" else f"{m}+{d}",
+         method_factory(m, d, params, rule, target_precision, alignment))
         for m in methods
         for d in (denoisers if m in METHODS and METHODS[m].denoisable else ("none",))
     ]  # built first, so that a wrong name fails before any work

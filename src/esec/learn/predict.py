@@ -33,9 +33,10 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 
 from esec.chain import N_PAIRS, Chain, sec_from_chain
-from esec.compare import column_d_from_cells, compared_matrix
+from esec.compare import PrefixAligner, check_alignment, column_d_from_cells, compared_matrix
 from esec.errors import ChainError, ParameterError
 from esec.learn.calibrate import (
+    FLOORS,
     NOT_YET,
     UNKNOWN,
     Calibration,
@@ -43,6 +44,7 @@ from esec.learn.calibrate import (
     belief_from_scores,
     calibration_from_trajectories,
     cv_trajectories,
+    left_out_scores,
 )
 from esec.learn.classify import (
     ChainClassifier,
@@ -148,16 +150,24 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     :class:`Prediction` of one chain; :meth:`stream` a fresh :class:`PredictionStream` to
     feed columns live. ``sec`` compares SEC columns (10 touch values) instead of ESEC
     columns (30); ``params`` carries the thesis rule's thresholds (``prediction_margin``,
-    ``prediction_min_candidates``).
+    ``prediction_min_candidates``). ``alignment`` pairs the columns of the observed prefix
+    with those of the training chains: ``dtw`` (default; dynamic time warping, the stored
+    chain's end free: :class:`esec.compare.PrefixAligner`) or ``position`` (the thesis'
+    eq. 5 on prefixes of equal length); the thesis' identical-prefix candidates are the
+    same under both.
 
     ``rule="calibrated"`` (default) fits, by stratified ``n_splits``-fold cross-validation
     on the training chains only, the belief's temperature, the decision threshold reaching
     ``target_precision`` on the held-out folds, and per class a similarity floor (the
     ``floor_quantile`` of its held-out recordings' similarity to it over their whole
     observation: below it, a class is never named, and a recording whose best class is
-    below its floor at the end is "unknown"); it needs at
-    least 2 training chains per class (else a :class:`~esec.errors.DatasetError` that names
-    the thesis' rule). ``rule="thesis"`` is the thesis' rule, unfitted.
+    below its floor at the end is "unknown"); ``floor="left-out"`` fits each class' floor
+    instead to separate its held-out recordings from the other classes' recordings scored
+    against a model without their class (unknown actions simulated inside the training
+    data, :func:`esec.learn.calibrate.left_out_scores`), ``floor="none"`` never answers
+    "unknown". It needs at least 2 training chains per class (else a
+    :class:`~esec.errors.DatasetError` that names the thesis' rule). ``rule="thesis"`` is
+    the thesis' rule, unfitted.
 
     Learned: ``classifier_`` (the fitted :class:`ChainClassifier`), ``classes_``,
     ``calibration_`` (None under the thesis' rule), and under the calibrated rule
@@ -169,9 +179,11 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     def __init__(
         self, sec: bool = False, params: Params | None = None, rule: str = "calibrated",
         target_precision: float = 0.95, n_splits: int = 5, floor_quantile: float = 0.05,
-        random_state: int = 0,
+        random_state: int = 0, alignment: str = "dtw", floor: str = "own",
     ) -> None:
+        self.floor = floor
         self.sec = sec
+        self.alignment = alignment
         self.params = params
         self.rule = rule
         self.target_precision = target_precision
@@ -181,28 +193,35 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
 
     def _check(self) -> None:
         check_rule(self.rule)
+        check_alignment(self.alignment)
         t = self.target_precision
         if not isinstance(t, int | float) or not 0.0 < float(t) <= 1.0:
             raise ParameterError(f"target precision: expected a number in (0, 1], got {t!r}")
         q = self.floor_quantile
         if not isinstance(q, int | float) or not 0.0 <= float(q) < 1.0:
             raise ParameterError(f"floor quantile: expected a number in [0, 1), got {q!r}")
+        if self.floor not in FLOORS:
+            raise ParameterError(f"floor: expected one of {', '.join(FLOORS)}, got {self.floor!r}")
         if not isinstance(self.n_splits, int) or self.n_splits < 2:
             raise ParameterError(f"n_splits: expected an integer >= 2, got {self.n_splits!r}")
 
     def fit(self, X: Sequence[Chain], y: Sequence[str]) -> OnlinePredictor:
         self._check()
         chains = list(X)
-        self.classifier_ = ChainClassifier(sec=self.sec).fit(chains, y)
+        self.classifier_ = ChainClassifier(sec=self.sec, alignment=self.alignment).fit(chains, y)
         self.classes_: Labels = self.classifier_.classes_
         self.calibration_: Calibration | None = None
         if self.rule == "calibrated":
             classes = [str(c) for c in self.classes_]
             labels = checked_labels(len(chains), y)
             trajs = cv_trajectories(chains, labels, classes, bool(self.sec),
-                                    int(self.n_splits), int(self.random_state))
+                                    int(self.n_splits), int(self.random_state),
+                                    str(self.alignment))
+            novel = (left_out_scores(chains, labels, classes, bool(self.sec),
+                                     str(self.alignment)) if self.floor == "left-out" else ())
             cal = calibration_from_trajectories(
-                trajs, len(classes), float(self.target_precision), float(self.floor_quantile)
+                trajs, len(classes), float(self.target_precision), float(self.floor_quantile),
+                str(self.floor), novel,
             )
             self.calibration_ = cal
             self.temperature_ = cal.temperature
@@ -284,6 +303,8 @@ class PredictionStream:
         # every training chain: the prefix similarity of k columns needs only the newest
         # column's term, so a push costs one column, not the whole prefix.
         self._d_total = np.zeros(self.stack.size, dtype=np.float64)
+        self._aligner = (PrefixAligner(self.stack)
+                         if getattr(self.model, "alignment", "position") == "dtw" else None)
         self.decision: Decision | None = None
         self.beliefs: list[Belief] = []
 
@@ -304,7 +325,12 @@ class PredictionStream:
         last column, which the stack already holds up to its width), so eq. 4 is the sum
         over columns c < k of the d sum of column c, divided by 10 k: the same terms, added
         in the same order, as :func:`esec.compare.similarity_to_many` on the prefixes.
+        Under the ``dtw`` alignment, the aligned prefix similarity instead
+        (:class:`esec.compare.PrefixAligner`).
         """
+        if self._aligner is not None:
+            self._aligner.push(col)
+            return self._aligner.prefix
         k = len(self._columns)
         c = min(k - 1, self.stack.width - 1)
         self._d_total += column_d_from_cells(col, self.stack.cells[:, c, :])

@@ -10,6 +10,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 
+from esec.compare import check_alignment
 from esec.denoise import check_denoiser
 from esec.errors import ParameterError
 from esec.learn.chain_method import ChainMethod
@@ -20,17 +21,20 @@ from esec.params import Params
 __all__ = ["METHODS", "MethodSpec", "chain_method", "method_factory"]
 
 
-def _esec(denoise: str, params: Params | None, rule: str, target: float) -> Recogniser:
+def _esec(denoise: str, params: Params | None, rule: str, target: float,
+          alignment: str = "dtw") -> Recogniser:
     return ChainMethod(sec=False, denoise=denoise, params=params, rule=rule,
-                       target_precision=target)
+                       target_precision=target, alignment=alignment)
 
 
-def _sec(denoise: str, params: Params | None, rule: str, target: float) -> Recogniser:
+def _sec(denoise: str, params: Params | None, rule: str, target: float,
+         alignment: str = "dtw") -> Recogniser:
     return ChainMethod(sec=True, denoise=denoise, params=params, rule=rule,
-                       target_precision=target)
+                       target_precision=target, alignment=alignment)
 
 
-def _hmm(denoise: str, params: Params | None, rule: str, target: float) -> Recogniser:
+def _hmm(denoise: str, params: Params | None, rule: str, target: float,
+         alignment: str = "dtw") -> Recogniser:
     from esec.baselines.hmm import HMMClassifier, HMMMethod
 
     return HMMMethod(HMMClassifier(params=params))
@@ -39,13 +43,15 @@ def _hmm(denoise: str, params: Params | None, rule: str, target: float) -> Recog
 @dataclass(frozen=True)
 class MethodSpec:
     """A named method: how to build an unfitted one (from a denoiser, the parameters, the
-    prediction rule and its target precision), whether it takes a denoiser, and whether it
+    prediction rule, its target precision and the column alignment), whether it takes a
+    denoiser, and whether it
     has the chain methods' prediction rules (the HMM predicts by its own window)."""
 
     name: str
     summary: str
     denoisable: bool
-    build: Callable[[str, Params | None, str, float], Recogniser]
+    # (denoiser, params, rule, target precision[, alignment])
+    build: Callable[..., Recogniser]
     has_rule: bool = True
 
 
@@ -59,10 +65,11 @@ METHODS: Mapping[str, MethodSpec] = MappingProxyType({
 
 def method_factory(
     name: str, denoise: str = "none", params: Params | None = None,
-    rule: str = "calibrated", target_precision: float = 0.95,
+    rule: str = "calibrated", target_precision: float = 0.95, alignment: str = "dtw",
 ) -> Callable[[], Recogniser]:
     """A factory of unfitted ``name`` methods (checked now, so that a wrong name,
-    denoiser or rule fails before any work); ``rule`` applies to esec and sec."""
+    denoiser, rule or alignment fails before any work); ``rule`` and ``alignment`` apply
+    to esec and sec."""
     spec = METHODS.get(name)
     if spec is None:
         raise ParameterError(
@@ -72,18 +79,21 @@ def method_factory(
     if denoise != "none" and not spec.denoisable:
         raise ParameterError(f"method {name}: takes no denoiser, got {denoise!r}")
     check_rule(rule)
-    return lambda: spec.build(denoise, params, rule, target_precision)
+    check_alignment(alignment)
+    return lambda: spec.build(denoise, params, rule, target_precision, alignment)
 
 
 def chain_method(
     name: str, denoise: str = "none", params: Params | None = None,
-    rule: str = "calibrated", target_precision: float = 0.95,
+    rule: str = "calibrated", target_precision: float = 0.95, alignment: str = "dtw",
 ) -> ChainMethod:
     """An unfitted ESEC or SEC method (``params`` carries the thesis rule's thresholds;
-    ``rule`` the prediction rule: calibrated or thesis)."""
+    ``rule`` the prediction rule: calibrated or thesis; ``alignment`` the column pairing:
+    dtw or position, the thesis' eq. 3-5)."""
     if name not in ("esec", "sec"):
         raise ParameterError(f"method: expected esec or sec, got {name!r}")
     check_denoiser(denoise)
     check_rule(rule)
+    check_alignment(alignment)
     return ChainMethod(sec=name == "sec", denoise=denoise, params=params, rule=rule,
-                       target_precision=target_precision)
+                       target_precision=target_precision, alignment=alignment)
