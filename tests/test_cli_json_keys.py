@@ -123,13 +123,13 @@ def test_evaluate(capsys: pytest.CaptureFixture[str], dataset: Path) -> None:
     assert set(doc["per_class"]["push"]) == EVAL_CLASS_KEYS
     assert set(doc["confusion"]) == {"labels", "matrix"}
     assert set(doc["setup"]) == {"dataset", "cv", "train_fraction", "seed", "profile",
-                                 "parameters", "rule", "target_precision"}
+                                 "parameters", "rule", "target_precision", "alignment"}
     assert len(doc["recordings"]) == doc["tests"]
     assert all(set(r) == RECORDING_KEYS for r in doc["recordings"])
     doc = run_json(capsys, "evaluate", "--train", dataset, "--test", dataset, "--json",
                    "--workers", "1", "--rule", "thesis")
     assert set(doc["setup"]) == {"train", "test", "profile", "parameters", "rule",
-                                 "target_precision"}
+                                 "target_precision", "alignment"}
     assert set(doc) == EVAL_KEYS | {"methods", "setup"}  # no curve under the thesis' rule
 
 

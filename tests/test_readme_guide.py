@@ -43,5 +43,5 @@ def test_the_first_hour_guide_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     for frame, sentence in ((1, "the hand touches red"), (2, "the hand lifts red off table"),
                             (4, "the hand puts red on blue"), (5, "the hand releases red")):
         assert (frame, sentence) in told, outputs["explain"]
-    assert outputs["classify --library"].startswith("my_put.json: put_on_top (76.6% similar)")
+    assert outputs["classify --library"].startswith("my_put.json: put_on_top (84.9% similar)")
     assert outputs["validate"] == "my_put.json: ok (6 frames, 4 objects, 2 fps)\n"
