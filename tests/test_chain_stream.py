@@ -177,11 +177,13 @@ def test_stream_with_inferred_hand_passed_as_roles() -> None:
 
 
 @settings(max_examples=100, deadline=None)
-@given(box_scenes, st.sampled_from([1, 2]), st.sampled_from([0.2, 0.5, 1.0]))
+@given(box_scenes, st.sampled_from([1, 2]), st.sampled_from([0.2, 0.5, 1.0]),
+       st.sampled_from([0.0, 3.0]))
 def test_streaming_equals_batch_with_an_event_window(
-    rec: Recording, hold: int, window: float
+    rec: Recording, hold: int, window: float, settle: float
 ) -> None:
-    params = Params(min_hold_frames=hold, event_window=window)
+    params = Params(min_hold_frames=hold, event_window=window,
+                    dynamic_settling=settle * window)
     batch = extraction_from_recording(rec, params)
     _, emitted, final = stream(rec, params)
     assert final.equals(batch.chain)
@@ -245,17 +247,25 @@ def test_the_old_push_form_warns_and_a_frame_must_come_alone() -> None:
         ChainBuilder(objs, 10.0).push(boxes)
 
 
-def reference_events(m: np.ndarray, window: int) -> tuple[list[int], list[int]]:
-    """The event rule written frame by frame from its statement (``event_columns``)."""
+def reference_events(
+    m: np.ndarray, window: int, settle: int = 1, rows: np.ndarray | None = None
+) -> tuple[list[int], list[int]]:
+    """The event rule written frame by frame from its statement (``event_columns``): an
+    event spans ``window`` frames, then goes on while only the ``rows`` that settle change,
+    up to ``settle`` frames in all."""
     starts, ends = [0], [0]
     current = m[0]
     f = 1
     n = m.shape[0]
+    fixed = np.ones(m.shape[1], dtype=bool) if rows is None else ~rows
     while f < n:
         if np.array_equal(m[f], current):
             f += 1
             continue
         e = min(f + window - 1, n - 1)
+        while (e + 1 < min(f + settle, n)
+               and np.array_equal(m[e + 1][fixed], m[e][fixed])):
+            e += 1
         if not np.array_equal(m[e], current):
             starts.append(f)
             ends.append(e)
@@ -287,13 +297,62 @@ def test_event_grouper_follows_the_rule_in_any_block_split(
     assert ([e[0] for e in events], [e[1] for e in events]) == want
 
 
+@settings(max_examples=300, deadline=None)
+@given(
+    hnp.arrays(np.int8, st.tuples(st.integers(1, 30), st.integers(2, 4)),
+               elements=st.integers(0, 2)),
+    st.integers(1, 4),
+    st.integers(0, 6),
+    st.lists(st.integers(1, 7), min_size=1, max_size=8),
+)
+def test_settling_follows_the_rule_in_any_block_split(
+    m: np.ndarray, window: int, extra: int, cuts: list[int]
+) -> None:
+    rows = np.arange(m.shape[1]) >= m.shape[1] // 2  # the last rows settle
+    settle = window + extra
+    want = reference_events(m, window, settle, rows)
+    assert event_columns(m, window, settle, rows) == want
+    for size_of in (lambda k: cuts[k % len(cuts)], lambda k: 1):
+        grouper = EventGrouper(window, settle, rows)
+        events, f, k = [], 0, 0
+        while f < m.shape[0]:
+            size = size_of(k)
+            events.extend(grouper.push_block(m[f:f + size]))
+            f, k = f + size, k + 1
+        last = grouper.finish()
+        events += [] if last is None else [last]
+        assert ([e[0] for e in events], [e[1] for e in events]) == want
+
+
+def test_settling_joins_later_changes_of_settling_rows_until_another_row_changes() -> None:
+    # Row 0 (touch) changes at 2; row 1 (dynamic) follows at 5 and again at 9; row 0
+    # changes back at 12.
+    m = np.zeros((16, 2), dtype=np.int8)
+    m[2:12, 0] = 1
+    m[5:, 1] = 1
+    m[9:, 1] = 2
+    rows = np.array([False, True])
+    # Without settling the dynamic row's changes are columns of their own.
+    assert event_columns(m, 2) == ([0, 2, 5, 9, 12], [0, 3, 6, 10, 13])
+    # Settling over 5 frames: the change at 5 joins the event of 2 (its symbols at 6);
+    # the one at 9 is past the settling and opens a column, which the touch change at 12
+    # ends at 11.
+    assert event_columns(m, 2, 5, rows) == ([0, 2, 9, 12], [0, 6, 11, 15])
+    # Settling over 12 frames: the touch change at 12 ends the event of 9 before it.
+    assert event_columns(m, 2, 12, rows) == ([0, 2, 12], [0, 11, 15])
+    # A change of a row that does not settle is never joined past the window.
+    assert event_columns(m, 2, 12, np.array([False, False])) == event_columns(m, 2)
+
+
 @settings(max_examples=100, deadline=None)
 @given(
     st.integers(3, 6), st.integers(1, 24), st.integers(0, 2**31 - 1), st.sampled_from([1, 3]),
     st.sampled_from([0.0, 0.3]), st.lists(st.integers(1, 9), min_size=1, max_size=6),
+    st.sampled_from([0.0, 0.7]),
 )
 def test_core_gives_the_same_chain_however_frames_are_blocked(
-    n: int, n_frames: int, seed: int, hold: int, window: float, cuts: list[int]
+    n: int, n_frames: int, seed: int, hold: int, window: float, cuts: list[int],
+    settle: float,
 ) -> None:
     rng = np.random.default_rng(seed)
     n_pairs = n * (n - 1) // 2
@@ -305,7 +364,7 @@ def test_core_gives_the_same_chain_however_frames_are_blocked(
     visible = rng.random((n_frames, n)) < 0.9
     boxes = rng.random((n_frames, n, 6))
     boxes[..., 3:] += 1.0
-    params = Params(min_hold_frames=hold, event_window=window)
+    params = Params(min_hold_frames=hold, event_window=window, dynamic_settling=settle)
     one = ChainCore(objs, params, fps=10.0)
     one.push_block(touch, static, dynamic, visible, boxes)
     want = one.finish()

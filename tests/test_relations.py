@@ -96,6 +96,39 @@ def test_exception_conditions_and_other_directions(i: np.ndarray, expected: S) -
     assert ssr(i, J) is expected
 
 
+LATERAL = WIDE.with_(around="lateral")
+
+
+@pytest.mark.parametrize(
+    "i",
+    [
+        box(1.5, 0, 1.2, 2.5, 1, 2.0),  # up and to the right: no overlap in height
+        box(1.5, 1.5, 0, 2.5, 2.5, 1),  # diagonal in the lateral plane
+        box(1.5, 1.5, -2.0, 2.5, 2.5, -1.0),  # down and diagonal
+    ],
+)
+def test_lateral_around_covers_the_space_beside_an_object_that_is_not_above_or_below(
+    i: np.ndarray,
+) -> None:
+    # The printed exception conditions leave these neighbours without a relation; the
+    # prose of §4.5 puts every lateral neighbour Around, touching or not.
+    assert ssr(i, J) is S.O
+    assert ssr(i, J, params=LATERAL) is S.Ar and ssr(J, i, params=LATERAL) is S.Ar
+    assert ssr(i, J, touch=True, params=LATERAL) is S.ArT
+    # Above, Below and Inside keep their own cells, and a pair beyond the neighbour radius
+    # has no relation under either reading.
+    above = box(0.2, 0.2, 1.2, 0.8, 0.8, 1.5)
+    assert ssr(above, J, params=LATERAL) is S.Ab and ssr(J, above, params=LATERAL) is S.Be
+    assert ssr(box(0.4, 0.4, 0.2, 0.6, 0.6, 0.5), J, params=LATERAL) is S.In
+    far = LATERAL.with_(neighbour_radius=1.0)
+    assert ssr(i + np.array([3.0, 0, 0, 3.0, 0, 0]), J, params=far) is S.O
+
+
+def test_around_must_be_a_known_reading() -> None:
+    with pytest.raises(ParameterError, match="around"):
+        Params(around="diagonal")
+
+
 def test_right_in_the_thesis_camera_frame_where_y_points_down() -> None:
     from esec.geometry import canonical_boxes
 

@@ -110,6 +110,29 @@ def test_swapping_the_pair_gives_the_converse(
     assert dynamic_s == dynamic
 
 
+@settings(max_examples=100, deadline=None)
+@given(ab=partners(), ar=pair_boxes, br=pair_boxes)
+def test_lateral_around_keeps_the_converse_and_only_fills_null_cells_of_neighbours(
+    ab: np.ndarray, ar: np.ndarray, br: np.ndarray
+) -> None:
+    a, b = ab
+    lateral = P.with_(around="lateral")
+    _, static, _ = all_relations(a, b, ar, br, lateral)
+    _, static_s, _ = all_relations(b, a, br, ar, lateral)
+    assert static_s == converse(np.array(static, dtype=np.int8)).tolist()
+    _, printed, _ = all_relations(a, b, ar, br)
+    touch = touch_from_boxes(a, b, P.contact_tolerance)
+    near = (np.linalg.norm((a[:, :3] + a[:, 3:]) - (b[:, :3] + b[:, 3:]), axis=1) / 2
+            <= P.neighbour_radius) | touch
+    for k, (x, y) in enumerate(zip(printed, static, strict=True)):
+        if x != S.O:
+            assert y == x
+        elif near[k]:
+            assert y == (S.ArT if touch[k] else S.Ar)
+        else:
+            assert y == S.O
+
+
 @settings(max_examples=150, deadline=None)
 @given(ab=partners(), ar=pair_boxes, br=pair_boxes)
 def test_turning_the_lateral_axes_by_90_degrees_changes_nothing(

@@ -88,11 +88,13 @@ def test_noise_estimate_measures_jitter() -> None:
 
 
 def _pick_and_place(fps: float, noise: float = 0.0, seed: int = 0) -> object:
-    """A hand comes down onto a cube, lifts it 10 cm, puts it back and leaves (seconds)."""
+    """A hand comes down onto a cube, holds it 0.7 s, lifts it 10 cm, puts it back and
+    leaves (seconds). The hold is not the dynamic window (0.5 s) itself, where the
+    relation of the grasp flips at the lift's first frame and the frame rate decides."""
     t = np.arange(0, 6.0, 1 / fps)
     rng = np.random.default_rng(seed)
     cube_c = np.tile([0.0, 0.0, 0.025], (t.size, 1))
-    lift = np.clip(np.minimum(t - 2.0, 4.0 - t), 0, 0.25) * 0.4  # up 10 cm, then down
+    lift = np.clip(np.minimum(t - 2.2, 4.2 - t), 0, 0.25) * 0.4  # up 10 cm, then down
     cube_c[:, 2] += lift
     hand_c = cube_c + np.array([0.0, 0.0, 0.05])
     approach = np.clip(1.5 - t, 0, None) * 0.3  # from 45 cm above, touching at 1.5 s
@@ -196,11 +198,12 @@ def _readme_like(fps: float = 2.0) -> object:
 def test_coarse_exact_recording_is_exact() -> None:
     """Motion is not jitter: at 2 fps the moving hand's second differences are decimetres,
     but the resting cube shows none, so the recording is exact and keeps the exact rules
-    (the robust chain is the thesis chain up to the box-gap distance of GC/MA/S)."""
+    (the robust relations are the thesis' up to the box-gap distance of GC/MA/S and the
+    lateral reading of Around)."""
     rec = _readme_like()
     rel = relations_from_recording(rec, ROBUST)
     assert rel.noise is not None and rel.noise.exact and rel.noise.gap == 0.0
-    thesis = relations_from_recording(rec, Params(dynamic_distance="gap"))
+    thesis = relations_from_recording(rec, Params(dynamic_distance="gap", around="lateral"))
     assert np.array_equal(rel.touch, thesis.touch)
     assert np.array_equal(rel.static, thesis.static)
 

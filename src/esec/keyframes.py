@@ -267,7 +267,7 @@ def extraction_from_graph(g: KeyframeGraph, params: Params | None = None) -> Gra
     distances are between centroids."""
     # No boxes: the GC/MA/S test measures centre distances.
     p = (params if params is not None else Params()).with_(
-        min_hold_frames=1, event_window=0.0, dynamic_distance="centre")
+        min_hold_frames=1, event_window=0.0, dynamic_settling=0.0, dynamic_distance="centre")
     gr = roles_from_graph(g)
     if gr.ground is None:
         raise RecordingError(g.source, "", f"no ground: {gr.ground_how}")

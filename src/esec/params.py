@@ -12,11 +12,13 @@ from typing import Any
 
 from esec.errors import ParameterError
 
-__all__ = ["DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "MAVRE", "PROFILES", "ROBUST", "Params",
+__all__ = ["AROUND_RULES", "DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "MAVRE", "PROFILES", "ROBUST", "Params",
            "changed_parameters"]
 
 #: The distances the dynamic relations' GC/MA/S test may measure (``Params.dynamic_distance``).
 DYNAMIC_DISTANCES: tuple[str, ...] = ("centre", "gap")
+#: The readings of Around a static relation may use (``Params.around``).
+AROUND_RULES: tuple[str, ...] = ("faces", "lateral")
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,6 +57,13 @@ class Params:
     #: (§4.2). The thesis' ideal chains change several rows in one column where a 30 fps
     #: extractor sees them some frames apart (spec-notes "Event window").
     event_window: float = 0.0
+    #: Settling of an event's dynamic rows, in seconds (at least the event window; 0 = off).
+    #: The thesis compares frame f with f + θ (§4.5 eq. 1-2), so the dynamic relation of an
+    #: event is known only a dynamic window after it; our causal window looks back. A
+    #: column goes on past its event window while only dynamic rows change, for up to this
+    #: long, and takes their symbols at its end; a touch or static change ends it first
+    #: (and opens the next column). Spec-notes "Settling".
+    dynamic_settling: float = 0.0
     #: Prediction by similarity (thesis §4.10) decides when the best class leads every
     #: other class by more than this many percentage points; 0 is the thesis' rule (any
     #: lead; a tie waits for the next column). Spec-notes "Prediction rule".
@@ -68,6 +77,14 @@ class Params:
     #: "gap" a lift off a large table is Moving apart (spec-notes "Simulator", dynamic
     #: distance). The neighbour test stays on centres either way.
     dynamic_distance: str = "centre"
+    #: What Around covers (thesis §4.5): "faces", the printed rule (the boxes overlap on
+    #: the two other axes, the exception conditions), so that a neighbour placed
+    #: diagonally has no relation (O); or "lateral", the prose of §4.5 ("Ar includes the
+    #: space located lateral to the object in a limited radius ... does not cover vertical
+    #: neighbourhood areas like Above or Below"): a neighbour in no other relation is
+    #: Around (ArT when touching). The thesis' matrices never show O for a pair of
+    #: neighbours (spec-notes "Relations", Around).
+    around: str = "faces"
     #: Hierarchical clustering cuts the complete-linkage tree here: actions closer than
     #: this distance 1 - Sim/100 share a cluster (thesis §4.8: 0.5, "50% similarity").
     cluster_cut_distance: float = 0.5
@@ -184,9 +201,14 @@ class Params:
                 f"parameter dynamic_distance: expected one of {', '.join(DYNAMIC_DISTANCES)}, "
                 f"got {self.dynamic_distance!r}"
             )
+        if self.around not in AROUND_RULES:
+            raise ParameterError(
+                f"parameter around: expected one of {', '.join(AROUND_RULES)}, "
+                f"got {self.around!r}"
+            )
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "dynamic_distance":
+            if f.name in ("dynamic_distance", "around"):
                 continue
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ParameterError(f"parameter {f.name}: expected a number, got {value!r}")
@@ -199,7 +221,7 @@ class Params:
                     f"parameter {name}: expected a positive number, got {getattr(self, name)}"
                 )
         for name in ("contact_tolerance", "movement_threshold", "inside_margin", "event_window",
-                     "prediction_margin"):
+                     "prediction_margin", "dynamic_settling"):
             if getattr(self, name) < 0:
                 raise ParameterError(
                     f"parameter {name}: expected a number >= 0, got {getattr(self, name)}"
@@ -307,6 +329,10 @@ class Params:
         """The event window in frames (1 = off: every change opens a column)."""
         return max(1, round(self.event_window * fps))
 
+    def settling_frames(self, fps: float) -> int:
+        """The settling of an event's dynamic rows in frames (at least the event window)."""
+        return max(self.event_frames(fps), round(self.dynamic_settling * fps))
+
     def window_frames(self, fps: float) -> int:
         """K, the dynamic window in frames for a recording at ``fps`` (at least 1)."""
         return max(1, round(self.dynamic_window * fps))
@@ -335,13 +361,17 @@ MAVRE: Params = Params(event_window=0.25, dynamic_distance="gap", min_hold_frame
 #: hand-written recording, esec's simulator (clean and noisy) and real ZED camera takes at once
 #: (spec-notes "Robust relations"): hysteresis of contact (+1 cm to let go), of "moves" and of
 #: GC/MA/S (release at half the threshold); a 0.1 s minimum duration of every pair's triple;
-#: the box-gap distance for GC/MA/S and a 0.25 s event window (as MAVRE); tolerances + 3 σ of
+#: the box-gap distance for GC/MA/S and a 0.25 s event window (as MAVRE) whose dynamic rows
+#: settle over 0.6 s (the thesis' forward window, made causal); Around read as the lateral
+#: space of the prose of §4.5; tolerances + 3 σ of
 #: the measured noise, 0.1 s smoothing, and on boxes fitted to camera segments contact from
 #: evidence (support, co-motion, or a hand that arrived and stays; held through a 12 cm slack
 #: until it departs). Exact recordings keep the exact tests.
 ROBUST: Params = Params(
     event_window=0.25,
+    dynamic_settling=0.6,
     dynamic_distance="gap",
+    around="lateral",
     contact_release=0.01,
     movement_release=0.5,
     distance_release=0.5,

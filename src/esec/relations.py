@@ -184,7 +184,9 @@ def static_from_boxes(
     * several directions: the largest shadow (overlap area of the faces facing each other)
       wins, ties go to Above/Below; touching turns Ab→To, Be→Bo, Ar→ArT;
     * O when not neighbours (centre distance above ``neighbour_radius`` and not touching)
-      or when nothing holds. Absent/destroyed are set by :func:`mask_from_presence`.
+      or when nothing holds; with ``params.around == "lateral"`` a neighbour in no other
+      relation is Around (the prose of §4.5), so O means "not neighbours".
+      Absent/destroyed are set by :func:`mask_from_presence`.
 
     ``inside_margin`` (broadcasting) replaces ``params.inside_margin``: the robust rules
     widen it by the measured noise, so that a jittering box resting on another does not
@@ -224,6 +226,10 @@ def static_from_boxes(
         surround = np.where(both, top_a > top_b, surround)
     cat = np.where(inside, _I8(_CAT_IN), np.where(surround, _I8(_CAT_SA), cat))
     near = (_distance(centres_from_boxes(a), centres_from_boxes(b)) <= params.neighbour_radius) | t
+    if params.around == "lateral":
+        # The prose of §4.5: the lateral space within the radius is Around, whatever the
+        # boxes' overlap on the other axes (a hand gone up and away from a block's side).
+        cat = np.where(cat == _CAT_O, _I8(_CAT_AR), cat)
     cat = np.where(near, cat, _I8(_CAT_O))
     out: Codes = _STATIC_TABLE[cat.astype(np.intp) * 2 + t]
     return out

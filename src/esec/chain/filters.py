@@ -109,7 +109,10 @@ class HoldFilter:
         return out
 
 
-def event_columns(per_frame: npt.ArrayLike, window: int) -> tuple[list[int], list[int]]:
+def event_columns(
+    per_frame: npt.ArrayLike, window: int, settle: int = 1,
+    settle_rows: npt.ArrayLike | None = None,
+) -> tuple[list[int], list[int]]:
     """Columns of a per-frame matrix ``(F, rows)`` grouped into events.
 
     The first frame opens the first column. A frame that differs from the current column
@@ -118,12 +121,17 @@ def event_columns(per_frame: npt.ArrayLike, window: int) -> tuple[list[int], lis
     equal the current column (a change undone within the window). Returns each column's
     first frame and the frame whose symbols it holds. ``window == 1`` is the thesis' rule:
     a column at every change (§4.2). Not in the thesis: spec-notes "Event window".
+
+    ``settle`` (frames, at least ``window``) lets the event go on past its window while
+    only the rows marked in ``settle_rows`` change (the dynamic rows, whose relation is
+    known only a dynamic window after the event): it ends before the first frame at which
+    any other row changes, or after ``settle`` frames (spec-notes "Settling").
     One block through :class:`EventGrouper`.
     """
     m = np.asarray(per_frame)
     if m.shape[0] == 0:
         return [], []
-    grouper = EventGrouper(window)
+    grouper = EventGrouper(window, settle, settle_rows)
     events = grouper.push_block(m)
     last = grouper.finish()
     if last is not None:
@@ -139,10 +147,21 @@ class EventGrouper:
     """The event window, causal and resumable: ``push(column)`` one frame's symbols returns
     the event ``(first frame, frame whose symbols it holds, symbols)`` once its window has
     closed, else ``None``; ``push_block(columns)`` takes several frames ``(K, rows)`` and
-    returns their events; ``finish()`` closes a window left open at the end."""
+    returns their events; ``finish()`` closes a window left open at the end. ``settle`` and
+    ``settle_rows``: see :func:`event_columns`."""
 
-    def __init__(self, window: int) -> None:
+    def __init__(
+        self, window: int, settle: int = 1, settle_rows: npt.ArrayLike | None = None
+    ) -> None:
         self.window = max(1, window)
+        self.settle = max(self.window, settle)
+        #: Rows whose changes never end a settling event (None: no row may settle).
+        self._settling = None if settle_rows is None else np.asarray(settle_rows, dtype=bool)
+        if self._settling is None or not self._settling.any():
+            self.settle = self.window
+        self._fixed: npt.NDArray[np.bool_] | None = (
+            None if self._settling is None else ~self._settling
+        )
         self._f = -1  # the last frame pushed
         self._current: npt.NDArray[Any] | None = None  # symbols of the last column
         self._open: int | None = None  # first frame of the open event
@@ -151,6 +170,12 @@ class EventGrouper:
     def push(self, column: npt.ArrayLike) -> Event | None:
         events = self.push_block(np.asarray(column)[None])
         return events[0] if events else None
+
+    def _fixed_changed(self, a: npt.NDArray[Any], b: npt.NDArray[Any]) -> npt.NDArray[np.bool_]:
+        """Per frame: whether a row that may not settle differs between ``a`` and ``b``."""
+        assert self._fixed is not None
+        out: npt.NDArray[np.bool_] = np.any((a != b)[..., self._fixed], axis=-1)
+        return out
 
     def push_block(self, columns: npt.ArrayLike) -> list[Event]:
         m = np.asarray(columns)
@@ -166,12 +191,19 @@ class EventGrouper:
         if self._last is not None:
             changed[0] = not np.array_equal(m[0], self._last)
         at = np.flatnonzero(changed)
+        settling = self.settle > self.window
+        if settling:
+            fixed = np.ones(k, dtype=np.bool_)
+            fixed[1:] = self._fixed_changed(m[1:], m[:-1])
+            if self._last is not None:
+                fixed[0] = bool(self._fixed_changed(m[0], self._last))
+            at_fixed = np.flatnonzero(fixed)
         pos = 0
         if self._current is None:
             self._current = m[0].copy()
             out.append((0, 0, m[0].copy()))
             pos = 1
-        if self.window == 1:
+        if self.window == 1 and not settling:
             # Every change is a column of its own (thesis §4.2): no window to wait for.
             at = at[at >= pos]
             out.extend((g0 + int(j), g0 + int(j), row) for j, row in zip(at, m[at], strict=True))
@@ -189,6 +221,23 @@ class EventGrouper:
             end = self._open + self.window - 1 - g0
             if end >= k:
                 break
+            if settling:
+                # Past the window the event goes on while only settling rows change.
+                last = self._open + self.settle - 1 - g0
+                i = int(np.searchsorted(at_fixed, max(end + 1, 0)))
+                if i < at_fixed.size and at_fixed[i] <= last:
+                    cut = int(at_fixed[i])
+                    row = m[cut - 1] if cut > 0 else self._last
+                    assert row is not None
+                    event = self._close(row, g0 + cut - 1)
+                    if event is not None:
+                        out.append(event)
+                    self._open = g0 + cut
+                    pos = cut
+                    continue
+                if last >= k:
+                    break
+                end = last
             event = self._close(m[end], g0 + end)
             if event is not None:
                 out.append(event)
@@ -200,15 +249,24 @@ class EventGrouper:
     def _push_one(self, row: npt.NDArray[Any], g: int) -> list[Event]:
         """``push_block`` of one frame ``g`` after the first (the streaming hot path)."""
         out: list[Event] = []
-        changed = self._last is None or not np.array_equal(row, self._last)
-        if self.window == 1:
+        assert self._last is not None
+        changed = not np.array_equal(row, self._last)
+        if self.window == 1 and self.settle == 1:
             if changed:
                 self._current = row.copy()
                 out.append((g, g, row.copy()))
         else:
+            if (self.settle > self.window and self._open is not None
+                    and g > self._open + self.window - 1 and changed and bool(self._fixed_changed(row, self._last))):
+                # A row that may not settle changed after the window: the settling event
+                # ends with the frame before, and this frame opens the next one.
+                event = self._close(self._last, g - 1)
+                if event is not None:
+                    out.append(event)
+                self._open = g
             if self._open is None and changed:
                 self._open = g
-            if self._open is not None and self._open + self.window - 1 == g:
+            if self._open is not None and self._open + self.settle - 1 == g:
                 event = self._close(row, g)
                 if event is not None:
                     out.append(event)

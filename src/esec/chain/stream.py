@@ -80,6 +80,8 @@ def _role_pair_columns(roles: RoleAssignment) -> list[tuple[int, int, bool] | No
 
 
 _U: Final = int(Symbol.U)
+#: The dynamic rows of a column: the rows that settle (``Params.dynamic_settling``).
+_DYNAMIC_ROWS: Final = np.arange(N_ROWS) >= 2 * N_PAIRS
 #: Per live pair: thesis row, pair column, read through the converse, start frame.
 _PairSpecs = tuple[
     npt.NDArray[np.intp], npt.NDArray[np.intp], npt.NDArray[np.bool_], npt.NDArray[np.int64]
@@ -155,9 +157,13 @@ class ChainCore:
         self._tracker: RoleTracker | None = None
         self._columns: list[Column] = []
         self._specs: tuple[int, _PairSpecs] | None = None
-        if self.params.event_window > 0 and fps is None:
+        if (self.params.event_window > 0 or self.params.dynamic_settling > 0) and fps is None:
             raise ChainError(f"{source}: an event window needs the frame rate (fps)")
-        self._events = EventGrouper(self.params.event_frames(fps) if fps else 1)
+        self._events = EventGrouper(
+            self.params.event_frames(fps) if fps else 1,
+            self.params.settling_frames(fps) if fps else 1,
+            _DYNAMIC_ROWS,
+        )
         self._f = 0
         self._finished = False
         self._parents = parent_indices(self.objects)
