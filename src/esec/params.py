@@ -12,8 +12,8 @@ from typing import Any
 
 from esec.errors import ParameterError
 
-__all__ = ["AROUND_RULES", "DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "MAVRE", "PROFILES", "ROBUST", "Params",
-           "changed_parameters"]
+__all__ = ["AROUND_RULES", "DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "MAVRE", "PROFILES", "ROBUST",
+           "Params", "changed_parameters"]
 
 #: The distances the dynamic relations' GC/MA/S test may measure (``Params.dynamic_distance``).
 DYNAMIC_DISTANCES: tuple[str, ...] = ("centre", "gap")

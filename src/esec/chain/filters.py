@@ -257,7 +257,8 @@ class EventGrouper:
                 out.append((g, g, row.copy()))
         else:
             if (self.settle > self.window and self._open is not None
-                    and g > self._open + self.window - 1 and changed and bool(self._fixed_changed(row, self._last))):
+                    and g > self._open + self.window - 1 and changed
+                    and bool(self._fixed_changed(row, self._last))):
                 # A row that may not settle changed after the window: the settling event
                 # ends with the frame before, and this frame opens the next one.
                 event = self._close(self._last, g - 1)
