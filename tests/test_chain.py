@@ -87,7 +87,7 @@ def test_rows_undefined_until_roles_and_columns_on_change() -> None:
     grasp = ((S.N, S.T, S.T), (S.Ab, S.ArT, S.To), (S.S, S.HT, S.HT))
     rows = [far, far, near, near, near, grasp, grasp]
     t, s, d = codes(rows)
-    chain, roles = esec_from_relations(t, s, d, np.ones((7, 3), bool), OBJS)
+    chain, roles = esec_from_relations(t, s, d, np.ones((7, 3), bool), OBJS, params=Params())
     assert chain.n_columns == 3 and chain.frames == (0, 2, 5)
     assert chain.accepted_frames == chain.frames
     assert roles.as_ids()["1"] == "c1" and roles.starts["1"] == 5
@@ -117,7 +117,7 @@ def test_converse_applies_only_to_reversed_pairs() -> None:
     # Pairs: (c1,hand)=0, (c1,table)=1, (hand,table)=2.
     row = ((S.T, S.T, S.N), (S.Be, S.To, S.Ab), (S.HT, S.HT, S.S))
     t, s, d = codes([row])
-    chain, _ = esec_from_relations(t, s, d, np.ones((1, 3), bool), objs)
+    chain, _ = esec_from_relations(t, s, d, np.ones((1, 3), bool), objs, params=Params())
     assert cell(chain, Aspect.STATIC, ("H", "1"), 0) == S.Ab    # converse of Be
     assert cell(chain, Aspect.STATIC, ("1", "G"), 0) == S.To    # c1 first: as stored
     assert cell(chain, Aspect.STATIC, ("H", "G"), 0) == S.Ab    # hand first: as stored
@@ -129,7 +129,7 @@ def test_filter_delays_columns_and_records_both_frames() -> None:
     rows = [a, a, b, a, b, b, b, b, a, b]  # one-frame flicker at 2 and 8
     t, s, d = codes(rows)
     vis = np.ones((10, 3), bool)
-    off, _ = esec_from_relations(t, s, d, vis, OBJS)
+    off, _ = esec_from_relations(t, s, d, vis, OBJS, params=Params())
     assert off.n_columns == 6  # every flicker is an event without the filter
     on, roles = esec_from_relations(t, s, d, vis, OBJS, params=Params(min_hold_frames=3))
     assert on.n_columns == 2
@@ -143,7 +143,7 @@ def test_sec_is_the_touch_rows_with_their_own_columns() -> None:
     b = ((S.N, S.N, S.T), (S.Ab, S.Ab, S.To), (S.GC, S.S, S.HT))
     c = ((S.N, S.T, S.T), (S.Ab, S.ArT, S.To), (S.S, S.HT, S.HT))
     t, s, d = codes([a, b, c])
-    chain, _ = esec_from_relations(t, s, d, np.ones((3, 3), bool), OBJS)
+    chain, _ = esec_from_relations(t, s, d, np.ones((3, 3), bool), OBJS, params=Params())
     sec = sec_from_chain(chain)
     assert chain.n_columns == 3 and sec.n_columns == 2 and sec.frames == (0, 2)
     assert sec.row_labels == ROW_LABELS[:N_PAIRS]
@@ -154,8 +154,7 @@ def test_roles_given_by_caller_override_declared() -> None:
     row = ((S.N, S.T, S.T), (S.O, S.Ab, S.To), (S.Q, S.HT, S.HT))
     t, s, d = codes([row])
     chain, roles = esec_from_relations(
-        t, s, d, np.ones((1, 3), bool), objs, roles={"hand": "b", "ground": "a"}
-    )
+        t, s, d, np.ones((1, 3), bool), objs, roles={"hand": "b", "ground": "a"}, params=Params())
     assert chain.roles["hand"] == "b" and roles.how["hand"] == "given by the caller"
     assert chain.roles["1"] == "c"
 
@@ -172,22 +171,24 @@ def test_bad_roles_are_errors(kwargs: dict[str, object], match: str) -> None:
     t, s, d = codes([((S.N,) * 3, (S.O,) * 3, (S.Q,) * 3)])
     with pytest.raises(ChainError, match=match):
         esec_from_relations(t, s, d, np.ones((1, 3), bool), OBJS, source="x.json",
-                            **kwargs)  # type: ignore[arg-type]
+                            **kwargs, params=Params())  # type: ignore[arg-type]
 
 
 def test_shape_errors_name_the_source() -> None:
     t, s, d = codes([((S.N,) * 3, (S.O,) * 3, (S.Q,) * 3)])
     with pytest.raises(ChainError, match=r"x\.json: static: expected shape"):
-        esec_from_relations(t, s[:, :2], d, np.ones((1, 3), bool), OBJS, source="x.json")
+        esec_from_relations(t, s[:, :2], d, np.ones((1, 3), bool), OBJS, source="x.json",
+                            params=Params())
     with pytest.raises(ChainError, match=r"x\.json: visible"):
-        esec_from_relations(t, s, d, np.ones((1, 2), bool), OBJS, source="x.json")
+        esec_from_relations(t, s, d, np.ones((1, 2), bool), OBJS, source="x.json",
+                            params=Params())
 
 
 def test_inference_without_boxes_is_an_error() -> None:
     objs = [ObjectInfo("a"), ObjectInfo("b"), ObjectInfo("c")]
     t, s, d = codes([((S.N,) * 3, (S.O,) * 3, (S.Q,) * 3)])
     with pytest.raises(ChainError, match="not declared"):
-        esec_from_relations(t, s, d, np.ones((1, 3), bool), objs)
+        esec_from_relations(t, s, d, np.ones((1, 3), bool), objs, params=Params())
 
 
 def test_chop_like_recording_destroys_2_and_hands_3_to_the_larger_fragment() -> None:

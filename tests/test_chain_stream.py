@@ -169,7 +169,7 @@ def test_stream_needs_a_hand_and_refuses_push_after_finish() -> None:
 def test_stream_with_inferred_hand_passed_as_roles() -> None:
     rec = make_scene(7, n_cubes=4, n_frames=18)
     undeclared = recording_from_boxes(rec.ids, rec.boxes, rec.visible, fps=rec.fps)
-    batch = extraction_from_recording(undeclared)
+    batch = extraction_from_recording(undeclared, Params())
     hand = batch.roles.as_ids()["hand"]
     assert hand is not None
     _, _, final = stream(undeclared, Params(), roles={"hand": hand})

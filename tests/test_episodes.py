@@ -43,7 +43,7 @@ def truth(tmp_path_factory: pytest.TempPathFactory) -> Truth:
 
 
 def test_the_split_of_the_synthetic_take(take: Take) -> None:
-    eps = episodes_from_take(take)
+    eps = episodes_from_take(take, Params())
     got = [(e.hand, e.touch, e.release, e.objects) for e in eps]
     # touch/release where the generator puts them (box gap <= 5 mm)
     assert got[0][:2] == ("right_hand", 30) and 100 <= got[0][2] <= 102
@@ -120,8 +120,9 @@ def test_true_labels_and_trained_episodes(take: Take, truth: Truth) -> None:
     recs = truth_recordings(take, truth)
     assert [(s, r.label) for s, _, r in recs] == [
         ("left", "hold"), ("right", "pour"), ("right", "pick_and_place")]
-    model = chain_method("esec", rule="thesis").fit([sample_from_recording(r) for _, _, r in recs])
-    results = analyse_episodes(take, model, truth=truth)
+    model = chain_method("esec", rule="thesis").fit(
+        [sample_from_recording(r, Params()) for _, _, r in recs])
+    results = analyse_episodes(take, model, truth=truth, params=Params())
     assert [r.true_label for r in results] == ["pour", "pick_and_place", "hold"]
     # trained on this take's own episodes: each detected episode finds its own class
     assert [r.label for r in results] == ["pour", "pick_and_place", "hold"]
@@ -180,7 +181,7 @@ def test_segmentation_survives_tracker_noise(tmp_path: Path) -> None:
             for k in o["bounding_box"]:
                 o["bounding_box"][k] += float(rng.normal(0.0, 0.004))  # 4 mm per coordinate
     noisy = read_kit_take(write_take(tmp_path / "noisy", frames))
-    eps = episodes_from_take(noisy)
+    eps = episodes_from_take(noisy, Params())
     assert [e.hand for e in eps] == ["right_hand", "right_hand", "left_hand"]
     for e, (touch, release) in zip(eps, [(30, 101), (140, 163), (45, 90)], strict=True):
         assert abs(e.touch - touch) <= 3 and abs(e.release - release) <= 3

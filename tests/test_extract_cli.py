@@ -11,6 +11,7 @@ import pytest
 
 from esec.chain import ROW_LABELS, extraction_from_recording
 from esec.cli import main
+from esec.params import Params
 from esec.recording import read_recording
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "src" / "esec" / "data" / "examples"
@@ -48,7 +49,7 @@ def test_json_is_the_chain_form(capsys: pytest.CaptureFixture[str]) -> None:
     assert doc["columns"][2][ROW_LABELS.index("ssr:H,1")] == "ArT"
     assert doc["roles"] == {"hand": "hand", "ground": "table", "1": "cube", "2": "board",
                             "3": None}
-    want = extraction_from_recording(read_recording(EXAMPLE)).chain
+    want = extraction_from_recording(read_recording(EXAMPLE), Params()).chain
     assert doc["frames"] == list(want.frames)
     assert doc["how"]["2"].startswith("touches cube")
 

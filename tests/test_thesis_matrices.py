@@ -20,6 +20,7 @@ import pytest
 
 from esec.chain import ROW_LABELS, ChainBuilder, extraction_from_recording
 from esec.geometry import canonical_transform
+from esec.params import Params
 from esec.recording import (
     Recording,
     read_recording,
@@ -266,23 +267,23 @@ def diff(got: npt.NDArray[np.int8], want: npt.NDArray[np.int8]) -> str:
 )
 def test_extracted_esec_equals_the_thesis_matrix(make, want) -> None:  # type: ignore[no-untyped-def]
     rec = make()
-    got = extraction_from_recording(rec).chain.matrix
+    got = extraction_from_recording(rec, Params()).chain.matrix
     assert np.array_equal(got, want), diff(got, want)
 
 
 @pytest.mark.parametrize("make", [push_recording, put_on_top_recording, take_down_recording])
 def test_streaming_gives_the_thesis_matrix_too(make) -> None:  # type: ignore[no-untyped-def]
     rec = make()
-    builder = ChainBuilder(rec.objects, rec.fps, rec.up)
+    builder = ChainBuilder(rec.objects, rec.fps, rec.up, Params())
     for f in range(rec.n_frames):
         builder.push(rec.frame(f))
-    batch = extraction_from_recording(rec).chain
+    batch = extraction_from_recording(rec, Params()).chain
     chain = builder.finish()
     assert chain.equals(batch) and chain.frames == batch.frames
 
 
 def test_put_on_top_roles_and_event_frames() -> None:
-    ex = extraction_from_recording(put_on_top_recording())
+    ex = extraction_from_recording(put_on_top_recording(), Params())
     assert ex.chain.roles == {"hand": "hand", "ground": "table", "1": "cube", "2": "board",
                               "3": None}  # the cup is a distractor
     # Column starts: hand enters (1), grasps (12), lifts (14), sets down (17), releases
@@ -292,20 +293,20 @@ def test_put_on_top_roles_and_event_frames() -> None:
 
 
 def test_take_down_defines_1_and_2_in_the_same_column() -> None:
-    ex = extraction_from_recording(take_down_recording())
+    ex = extraction_from_recording(take_down_recording(), Params())
     assert ex.chain.roles["1"] == "cube" and ex.chain.roles["2"] == "mat"
     assert ex.roles.starts["1"] == ex.roles.starts["2"] == ex.chain.frames[2]
 
 
 def test_put_on_top_in_camera_coordinates_gives_the_same_matrix() -> None:
     # The thesis' camera frame has y pointing down (format: up "-y").
-    got = extraction_from_recording(put_on_top_recording("-y")).chain.matrix
+    got = extraction_from_recording(put_on_top_recording("-y"), Params()).chain.matrix
     assert np.array_equal(got, FIG_5_23_PUT), diff(got, FIG_5_23_PUT)
 
 
 def test_json_round_trip_keeps_the_matrix() -> None:
     rec = recording_from_json(recording_to_json(push_recording()), "push.json")
-    got = extraction_from_recording(rec).chain.matrix
+    got = extraction_from_recording(rec, Params()).chain.matrix
     assert np.array_equal(got, FIG_5_26_PUSH), diff(got, FIG_5_26_PUSH)
 
 
@@ -315,12 +316,12 @@ def test_shipped_example_is_the_put_on_top_scene() -> None:
     assert shipped.ids == rec.ids and shipped.fps == rec.fps
     assert np.array_equal(shipped.visible, rec.visible)
     assert np.allclose(shipped.boxes, rec.boxes, equal_nan=True, atol=1e-12)
-    got = extraction_from_recording(shipped).chain.matrix
+    got = extraction_from_recording(shipped, Params()).chain.matrix
     assert np.array_equal(got, FIG_5_23_PUT), diff(got, FIG_5_23_PUT)
 
 
 def test_shipped_push_example_is_the_push_scene() -> None:
     shipped = read_recording(EXAMPLES / "push.json")
     assert np.allclose(shipped.boxes, push_recording().boxes, atol=1e-12)
-    got = extraction_from_recording(shipped).chain.matrix
+    got = extraction_from_recording(shipped, Params()).chain.matrix
     assert np.array_equal(got, FIG_5_26_PUSH), diff(got, FIG_5_26_PUSH)

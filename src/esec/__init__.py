@@ -10,7 +10,7 @@ not import::
     import esec
 
     rec = esec.read_recording("put_on_top.json")
-    chain = esec.chain_from_recording(rec, esec.Params())
+    chain = esec.chain_from_recording(rec)       # the default profile; esec.Params(): the thesis
     builder = esec.ChainBuilder(rec.objects, rec.fps, rec.up)
     for frame in rec.frames():
         builder.push(frame)
@@ -42,6 +42,7 @@ _HOME: dict[str, str] = {
     # parameters
     "PROFILES": "esec.params",
     "Params": "esec.params",
+    "default_params": "esec.params",
     # chains
     "Chain": "esec.chain",
     "ChainBuilder": "esec.chain",
@@ -69,6 +70,8 @@ _HOME: dict[str, str] = {
     "samples_from_dataset": "esec.learn.samples",
     "FramePredictor": "esec.learn.stream",
     "Prediction": "esec.learn.predict",
+    "Belief": "esec.learn.predict",
+    "Decision": "esec.learn.predict",
     # simulated recordings
     "simulate_action": "esec.sim",
     "simulate_dataset": "esec.sim",
@@ -83,12 +86,14 @@ _HOME: dict[str, str] = {
 __all__ = [
     "PROFILES",
     "Aspect",
+    "Belief",
     "Chain",
     "ChainBuilder",
     "ChainClassifier",
     "ChainError",
     "ChainMethod",
     "DatasetError",
+    "Decision",
     "EsecError",
     "Extraction",
     "Frame",
@@ -109,6 +114,7 @@ __all__ = [
     "chain_from_json",
     "chain_from_recording",
     "chain_method",
+    "default_params",
     "extraction_from_recording",
     "library_chains",
     "load_library",
@@ -142,12 +148,12 @@ if TYPE_CHECKING:  # what static checkers see; at run time the names load lazily
     from esec.errors import ChainError, DatasetError, EsecError, ParameterError, RecordingError
     from esec.learn.chain_method import ChainMethod
     from esec.learn.classify import ChainClassifier
-    from esec.learn.predict import Prediction
+    from esec.learn.predict import Belief, Decision, Prediction
     from esec.learn.registry import chain_method
     from esec.learn.samples import Sample, sample_from_recording, samples_from_dataset
     from esec.learn.stream import FramePredictor
     from esec.library import LibraryAction, library_chains, load_library
-    from esec.params import PROFILES, Params
+    from esec.params import PROFILES, Params, default_params
     from esec.recording import (
         Frame,
         ObjectInfo,

@@ -26,7 +26,7 @@ from esec.geometry import touch_from_geometry
 from esec.learn.chain_method import ChainMethod
 from esec.learn.registry import chain_method
 from esec.learn.samples import Sample, hand_span_from_chain, sample_from_recording
-from esec.params import Params
+from esec.params import Params, default_params
 from esec.readers.kit import TruthSegment, main_action_from_segments, truth_episodes
 from esec.readers.take import Take
 from esec.recording import ObjectInfo, Recording
@@ -90,7 +90,7 @@ def contact_from_recording(
     ``contact_tolerance``, refined by oriented cubes and point clouds where the recording
     has them; thesis §4.5). The hand itself, the Ground and the ``ignore`` ids are always
     False."""
-    p = params if params is not None else Params()
+    p = params if params is not None else default_params()
     h = rec.index(hand)
     n = rec.n_objects
     if p.robust:
@@ -140,7 +140,7 @@ def episodes_from_contact(
 ) -> list[Episode]:
     """Cut one hand's contact ``(F, N)`` into episodes (module docstring for the rules).
     Neighbouring episodes share no frame: padding stops half-way between them."""
-    p = params if params is not None else Params()
+    p = params if params is not None else default_params()
     c = np.asarray(contact, dtype=np.bool_)
     n_frames = c.shape[0]
     any_touch: Bools = np.any(c, axis=1)
@@ -286,7 +286,7 @@ def analyse_episodes(
     """Segment, extract, classify and predict every episode of ``take`` with the fitted
     ``model``; ``truth`` (per side, :func:`esec.readers.kit.read_kit_ground_truth`) gives
     each episode's true class, the main action of the ground truth over its touch span."""
-    p = params if params is not None else Params()
+    p = params if params is not None else default_params()
     hs = dict(hands) if hands is not None else hands_of_take(take, p)
     rec = take.recording
     results: list[EpisodeResult] = []
@@ -334,7 +334,7 @@ def truth_recordings(
     """One labelled recording per ground-truth episode (:func:`esec.readers.kit.truth_episodes`):
     ``(side, k, recording)`` with the side's hand as the declared Hand, the episode's frames
     padded by the approach and retreat where the ground truth leaves idle frames."""
-    p = params if params is not None else Params()
+    p = params if params is not None else default_params()
     rec = take.recording
     numbers = np.asarray(take.frame_numbers)
     pad = max(1, round(p.episode_padding * rec.fps))
@@ -431,7 +431,7 @@ def results_from_takes(
     """The analysed episodes of every take against its ground truth. With ``model`` every
     take is classified by it; without, leave-one-take-out: each take by a model trained on
     the ground-truth episodes (:func:`truth_recordings`) of all the other takes."""
-    p = params if params is not None else Params()
+    p = params if params is not None else default_params()
     if model is not None:
         out: list[EpisodeResult] = []
         for take, truth in takes:

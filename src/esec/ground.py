@@ -24,7 +24,7 @@ import numpy.typing as npt
 
 from esec.errors import RecordingError
 from esec.geometry import box_gap, canonical_boxes, canonical_transform
-from esec.params import Params
+from esec.params import Params, default_params
 from esec.recording import UP_AXES, ObjectInfo, Recording, Up
 
 __all__ = [
@@ -89,7 +89,7 @@ def ground_from_boxes(
     in which an object touches a hand do not count towards its resting height. Raises
     :class:`RecordingError` when no other object is ever visible.
     """
-    p = params if params is not None else Params()
+    p = params if params is not None else default_params()
     canon = canonical_boxes(np.asarray(boxes, dtype=np.float64), up)
     vis = np.asarray(visible, dtype=np.bool_)
     n = canon.shape[1]

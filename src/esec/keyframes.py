@@ -39,7 +39,7 @@ from esec.chain import Chain, esec_from_relations
 from esec.errors import RecordingError
 from esec.fileio import Progress
 from esec.learn.samples import Sample
-from esec.params import Params
+from esec.params import Params, default_params
 from esec.readers.maniac_graph import KeyframeGraph, demonstration_folders, read_keyframe_graph
 from esec.recording import ObjectInfo
 from esec.relations import destroyed_from_visibility, dynamic_from_centres, mask_from_presence
@@ -266,7 +266,7 @@ def extraction_from_graph(g: KeyframeGraph, params: Params | None = None) -> Gra
     temporal filter and the event window do not apply (key frames are already events), and
     distances are between centroids."""
     # No boxes: the GC/MA/S test measures centre distances.
-    p = (params if params is not None else Params()).with_(
+    p = (params if params is not None else default_params()).with_(
         min_hold_frames=1, event_window=0.0, dynamic_distance="centre")
     gr = roles_from_graph(g)
     if gr.ground is None:

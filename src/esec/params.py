@@ -13,7 +13,7 @@ from typing import Any
 from esec.errors import ParameterError
 
 __all__ = ["DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "MAVRE", "PROFILES", "ROBUST", "Params",
-           "changed_parameters"]
+           "changed_parameters", "default_params"]
 
 #: The distances the dynamic relations' GC/MA/S test may measure (``Params.dynamic_distance``).
 DYNAMIC_DISTANCES: tuple[str, ...] = ("centre", "gap")
@@ -361,6 +361,13 @@ DEFAULT_PROFILE = "robust"
 #: Named parameter sets, selectable with ``--profile``: ``thesis`` is every default (the
 #: literal reproduction of the printed rules).
 PROFILES: dict[str, Params] = {"thesis": Params(), "mavre": MAVRE, "robust": ROBUST}
+
+
+def default_params() -> Params:
+    """The parameters used wherever none are given: the default profile
+    (:data:`DEFAULT_PROFILE`), the same in Python as on the command line. ``Params()`` is
+    the thesis' literal rules (``--profile thesis``)."""
+    return PROFILES[DEFAULT_PROFILE]
 
 
 def changed_parameters(params: Params) -> dict[str, Any]:

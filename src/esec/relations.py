@@ -28,13 +28,14 @@ from esec.geometry import (
     canonical_transform,
     touch_from_geometry,
 )
-from esec.params import Params
+from esec.params import Params, default_params
 from esec.recording.objects import ObjectLike
 from esec.symbols import Symbol
 from esec.tracker_noise import NoiseEstimate
 
 __all__ = [
     "DEFAULT_PARAMS",
+    "THESIS_PARAMS",
     "FrameRelations",
     "RecordingLike",
     "RelationTracker",
@@ -62,8 +63,13 @@ Floats = npt.NDArray[np.float64]
 Ints = npt.NDArray[np.intp]
 
 _I8: Final = np.int8
-#: The thesis' thresholds (a module-level default: Params is frozen, so sharing is safe).
-DEFAULT_PARAMS: Final = Params()
+#: The default profile's parameters, used by the recording-level functions and the stream
+#: (module-level: Params is frozen, so sharing is safe).
+DEFAULT_PARAMS: Final = default_params()
+#: The printed thresholds, the default of the elementary per-frame formulas
+#: (:func:`static_from_boxes`, :func:`dynamic_from_centres`, :func:`dynamic_from_boxes`), which
+#: are the thesis' equations as written.
+THESIS_PARAMS: Final = Params()
 # Pair-frames per block of the batch path: bounds the memory of the (frames, pairs, 6)
 # gathers while keeping every numpy call large enough to be fast.
 _BLOCK: Final = 1 << 14
@@ -167,7 +173,7 @@ def static_from_boxes(
     a: npt.ArrayLike,
     b: npt.ArrayLike,
     touch: npt.ArrayLike,
-    params: Params = DEFAULT_PARAMS,
+    params: Params = THESIS_PARAMS,
     inside_margin: npt.ArrayLike | None = None,
 ) -> Codes:
     """The main static spatial relation of ``a`` with respect to ``b`` (int8 codes).
@@ -285,7 +291,7 @@ def dynamic_from_centres(
     ri: npt.ArrayLike,
     rj: npt.ArrayLike,
     touch: npt.ArrayLike,
-    params: Params = DEFAULT_PARAMS,
+    params: Params = THESIS_PARAMS,
     gaps: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
 ) -> Codes:
     """Dynamic spatial relation from box centres now (``ci``, ``cj``) and at the reference
@@ -333,7 +339,7 @@ def dynamic_from_boxes(
     a_ref: npt.ArrayLike,
     b_ref: npt.ArrayLike,
     touch: npt.ArrayLike,
-    params: Params = DEFAULT_PARAMS,
+    params: Params = THESIS_PARAMS,
 ) -> Codes:
     """:func:`dynamic_from_centres` of the centres of boxes ``(..., 6)`` now and at the
     reference frame (and of their gaps, for ``dynamic_distance == "gap"``)."""

@@ -38,7 +38,7 @@ from esec.errors import DatasetError, ParameterError
 from esec.learn.predict import prediction_power
 from esec.learn.recogniser import EarlyPrediction, labels_of
 from esec.learn.samples import Sample
-from esec.params import Params
+from esec.params import Params, default_params
 
 __all__ = [
     "FEATURES",
@@ -287,7 +287,7 @@ class HMMClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
             raise ParameterError(
                 f"params: expected esec.params.Params, got {type(self.params).__name__}"
             )
-        return self.params if self.params is not None else Params()
+        return self.params if self.params is not None else default_params()
 
     # -- training ---------------------------------------------------------------------
 

@@ -23,7 +23,7 @@ from esec.chain.stream import (
 )
 from esec.errors import ChainError
 from esec.geometry import canonical_boxes
-from esec.params import Params
+from esec.params import Params, default_params
 from esec.recording.objects import ObjectLike
 from esec.relations import RecordingLike, relations_from_recording
 from esec.roles import (
@@ -62,7 +62,7 @@ def esec_from_relations(
     through :class:`~esec.chain.stream.ChainCore` as one block, so batch and stream share
     every other rule.
     """
-    p = params if params is not None else Params()
+    p = params if params is not None else default_params()
     t_raw = np.asarray(touch, dtype=np.int8)
     s_raw = np.asarray(static, dtype=np.int8)
     d_raw = np.asarray(dynamic, dtype=np.int8)
@@ -125,7 +125,7 @@ def extraction_from_recording(
 ) -> Extraction:
     """Relations of every pair (``relations_from_recording``), then roles and the ESEC
     (thesis §4.2-4.5); see :func:`esec_from_relations` for the rules."""
-    p = params if params is not None else Params()
+    p = params if params is not None else default_params()
     rel = relations_from_recording(rec, p)
     canon = canonical_boxes(np.asarray(rec.boxes, dtype=np.float64), rec.up)
     chain, assignment = esec_from_relations(

@@ -27,7 +27,7 @@ from esec.chain.model import (
     Chain,
 )
 from esec.errors import ChainError, RecordingError
-from esec.params import Params
+from esec.params import Params, default_params
 from esec.recording.model import Frame
 from esec.recording.objects import ObjectLike
 from esec.relations import RelationTracker, converse
@@ -135,7 +135,7 @@ class ChainCore:
         anchors: Anchors | None = None,
     ) -> None:
         self.objects = tuple(objects)
-        self.params = params if params is not None else Params()
+        self.params = params if params is not None else default_params()
         self.name = name
         self.source = source
         n = len(self.objects)
@@ -320,7 +320,7 @@ class ChainBuilder:
         roles: Mapping[str, str] | None = None,
         name: str = "",
     ) -> None:
-        self.params = params if params is not None else Params()
+        self.params = params if params is not None else default_params()
         self.up = up
         self._tracker = RelationTracker(objects, fps, up, self.params)
         self._core = ChainCore(objects, self.params, roles, name, fps=fps)

@@ -18,7 +18,7 @@ from esec.learn.classify import ChainClassifier, Classification, Labels, checked
 from esec.learn.predict import OnlinePredictor, Prediction, check_rule
 from esec.learn.recogniser import labels_of
 from esec.learn.samples import Sample
-from esec.params import Params
+from esec.params import Params, default_params
 
 __all__ = ["ChainMethod", "denoised_stream", "library_grammar"]
 
@@ -85,7 +85,7 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         )
 
     def _params(self) -> Params:
-        return self.params if self.params is not None else Params()
+        return self.params if self.params is not None else default_params()
 
     def _offline(self, sample: Sample) -> Chain:
         if self.denoise == "none":

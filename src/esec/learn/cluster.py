@@ -22,7 +22,7 @@ import numpy.typing as npt
 from esec.chain import Chain
 from esec.compare import similarity_matrix, similarity_to_many, stack_from_chains
 from esec.errors import ChainError
-from esec.params import Params
+from esec.params import Params, default_params
 from esec.report.figures import save_figure
 
 __all__ = [
@@ -99,7 +99,7 @@ def clustering_from_similarity(similarity: Floats, names: Sequence[str], sec: bo
     from scipy.cluster.hierarchy import fcluster, linkage
     from scipy.spatial.distance import squareform
 
-    p = params or Params()
+    p = params if params is not None else default_params()
     sim = np.asarray(similarity, dtype=np.float64)
     n = len(names)
     if sim.shape != (n, n):
@@ -156,7 +156,7 @@ def online_clustering_from_chains(chains: Sequence[Chain], params: Params | None
     similarity is above ε it joins that member's cluster, else a new cluster opens. The
     thesis draws the order at random; pass ``order`` (a permutation) to reproduce one.
     """
-    p = params or Params()
+    p = params if params is not None else default_params()
     n = len(chains)
     if n == 0:
         raise ChainError("online clustering: no chains given")

@@ -27,7 +27,7 @@ from esec.denoise import DenoiseMethod, denoise_chain, detect_cells
 from esec.errors import ChainError
 from esec.grammar import Grammar, learned_grammar
 from esec.learn.samples import Sample
-from esec.params import Params
+from esec.params import Params, default_params
 
 __all__ = [
     "NoiseRates", "frames_from_chain", "noise_rates", "rates_by_class", "total_rates",
@@ -128,7 +128,7 @@ def rates_by_class(
     ``clean[i]`` with noise). The grammar is learned from the noisy chains alone with
     ``prior`` (the library's) as prior: no label and no clean chain goes into it, as in
     cross-validation where it is learned from the training fold."""
-    p = params if params is not None else Params()
+    p = params if params is not None else default_params()
     grammar = learned_grammar([s.chain for s in noisy], prior, p.grammar_prior_weight)
     out: dict[str, list[NoiseRates]] = {}
     for n, c in zip(noisy, clean, strict=True):

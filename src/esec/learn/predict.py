@@ -50,7 +50,7 @@ from esec.learn.classify import (
     checked_labels,
     scores_from_similarities,
 )
-from esec.params import Params
+from esec.params import Params, default_params
 
 __all__ = [
     "NOT_YET",
@@ -258,7 +258,7 @@ class PredictionStream:
         calibration: Calibration | None = None, on_decision: DecisionCallback | None = None,
     ) -> None:
         check_is_fitted(model)
-        p = params if params is not None else Params()
+        p = params if params is not None else default_params()
         self.model = model
         self.classes = [str(c) for c in model.classes_]
         self.margin = float(p.prediction_margin)

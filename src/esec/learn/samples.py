@@ -22,7 +22,7 @@ from esec.chain import Chain, extraction_from_recording, row_index
 from esec.errors import DatasetError
 from esec.fileio import Progress, ProgressCallback
 from esec.geometry import canonical_boxes
-from esec.params import Params
+from esec.params import Params, default_params
 from esec.recording import Recording, dataset_paths, labelled_recording
 from esec.symbols import Aspect, Symbol
 
@@ -102,7 +102,7 @@ def samples_from_paths(
     """Samples of the given recordings of data set ``root`` (in the given order);
     ``workers > 1`` extracts in that many processes. Progress goes to ``progress``
     (:mod:`esec.fileio` protocol), never to the terminal."""
-    p = params if params is not None else Params()
+    p = params if params is not None else default_params()
     jobs = [(str(path), str(root), p) for path in paths]
     bar = Progress(len(jobs), label or f"extracting {root}", progress)
     out: list[Sample] = []

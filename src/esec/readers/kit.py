@@ -33,7 +33,7 @@ from esec.errors import DatasetError, LimitError, ParameterError, RecordingError
 from esec.fileio import progress
 from esec.ground import ground_from_boxes, recording_with_ground, up_from_boxes
 from esec.limits import Limits, current_limits, raise_hint
-from esec.params import Params
+from esec.params import Params, default_params
 from esec.readers.take import Take
 from esec.recording import UP_AXES, ObjectInfo, Recording, Up
 
@@ -113,7 +113,7 @@ def units_from_magnitude(values: npt.ArrayLike, params: Params | None = None) ->
     """``"mm"`` when the median absolute coordinate exceeds
     ``Params.millimetre_magnitude``, else ``"m"`` (a table-top scene in metres lies within a
     few metres of the sensor; in millimetres its coordinates are hundreds)."""
-    p = params if params is not None else Params()
+    p = params if params is not None else default_params()
     v = np.abs(np.asarray(values, dtype=np.float64))
     v = v[np.isfinite(v)]
     if v.size == 0:
@@ -430,7 +430,7 @@ def read_kit_take(
     refuses them) and identity switches (:func:`repair_identity_switches`).
     """
     _check_options(fps, units, up)
-    p = params if params is not None else Params()
+    p = params if params is not None else default_params()
     files = frame_files(folder)
     notes: dict[str, str] = {}
     per_frame: list[list[_Entry]] = []

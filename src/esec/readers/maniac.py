@@ -25,7 +25,7 @@ from esec.errors import RecordingError
 from esec.fileio import progress
 from esec.ground import ground_from_boxes, recording_with_ground, up_from_boxes
 from esec.limits import current_limits
-from esec.params import Params
+from esec.params import Params, default_params
 from esec.readers.kit import _check_options, _check_time_span, _gaps, units_from_magnitude
 from esec.readers.pcd import read_pcd
 from esec.readers.take import Take
@@ -107,7 +107,7 @@ def read_maniac_take(
     :func:`esec.readers.kit.read_kit_take`; Kinect clouds are metres in a camera frame.
     """
     _check_options(fps, units, up)
-    p = params if params is not None else Params()
+    p = params if params is not None else default_params()
     frames = maniac_frames(folder)
     per_frame: list[dict[int, npt.NDArray[np.float64]]] = []
     pcd_notes: dict[str, None] = {}
