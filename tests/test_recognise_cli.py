@@ -138,14 +138,16 @@ def test_bad_input_is_one_clear_line(args: list[str], needle: str,
 
 
 def test_wrong_option_values_exit_2_without_traceback(dataset: Path) -> None:
-    for args in (["evaluate", str(dataset), "--denoise", "smooth"],
-                 ["evaluate", str(dataset), "--method", "lstm"],
-                 ["evaluate", str(dataset), "--cv", "0"]):
+    # the error names the option the user typed, not the library's parameter
+    for args, option in ((["evaluate", str(dataset), "--denoise", "smooth"], "--denoise"),
+                         (["evaluate", str(dataset), "--method", "lstm"], "--method"),
+                         (["evaluate", str(dataset), "--cv", "0"], "--cv")):
         r = subprocess.run([sys.executable, "-m", "esec", *args], capture_output=True,
                            text=True, timeout=120)
         assert r.returncode == 2, (args, r.stderr)
         assert "Traceback" not in r.stderr
         assert len(r.stderr.strip().splitlines()) == 1
+        assert option in r.stderr, r.stderr
 
 
 def test_noise_command_json_and_errors(dataset: Path, tmp_path: Path,

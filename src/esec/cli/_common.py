@@ -139,10 +139,17 @@ def print_table(header: Sequence[str], rows: Sequence[Sequence[object]],
         print("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip())
 
 
-def split_list(text: str, what: str) -> list[str]:
+def split_list(text: str, what: str, choices: Sequence[str] | None = None) -> list[str]:
+    """The items of a comma-separated option; with ``choices``, an unknown item is the
+    option's error (before any work is done), naming the option and the choices."""
     items = [t.strip() for t in text.split(",") if t.strip()]
     if not items:
         raise ParameterError(f"{what}: expected a comma-separated list, got {text!r}")
+    if choices is not None:
+        for item in items:
+            if item not in choices:
+                raise ParameterError(
+                    f"{what}: expected one of {', '.join(choices)}, got {item!r}")
     return items
 
 

@@ -252,7 +252,8 @@ def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
 @click.argument("dataset", required=False, metavar="DATASET")
 @click.option("--train", metavar="DIR", help="training data set folder (with --test)")
 @click.option("--test", metavar="DIR", help="test data set folder (with --train)")
-@click.option("--cv", type=int, default=20, metavar="N", help="repetitions (default 20)")
+@click.option("--cv", type=click.IntRange(min=1), default=20, metavar="N",
+              help="repetitions (default 20)")
 @click.option("--train-fraction", type=float, default=2 / 3, metavar="F",
               help="share of each class used for training (default 2/3)")
 @click.option("--seed", type=int, default=0, help="seed of the random splits")
@@ -317,8 +318,11 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
     from esec.report.evaluation import curve_table, plot_curve, summary_table, write_report
 
     params = tuning.params()
-    methods = split_list(method, "--method")
-    denoisers = split_list(denoise, "--denoise")
+    from esec.denoise import DENOISERS
+    from esec.learn.registry import METHODS
+
+    methods = split_list(method, "--method", sorted(METHODS))
+    denoisers = split_list(denoise, "--denoise", DENOISERS)
     if plot:
         plot_path(plot, "--plot")
         if rule != "calibrated":
