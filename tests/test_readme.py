@@ -170,7 +170,12 @@ def test_readme_live_prediction_decides_as_offline(kind: str,
     if offline.rule in ("end", "floor"):  # decided only by the end of the recording
         assert belief.decision is None
     else:
-        assert belief.decision is not None and belief.frame == offline.decision_frame
+        # the decision names the frame offline prediction names; the stream knows it once
+        # that column has settled, at the same frame or a few later
+        assert belief.decision is not None
+        assert belief.decision.frame == offline.decision_frame
+        assert offline.decision_frame <= belief.frame <= offline.decision_frame + round(
+            rec.fps * (esec.default_params().dynamic_settling + 0.5))
         assert (belief.decision.label, belief.decision.column) == (
             offline.label, offline.decision_column)
     assert offline.label == rec.label
