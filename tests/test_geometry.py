@@ -263,3 +263,35 @@ def test_touch_cloud_against_a_box() -> None:
     assert not touch_from_geometry(boxes, pairs, 0.005, points={0: [cloud]})[0, 0]
     near = np.array([[0.0, 0, 0], [0.95, 0.05, 0.5]])  # inside the second box
     assert touch_from_geometry(boxes, pairs, 0.005, points={0: [near]})[0, 0]
+
+
+def test_touch_levels_are_each_tolerance_on_its_own() -> None:
+    """Several tolerances in one pass (clouds, oriented cubes, boxes; with and without the
+    cloud cache, static and changing clouds) answer exactly as one call per tolerance."""
+    from esec.geometry import CloudCache, touch_levels_from_geometry
+
+    rng = np.random.default_rng(3)
+    n_frames, tols = 6, (0.004, 0.012, 0.03)
+    base = [rng.uniform(0, 0.1, (300, 3)) + np.array([0.105 * k, 0.0, 0.0]) for k in range(4)]
+    clouds: dict[int, list[np.ndarray | None]] = {0: [], 1: [], 2: []}
+    boxes = np.empty((n_frames, 4, 6))
+    for f in range(n_frames):
+        for k in range(3):
+            c = base[k] if k == 0 else base[k] + np.array([-0.004 * f * k, 0.0, 0.0])
+            clouds[k].append(c)
+            boxes[f, k] = aabb_from_points(c)
+        boxes[f, 3] = aabb_from_points(base[3] + np.array([-0.01 * f, 0, 0]))
+    cubes = np.full((n_frames, 4, 10), np.nan)
+    cubes[:, 3] = np.concatenate(
+        ((boxes[:, 3, :3] + boxes[:, 3, 3:]) / 2, boxes[:, 3, 3:] - boxes[:, 3, :3],
+         np.tile([np.cos(0.2), 0, 0, np.sin(0.2)], (n_frames, 1))), axis=1)
+    pairs = np.array(list(itertools.combinations(range(4), 2)))
+    for cached in (False, True):
+        cache = CloudCache() if cached else None
+        levels = touch_levels_from_geometry(boxes, pairs, tols, cubes, clouds, cache=cache)
+        for t, got in zip(tols, levels, strict=True):
+            one = touch_from_geometry(boxes, pairs, t, cubes, clouds,
+                                      cache=CloudCache() if cached else None)
+            assert np.array_equal(got, one)
+    # The tolerances differ somewhere (otherwise the test could not fail).
+    assert not np.array_equal(levels[0], levels[-1])

@@ -315,3 +315,37 @@ def test_appearing_needs_no_minimum_duration() -> None:
     thesis = relations_from_recording(rec, Params()).touch[:, col]
     assert (robust[:30] == Symbol.A).all() and (thesis[:30] == Symbol.A).all()
     assert robust[30] == thesis[30] == Symbol.T
+
+
+def _wandering(n: int, n_frames: int, seed: int) -> object:
+    """``n`` boxes of different sizes over 3 m: half drift, half wander, with 2 mm
+    jitter and drop-outs, so that pairs come into and leave each other's neighbourhood."""
+    rng = np.random.default_rng(seed)
+    start = rng.uniform(-1.5, 1.5, (1, n, 3))
+    steps = rng.normal(0.0, 0.02, (n_frames, n, 3))
+    steps[:, : n // 2] *= 0.1
+    centres = start + np.cumsum(steps, axis=0)
+    size = rng.uniform(0.03, 0.4, (1, n, 3))
+    boxes = np.concatenate([centres - size / 2, centres + size / 2], axis=-1)
+    boxes = boxes + rng.normal(0.0, 0.002, boxes.shape)
+    vis = rng.random((n_frames, n)) >= 0.05
+    return recording_from_boxes([f"o{k}" for k in range(n)], boxes, vis, fps=30.0,
+                                roles={"hand": "o0"})
+
+
+def test_streaming_skips_far_pairs_and_still_equals_batch() -> None:
+    """With more than 64 pairs the stream works out only the pairs within reach; a pair
+    out of range is N, O, Q, and the result equals the batch path frame by frame."""
+    rec = _wandering(16, 300, 4)
+    batch = relations_from_recording(rec, ROBUST)
+    tracker = RelationTracker(rec.objects, rec.fps, rec.up, ROBUST)
+    rows = [tracker.push(rec.boxes[f], rec.visible[f])  # type: ignore[attr-defined]
+            for f in range(rec.n_frames)]  # type: ignore[attr-defined]
+    for name in ("touch", "static", "dynamic"):
+        assert np.array_equal(np.array([getattr(r, name) for r in rows]), getattr(batch, name))
+    dyn = batch.dynamic
+    present = dyn != Symbol.A
+    q = (dyn == Symbol.Q) & present
+    # Far pairs exist, near pairs exist, and some pair crosses between the two.
+    assert q.any() and (present & ~q).any()
+    assert (q[1:] & present[:-1] & ~q[:-1]).any() or (~q[1:] & present[1:] & q[:-1]).any()

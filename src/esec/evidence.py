@@ -27,14 +27,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Final, Protocol
 
 import numpy as np
 import numpy.typing as npt
 from scipy.signal import lfilter
 
-from esec.geometry import CloudCache, box_gap, canonical_boxes, touch_from_geometry
+from esec.geometry import CloudCache, canonical_boxes, touch_levels_from_geometry
 from esec.params import Params
 from esec.symbols import Symbol
 from esec.tracker_noise import NoiseEstimate, NoiseMeter, noise_per_frame
@@ -125,11 +125,28 @@ def support_from_boxes(a: npt.ArrayLike, b: npt.ArrayLike) -> Bools:
     """Vertical contact of canonical boxes ``(..., 6)``: their footprints overlap and they
     meet across a horizontal face (the overlap along the up axis is the smallest), i.e. one
     rests on the other. Gravity makes such a contact real without further evidence."""
-    x = np.asarray(a, dtype=np.float64)
-    y = np.asarray(b, dtype=np.float64)
-    ov = np.minimum(x[..., 3:], y[..., 3:]) - np.maximum(x[..., :3], y[..., :3])
+    return _support(_overlap(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)))
+
+
+def _overlap(a: Floats, b: Floats) -> Floats:
+    """Per-axis overlap ``(..., 3)`` of boxes ``(..., 6)`` (negative: their separation)."""
+    out: Floats = np.minimum(a[..., 3:], b[..., 3:]) - np.maximum(a[..., :3], b[..., :3])
+    return out
+
+
+def _support(ov: Floats) -> Bools:
     o0, o1, o2 = ov[..., 0], ov[..., 1], ov[..., 2]
     out: Bools = (o0 > 0) & (o1 > 0) & (o2 <= np.minimum(o0, o1))
+    return out
+
+
+def _gap(ov: Floats) -> Floats:
+    """:func:`esec.geometry.box_gap` from the overlap: per axis the separation is
+    ``max(lo) - min(hi)`` where positive, the larger of box_gap's two cross differences
+    (the same floating-point number: rounding is monotone)."""
+    g = np.maximum(-ov, 0.0)
+    gx, gy, gz = g[..., 0], g[..., 1], g[..., 2]
+    out: Floats = np.sqrt(gx * gx + gy * gy + gz * gz)
     return out
 
 
@@ -160,6 +177,9 @@ class _Tol:
     hold: Floats
     evidence: Bools
 
+    def rows(self, sl: slice) -> _Tol:
+        return _Tol(*(getattr(self, f.name)[sl] for f in fields(self)))
+
 
 def _tolerances(sigma: Floats, evidence: Bools, p: Params) -> _Tol:
     ks = p.noise_scale * sigma
@@ -178,51 +198,88 @@ def _tolerances(sigma: Floats, evidence: Bools, p: Params) -> _Tol:
     )
 
 
-def _moves_events(disp: Floats, tol: _Tol, visible: Bools) -> tuple[Bools, Bools]:
-    n = _norm(disp)
-    on = (n > tol.move_on) & visible
-    off = ~(n >= tol.move_off) | ~visible  # NaN (just appeared) stops
+def _moves_events(norm: Floats, tol: _Tol, visible: Bools) -> tuple[Bools, Bools]:
+    """Start and stop of "moves" from the norm of an object's displacement over its
+    window."""
+    on = (norm > tol.move_on) & visible
+    off = ~(norm >= tol.move_off) | ~visible  # NaN (just appeared) stops
     return on, off
 
 
-def _pair_signals(
-    now_i: Floats, now_j: Floats, ref_i: Floats, ref_j: Floats, p: Params
-) -> tuple[Floats, Floats, Floats, Bools]:
-    """Gap now, the distance change over the window, the centre distance now and the
-    vertical-contact test, elementwise over leading dimensions."""
-    gap = box_gap(now_i, now_j)
-    cen = _norm(_centres(now_i) - _centres(now_j))
-    if p.dynamic_distance == "gap":
-        delta = gap - box_gap(ref_i, ref_j)
-    else:
-        delta = cen - _norm(_centres(ref_i) - _centres(ref_j))
-    return gap, delta, cen, support_from_boxes(now_i, now_j)
+class _Frames:
+    """The batch form of the state updates: hysteresis over the frames of a block."""
+
+    @staticmethod
+    def latch(on: Bools, off: Bools, initial: Bools) -> Bools:
+        return latch(on, off, initial)
+
+    @staticmethod
+    def before(x: Bools, initial: Bools) -> Bools:
+        """Each frame's value of the frame before (``initial`` before the block)."""
+        return np.concatenate((initial[None], x[:-1]))
 
 
-def _comove(d_i: Floats, d_j: Floats, mov_i: Bools, mov_j: Bools, ratio: float) -> Bools:
-    rel = _norm(d_i - d_j)
-    big = np.maximum(_norm(d_i), _norm(d_j))
-    out: Bools = mov_i & mov_j & (rel <= ratio * big)
+class _Step:
+    """The streaming form: one frame, the state of the frame before."""
+
+    @staticmethod
+    def latch(on: Bools, off: Bools, initial: Bools) -> Bools:
+        out: Bools = on | (initial & ~off)
+        return out
+
+    @staticmethod
+    def before(x: Bools, initial: Bools) -> Bools:
+        return initial
+
+
+@dataclass(frozen=True)
+class _Held:
+    """Per-pair states carried from frame to frame: within the contact tolerance (with
+    hysteresis), held (contact from evidence), and the arrival token (the pair was apart
+    since it last came to rest together)."""
+
+    near: Bools
+    held: Bools
+    token: Bools
+
+
+def _contact(
+    how: type[_Frames] | type[_Step], before: _Held, tol: _Tol, enter: Bools, keep: Bools,
+    gap: Floats, support: Bools, dist: Floats, dist_r: Floats, rel: Floats, together: Bools,
+    still: Bools, both: Bools, may_arrive: Bools,
+) -> tuple[Bools, _Held]:
+    """Touch of a block of pairs (module docstring), the same expressions for every frame
+    of the batch (``how`` = :class:`_Frames`) and for one streamed frame (:class:`_Step`).
+
+    ``rel`` is the norm of the change of the centre offset over the short (rest) window,
+    ``dist``/``dist_r`` the centre distance now and at the start of that window; ``still``:
+    one of the two has not moved over it."""
+    near = how.latch(enter & both, ~keep | ~both, before.near)
+    rest = (rel <= tol.move_on) & both
+    depart = (dist - dist_r > tol.depart) & still & both
+    token = how.latch(both & (gap > tol.far), ~both | (near & rest), before.token)
+    had_token = how.before(token, before.token)
+    gone = ~both | depart | ~(gap <= tol.hold)
+    arrive = near & rest & had_token & may_arrive
+    held = how.latch((near & together) | arrive, gone, before.held)
+    touch: Bools = np.where(tol.evidence, (near & support) | held, near)
+    return touch, _Held(near, held, token)
+
+
+def _comove(dd: Floats, n_i: Floats, n_j: Floats, mov_i: Bools, mov_j: Bools, ratio: float
+            ) -> Bools:
+    """Both move, and their displacements ``d_i, d_j`` (norms ``n_i, n_j``; ``dd`` the norm
+    of ``d_i - d_j``) differ by at most ``ratio`` of the larger: they move together."""
+    out: Bools = mov_i & mov_j & (dd <= ratio * np.maximum(n_i, n_j))
     return out
 
 
-def _rest_depart(
-    rel: Floats, now: Floats, d_i: Floats, d_j: Floats, move_on: Floats, away: Floats,
-    both: Bools,
-) -> tuple[Bools, Bools]:
-    """Over the short window, from the change ``rel`` of the centre offset ``now``: the pair
-    at rest relative to each other (``rest``), and one of them moving away from the other
-    (the centre distance grows by more than ``away``) while that one rests (``depart``)."""
-    r = _norm(rel)
-    still = (_norm(d_i) <= move_on) | (_norm(d_j) <= move_on)
-    rest: Bools = (r <= move_on) & both
-    depart: Bools = (_norm(now) - _norm(now - rel) > away) & still & both
-    return rest, depart
+_T_PACKED: Final = np.int16(int(Symbol.T) * _PACK * _PACK)
+_N_PACKED: Final = np.int16(int(Symbol.N) * _PACK * _PACK)
 
 
 def _codes(
-    touch: Bools, static: Codes, gc: Bools, ma: Bools, mov_i: Bools, mov_j: Bools,
-    cen: Floats, radius: float,
+    touch: Bools, gc: Bools, ma: Bools, mov_i: Bools, mov_j: Bools, cen: Floats, radius: float,
 ) -> Codes:
     together = np.where(
         mov_i & mov_j, _I8(Symbol.MT), np.where(mov_i | mov_j, _I8(Symbol.FMT), _I8(Symbol.HT))
@@ -233,17 +290,16 @@ def _codes(
     return out
 
 
-def _presence(t: npt.NDArray[np.integer]) -> Bools:
-    out: Bools = (t == _I8(Symbol.A)) | (t == _I8(Symbol.X))
-    return out
-
-
-def _presence_changes(t: Codes) -> Bools:
-    """Frames where a pair becomes absent or destroyed, or present again: the tracker says
-    so, no minimum duration confirms it (a new fragment is not Absent for a while)."""
-    pres = _presence(t)
-    out = np.zeros(t.shape, dtype=np.bool_)
-    out[1:] = pres[1:] != pres[:-1]
+def _packed_codes(
+    touch: Bools, static: Codes, dynamic: Codes, absent: Bools, destroyed: Bools
+) -> npt.NDArray[np.int16]:
+    """The (touch, static, dynamic) triple in one int16 (for the minimum duration), X where
+    destroyed, else A where absent (as :func:`esec.relations.mask_from_presence`)."""
+    t = np.where(touch, _T_PACKED, _N_PACKED)
+    packed = t + static.astype(np.int16) * np.int16(_PACK) + dynamic
+    out: npt.NDArray[np.int16] = np.where(
+        destroyed, _X_PACKED, np.where(absent, _A_PACKED, packed)
+    ).astype(np.int16)
     return out
 
 
@@ -251,12 +307,19 @@ def _pack(t: Codes, s: Codes, d: Codes) -> npt.NDArray[np.int16]:
     return (t.astype(np.int16) * _PACK + s.astype(np.int16)) * _PACK + d.astype(np.int16)
 
 
+_CODE: Final = np.arange(_PACK * _PACK * _PACK, dtype=np.int32)
+#: Lookup tables from a packed triple to its touch, static and dynamic codes.
+_UNPACK: Final = tuple(
+    (x % _PACK).astype(_I8) for x in (_CODE // (_PACK * _PACK), _CODE // _PACK, _CODE)
+)
+
+
 def _unpack(x: npt.NDArray[np.int16]) -> tuple[Codes, Codes, Codes]:
-    return (
-        (x // (_PACK * _PACK)).astype(_I8),
-        ((x // _PACK) % _PACK).astype(_I8),
-        (x % _PACK).astype(_I8),
-    )
+    return _UNPACK[0][x], _UNPACK[1][x], _UNPACK[2][x]
+
+
+_X_PACKED: Final = np.int16(((int(Symbol.X) * _PACK) + int(Symbol.X)) * _PACK + int(Symbol.X))
+_A_PACKED: Final = np.int16(((int(Symbol.A) * _PACK) + int(Symbol.A)) * _PACK + int(Symbol.A))
 
 
 def _needs_evidence(
@@ -341,8 +404,13 @@ def robust_relations(
 
     ``boxes (F, N, 6)`` in file coordinates, NaN where invisible; ``starts (F, N)`` the
     first frame of each object's visible run; ``absent_destroyed`` the pair masks.
+
+    Per object and frame the smoothed boxes, centres, window displacements and "moves"
+    are computed once; per pair the gap, the centre offset and distance of every frame
+    are computed once, in blocks of frames, and the values at a window's reference frame
+    are looked up (the last rows of the block before are carried over).
     """
-    from esec.relations import mask_from_presence, static_from_boxes, touch_symbols
+    from esec.relations import static_from_boxes
 
     p = params
     raw_vis = np.asarray(visible, dtype=np.bool_)
@@ -355,8 +423,9 @@ def robust_relations(
     bridge = 0 if exact_geometry else p.duration_frames(fps) - 1
     canon, vis = bridge_gaps(raw_canon, raw_vis, bridge)
     starts = _run_starts(vis)
-    i0, j0 = pairs[:, 0], pairs[:, 1]
-    absent_destroyed = (~(vis[:, i0] & vis[:, j0]), absent_destroyed[1])
+    i, j = pairs[:, 0], pairs[:, 1]
+    n_pairs = pairs.shape[0]
+    destroyed = absent_destroyed[1]
     if p.noise_scale <= 0:
         sigma = np.zeros(n_frames)
         size = np.zeros(n_frames)
@@ -370,67 +439,78 @@ def robust_relations(
     k = p.window_frames(fps)
     kr = p.rest_frames(fps)
     frames = np.arange(n_frames, dtype=np.intp)[:, None]
-    ref_obj = np.maximum(np.maximum(frames - k, 0), starts)
+    objs = np.arange(n)[None, :]
     cen = _centres(smooth)
-    disp = cen - cen[ref_obj, np.arange(n)[None, :]]
-    disp_r = cen - cen[np.maximum(np.maximum(frames - kr, 0), starts), np.arange(n)[None, :]]
-    mov_on, mov_off = _moves_events(disp, tol, vis)
+    disp = cen - cen[np.maximum(np.maximum(frames - k, 0), starts), objs]
+    norm_w = _norm(disp)
+    norm_r = _norm(cen - cen[np.maximum(np.maximum(frames - kr, 0), starts), objs])
+    mov_on, mov_off = _moves_events(norm_w, tol, vis)
     moving = latch(mov_on, mov_off)
-    i, j = pairs[:, 0], pairs[:, 1]
-    absent, destroyed = absent_destroyed
-    n_pairs = pairs.shape[0]
-    t = np.empty((n_frames, n_pairs), dtype=_I8)
-    s = np.empty_like(t)
-    d = np.empty_like(t)
+    still = norm_r <= tol.move_on
+    packed = np.empty((n_frames, n_pairs), dtype=np.int16)
     may_arrive = _may_arrive(objects, pairs)
-    # near, held, gc, ma, approach token before the block
-    state = np.zeros((5, n_pairs), dtype=np.bool_)
-    caches = (None, None) if points is None else (CloudCache(), CloudCache())
+    state = _Held(*(np.zeros(n_pairs, dtype=np.bool_) for _ in range(3)))
+    gc = ma = np.zeros((1, n_pairs), dtype=np.bool_)
+    cache = None if points is None else CloudCache()
     raw = np.where(raw_vis[..., None], boxes, np.nan)
+    cols = np.arange(n_pairs)[None, :]
+    carry = max(k, kr)
+    reach = np.maximum(np.maximum(tol.leave, tol.hold), tol.far)
+    # The rows of the frames before the block that a window may reach back to.
+    back_gap, back_dist = np.zeros((0, n_pairs)), np.zeros((0, n_pairs))
+    back_off = np.zeros((0, n_pairs, 3))
     step = max(1, _BLOCK // max(1, n_pairs))
     for first in range(0, n_frames, step):
         sl = slice(first, min(n_frames, first + step))
         fr = frames[sl]
-        ref = np.maximum(np.maximum(fr - k, 0), np.maximum(starts[sl, i], starts[sl, j]))
+        bt = tol.rows(sl)
         now_i, now_j = smooth[sl, i], smooth[sl, j]
-        ref_i, ref_j = smooth[ref, i[None, :]], smooth[ref, j[None, :]]
-        gap, delta, dist, support = _pair_signals(now_i, now_j, ref_i, ref_j, p)
+        ov = _overlap(now_i, now_j)
+        gap = _gap(ov)
+        off = cen[sl, i] - cen[sl, j]
+        dist = _norm(off)
+        ext_gap = np.concatenate((back_gap, gap))
+        ext_dist = np.concatenate((back_dist, dist))
+        ext_off = np.concatenate((back_off, off))
+        base = first - back_gap.shape[0]
+        s_ij = np.maximum(starts[sl, i], starts[sl, j])
+        ref = np.maximum(np.maximum(fr - k, 0), s_ij) - base
+        ref_r = np.maximum(np.maximum(fr - kr, 0), s_ij) - base
+        back_gap, back_dist, back_off = ext_gap[-carry:], ext_dist[-carry:], ext_off[-carry:]
         both = vis[sl, i] & vis[sl, j]
-        ev = tol.evidence[sl]
         if exact_geometry:
             bp = None if points is None else {q: seq[sl] for q, seq in points.items()}
             bc = None if cubes is None else cubes[sl]
-            enter = touch_from_geometry(raw[sl], pairs, p.contact_tolerance, bc, bp,
-                                        cache=caches[0], first_frame=first)
-            keep = touch_from_geometry(raw[sl], pairs, p.contact_tolerance + p.contact_release,
-                                       bc, bp, cache=caches[1], first_frame=first)
+            enter, keep = touch_levels_from_geometry(
+                raw[sl], pairs, (p.contact_tolerance, p.contact_tolerance + p.contact_release),
+                bc, bp, cache=cache, first_frame=first)
         else:
-            enter = gap <= tol.enter[sl]
-            keep = gap <= tol.leave[sl]
-        near = latch(enter & both, ~keep | ~both, state[0])
+            enter = gap <= bt.enter
+            keep = gap <= bt.leave
         mi, mj = moving[sl, i], moving[sl, j]
-        together = _comove(disp[sl, i], disp[sl, j], mi, mj, p.comotion_ratio)
-        ref_r = np.maximum(np.maximum(fr - kr, 0), np.maximum(starts[sl, i], starts[sl, j]))
-        off_now = cen[sl, i] - cen[sl, j]
-        rel = off_now - (cen[ref_r, i[None, :]] - cen[ref_r, j[None, :]])
-        rest, depart = _rest_depart(rel, off_now, disp_r[sl, i], disp_r[sl, j], tol.move_on[sl],
-                                    tol.depart[sl], both)
-        token = latch(both & (gap > tol.far[sl]), ~both | (near & rest), state[4])
-        token_before = np.concatenate((state[4][None], token[:-1]))
-        gone = ~both | depart | ~(gap <= tol.hold[sl])
-        arrive = near & rest & token_before & may_arrive
-        held = latch((near & together) | arrive, gone, state[1])
-        touch = np.where(ev, (near & support) | held, near)
-        static = static_from_boxes(now_i, now_j, touch, p, tol.inside[sl])
-        don, doff = tol.dist_on[sl], tol.dist_off[sl]
-        gc = latch((delta < -don) & both, ~(delta <= -doff) | ~both, state[2])
-        ma = latch((delta > don) & both, ~(delta >= doff) | ~both, state[3])
-        state = np.stack((near[-1], held[-1], gc[-1], ma[-1], token[-1]))
-        dynamic = _codes(touch, static, gc, ma, mi, mj, dist, p.neighbour_radius)
-        t[sl] = mask_from_presence(touch_symbols(touch), absent[sl], destroyed[sl])
-        s[sl] = mask_from_presence(static, absent[sl], destroyed[sl])
-        d[sl] = mask_from_presence(dynamic, absent[sl], destroyed[sl])
-    t, s, d = _unpack(dwell(_pack(t, s, d), p.duration_frames(fps), _presence_changes(t)))
+        nw = norm_w[sl]
+        dd = _norm(disp[sl, i] - disp[sl, j])
+        together = _comove(dd, nw[:, i], nw[:, j], mi, mj, p.comotion_ratio)
+        rel = _norm(off - ext_off[ref_r, cols])
+        touch, state = _contact(
+            _Frames, state, bt, enter, keep, gap, _support(ov), dist, ext_dist[ref_r, cols],
+            rel, together, still[sl, i] | still[sl, j], both, may_arrive,
+        )
+        static = static_from_boxes(now_i, now_j, touch, p, bt.inside)
+        ref_value = ext_gap if p.dynamic_distance == "gap" else ext_dist
+        delta = (gap if p.dynamic_distance == "gap" else dist) - ref_value[ref, cols]
+        # Beyond the neighbour radius and every contact threshold a pair is Q and keeps
+        # no Getting close / Moving apart state (the stream skips such pairs).
+        cand = both & ((dist <= p.neighbour_radius) | (gap <= reach[sl]))
+        gc = latch((delta < -bt.dist_on) & cand, ~(delta <= -bt.dist_off) | ~cand, gc[-1])
+        ma = latch((delta > bt.dist_on) & cand, ~(delta >= bt.dist_off) | ~cand, ma[-1])
+        state = _Held(state.near[-1], state.held[-1], state.token[-1])
+        dynamic = _codes(touch, gc, ma, mi, mj, dist, p.neighbour_radius)
+        packed[sl] = _packed_codes(touch, static, dynamic, ~both, destroyed[sl])
+    presence = ~vis[:, i] | ~vis[:, j] | destroyed
+    changes = np.zeros(presence.shape, dtype=np.bool_)
+    changes[1:] = presence[1:] != presence[:-1]
+    t, s, d = _unpack(dwell(packed, p.duration_frames(fps), changes))
     return RobustRelations(t, s, d, est)
 
 
@@ -490,13 +570,11 @@ class _Smoother:
 
     def push(self, boxes: Floats, visible: Bools, alpha: float) -> Floats:
         out = np.where(visible[:, None], boxes, np.nan)
-        cont = visible & self.active
-        if alpha < 1.0 and cont.any():
-            y, _ = lfilter(
-                [alpha], [1.0, alpha - 1.0], boxes[cont][None], axis=0,
-                zi=((1.0 - alpha) * self.state[cont])[None],
-            )
-            out[cont] = y[0]
+        if alpha < 1.0:
+            # One step of lfilter([α], [1, α - 1]) with the state as its initial
+            # condition: α x + (1 - α) y, the very products and sum it forms.
+            y = alpha * boxes + (1.0 - alpha) * self.state
+            out = np.where((visible & self.active)[:, None], y, out)
         self.state = np.where(visible[:, None], out, self.state)
         self.active = visible.copy()
         return out
@@ -504,7 +582,14 @@ class _Smoother:
 
 class RobustTracker:
     """Streaming form of :func:`robust_relations`: ``push`` one frame's boxes (file
-    coordinates, NaN rows invisible) returns its ``(touch, static, dynamic)`` codes."""
+    coordinates, NaN rows invisible) returns its ``(touch, static, dynamic)`` codes.
+
+    Per object, ring buffers keep the smoothed boxes and centres of the dynamic window.
+    Pairs whose outcome is fixed (centres beyond the neighbour radius and gap beyond every
+    contact threshold: N, O, Q, not near, not held, no GC/MA state) are found with one
+    centre-distance bound and skip all other work, so that the cost follows the pairs that
+    are neighbours; when most pairs are, all are computed at once (the same numbers).
+    """
 
     def __init__(
         self, objects: Sequence[_Obj], fps: float, up: str, pairs: Ints, params: Params,
@@ -520,29 +605,49 @@ class RobustTracker:
         self.alpha = ema_alpha(p.smoothing_time, fps)
         self.meter = NoiseMeter(fps, p, _ground_indices(objects))
         self.smoother = _Smoother(n)
-        self._ring = np.full((self.window + 1, n, 6), np.nan)
+        n_pairs = pairs.shape[0]
+        w = self.window + 1
+        self._i, self._j = pairs[:, 0].copy(), pairs[:, 1].copy()
+        self._objs = np.arange(n)
+        self._box_ring = np.full((w, n, 6), np.nan)
+        self._centre_ring = np.full((w, n, 3), np.nan)
+        self._refs = np.zeros((2, n), dtype=np.intp)
         self._starts = np.full(n, -1, dtype=np.intp)
         self._was = np.zeros(n, dtype=np.bool_)
-        n_pairs = pairs.shape[0]
         self._moving = np.zeros(n, dtype=np.bool_)
-        self._near = np.zeros(n_pairs, dtype=np.bool_)
-        self._held = np.zeros(n_pairs, dtype=np.bool_)
-        self._token = np.zeros(n_pairs, dtype=np.bool_)
+        self._state = _Held(*(np.zeros(n_pairs, dtype=np.bool_) for _ in range(3)))
         self._may_arrive = _may_arrive(objects, pairs)
         self._gc = np.zeros(n_pairs, dtype=np.bool_)
         self._ma = np.zeros(n_pairs, dtype=np.bool_)
+        # Codes of a pair beyond every threshold: N, O, Q.
+        self._far_codes = np.full(n_pairs, _N_PACKED + np.int16(
+            int(Symbol.O) * _PACK + int(Symbol.Q)), dtype=np.int16)
+        self._all = n_pairs <= 64  # few pairs: bounding them costs more than it saves
         self._dwell_frames = p.duration_frames(fps)
         self._last: npt.NDArray[np.int16] | None = None
+        self._last_presence = np.zeros(n_pairs, dtype=np.bool_)
         self._run = np.zeros(n_pairs, dtype=np.int64)
         self._out = np.zeros(n_pairs, dtype=np.int16)
-        self._clouds = (CloudCache(), CloudCache())
+        self._clouds = CloudCache()
         self._since = np.full(n, 1 << 30, dtype=np.int64)
         self._held_box = np.full((n, 6), np.nan)
+        self._tols: dict[tuple[float, bool], tuple[_Tol, float]] = {}
         self.frame = 0
 
     @property
     def noise(self) -> NoiseEstimate:
         return self.meter.estimate
+
+    def _tolerance(self, eff: float, evidence: bool) -> tuple[_Tol, float]:
+        """The frame's thresholds and the largest gap at which a pair can be near or held
+        (cached: after the noise window they no longer change)."""
+        key = (eff, evidence)
+        got = self._tols.get(key)
+        if got is None:
+            tol = _tolerances(np.float64(eff), np.bool_(evidence), self.p)  # type: ignore[arg-type]
+            got = (tol, max(float(tol.leave), float(tol.hold), float(tol.far)))
+            self._tols[key] = got
+        return got
 
     def push(
         self,
@@ -553,7 +658,7 @@ class RobustTracker:
         cubes: Floats | None = None,
         points: Mapping[int, Floats | None] | None = None,
     ) -> tuple[Codes, Codes, Codes]:
-        from esec.relations import mask_from_presence, static_from_boxes, touch_symbols
+        from esec.relations import static_from_boxes
 
         p = self.p
         f = self.frame
@@ -567,87 +672,116 @@ class RobustTracker:
         self._held_box = np.where(raw_v[:, None], raw_canon, self._held_box)
         v = self._since <= bridge
         canon = np.where(v[:, None], self._held_box, np.nan)
-        i0, j0 = self.pairs[:, 0], self.pairs[:, 1]
-        absent = ~(v[i0] & v[j0])
         sig, exact = (est.gap, est.exact) if p.noise_scale > 0 else (0.0, True)
         size = est.size if p.noise_scale > 0 else 0.0
         noisy = (not exact) and not exact_geometry
         alpha = self.alpha if noisy else 1.0
         smooth = self.smoother.push(canon, v, alpha)
         eff = sig * smoothing_gain(alpha) if noisy else 0.0
-        tol = _tolerances(
-            np.float64(eff),  # type: ignore[arg-type]
-            _needs_evidence(
-                noisy, size, f < _UNMEASURED and p.noise_scale > 0 and not exact_geometry, p
-            ),
-            p,
-        )
+        unknown = f < _UNMEASURED and p.noise_scale > 0 and not exact_geometry
+        evidence = p.comotion_ratio > 0 and (
+            (noisy and size > p.evidence_noise) or unknown)
+        tol, reach = self._tolerance(float(eff), evidence)
         self._starts = np.where(v & ~self._was, f, self._starts)
-        self._was = v.copy()
+        self._was = v
         w = self.window + 1
-        self._ring[f % w] = smooth
-        ref_obj = np.maximum(np.maximum(f - self.window, 0), self._starts)
+        row = f % w
+        # Per object: centre, displacement over its dynamic and rest windows, "moves".
         cen = _centres(smooth)
-        disp = cen - _centres(self._ring[ref_obj % w, np.arange(self.n)])
-        mov_on, mov_off = _moves_events(disp, tol, v)
-        self._moving = np.where(mov_on, True, np.where(mov_off, False, self._moving))
-        i, j = self.pairs[:, 0], self.pairs[:, 1]
-        ref = np.maximum(np.maximum(f - self.window, 0), np.maximum(self._starts[i],
-                                                                    self._starts[j]))
-        now_i, now_j = smooth[i], smooth[j]
-        ref_i, ref_j = self._ring[ref % w, i], self._ring[ref % w, j]
-        gap, delta, dist, support = _pair_signals(now_i, now_j, ref_i, ref_j, p)
-        both = v[i] & v[j]
+        self._box_ring[row] = smooth
+        self._centre_ring[row] = cen
+        refs = self._refs
+        np.maximum(max(f - self.window, 0), self._starts, out=refs[0])
+        np.maximum(max(f - self.rest, 0), self._starts, out=refs[1])
+        np.remainder(refs, w, out=refs)
+        disp = cen - self._centre_ring[refs, self._objs]
+        norms = _norm(disp)
+        mov_on, mov_off = _moves_events(norms[0], tol, v)
+        self._moving = mov_on | (self._moving & ~mov_off)
+        still_o = norms[1] <= tol.move_on
+        i, j = self._i, self._j
+        both_all = v[i] & v[j]
+        c: slice | Ints = slice(None)
+        if not self._all:
+            # Centres further apart than the radius and than the two half diagonals plus
+            # the reach cannot be neighbours nor near (|c_i - c_j| <= h_i + gap + h_j).
+            half = 0.5 * _norm(smooth[:, 3:] - smooth[:, :3])
+            d = cen[i] - cen[j]
+            dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+            bound = np.maximum(half[i] + half[j] + reach, p.neighbour_radius) * (1 + 1e-9)
+            c = np.flatnonzero((dx * dx + dy * dy + dz * dz) <= bound * bound)
+            if c.size * 5 >= 4 * i.size:
+                c = slice(None)
+        ic, jc = i[c], j[c]
+        now_i, now_j = smooth[ic], smooth[jc]
+        ov = _overlap(now_i, now_j)
+        gap = _gap(ov)
+        off = cen[ic] - cen[jc]
+        s_ij = np.maximum(self._starts[ic], self._starts[jc])
+        ref = np.maximum(max(f - self.window, 0), s_ij) % w
+        ref_r = np.maximum(max(f - self.rest, 0), s_ij) % w
+        off_r = self._centre_ring[ref_r, ic] - self._centre_ring[ref_r, jc]
+        d_w = disp[0]
+        pair_norms = _norm(np.stack((off, off_r, off - off_r, d_w[ic] - d_w[jc])))
+        dist, dist_r = pair_norms[0], pair_norms[1]
+        both = both_all[c]
+        if p.dynamic_distance == "gap":
+            delta = gap - _gap(_overlap(self._box_ring[ref, ic], self._box_ring[ref, jc]))
+        else:
+            delta = dist - _norm(self._centre_ring[ref, ic] - self._centre_ring[ref, jc])
+        cand = both & ((dist <= p.neighbour_radius) | (gap <= reach))
+        gc = ((delta < -tol.dist_on) & cand) | (self._gc[c] & (delta <= -tol.dist_off) & cand)
+        ma = ((delta > tol.dist_on) & cand) | (self._ma[c] & (delta >= tol.dist_off) & cand)
         if exact_geometry:
             raw = np.where(raw_v[:, None], boxes, np.nan)[None]
             cseq = None if cubes is None else cubes[None]
-            pseq = None if points is None else {k: [c] for k, c in points.items()}
-            enter = touch_from_geometry(raw, self.pairs, p.contact_tolerance, cseq, pseq,
-                                        cache=self._clouds[0], first_frame=f)[0]
-            keep = touch_from_geometry(raw, self.pairs, p.contact_tolerance + p.contact_release,
-                                       cseq, pseq, cache=self._clouds[1], first_frame=f)[0]
+            pseq = None if points is None else {k: [q] for k, q in points.items()}
+            sub = self.pairs[c]
+            enter, keep = (x[0] for x in touch_levels_from_geometry(
+                raw, sub, (p.contact_tolerance, p.contact_tolerance + p.contact_release),
+                cseq, pseq, cache=self._clouds, first_frame=f))
         else:
-            enter = gap <= tol.enter
-            keep = gap <= tol.leave
-        on, off = enter & both, ~keep | ~both
-        self._near = np.where(on, True, np.where(off, False, self._near))
-        near = self._near
-        mi, mj = self._moving[i], self._moving[j]
-        together = _comove(disp[i], disp[j], mi, mj, p.comotion_ratio)
-        ref_o = np.maximum(np.maximum(f - self.rest, 0), self._starts)
-        disp_r = cen - _centres(self._ring[ref_o % w, np.arange(self.n)])
-        ref_r = np.maximum(np.maximum(f - self.rest, 0), np.maximum(self._starts[i],
-                                                                   self._starts[j]))
-        off_now = cen[i] - cen[j]
-        rel = off_now - (_centres(self._ring[ref_r % w, i]) - _centres(self._ring[ref_r % w, j]))
-        rest, depart = _rest_depart(rel, off_now, disp_r[i], disp_r[j], tol.move_on, tol.depart,
-                                    both)
-        token_before = self._token
-        self._token = np.where(both & (gap > tol.far), True,
-                               np.where(~both | (near & rest), False, self._token))
-        gone = ~both | depart | ~(gap <= tol.hold)
-        arrive = near & rest & token_before & self._may_arrive
-        self._held = np.where((near & together) | arrive, True,
-                              np.where(gone, False, self._held))
-        touch = np.where(tol.evidence, (near & support) | self._held, near)
-        static = static_from_boxes(now_i, now_j, touch, p, tol.inside)
-        gc_on, gc_off = (delta < -tol.dist_on) & both, ~(delta <= -tol.dist_off) | ~both
-        ma_on, ma_off = (delta > tol.dist_on) & both, ~(delta >= tol.dist_off) | ~both
-        self._gc = np.where(gc_on, True, np.where(gc_off, False, self._gc))
-        self._ma = np.where(ma_on, True, np.where(ma_off, False, self._ma))
-        dynamic = _codes(touch, static, self._gc, self._ma, mi, mj, dist, p.neighbour_radius)
-        packed = _pack(
-            mask_from_presence(touch_symbols(touch), absent, destroyed),
-            mask_from_presence(static, absent, destroyed),
-            mask_from_presence(dynamic, absent, destroyed),
+            enter, keep = gap <= tol.enter, gap <= tol.leave
+        mi, mj = self._moving[ic], self._moving[jc]
+        nw = norms[0]
+        together = _comove(pair_norms[3], nw[ic], nw[jc], mi, mj, p.comotion_ratio)
+        before = self._state
+        touch, held = _contact(
+            _Step, _Held(before.near[c], before.held[c], before.token[c]), tol, enter, keep,
+            gap, _support(ov), dist, dist_r, pair_norms[2], together,
+            still_o[ic] | still_o[jc], both, self._may_arrive[c],
         )
+        static = static_from_boxes(now_i, now_j, touch, p, tol.inside)
+        dynamic = _codes(touch, gc, ma, mi, mj, dist, p.neighbour_radius)
+        absent_now = ~both_all
+        destroyed = np.asarray(destroyed, dtype=np.bool_)
+        if isinstance(c, slice):
+            self._state, self._gc, self._ma = held, gc, ma
+            packed = _packed_codes(touch, static, dynamic, absent_now, destroyed)
+        else:
+            # The others: apart beyond every threshold (the arrival token set), N, O, Q.
+            near = np.zeros(i.size, dtype=np.bool_)
+            near[c] = held.near
+            kept = np.zeros(i.size, dtype=np.bool_)
+            kept[c] = held.held
+            token = both_all.copy()
+            token[c] = held.token
+            self._state = _Held(near, kept, token)
+            self._gc = np.zeros(i.size, dtype=np.bool_)
+            self._gc[c] = gc
+            self._ma = np.zeros(i.size, dtype=np.bool_)
+            self._ma[c] = ma
+            packed = self._far_codes.copy()
+            packed[c] = _packed_codes(touch, static, dynamic, absent_now[c], destroyed[c])
+            packed = np.where(destroyed, _X_PACKED, np.where(absent_now, _A_PACKED, packed))
+        presence = absent_now | destroyed
         if self._last is None or self._dwell_frames <= 1:
             self._run = np.ones(packed.shape, dtype=np.int64)
-            self._out = packed.copy()
+            self._out = packed
         else:
             self._run = np.where(packed == self._last, self._run + 1, 1)
-            now = _presence(packed // (_PACK * _PACK))
-            at_once = now != _presence(self._last // (_PACK * _PACK))
+            at_once = presence != self._last_presence
             self._out = np.where((self._run >= self._dwell_frames) | at_once, packed, self._out)
         self._last = packed
-        return _unpack(self._out.astype(np.int16))
+        self._last_presence = presence
+        return _unpack(self._out)

@@ -33,6 +33,7 @@ __all__ = [
     "points_cube_gap",
     "rotation_from_quat",
     "touch_from_geometry",
+    "touch_levels_from_geometry",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -311,6 +312,9 @@ def _same_cloud(held: FloatArray, cloud: FloatArray) -> bool:
     return bool(np.array_equal(held[::step], cloud[::step]) and np.array_equal(held, cloud))
 
 
+_PairAnswer = tuple[int, int, tuple[float, ...], tuple[bool, ...]]
+
+
 class CloudCache:
     """Per-object point-cloud state across frames, for :func:`touch_from_geometry`.
 
@@ -323,7 +327,8 @@ class CloudCache:
 
     def __init__(self) -> None:
         self._entries: dict[int, _CloudEntry] = {}
-        self._pairs: dict[tuple[int, int], tuple[int, int, bool]] = {}
+        # (i, j) -> versions of both clouds, the tolerances and the answers.
+        self._pairs: dict[tuple[int, int], _PairAnswer] = {}
         self._versions = 0
 
     def entry(self, obj: int, frame: int, cloud: FloatArray) -> _CloudEntry:
@@ -344,26 +349,35 @@ class CloudCache:
               tol: float) -> bool:
         """Whether the clouds of objects ``i`` and ``j`` in ``frame`` come within ``tol``
         (``cloud_gap(ci, cj, tol) <= tol``); a pair of unchanged clouds is not tested again."""
+        return self.touch_levels(i, j, frame, ci, cj, (tol,))[0]
+
+    def touch_levels(self, i: int, j: int, frame: int, ci: FloatArray, cj: FloatArray,
+                     tols: tuple[float, ...]) -> tuple[bool, ...]:
+        """:meth:`touch` for several tolerances at once (one crop and one kd-tree pass at
+        the largest: the answer for each is exact all the same)."""
         ei, ej = self.entry(i, frame, ci), self.entry(j, frame, cj)
         known = self._pairs.get((i, j))
-        if known is not None and known[0] == ei.version and known[1] == ej.version:
-            return known[2]
-        hit = self._touch(ei, ej, tol)
-        self._pairs[(i, j)] = (ei.version, ej.version, hit)
-        return hit
+        if (known is not None and known[0] == ei.version and known[1] == ej.version
+                and known[2] == tols):
+            return known[3]
+        hits = self._touch(ei, ej, tols)
+        self._pairs[(i, j)] = (ei.version, ej.version, tols, hits)
+        return hits
 
     @staticmethod
-    def _touch(ei: _CloudEntry, ej: _CloudEntry, tol: float) -> bool:
+    def _touch(ei: _CloudEntry, ej: _CloudEntry, tols: tuple[float, ...]) -> tuple[bool, ...]:
         # cloud_gap's steps (box prefilter, crop to the overlap grown by tol), with the
         # boxes cached, a static side's whole-cloud tree, and a stop at the first contact.
+        tol = max(tols)
+        none = tuple(False for _ in tols)
         if float(box_gap(ei.box, ej.box)) > tol:
-            return False
+            return none
         lo = np.maximum(ei.box[:3], ej.box[:3]) - tol
         hi = np.minimum(ei.box[3:], ej.box[3:]) + tol
         a = _crop_columns(ei.cols, ei.box, lo, hi)
         b = _crop_columns(ej.cols, ej.box, lo, hi)
         if a.shape[0] == 0 or b.shape[0] == 0:
-            return False
+            return none
         (small, _), (large, held) = sorted(((a, ei), (b, ej)), key=lambda t: t[0].shape[0])
         bound = float(np.nextafter(tol, np.inf))  # the query bound is strict; tol counts
         if held.repeats > 0:
@@ -372,15 +386,18 @@ class CloudCache:
             if held.tree is None:
                 held.tree = cKDTree(held.cols.T)  # kept: worth balancing
             d, _ = held.tree.query(small, k=1, distance_upper_bound=bound)
-            return bool(np.any(d <= tol))
+            return tuple(bool(np.any(d <= t)) for t in tols)
         # A tree of the small crop (cheap to build), queried with the large crop in
         # chunks: resting contacts are found in the first chunk; no contact needs all.
         tree = _tree(small)
+        found = list(none)
         for start in range(0, large.shape[0], _CHUNK):
             d, _ = tree.query(large[start : start + _CHUNK], k=1, distance_upper_bound=bound)
-            if np.any(d <= tol):
-                return True
-        return False
+            near = float(np.min(d))
+            found = [h or near <= t for h, t in zip(found, tols, strict=True)]
+            if all(found):
+                break
+        return tuple(found)
 
 
 #: Query points per kd-tree call when looking for a first contact.
@@ -418,14 +435,35 @@ def touch_from_geometry(
     With a :class:`CloudCache` (frames numbered from ``first_frame``), clouds' boxes and the
     kd-trees of unchanged clouds are kept across calls; the result is the same.
     """
+    return touch_levels_from_geometry(
+        boxes, pairs, (tol,), cubes, points, cache=cache, first_frame=first_frame
+    )[0]
+
+
+def touch_levels_from_geometry(
+    boxes: npt.ArrayLike,
+    pairs: npt.ArrayLike,
+    tols: Sequence[float],
+    cubes: npt.ArrayLike | None = None,
+    points: Mapping[int, Sequence[npt.NDArray[np.float64] | None]] | None = None,
+    *,
+    cache: CloudCache | None = None,
+    first_frame: int = 0,
+) -> list[npt.NDArray[np.bool_]]:
+    """:func:`touch_from_geometry` at several tolerances (e.g. a contact's enter and leave
+    thresholds): each result is the one of its own tolerance, but the box gaps, oriented-cube
+    gaps and cloud crops and kd-tree passes are computed once, at the largest."""
+    levels = tuple(float(t) for t in tols)
+    top = max(levels)
     b = np.asarray(boxes, dtype=np.float64)
     pr = np.asarray(pairs, dtype=np.intp).reshape(-1, 2)
     gap = box_gap(b[:, pr[:, 0]], b[:, pr[:, 1]])
-    touch = gap <= tol
+    touch = [gap <= t for t in levels]
+    reach = gap <= top
     if cubes is not None:
         cu = np.asarray(cubes, dtype=np.float64)
         has = ~np.isnan(cu[..., 0])
-        refine = touch & (has[:, pr[:, 0]] | has[:, pr[:, 1]])
+        refine = reach & (has[:, pr[:, 0]] | has[:, pr[:, 1]])
         if points is not None:
             cloud = _cloud_mask(points, b.shape[0], b.shape[1])
             refine &= ~(cloud[:, pr[:, 0]] | cloud[:, pr[:, 1]])
@@ -434,26 +472,32 @@ def touch_from_geometry(
             i, j = pr[p, 0], pr[p, 1]
             solid_i = _solids(b[f, i], cu[f, i])
             solid_j = _solids(b[f, j], cu[f, j])
-            touch[f, p] = obb_gap(solid_i, solid_j) <= tol
+            g = obb_gap(solid_i, solid_j)
+            for t, out in zip(levels, touch, strict=True):
+                out[f, p] &= g <= t
     if points is not None:
         cloud = _cloud_mask(points, b.shape[0], b.shape[1])
-        refine = touch & (cloud[:, pr[:, 0]] | cloud[:, pr[:, 1]])
+        refine = reach & (cloud[:, pr[:, 0]] | cloud[:, pr[:, 1]])
         cu_all = None if cubes is None else np.asarray(cubes, dtype=np.float64)
         for f, p in zip(*np.nonzero(refine), strict=True):
             i, j = int(pr[p, 0]), int(pr[p, 1])
             ci = _cloud(points, i, int(f))
             cj = _cloud(points, j, int(f))
             if ci is not None and cj is not None and cache is not None:
-                touch[f, p] = cache.touch(i, j, first_frame + int(f), ci, cj, tol)
-                continue
-            if ci is not None and cj is not None:
-                d = cloud_gap(ci, cj, tol)
-            elif ci is not None:
-                d = points_cube_gap(ci, _solid(b[f, j], None if cu_all is None else cu_all[f, j]))
+                hits = cache.touch_levels(i, j, first_frame + int(f), ci, cj, levels)
             else:
-                assert cj is not None
-                d = points_cube_gap(cj, _solid(b[f, i], None if cu_all is None else cu_all[f, i]))
-            touch[f, p] = d <= tol
+                if ci is not None and cj is not None:
+                    d = cloud_gap(ci, cj, top)  # exact when <= top, else above every level
+                elif ci is not None:
+                    d = points_cube_gap(
+                        ci, _solid(b[f, j], None if cu_all is None else cu_all[f, j]))
+                else:
+                    assert cj is not None
+                    d = points_cube_gap(
+                        cj, _solid(b[f, i], None if cu_all is None else cu_all[f, i]))
+                hits = tuple(d <= t for t in levels)
+            for hit, out in zip(hits, touch, strict=True):
+                out[f, p] &= hit
     return touch
 
 

@@ -136,18 +136,6 @@ def _distance(a: Floats, b: Floats) -> Floats:
     return out
 
 
-def _inside(a: Floats, b: Floats, margin: float) -> Bools:
-    """Inside(a, b) in the canonical frame (thesis §4.5, translated from y-down)."""
-    lateral = (
-        (b[..., 0] <= a[..., 0])
-        & (a[..., 3] <= b[..., 3])
-        & (b[..., 1] <= a[..., 1])
-        & (a[..., 4] <= b[..., 4])
-    )
-    out: Bools = lateral & (b[..., 2] <= a[..., 2]) & (a[..., 2] < b[..., 5] - margin)
-    return out
-
-
 _CAT_O, _CAT_AB, _CAT_BE, _CAT_AR, _CAT_IN, _CAT_SA = range(6)
 # Row: category; column: touching. Ab+T = To, Be+T = Bo, Ar+T = ArT (thesis §4.5).
 _STATIC_TABLE: Final = np.array(
@@ -193,21 +181,19 @@ def static_from_boxes(
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
     t = np.asarray(touch, dtype=bool)
-    ov, shifted, length = [], [], []
-    for k in range(3):
-        lo_a, hi_a, lo_b, hi_b = a[..., k], a[..., k + 3], b[..., k], b[..., k + 3]
-        overlap = np.minimum(hi_a, hi_b) - np.maximum(lo_a, lo_b)
-        ov.append(overlap >= 0)  # no exception condition on this axis (strict ">")
-        higher = hi_a > hi_b
-        shifted.append((higher & (lo_a > lo_b)) | ((hi_a < hi_b) & (lo_a < lo_b)))
-        length.append(np.maximum(overlap, 0.0))
-    vertical = ov[0] & ov[1] & shifted[2]
-    lat0 = ov[1] & ov[2] & shifted[0]
-    lat1 = ov[0] & ov[2] & shifted[1]
-    lateral_shadow = np.maximum(
-        np.where(lat0, length[1] * length[2], -1.0), np.where(lat1, length[0] * length[2], -1.0)
-    )
-    take_vertical = vertical & (length[0] * length[1] >= lateral_shadow)
+    # All three axes at once (the same elementwise expressions as axis by axis).
+    lo_a, hi_a, lo_b, hi_b = a[..., :3], a[..., 3:], b[..., :3], b[..., 3:]
+    overlap = np.minimum(hi_a, hi_b) - np.maximum(lo_a, lo_b)
+    ov = overlap >= 0  # no exception condition on this axis (strict ">")
+    shifted = ((hi_a > hi_b) & (lo_a > lo_b)) | ((hi_a < hi_b) & (lo_a < lo_b))
+    length = np.maximum(overlap, 0.0)
+    ov0, ov1, ov2 = ov[..., 0], ov[..., 1], ov[..., 2]
+    l0, l1, l2 = length[..., 0], length[..., 1], length[..., 2]
+    vertical = ov0 & ov1 & shifted[..., 2]
+    lat0 = ov1 & ov2 & shifted[..., 0]
+    lat1 = ov0 & ov2 & shifted[..., 1]
+    lateral_shadow = np.maximum(np.where(lat0, l1 * l2, -1.0), np.where(lat1, l0 * l2, -1.0))
+    take_vertical = vertical & (l0 * l1 >= lateral_shadow)
     # Category, then one table lookup with the touch state (fewer passes than masks).
     cat = np.where(
         take_vertical,
@@ -215,8 +201,16 @@ def static_from_boxes(
         np.where(lat0 | lat1, _I8(_CAT_AR), _I8(_CAT_O)),
     )
     margin = params.inside_margin if inside_margin is None else np.asarray(inside_margin)
-    inside = _inside(a, b, margin)  # type: ignore[arg-type]
-    surround = _inside(b, a, margin)  # type: ignore[arg-type]
+    # Inside(a, b) in the canonical frame (thesis §4.5, translated from y-down): a's extents
+    # within b's laterally and min2_b <= min2_a < max2_b - margin; Surround = Inside(b, a).
+    lo_in = lo_b <= lo_a
+    hi_in = hi_a <= hi_b
+    lo_out = lo_a <= lo_b
+    hi_out = hi_b <= hi_a
+    inside = (lo_in[..., 0] & lo_in[..., 1] & lo_in[..., 2] & hi_in[..., 0] & hi_in[..., 1]
+              & (a[..., 2] < b[..., 5] - margin))
+    surround = (lo_out[..., 0] & lo_out[..., 1] & lo_out[..., 2] & hi_out[..., 0]
+                & hi_out[..., 1] & (b[..., 2] < a[..., 5] - margin))
     both = inside & surround
     if np.any(both):
         top_a, top_b = a[..., 5], b[..., 5]
