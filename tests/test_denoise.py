@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from esec.chain import Chain, row_index
-from esec.denoise import CausalDenoiser, denoise_chain, detect_cells
+from esec.denoise import CausalDenoiser, _pair_ok, denoise_chain, detect_cells
 from esec.errors import ParameterError
 from esec.grammar import Grammar, learned_grammar
 from esec.library import library_chains, load_library
@@ -66,9 +66,11 @@ def test_a_one_frame_flicker_is_removed_as_a_whole_event(grammar: Grammar, metho
 def test_a_long_event_is_kept_even_if_rare(grammar: Grammar, method: str) -> None:
     chain = load_library()["push"].chain
     frames = [0, 30, 60, 90, 120, 150]
-    tn = row_index(Aspect.TOUCH, ("H", "1"))
-    noisy = _blip(Chain(chain.matrix, tuple(frames)), 2, tn, Symbol.N, frames)
-    # the same column lasting 25 frames is evidence, not flicker
+    ss = row_index(Aspect.STATIC, ("H", "1"))
+    # a static relation that keeps eq. 13 (ArT -> To while touching), for one frame...
+    noisy = _blip(Chain(chain.matrix, tuple(frames)), 2, ss, Symbol.To, frames)
+    assert denoise_chain(noisy, grammar, method, n_frames=200, margin=0.0).corrections
+    # ... and the same column lasting 25 frames: evidence, not flicker
     f = list(noisy.frames)
     f[3] -= 24
     long = Chain(noisy.matrix, tuple(f))
@@ -81,8 +83,8 @@ def test_the_margin_keeps_what_the_grammar_doubts_only_a_little(
 ) -> None:
     chain = load_library()["push"].chain
     frames = [0, 30, 60, 90, 120, 150]
-    tn = row_index(Aspect.TOUCH, ("H", "1"))
-    noisy = _blip(Chain(chain.matrix, tuple(frames)), 2, tn, Symbol.N, frames)
+    ss = row_index(Aspect.STATIC, ("H", "1"))
+    noisy = _blip(Chain(chain.matrix, tuple(frames)), 2, ss, Symbol.To, frames)
     # One wrong cell for one frame: under the library grammar rejecting the flicker is
     # more probable than keeping it, but by far fewer than 1000 nats.
     assert denoise_chain(noisy, grammar, method, n_frames=200, margin=0.0).corrections
@@ -159,5 +161,67 @@ def test_streaming_denoiser_emits_observed_columns_only_once(
     assert np.array_equal(emitted[0], m[:, 0])
     for a, b in itertools.pairwise(emitted):
         assert not np.array_equal(a, b)
-    # whole columns: every emitted column is one that was observed
-    assert all(col.tobytes() in seen for col in emitted)
+    # whole columns: every emitted column is one that was observed, but for pairs that
+    # broke eq. 13 and took the triple of the column before
+    for col in emitted:
+        if col.tobytes() in seen:
+            continue
+        assert any(
+            all(_pair_ok(*(int(v) for v in col[[p, p + 10, p + 20]]))
+                or col[p] == o[p] for p in range(10)) for o in m.T
+        )
+
+
+def _release(static_first: bool) -> Chain:
+    """Hand pushes object 1, then lets go; with ``static_first`` an extra column where the
+    static relation already says apart (O) while touch (held by hysteresis) and the dynamic
+    relation still say touching: eq. 13 broken."""
+    chain = load_library()["push"].chain
+    tn, ss, ds = (row_index(a, ("H", "1")) for a in Aspect)
+    m = chain.matrix
+    released = next(c for c in range(1, m.shape[1])
+                    if m[tn, c - 1] == Symbol.T and m[tn, c] == Symbol.N)
+    if not static_first:
+        return Chain(m, tuple(range(0, 30 * m.shape[1], 30)), name="push")
+    col = m[:, released].copy()
+    col[[tn, ds]] = m[[tn, ds], released - 1]
+    assert not _pair_ok(int(col[tn]), int(col[ss]), int(col[ds]))
+    out = np.concatenate((m[:, :released], col[:, None], m[:, released:]), axis=1)
+    return Chain(out, tuple(range(0, 30 * out.shape[1], 30)), name="push")
+
+
+@pytest.mark.parametrize("method", ["greedy", "viterbi"])
+def test_a_pair_that_breaks_eq13_takes_the_triple_sharing_its_static(
+    grammar: Grammar, method: str
+) -> None:
+    noisy, clean = _release(True), _release(False)
+    out = denoise_chain(noisy, grammar, method, n_frames=30 * noisy.n_columns,
+                        margin=1000.0)
+    # the pair is released where its static relation says so: the column takes the
+    # next column's triple (the same column as the clean release), whatever the margin
+    assert out.chain.matrix.tolist() == clean.matrix.tolist()
+    rows = {c.row for c in out.corrections}
+    assert rows == {row_index(Aspect.TOUCH, ("H", "1")), row_index(Aspect.DYNAMIC, ("H", "1"))}
+    assert denoise_chain(noisy, grammar, "none").chain.equals(noisy)
+
+
+@pytest.mark.parametrize("method", ["greedy", "viterbi"])
+def test_duration_counts_in_event_seconds_when_the_rate_is_known(
+    grammar: Grammar, method: str
+) -> None:
+    chain = load_library()["push"].chain
+    frames = [0, 30, 60, 90, 120, 150]
+    ss = row_index(Aspect.STATIC, ("H", "1"))
+    noisy = _blip(Chain(chain.matrix, tuple(frames)), 2, ss, Symbol.To, frames)
+    f = list(noisy.frames)
+    f[3] -= 24  # the flicker lasts 25 frames
+    long = Chain(noisy.matrix, tuple(f))
+    # 25 frames are 25 units of evidence without a frame rate, and kept; at 100 fps they
+    # are 0.25 s, less than one event_seconds (0.5 s): one unit, and rejected
+    assert denoise_chain(long, grammar, method, n_frames=250, margin=0.0).chain.equals(long)
+    fast = denoise_chain(long, grammar, method, n_frames=250, margin=0.0, fps=100.0,
+                         event_seconds=0.5)
+    assert fast.chain.n_columns == long.n_columns - 1
+    slow = denoise_chain(long, grammar, method, n_frames=250, margin=0.0, fps=10.0,
+                         event_seconds=0.5)
+    assert slow.chain.equals(long)  # 2.5 s: five units

@@ -19,14 +19,21 @@ the chain goes on from ``a`` (a rejected column is no event, so no transition). 
 rejected only when rejecting beats keeping by at least ``margin`` nats
 (``Params.denoise_margin``): the conservative rule, so that a real but rare event the
 grammar merely doubts is left alone. ``d`` is
-the number of cells that differ, ``w_c`` the column's duration in frames
-(``Params.denoise_event_weight`` per column in a key-frame chain or a chain numbered by
-event, whose columns carry no duration). A long column is therefore kept unless the
-grammar finds it far less probable than that many wrong cell-frames.
+the number of cells that differ, ``w_c`` the column's duration in units of
+``event_seconds`` (``Params.denoise_event_seconds``; at least one; in frames when the frame
+rate is not given; ``Params.denoise_event_weight`` per column in a key-frame chain or a
+chain numbered by event, whose columns carry no duration). A long column is therefore kept
+unless the grammar finds it far less probable than that many wrong cells.
+
+Before the decoding, a pair whose touch, static and dynamic cells break eq. 13 (rule type
+3) takes the triple of a neighbouring column that keeps it, preferring the one with the
+same static relation (:func:`_repair_pairs`): a cell-level correction, since such a column
+is no event of any noise-free chain.
 
 - ``greedy`` — left to right, each column decided against the last accepted one, looking
   one column ahead offline (the transition out of the column counts too); causally, on a
-  stream (:class:`CausalDenoiser`), the column's duration is not known yet: one frame.
+  stream (:class:`CausalDenoiser`), the column's duration is not known yet: it counts
+  ``event_weight`` units, and a broken pair can only take the triple of the column before.
 - ``viterbi`` — the most probable set of accepted columns of the whole chain (dynamic
   programming over "the last accepted column", window of ``_WINDOW`` columns).
 
@@ -137,6 +144,46 @@ def _column_flags(
     return flags
 
 
+def _pair_ok(t: int, s: int, d: int) -> bool:
+    """Whether one pair's touch, static and dynamic cells keep eq. 13 (rule type 3)."""
+    shared = [v for v in (t, s, d) if v in (_U, _A, _X)]
+    if shared:
+        return t == s == d
+    if t == _T:
+        return s in _T_STATIC and d in _T_DYN
+    if t == _N:
+        return s in _N_STATIC and d in _N_DYN
+    return True
+
+
+def _repair_pairs(m: npt.NDArray[np.intp], look_ahead: bool = True) -> npt.NDArray[np.intp]:
+    """``m`` with every pair that breaks eq. 13 (rule type 3) replaced by the pair's
+    triple (touch, static, dynamic) of a neighbouring column that keeps eq. 13: the one,
+    before or after (``look_ahead``), whose static relation is the observed one, else the
+    one before, else the one after. The static relation is the instantaneous one; touch
+    (held by contact hysteresis) and the dynamic relation (a window of motion) lag
+    behind it, so a pair that still touches while its static relation says the objects
+    are apart has been released (spec-notes "Denoising"). A pair no neighbour repairs is
+    left as it is."""
+    out = m.copy()
+    n = m.shape[1]
+    for c in range(n):
+        for p in range(N_PAIRS):
+            rows = _pair_rows(p)
+            obs = out[rows, c]
+            if _pair_ok(*(int(v) for v in obs)):
+                continue
+            sides = [out[rows, c - 1]] if c else []
+            if look_ahead and c + 1 < n:
+                sides.append(m[rows, c + 1])
+            ok = [q for q in sides if _pair_ok(*(int(v) for v in q))]
+            same = [q for q in ok if q[1] == obs[1]]
+            pick = same[0] if same else (ok[0] if ok else None)
+            if pick is not None:
+                out[rows, c] = pick
+    return out
+
+
 def detect_cells(chain: Chain, grammar: Grammar) -> list[tuple[int, int]]:
     """Cells whose transition from the previous column the grammar does not allow (rule
     type 2, per aspect) or that break the column consistency rules (rule type 3)."""
@@ -162,7 +209,8 @@ def _checked(chain: Chain) -> npt.NDArray[np.intp]:
 _WINDOW: Final = 64
 
 
-def _weights(chain: Chain, n_frames: int | None, event_weight: float
+def _weights(chain: Chain, n_frames: int | None, event_weight: float,
+             fps: float | None = None, event_seconds: float = 0.5
              ) -> npt.NDArray[np.float64]:
     """Duration in frames of every column (the last: until ``n_frames``, else the median);
     ``event_weight`` per column where the columns carry no duration: a key-frame chain
@@ -176,7 +224,10 @@ def _weights(chain: Chain, n_frames: int | None, event_weight: float
         return np.full(n, event_weight)
     end = (float(n_frames) - f[-1]) if n_frames is not None and n_frames > f[-1] else (
         float(np.median(gaps)) if gaps.size else 1.0)
-    return np.maximum(np.concatenate((gaps, [end])), 1.0)
+    dur = np.concatenate((gaps, [end]))
+    if fps is not None:
+        dur = dur / (event_seconds * fps)
+    return np.maximum(dur, 1.0)
 
 
 class _Scorer:
@@ -257,7 +308,7 @@ def _viterbi(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], sc: _Scorer,
 def denoise_chain(
     chain: Chain, grammar: Grammar, method: DenoiseMethod = "greedy",
     cell_error: float = 0.05, n_frames: int | None = None, event_weight: float = 4.0,
-    margin: float = 0.0,
+    margin: float = 0.0, fps: float | None = None, event_seconds: float = 0.5,
 ) -> Denoised:
     """Detect and correct false events of an extracted ESEC (offline). ``method`` is
     ``none``, ``greedy`` or ``viterbi`` (module docstring); ``n_frames`` is the length of
@@ -271,14 +322,16 @@ def denoise_chain(
     detected = tuple(detect_cells(chain, grammar)) if chain.n_columns else ()
     if method == "none" or chain.n_columns == 0:
         return Denoised(chain, detected, ())
-    w = _weights(chain, n_frames, event_weight)
+    w = _weights(chain, n_frames, event_weight, fps, event_seconds)
     sc = _Scorer(grammar)
+    observed = m
+    m = _repair_pairs(m)
     src = (_greedy(m, w, sc, cell_error, margin=margin) if method == "greedy"
            else _viterbi(m, w, sc, cell_error, margin))
     out = m[:, src]
-    changed = np.argwhere(out != m)
+    changed = np.argwhere(out != observed)
     corrections = tuple(
-        Correction(int(r), int(c), Symbol(int(m[r, c])), Symbol(int(out[r, c])))
+        Correction(int(r), int(c), Symbol(int(observed[r, c])), Symbol(int(out[r, c])))
         for r, c in changed
     )
     keep = dedupe_columns(out.astype(np.int8))
@@ -319,6 +372,8 @@ class CausalDenoiser:
         col = np.asarray(column, dtype=np.intp)
         if col.shape != (N_ROWS,):
             raise ChainError(f"denoiser: expected a column of {N_ROWS} codes, got {col.shape}")
+        if self.method != "none" and self._last is not None:
+            col = _repair_pairs(np.stack((self._last, col), axis=1), look_ahead=False)[:, 1]
         if self._last is not None and np.array_equal(col, self._last):
             return None
         if self.method != "none" and self._last is not None:

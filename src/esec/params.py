@@ -118,9 +118,12 @@ class Params:
     #: duration (key-frame graphs, the library's chains); 4 keeps every library chain as it
     #: is under the library grammar (tested).
     denoise_event_weight: float = 4.0
+    #: Grammar denoising: seconds of a timed column that count as one unit of evidence
+    #: (a column shorter than this counts one; spec-notes "Denoising").
+    denoise_event_seconds: float = 0.5
     #: Grammar denoising: the log-odds (nats) by which rejecting an observed column as noise
     #: must beat keeping it (the conservative decision rule; spec-notes "Denoising").
-    denoise_margin: float = 8.0
+    denoise_margin: float = 2.0
     #: Grammar learned from data: weight, in transitions per symbol, of the library's
     #: probabilities as the prior of each rule (thesis Appendix A; spec-notes "Denoising").
     grammar_prior_weight: float = 5.0

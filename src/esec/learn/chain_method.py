@@ -94,6 +94,7 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         return denoise_chain(
             sample.chain, self.grammar_, self.denoise,  # type: ignore[arg-type]
             p.denoise_cell_error, sample.n_frames, p.denoise_event_weight, p.denoise_margin,
+            fps=sample.fps, event_seconds=p.denoise_event_seconds,
         ).chain
 
     def causal_denoiser(self) -> CausalDenoiser | None:

@@ -81,11 +81,13 @@ class NoiseRates:
 def noise_rates(
     noisy: Chain, clean: Chain, n_frames: int, grammar: Grammar, method: DenoiseMethod,
     cell_error: float = 0.05, event_weight: float = 4.0, margin: float = 0.0,
+    fps: float | None = None, event_seconds: float = 0.5,
 ) -> NoiseRates:
     """False events of ``noisy`` against ``clean`` and what ``method`` detects and corrects
     (``grammar``: learned without ``clean``, e.g. from the noisy chains and the library)."""
     true_columns = {clean.matrix[:, c].tobytes() for c in range(clean.n_columns)}
-    den = denoise_chain(noisy, grammar, method, cell_error, n_frames, event_weight, margin)
+    den = denoise_chain(noisy, grammar, method, cell_error, n_frames, event_weight, margin,
+                        fps=fps, event_seconds=event_seconds)
     fixed = noisy.matrix.copy()  # the corrected columns, aligned with the noisy ones
     for corr in den.corrections:
         fixed[corr.row, corr.column] = int(corr.after)
@@ -134,5 +136,6 @@ def rates_by_class(
     for n, c in zip(noisy, clean, strict=True):
         out.setdefault(n.label, []).append(noise_rates(
             n.chain, c.chain, min(n.n_frames, c.n_frames), grammar, method,
-            p.denoise_cell_error, p.denoise_event_weight, p.denoise_margin))
+            p.denoise_cell_error, p.denoise_event_weight, p.denoise_margin,
+            fps=n.fps, event_seconds=p.denoise_event_seconds))
     return {k: total_rates(v) for k, v in sorted(out.items())}
