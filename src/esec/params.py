@@ -13,7 +13,7 @@ from typing import Any
 from esec.errors import ParameterError
 
 __all__ = ["AROUND_RULES", "DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "MAVRE", "PROFILES", "ROBUST",
-           "Params", "changed_parameters"]
+           "Params", "changed_parameters", "default_params"]
 
 #: The distances the dynamic relations' GC/MA/S test may measure (``Params.dynamic_distance``).
 DYNAMIC_DISTANCES: tuple[str, ...] = ("centre", "gap")
@@ -135,9 +135,12 @@ class Params:
     #: duration (key-frame graphs, the library's chains); 4 keeps every library chain as it
     #: is under the library grammar (tested).
     denoise_event_weight: float = 4.0
+    #: Grammar denoising: seconds of a timed column that count as one unit of evidence
+    #: (a column shorter than this counts one; spec-notes "Denoising").
+    denoise_event_seconds: float = 0.5
     #: Grammar denoising: the log-odds (nats) by which rejecting an observed column as noise
     #: must beat keeping it (the conservative decision rule; spec-notes "Denoising").
-    denoise_margin: float = 8.0
+    denoise_margin: float = 2.0
     #: Grammar learned from data: weight, in transitions per symbol, of the library's
     #: probabilities as the prior of each rule (thesis Appendix A; spec-notes "Denoising").
     grammar_prior_weight: float = 5.0
@@ -391,6 +394,13 @@ DEFAULT_PROFILE = "robust"
 #: Named parameter sets, selectable with ``--profile``: ``thesis`` is every default (the
 #: literal reproduction of the printed rules).
 PROFILES: dict[str, Params] = {"thesis": Params(), "mavre": MAVRE, "robust": ROBUST}
+
+
+def default_params() -> Params:
+    """The parameters used wherever none are given: the default profile
+    (:data:`DEFAULT_PROFILE`), the same in Python as on the command line. ``Params()`` is
+    the thesis' literal rules (``--profile thesis``)."""
+    return PROFILES[DEFAULT_PROFILE]
 
 
 def changed_parameters(params: Params) -> dict[str, Any]:

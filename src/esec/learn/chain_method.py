@@ -19,7 +19,7 @@ from esec.learn.classify import ChainClassifier, Classification, Labels, checked
 from esec.learn.predict import OnlinePredictor, Prediction, check_rule
 from esec.learn.recogniser import labels_of
 from esec.learn.samples import Sample
-from esec.params import Params
+from esec.params import Params, default_params
 
 __all__ = ["ChainMethod", "denoised_stream", "library_grammar"]
 
@@ -88,7 +88,7 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         )
 
     def _params(self) -> Params:
-        return self.params if self.params is not None else Params()
+        return self.params if self.params is not None else default_params()
 
     def _offline(self, sample: Sample) -> Chain:
         if self.denoise == "none":
@@ -97,6 +97,7 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         return denoise_chain(
             sample.chain, self.grammar_, self.denoise,  # type: ignore[arg-type]
             p.denoise_cell_error, sample.n_frames, p.denoise_event_weight, p.denoise_margin,
+            fps=sample.fps, event_seconds=p.denoise_event_seconds,
         ).chain
 
     def causal_denoiser(self) -> CausalDenoiser | None:

@@ -27,7 +27,7 @@ from esec.denoise import DenoiseMethod, denoise_chain, detect_cells
 from esec.errors import ChainError
 from esec.grammar import Grammar, learned_grammar
 from esec.learn.samples import Sample
-from esec.params import Params
+from esec.params import Params, default_params
 
 __all__ = [
     "NoiseRates", "frames_from_chain", "noise_rates", "rates_by_class", "total_rates",
@@ -81,11 +81,13 @@ class NoiseRates:
 def noise_rates(
     noisy: Chain, clean: Chain, n_frames: int, grammar: Grammar, method: DenoiseMethod,
     cell_error: float = 0.05, event_weight: float = 4.0, margin: float = 0.0,
+    fps: float | None = None, event_seconds: float = 0.5,
 ) -> NoiseRates:
     """False events of ``noisy`` against ``clean`` and what ``method`` detects and corrects
     (``grammar``: learned without ``clean``, e.g. from the noisy chains and the library)."""
     true_columns = {clean.matrix[:, c].tobytes() for c in range(clean.n_columns)}
-    den = denoise_chain(noisy, grammar, method, cell_error, n_frames, event_weight, margin)
+    den = denoise_chain(noisy, grammar, method, cell_error, n_frames, event_weight, margin,
+                        fps=fps, event_seconds=event_seconds)
     fixed = noisy.matrix.copy()  # the corrected columns, aligned with the noisy ones
     for corr in den.corrections:
         fixed[corr.row, corr.column] = int(corr.after)
@@ -128,11 +130,12 @@ def rates_by_class(
     ``clean[i]`` with noise). The grammar is learned from the noisy chains alone with
     ``prior`` (the library's) as prior: no label and no clean chain goes into it, as in
     cross-validation where it is learned from the training fold."""
-    p = params if params is not None else Params()
+    p = params if params is not None else default_params()
     grammar = learned_grammar([s.chain for s in noisy], prior, p.grammar_prior_weight)
     out: dict[str, list[NoiseRates]] = {}
     for n, c in zip(noisy, clean, strict=True):
         out.setdefault(n.label, []).append(noise_rates(
             n.chain, c.chain, min(n.n_frames, c.n_frames), grammar, method,
-            p.denoise_cell_error, p.denoise_event_weight, p.denoise_margin))
+            p.denoise_cell_error, p.denoise_event_weight, p.denoise_margin,
+            fps=n.fps, event_seconds=p.denoise_event_seconds))
     return {k: total_rates(v) for k, v in sorted(out.items())}
