@@ -1,6 +1,6 @@
 """Calibrated early prediction (esec.learn.calibrate) measured on held-out data.
 
-Two measurements, each on recordings the fitted parameters never saw:
+Every measurement is on recordings the fitted parameters never saw:
 
 - ``held-out DIR``: a stratified split of DIR (``--train-fraction`` per class, seed
   ``--seed``); the calibrated predictor is fitted on the training part only (temperature,
@@ -8,19 +8,24 @@ Two measurements, each on recordings the fitted parameters never saw:
   fitted parameters, how many decisions were taken at a belief >= ``--belief`` and how many
   of them are right, and the early answers beside the thesis' rule.
 - ``open-set DIR``: each class in turn (or ``--leave CLASS``) is left out of training; the
-  predictor is fitted on the other classes' recordings and run on the left-out class'
-  recordings. Prints the share answered "unknown" per left-out class and overall, and, as
-  the price, the share of in-distribution held-out recordings answered "unknown".
+  predictor is fitted on a split of the other classes' recordings and run on the left-out
+  class' recordings. Prints, per left-out class (first floor of ``--floor``) and overall
+  (every floor), the share answered "unknown" and, as the price, the share of the other
+  classes' held-out recordings answered "unknown".
+- ``cross A B``: trained on A, tested on B, and the reverse, once per floor of
+  ``--floor``: accuracy (whole chain), predicted correctly, its share of the accuracy,
+  mean P_F of the right answers (an answer only at the end counts 0) and the share
+  answered "unknown": the across-style side of the open-set trade-off.
+- ``summary EVALUATE.json...``: one markdown row per ``esec evaluate --json`` file.
 
     python benchmarks/calibration.py held-out DIR [--belief 0.95]
-    python benchmarks/calibration.py open-set DIR [--leave CLASS]
-    python benchmarks/calibration.py summary EVALUATE.json...   # `esec evaluate --json` files
+    python benchmarks/calibration.py open-set DIR [--leave CLASS] [--floor own,left-out,none]
+    python benchmarks/calibration.py cross A B [--floor own,left-out,none]
+    python benchmarks/calibration.py summary EVALUATE.json...
 
-``summary`` prints one markdown row per file: accuracy, predicted correctly, its share of
-the accuracy, mean P_F of the right early answers, the share answered "unknown" and the
-share decided before the end (from the file's ``recordings``).
-
-Library code prints nothing; this script prints its figures (markdown tables).
+Recordings are extracted with ``--profile`` (default: the CLI's default profile) and
+compared with ``--alignment`` (default dtw, as the CLI). Library code prints nothing; this
+script prints its figures (markdown tables).
 """
 
 from __future__ import annotations
@@ -31,30 +36,39 @@ from collections.abc import Sequence
 import numpy as np
 
 from esec.learn.calibrate import UNKNOWN
-from esec.learn.chain_method import ChainMethod
+from esec.learn.predict import OnlinePredictor
 from esec.learn.samples import Sample, samples_from_dataset
 from esec.learn.splits import monte_carlo_splits
+from esec.params import DEFAULT_PROFILE, PROFILES
 
 
-def _fit(train: Sequence[Sample], rule: str = "calibrated") -> ChainMethod:
-    return ChainMethod(rule=rule).fit(list(train))
+def _fit(train: Sequence[Sample], alignment: str, floor: str = "own",
+         rule: str = "calibrated") -> OnlinePredictor:
+    return OnlinePredictor(rule=rule, alignment=alignment, floor=floor).fit(
+        [s.chain for s in train], [s.label for s in train])
 
 
-def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: float) -> None:
+def _early(model: OnlinePredictor, s: Sample) -> tuple[str, float, str]:
+    p = model.predict_early(s.chain, s.first, s.last)
+    return p.label, p.prediction_power, p.rule
+
+
+def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: float,
+             alignment: str) -> None:
     tr, te = monte_carlo_splits([s.label for s in samples], 1, fraction, seed)[0]
     train, test = [samples[i] for i in tr], [samples[i] for i in te]
-    model = _fit(train)
-    p = model.predictor_
+    model = _fit(train, alignment)
     print(f"trained on {len(train)} recordings, tested on {len(test)} held out")
-    print(f"fitted on the training part only: temperature {p.temperature_:.4f}, threshold "
-          f"{p.threshold_:.4f} (cross-validated precision {p.cv_precision_}), floors "
-          + ", ".join(f"{c} {f:.1f}%" for c, f in p.floors_.items()))
-    thesis = _fit(train, "thesis")
+    print(f"fitted on the training part only: temperature {model.temperature_:.4f}, "
+          f"threshold {model.threshold_:.4f} (cross-validated precision "
+          f"{model.cv_precision_}), floors "
+          + ", ".join(f"{c} {f:.1f}%" for c, f in model.floors_.items()))
+    thesis = _fit(train, alignment, rule="thesis")
     hi = hi_right = early = early_right = unknown = 0
     t_right, t_power = 0, 0.0
     powers = []
     for s in test:
-        pr = model.predict_early(s)
+        pr = model.predict_early(s.chain, s.first, s.last)
         if pr.rule == "belief":
             early += 1
             early_right += pr.label == s.label
@@ -62,8 +76,8 @@ def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: floa
             unknown += 1
         if pr.label == s.label:
             powers.append(pr.prediction_power)
-        # Every column whose top belief reached ``belief`` before the decision: the
-        # decision that a threshold of ``belief`` would have taken.
+        # The first column whose top belief reached ``belief``: the decision that a
+        # threshold of ``belief`` would have taken.
         for b in pr.beliefs:
             probs = b.probabilities or {}
             top = max(probs, key=lambda c: probs[c]) if probs else None
@@ -71,9 +85,9 @@ def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: floa
                 hi += 1
                 hi_right += top == s.label
                 break
-        tp = thesis.predict_early(s)
-        t_right += tp.label == s.label
-        t_power += tp.prediction_power if tp.label == s.label else 0.0
+        label, power, _ = _early(thesis, s)
+        t_right += label == s.label
+        t_power += power if label == s.label else 0.0
     n = len(test)
     print()
     print("| measure | value |")
@@ -89,27 +103,61 @@ def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: floa
           f"{t_power / max(1, t_right):.1f}% |")
 
 
-def open_set(samples: Sequence[Sample], leave: str | None, fraction: float, seed: int) -> None:
+def open_set(samples: Sequence[Sample], leave: str | None, fraction: float, seed: int,
+             alignment: str, floors: Sequence[str]) -> None:
     classes = sorted({s.label for s in samples})
     out = [leave] if leave else classes
-    print("| left out | its recordings | answered unknown | known held out answered unknown |")
-    print("| --- | --- | --- | --- |")
-    total = total_unknown = known_n = known_unknown = 0
-    for c in out:
-        rest = [s for s in samples if s.label != c]
-        tr, te = monte_carlo_splits([s.label for s in rest], 1, fraction, seed)[0]
-        model = _fit([rest[i] for i in tr])
-        novel = [s for s in samples if s.label == c]
-        u = sum(model.predict_early(s).label == UNKNOWN for s in novel)
-        ku = sum(model.predict_early(rest[i]).label == UNKNOWN for i in te)
-        total += len(novel)
-        total_unknown += u
-        known_n += len(te)
-        known_unknown += ku
-        print(f"| {c} | {len(novel)} | {u} ({100 * u / len(novel):.0f}%) | "
-              f"{ku} of {len(te)} ({100 * ku / max(1, len(te)):.0f}%) |")
-    print(f"| all | {total} | {total_unknown} ({100 * total_unknown / max(1, total):.1f}%) | "
-          f"{known_unknown} of {known_n} ({100 * known_unknown / max(1, known_n):.1f}%) |")
+    totals = []
+    for k, floor in enumerate(floors):
+        if k == 0:
+            print(f"floor {floor}:\n")
+            print("| left out | its recordings | answered unknown "
+                  "| known held out answered unknown |")
+            print("| --- | --- | --- | --- |")
+        total = total_unknown = known_n = known_unknown = 0
+        for c in out:
+            rest = [s for s in samples if s.label != c]
+            tr, te = monte_carlo_splits([s.label for s in rest], 1, fraction, seed)[0]
+            model = _fit([rest[i] for i in tr], alignment, floor)
+            novel = [s for s in samples if s.label == c]
+            u = sum(_early(model, s)[0] == UNKNOWN for s in novel)
+            ku = sum(_early(model, rest[i])[0] == UNKNOWN for i in te)
+            total += len(novel)
+            total_unknown += u
+            known_n += len(te)
+            known_unknown += ku
+            if k == 0:
+                print(f"| {c} | {len(novel)} | {u} ({100 * u / len(novel):.0f}%) | "
+                      f"{ku} of {len(te)} ({100 * ku / max(1, len(te)):.0f}%) |")
+        totals.append((floor, total, total_unknown, known_n, known_unknown))
+    print()
+    print("| floor | left-out recordings answered unknown | known held out answered unknown |")
+    print("| --- | --- | --- |")
+    for floor, total, tu, kn, ku in totals:
+        print(f"| {floor} | {tu} of {total} ({100 * tu / max(1, total):.1f}%) | "
+              f"{ku} of {kn} ({100 * ku / max(1, kn):.1f}%) |")
+
+
+def cross(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alignment: str,
+          floors: Sequence[str]) -> None:
+    print("| train → test | floor | accuracy | predicted correctly | of accuracy | P_F mean "
+          "| unknown | decided before the end |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for (train, test), (src, dst) in (((a, b), names), ((b, a), names[::-1])):
+        for floor in floors:
+            model = _fit(train, alignment, floor)
+            n = len(test)
+            acc = sum(model.classifier_.classify(s.chain).label == s.label for s in test) / n
+            answers = [_early(model, s) for s in test]
+            right = [p for (label, p, _), s in zip(answers, test, strict=True)
+                     if label == s.label]
+            unknown = sum(label == UNKNOWN for label, _, _ in answers) / n
+            early = sum(rule == "belief" for _, _, rule in answers) / n
+            pc = len(right) / n
+            print(f"| {src} → {dst} | {floor} | {100 * acc:.1f}% | {100 * pc:.1f}% | "
+                  f"{100 * pc / acc if acc else 0:.0f}% | "
+                  f"{np.mean(right) if right else 0:.1f}% | {100 * unknown:.1f}% | "
+                  f"{100 * early:.1f}% |")
 
 
 def summary(paths: Sequence[str]) -> None:
@@ -134,22 +182,35 @@ def summary(paths: Sequence[str]) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    parser.add_argument("mode", choices=["held-out", "open-set", "summary"])
-    parser.add_argument("dataset", nargs="+", help="DIR, or evaluate JSON files (summary)")
+    parser.add_argument("mode", choices=["held-out", "open-set", "cross", "summary"])
+    parser.add_argument("dataset", nargs="+",
+                        help="DIR; A B (cross); or evaluate JSON files (summary)")
     parser.add_argument("--belief", type=float, default=0.95)
     parser.add_argument("--leave", default=None, help="open-set: the one class to leave out")
     parser.add_argument("--train-fraction", type=float, default=2 / 3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--profile", default=DEFAULT_PROFILE, choices=sorted(PROFILES))
+    parser.add_argument("--alignment", default="dtw", choices=["dtw", "position"])
+    parser.add_argument("--floor", default="own",
+                        help="comma-separated floors (open-set, cross): own, left-out, none")
     args = parser.parse_args()
     if args.mode == "summary":
         summary(args.dataset)
         return
-    samples = samples_from_dataset(args.dataset[0], workers=args.workers)
+    params = PROFILES[args.profile]
+    floors = [f.strip() for f in args.floor.split(",") if f.strip()]
+    if args.mode == "cross":
+        if len(args.dataset) != 2:
+            parser.error("cross: expected two data set folders, A B")
+        a, b = (samples_from_dataset(d, params, workers=args.workers) for d in args.dataset)
+        cross(a, b, (args.dataset[0], args.dataset[1]), args.alignment, floors)
+        return
+    samples = samples_from_dataset(args.dataset[0], params, workers=args.workers)
     if args.mode == "held-out":
-        held_out(samples, args.train_fraction, args.seed, args.belief)
+        held_out(samples, args.train_fraction, args.seed, args.belief, args.alignment)
     else:
-        open_set(samples, args.leave, args.train_fraction, args.seed)
+        open_set(samples, args.leave, args.train_fraction, args.seed, args.alignment, floors)
 
 
 if __name__ == "__main__":

@@ -70,11 +70,21 @@ class _Recorder:
         self.calls.append((self.live.frame, decision.label))
 
 
+@pytest.mark.parametrize("alignment", [
+    "position",
+    # Under dtw the decision falls on a column that the settling event window closes when
+    # a touch/static row changes at frame F: the stream emits it during F, but its
+    # accepted frame says F - 1 (esec.chain.filters.EventGrouper), so the offline replay
+    # decides one frame before the live stream can.
+    pytest.param("dtw", marks=pytest.mark.xfail(
+        strict=True, reason="a settled column's accepted frame is one frame early")),
+])
 def test_on_decision_fires_once_during_the_deciding_frame(
-    data: tuple[list[Recording], list[Recording]]
+    data: tuple[list[Recording], list[Recording]], alignment: str
 ) -> None:
     train, test = data
-    method = chain_method("esec").fit([sample_from_recording(r) for r in train])
+    method = chain_method("esec", alignment=alignment).fit(
+        [sample_from_recording(r) for r in train])
     for rec in test:
         robot = _Recorder()
         live = FramePredictor(method, rec.objects, rec.fps, rec.up, on_decision=robot)
