@@ -277,7 +277,8 @@ def test_a_held_object_stays_held_when_its_box_detaches() -> None:
     lut = pair_lookup(3)
     touch = relations_from_recording(rec, ROBUST).touch[:, lut[0, 2]] == Symbol.T
     assert touch[(t > 2.0) & (t < 5.9)].all()
-    strict = relations_from_recording(rec, ROBUST.with_(hold_slack=0.0)).touch[:, lut[0, 2]]
+    strict = relations_from_recording(
+        rec, ROBUST.with_(hold_slack=0.0, reach_comotion=0.0)).touch[:, lut[0, 2]]
     assert not (strict[(t > 3.5)] == Symbol.T).any()
 
 
@@ -352,3 +353,46 @@ def test_streaming_skips_far_pairs_and_still_equals_batch() -> None:
     # Far pairs exist, near pairs exist, and some pair crosses between the two.
     assert q.any() and (present & ~q).any()
     assert (q[1:] & present[:-1] & ~q[:-1]).any() or (~q[1:] & present[1:] & q[:-1]).any()
+
+
+def _stirring(hand_on_bowl: bool) -> tuple[object, Floats]:
+    """A hand circling 5 cm above a whisk's box (the camera never segments the handle) with
+    the whisk moving along; with ``hand_on_bowl`` the hand rests on the bowl's rim as well.
+    Boxes with 3 mm jitter, and a bowl that moves with the whisk (it is stirred in it)."""
+    rng = np.random.default_rng(5)
+    fps, n = 30.0, 150
+    t = np.arange(n) / fps
+    circle = 0.04 * np.stack([np.cos(3 * t), np.sin(3 * t), 0 * t], axis=1)
+    moving = (t > 1.0)[:, None]
+    whisk = np.array([0.0, 0.0, 0.08]) + np.where(moving, circle, circle[:1])
+    hand = whisk + np.array([0.0, 0.0, 0.13])
+    bowl = np.tile([0.0, 0.0, 0.05], (n, 1)) + np.where(moving, 0.3 * circle, 0.3 * circle[:1])
+    boxes = np.stack([_box(hand, 0.08), np.tile([-1, -1, -0.02, 1, 1, 0.0], (n, 1)),
+                      _box(whisk, 0.06), _box(bowl, 0.2)], axis=1)
+    if hand_on_bowl:
+        boxes[:, 0, 2] = boxes[:, 3, 5] - 0.01  # the hand's box reaches down into the bowl's
+    boxes[:, [0, 2, 3]] += rng.normal(0, 0.003, (n, 3, 6))
+    rec = recording_from_boxes(["hand", "table", "whisk", "bowl"], boxes, fps=fps,
+                               roles={"hand": "hand", "ground": "table"})
+    return rec, t
+
+
+def test_an_object_moving_with_a_free_hand_at_a_distance_is_held() -> None:
+    """Co-motion within reach (``reach_comotion``): a whisk whose box stays 5 cm below the
+    hand's is held once the two move together; not without the rule; and not by a hand
+    that is on the bowl (it moves the bowl, the whisk moves with the bowl)."""
+    rec, t = _stirring(hand_on_bowl=False)
+    lut = pair_lookup(4)
+    touch = relations_from_recording(rec, ROBUST).touch[:, lut[0, 2]] == Symbol.T
+    assert not touch[t < 0.9].any()
+    assert touch[t > 2.0].all()
+    off = relations_from_recording(rec, ROBUST.with_(reach_comotion=0.0)).touch[:, lut[0, 2]]
+    assert not (off == Symbol.T).any()
+    busy, _ = _stirring(hand_on_bowl=True)
+    rel = relations_from_recording(busy, ROBUST)
+    assert (rel.touch[:, lut[0, 3]] == Symbol.T)[t > 2.0].any()  # it is on the bowl
+    assert not (rel.touch[:, lut[0, 2]] == Symbol.T).any()
+    tracker = RelationTracker(busy.objects, busy.fps, busy.up, ROBUST)
+    rows = [tracker.push(busy.boxes[f], busy.visible[f])  # type: ignore[attr-defined]
+            for f in range(busy.n_frames)]  # type: ignore[attr-defined]
+    assert np.array_equal(np.array([r.touch for r in rows]), rel.touch)

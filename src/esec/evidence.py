@@ -26,7 +26,7 @@ the distance change per pair over the pair's window as in the thesis path.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
 from typing import Final, Protocol
 
@@ -175,6 +175,7 @@ class _Tol:
     far: Floats
     depart: Floats
     hold: Floats
+    comove: Floats
     evidence: Bools
 
     def rows(self, sl: slice) -> _Tol:
@@ -194,6 +195,8 @@ def _tolerances(sigma: Floats, evidence: Bools, p: Params) -> _Tol:
         far=p.contact_tolerance + p.approach_gap + ks,
         depart=p.departure_distance + ks,
         hold=p.contact_tolerance + p.contact_release + p.hold_slack + ks,
+        comove=(p.contact_tolerance + p.contact_release + p.reach_comotion + ks
+                if p.reach_comotion > 0 else ks * 0.0 - np.inf),
         evidence=evidence,
     )
 
@@ -246,14 +249,15 @@ class _Held:
 def _contact(
     how: type[_Frames] | type[_Step], before: _Held, tol: _Tol, enter: Bools, keep: Bools,
     gap: Floats, support: Bools, dist: Floats, dist_r: Floats, rel: Floats, together: Bools,
-    still: Bools, both: Bools, may_arrive: Bools,
+    still: Bools, both: Bools, may_arrive: Bools, free: Callable[[Bools], Bools] | None,
 ) -> tuple[Bools, _Held]:
     """Touch of a block of pairs (module docstring), the same expressions for every frame
     of the batch (``how`` = :class:`_Frames`) and for one streamed frame (:class:`_Step`).
 
     ``rel`` is the norm of the change of the centre offset over the short (rest) window,
     ``dist``/``dist_r`` the centre distance now and at the start of that window; ``still``:
-    one of the two has not moved over it."""
+    one of the two has not moved over it; ``free(near)``: one of the two is near nothing
+    else (``None``: no contact from co-motion at a distance)."""
     near = how.latch(enter & both, ~keep | ~both, before.near)
     rest = (rel <= tol.move_on) & both
     depart = (dist - dist_r > tol.depart) & still & both
@@ -261,7 +265,10 @@ def _contact(
     had_token = how.before(token, before.token)
     gone = ~both | depart | ~(gap <= tol.hold)
     arrive = near & rest & had_token & may_arrive
-    held = how.latch((near & together) | arrive, gone, before.held)
+    start = (near & together) | arrive
+    if free is not None:
+        start = start | (together & (gap <= tol.comove) & both & free(near))
+    held = how.latch(start, gone, before.held)
     touch: Bools = np.where(tol.evidence, (near & support) | held, near)
     return touch, _Held(near, held, token)
 
@@ -455,7 +462,17 @@ def robust_relations(
     raw = np.where(raw_vis[..., None], boxes, np.nan)
     cols = np.arange(n_pairs)[None, :]
     carry = max(k, kr)
-    reach = np.maximum(np.maximum(tol.leave, tol.hold), tol.far)
+    reach = np.maximum(np.maximum(np.maximum(tol.leave, tol.hold), tol.far), tol.comove)
+    free = None
+    if p.reach_comotion > 0:
+        incidence = np.zeros((n_pairs, n))
+        incidence[np.arange(n_pairs), i] = 1.0
+        incidence[np.arange(n_pairs), j] = 1.0
+
+        def free(near: Bools) -> Bools:
+            busy = (near.astype(np.float64) @ incidence) > 0
+            out: Bools = ~busy[:, i] | ~busy[:, j]
+            return out
     # The rows of the frames before the block that a window may reach back to.
     back_gap, back_dist = np.zeros((0, n_pairs)), np.zeros((0, n_pairs))
     back_off = np.zeros((0, n_pairs, 3))
@@ -494,7 +511,7 @@ def robust_relations(
         rel = _norm(off - ext_off[ref_r, cols])
         touch, state = _contact(
             _Frames, state, bt, enter, keep, gap, _support(ov), dist, ext_dist[ref_r, cols],
-            rel, together, still[sl, i] | still[sl, j], both, may_arrive,
+            rel, together, still[sl, i] | still[sl, j], both, may_arrive, free,
         )
         static = static_from_boxes(now_i, now_j, touch, p, bt.inside)
         ref_value = ext_gap if p.dynamic_distance == "gap" else ext_dist
@@ -645,9 +662,19 @@ class RobustTracker:
         got = self._tols.get(key)
         if got is None:
             tol = _tolerances(np.float64(eff), np.bool_(evidence), self.p)  # type: ignore[arg-type]
-            got = (tol, max(float(tol.leave), float(tol.hold), float(tol.far)))
+            got = (tol, max(float(tol.leave), float(tol.hold), float(tol.far),
+                            float(tol.comove)))
             self._tols[key] = got
         return got
+
+    def _free(self, ic: Ints, jc: Ints) -> Callable[[Bools], Bools]:
+        def free(near: Bools) -> Bools:
+            busy = np.zeros(self.n, dtype=np.bool_)
+            busy[ic[near]] = True
+            busy[jc[near]] = True
+            out: Bools = ~busy[ic] | ~busy[jc]
+            return out
+        return free
 
     def push(
         self,
@@ -750,6 +777,7 @@ class RobustTracker:
             _Step, _Held(before.near[c], before.held[c], before.token[c]), tol, enter, keep,
             gap, _support(ov), dist, dist_r, pair_norms[2], together,
             still_o[ic] | still_o[jc], both, self._may_arrive[c],
+            None if p.reach_comotion <= 0 else self._free(ic, jc),
         )
         static = static_from_boxes(now_i, now_j, touch, p, tol.inside)
         dynamic = _codes(touch, gc, ma, mi, mj, dist, p.neighbour_radius)

@@ -197,6 +197,11 @@ class Params:
     #: held while the gap stays within the leave tolerance plus this (metres): a camera
     #: segments a held whisk in a bowl as a box centimetres below the hand.
     hold_slack: float = 0.0
+    #: Contact from evidence at a distance: a pair whose gap is within the leave tolerance
+    #: plus this (metres) and that moves together while one of the two touches nothing
+    #: else is held (a camera segments a stirring whisk centimetres from the hand that holds
+    #: it); a hand already touching something moves that. 0 = off.
+    reach_comotion: float = 0.0
 
     def __post_init__(self) -> None:
         if self.dynamic_distance not in DYNAMIC_DISTANCES:
@@ -263,7 +268,7 @@ class Params:
         for name in ("contact_release", "smoothing_time", "min_duration", "noise_scale",
                      "distance_noise_scale", "evidence_noise",
                      "noise_floor", "comotion_ratio", "approach_gap", "rest_window",
-                     "departure_distance", "hold_slack"):
+                     "departure_distance", "hold_slack", "reach_comotion"):
             if getattr(self, name) < 0:
                 raise ParameterError(
                     f"parameter {name}: expected a number >= 0, got {getattr(self, name)}"
@@ -383,6 +388,7 @@ ROBUST: Params = Params(
     noise_scale=3.0,
     comotion_ratio=0.5,
     hold_slack=0.12,
+    reach_comotion=0.09,
     episode_merge_gap=1.5,
 )
 
