@@ -6,23 +6,81 @@ rows, own columns) equals the library's SEC, the share whose nearest library cha
 similarity of thesis §4.7) is its own class among the ten chapter-5 actions and among all
 35, the mean similarity to the own matrix, and the mean number of columns beside the
 library's. Chains are extracted with the default parameter profile (``--profile NAME``:
-one of ``esec.params.PROFILES``). Usage: ``python benchmarks/sim_vs_library.py
-[--per-class 30] [--seed 0] [--style mixed] [--tracker vr] [--noise none] [--fps F]
-[--profile NAME]``.
+one of ``esec.params.PROFILES``). ``--diagnose`` also aligns every chain with its
+library chain (edit distance over columns, a column's cost the number of differing cells)
+and prints per class the most frequent extra columns (by the changes that open them), the
+library columns missed and the cells that differ in aligned columns. Usage: ``python
+benchmarks/sim_vs_library.py [--per-class 30] [--seed 0] [--style mixed] [--tracker vr]
+[--noise none] [--fps F] [--profile NAME] [--diagnose]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from collections import Counter
 
 import numpy as np
+import numpy.typing as npt
 
-from esec.chain import chain_from_recording, sec_from_chain
+from esec.chain import ROW_LABELS, chain_from_recording, sec_from_chain
 from esec.compare import similarity
 from esec.library import load_library
 from esec.params import DEFAULT_PROFILE, PROFILES
 from esec.sim import ACTIONS, simulate_action
+from esec.symbols import spell
+
+Matrix = npt.NDArray[np.int8]
+#: Cost of an extra or a missing column in the alignment (a column differs in 6 of its 30
+#: cells when one event is seen as two).
+_GAP = 6
+
+
+def alignment(got: Matrix, want: Matrix) -> list[tuple[int | None, int | None]]:
+    """Columns of ``got`` and ``want`` (30 rows each) paired by the least total cost:
+    ``(i, j)`` aligned, ``(i, None)`` extra in ``got``, ``(None, j)`` missed."""
+    cost = np.sum(got[:, :, None] != want[:, None, :], axis=0)
+    n, m = cost.shape
+    d = np.zeros((n + 1, m + 1))
+    d[:, 0] = np.arange(n + 1) * _GAP
+    d[0, :] = np.arange(m + 1) * _GAP
+    for i in range(1, n + 1):
+        for j in range(1, m + 1):
+            d[i, j] = min(d[i - 1, j - 1] + cost[i - 1, j - 1], d[i - 1, j] + _GAP,
+                          d[i, j - 1] + _GAP)
+    out: list[tuple[int | None, int | None]] = []
+    i, j = n, m
+    while i > 0 or j > 0:
+        if i > 0 and j > 0 and d[i, j] == d[i - 1, j - 1] + cost[i - 1, j - 1]:
+            out.append((i - 1, j - 1))
+            i, j = i - 1, j - 1
+        elif i > 0 and d[i, j] == d[i - 1, j] + _GAP:
+            out.append((i - 1, None))
+            i -= 1
+        else:
+            out.append((None, j - 1))
+            j -= 1
+    return out[::-1]
+
+
+def _changes(m: Matrix, c: int) -> str:
+    """The changes that open column ``c``, as ``row before>after``."""
+    prev = m[:, max(c - 1, 0)]
+    return ", ".join(f"{ROW_LABELS[r]} {spell(int(prev[r]))}>{spell(int(m[r, c]))}"
+                     for r in np.flatnonzero(prev != m[:, c]))
+
+
+def diagnose(got: Matrix, want: Matrix, tally: dict[str, Counter[str]]) -> None:
+    """Add the differences of one chain from its library chain to ``tally``."""
+    for i, j in alignment(got, want):
+        if j is None and i is not None:
+            tally["extra"][_changes(got, i)] += 1
+        elif i is None and j is not None:
+            tally["missed"][f"col {j}: {_changes(want, j)}"] += 1
+        elif i is not None and j is not None:
+            for r in np.flatnonzero(got[:, i] != want[:, j]):
+                tally["cell"][f"col {j} {ROW_LABELS[r]}: {spell(int(got[r, i]))} for "
+                              f"{spell(int(want[r, j]))}"] += 1
 
 
 def main() -> None:
@@ -34,6 +92,8 @@ def main() -> None:
     ap.add_argument("--style", default="mixed", choices=["a", "b", "mixed"])
     ap.add_argument("--tracker", default="vr", choices=["vr", "mocap", "rgbd"])
     ap.add_argument("--profile", default=None, choices=sorted(PROFILES))
+    ap.add_argument("--diagnose", action="store_true",
+                    help="print the most frequent differences from the library chains")
     args = ap.parse_args()
     params = PROFILES[DEFAULT_PROFILE if args.profile is None else args.profile]
     lib = load_library()
@@ -46,11 +106,13 @@ def main() -> None:
     )
     totals = np.zeros(4)
     all_sims: list[float] = []
+    notes: list[str] = []
     for a in ACTIONS:
         exact = sec_ok = near10 = near35 = 0
         cols: list[int] = []
         own: list[float] = []
         wrong: dict[str, int] = {}
+        tally: dict[str, Counter[str]] = {key: Counter() for key in ("extra", "missed", "cell")}
         for k in range(args.per_class):
             rec = simulate_action(
                 a,
@@ -63,6 +125,8 @@ def main() -> None:
             )
             ch = chain_from_recording(rec, params)
             cols.append(ch.n_columns)
+            if args.diagnose:
+                diagnose(ch.matrix, ten[a].matrix, tally)
             exact += ch.equals(ten[a])
             sec_ok += sec_from_chain(ch).equals(sec_from_chain(ten[a]))
             sims = {name: similarity(ch, c) for name, c in every.items()}
@@ -82,6 +146,10 @@ def main() -> None:
             f"{near35 / n:>7.0%} {np.mean(own):>5.1f}% {np.mean(cols):>6.1f} "
             f"{ten[a].n_columns:>4}  {worst}"
         )
+        if args.diagnose:
+            notes.append(f"{a} ({args.per_class} scenes)")
+            for key in ("extra", "missed", "cell"):
+                notes += [f"  {key:<6} {v:>3}  {what}" for what, v in tally[key].most_common(4)]
     m = args.per_class * len(ACTIONS)
     print(
         f"{'all':<11} {totals[0] / m:>7.0%} {totals[1] / m:>6.0%} {totals[2] / m:>7.0%} "
@@ -92,6 +160,10 @@ def main() -> None:
         f"{m} recordings (style {args.style}, tracker {args.tracker}, noise {args.noise}, "
         f"{profile}) in {time.perf_counter() - t0:.1f} s"
     )
+    if notes:
+        print("\nDifferences from the library chain (scenes with each; columns aligned by "
+              "edit distance):")
+        print("\n".join(notes))
 
 
 if __name__ == "__main__":

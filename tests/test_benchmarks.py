@@ -81,3 +81,26 @@ def _summary(text: str) -> dict[str, tuple[str, str, str]]:
         if len(cells) == 4 and cells[0] not in ("figure", "") and not set(cells[0]) <= {"-"}:
             out[cells[0]] = (cells[1], cells[2], cells[3])
     return out
+
+
+def test_the_diagnosis_aligns_an_extra_and_a_missed_column() -> None:
+    import importlib.util
+
+    import numpy as np
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "sim_vs_library.py"
+    spec = importlib.util.spec_from_file_location("sim_vs_library", path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    want = np.zeros((30, 4), dtype=np.int8)
+    for c in range(4):
+        want[c * 7 % 30:, c] = 1 + c  # four columns that differ in many cells
+    # The same chain with one column seen twice (an extra, almost equal copy of column 1)
+    # and without its last column.
+    got = np.concatenate((want[:, :2], want[:, 1:2], want[:, 2:3]), axis=1)
+    got[0, 2] = 9
+    pairs = mod.alignment(got, want)
+    assert pairs[:2] == [(0, 0), (1, 1)]
+    assert set(pairs[2:]) == {(2, None), (3, 2), (None, 3)}
+    assert mod.alignment(want, want) == [(c, c) for c in range(4)]
