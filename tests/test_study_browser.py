@@ -43,12 +43,14 @@ def test_participant_session(tmp_path: Path, page: Any) -> None:
         assert [sid for sid, _ in store.plan("alice", "test")] == order
         pressed: list[float] = []
         for k, sid in enumerate(order):
+            # before the scene can start drawing: the page's clock starts later, so the wall
+            # time from here bounds it from above however slowly the polling below returns
+            start = time.monotonic()
             if k == 1:  # a reload in the middle resumes at the second test scene
                 page.reload()
             page.wait_for_function(
                 f"document.body.dataset.phase === 'test' && "
                 f"document.getElementById('progress').textContent.endsWith('test {k}/3')")
-            start = time.monotonic()
             assert page.evaluate("window.esecStudy.visibleObjects()") == 4
             time.sleep(0.4)
             page.keyboard.press("Space")
