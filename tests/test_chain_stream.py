@@ -252,7 +252,8 @@ def reference_events(
 ) -> tuple[list[int], list[int]]:
     """The event rule written frame by frame from its statement (``event_columns``): an
     event spans ``window`` frames, then goes on while only the ``rows`` that settle change,
-    up to ``settle`` frames in all."""
+    up to ``settle`` frames in all. Returns each column's first frame and the frame at which
+    it is known."""
     starts, ends = [0], [0]
     current = m[0]
     f = 1
@@ -266,9 +267,12 @@ def reference_events(
         while (e + 1 < min(f + settle, n)
                and np.array_equal(m[e + 1][fixed], m[e][fixed])):
             e += 1
+        # The column holds frame e; it is known at e, or at e + 1 when the change of a row
+        # that does not settle cut the settling short (only then can it be final).
+        known = e + 1 if e + 1 < min(f + settle, n) else e
         if not np.array_equal(m[e], current):
             starts.append(f)
-            ends.append(e)
+            ends.append(known)
             current = m[e]
         f = e + 1
     return starts, ends
@@ -336,10 +340,10 @@ def test_settling_joins_later_changes_of_settling_rows_until_another_row_changes
     assert event_columns(m, 2) == ([0, 2, 5, 9, 12], [0, 3, 6, 10, 13])
     # Settling over 5 frames: the change at 5 joins the event of 2 (its symbols at 6);
     # the one at 9 is past the settling and opens a column, which the touch change at 12
-    # ends at 11.
-    assert event_columns(m, 2, 5, rows) == ([0, 2, 9, 12], [0, 6, 11, 15])
-    # Settling over 12 frames: the touch change at 12 ends the event of 9 before it.
-    assert event_columns(m, 2, 12, rows) == ([0, 2, 12], [0, 11, 15])
+    # ends with the symbols of 11, known at 12.
+    assert event_columns(m, 2, 5, rows) == ([0, 2, 9, 12], [0, 6, 12, 15])
+    # Settling over 12 frames: the touch change at 12 ends the event of 2 before it.
+    assert event_columns(m, 2, 12, rows) == ([0, 2, 12], [0, 12, 15])
     # A change of a row that does not settle is never joined past the window.
     assert event_columns(m, 2, 12, np.array([False, False])) == event_columns(m, 2)
 

@@ -72,12 +72,10 @@ class _Recorder:
 
 @pytest.mark.parametrize("alignment", [
     "position",
-    # Under dtw the decision falls on a column that the settling event window closes when
-    # a touch/static row changes at frame F: the stream emits it during F, but its
-    # accepted frame says F - 1 (esec.chain.filters.EventGrouper), so the offline replay
-    # decides one frame before the live stream can.
-    pytest.param("dtw", marks=pytest.mark.xfail(
-        strict=True, reason="a settled column's accepted frame is one frame early")),
+    # Under dtw the decision falls on a column that a settling event closes when a touch or
+    # static row changes at frame F: the stream emits it during F, and its accepted frame
+    # is F (esec.chain.filters.EventGrouper), so the offline replay decides when it can.
+    "dtw",
 ])
 def test_on_decision_fires_once_during_the_deciding_frame(
     data: tuple[list[Recording], list[Recording]], alignment: str

@@ -119,7 +119,8 @@ def event_columns(
     opens an event that spans ``window`` frames; the column takes the symbols of the
     event's last frame (the end of the recording if it comes first) and is dropped if they
     equal the current column (a change undone within the window). Returns each column's
-    first frame and the frame whose symbols it holds. ``window == 1`` is the thesis' rule:
+    first frame and the frame at which it is known (its accepted frame: the last frame of
+    its window, or the frame whose change cut a settling event short). ``window == 1`` is the thesis' rule:
     a column at every change (§4.2). Not in the thesis: spec-notes "Event window".
 
     ``settle`` (frames, at least ``window``) lets the event go on past its window while
@@ -139,13 +140,13 @@ def event_columns(
     return [e[0] for e in events], [e[1] for e in events]
 
 
-#: An event column: its first frame, the frame whose symbols it holds, the symbols.
+#: An event column: its first frame, the frame at which it is known, the symbols.
 Event = tuple[int, int, npt.NDArray[Any]]
 
 
 class EventGrouper:
     """The event window, causal and resumable: ``push(column)`` one frame's symbols returns
-    the event ``(first frame, frame whose symbols it holds, symbols)`` once its window has
+    the event ``(first frame, frame at which it is known, symbols)`` once its window has
     closed, else ``None``; ``push_block(columns)`` takes several frames ``(K, rows)`` and
     returns their events; ``finish()`` closes a window left open at the end. ``settle`` and
     ``settle_rows``: see :func:`event_columns`."""
@@ -229,7 +230,9 @@ class EventGrouper:
                     cut = int(at_fixed[i])
                     row = m[cut - 1] if cut > 0 else self._last
                     assert row is not None
-                    event = self._close(row, g0 + cut - 1)
+                    # the column holds the frame before the cut, but is known only at the
+                    # cut: its accepted frame is when an observer could have it
+                    event = self._close(row, g0 + cut)
                     if event is not None:
                         out.append(event)
                     self._open = g0 + cut
@@ -260,8 +263,9 @@ class EventGrouper:
                     and g > self._open + self.window - 1 and changed
                     and bool(self._fixed_changed(row, self._last))):
                 # A row that may not settle changed after the window: the settling event
-                # ends with the frame before, and this frame opens the next one.
-                event = self._close(self._last, g - 1)
+                # ends with the frame before (its symbols), known at this frame (its
+                # accepted frame), and this frame opens the next one.
+                event = self._close(self._last, g)
                 if event is not None:
                     out.append(event)
                 self._open = g
