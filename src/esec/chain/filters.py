@@ -120,8 +120,9 @@ def event_columns(
     event's last frame (the end of the recording if it comes first) and is dropped if they
     equal the current column (a change undone within the window). Returns each column's
     first frame and the frame at which it is known (its accepted frame: the last frame of
-    its window, or the frame whose change cut a settling event short). ``window == 1`` is the thesis' rule:
-    a column at every change (§4.2). Not in the thesis: spec-notes "Event window".
+    its window, or the frame whose change cut a settling event short). ``window == 1`` is
+    the thesis' rule: a column at every change (§4.2). Not in the thesis: spec-notes "Event
+    window".
 
     ``settle`` (frames, at least ``window``) lets the event go on past its window while
     only the rows marked in ``settle_rows`` change (the dynamic rows, whose relation is
