@@ -140,7 +140,7 @@ class Params:
     denoise_event_seconds: float = 0.5
     #: Grammar denoising: the log-odds (nats) by which rejecting an observed column as noise
     #: must beat keeping it (the conservative decision rule; spec-notes "Denoising").
-    denoise_margin: float = 2.0
+    denoise_margin: float = 4.0
     #: Grammar learned from data: weight, in transitions per symbol, of the library's
     #: probabilities as the prior of each rule (thesis Appendix A; spec-notes "Denoising").
     grammar_prior_weight: float = 5.0
