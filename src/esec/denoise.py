@@ -176,7 +176,9 @@ def _repair_pairs(m: npt.NDArray[np.intp], look_ahead: bool = True) -> npt.NDArr
             sides = [out[rows, c - 1]] if c else []
             if look_ahead and c + 1 < n:
                 sides.append(m[rows, c + 1])
-            ok = [q for q in sides if _pair_ok(*(int(v) for v in q))]
+            # U is never produced where the observation has none.
+            ok = [q for q in sides if _pair_ok(*(int(v) for v in q))
+                  and not np.any((q == _U) & (obs != _U))]
             same = [q for q in ok if q[1] == obs[1]]
             pick = same[0] if same else (ok[0] if ok else None)
             if pick is not None:
