@@ -11,7 +11,7 @@ simply does not have it). The grammar (learned from the training fold's chains w
 library as prior, :func:`esec.grammar.learned_grammar`) says which: with ``L(a -> b)`` the
 log-probability of column ``b`` after column ``a`` (the sum over the 30 rows of their
 aspect's PCFG log-probabilities) and a noise model in which each observed cell is wrong for
-one frame with probability ``cell_error`` (``Params.denoise_cell_error``), keeping column
+one unit of duration with probability ``cell_error`` (``Params.denoise_cell_error``), keeping column
 ``c`` after the accepted column ``a`` scores ``L(a -> c)`` counted relative to staying
 (each changed row adds ``log P(b | a) - log P(a | a)``, unchanged rows add nothing) and
 the chain goes on from ``c``; rejecting it scores ``d(a, c) · w_c · log(cell_error)`` and

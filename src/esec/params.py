@@ -128,10 +128,11 @@ class Params:
     #: (seconds); the dynamic window of the thesis (0.5 s) so that an episode's chain starts
     #: with the hand free and settled.
     episode_padding: float = 0.5
-    #: Grammar denoising: probability that an observed cell is wrong for one frame (the
-    #: noise model of the event-level decoder, ``esec.denoise``; spec-notes "Denoising").
+    #: Grammar denoising: probability that an observed cell is wrong for one unit of
+    #: duration (the noise model of the event-level decoder, ``esec.denoise``; spec-notes
+    #: "Denoising").
     denoise_cell_error: float = 0.05
-    #: Grammar denoising: frames of evidence one column counts for where columns carry no
+    #: Grammar denoising: units of evidence one column counts for where columns carry no
     #: duration (key-frame graphs, the library's chains); 4 keeps every library chain as it
     #: is under the library grammar (tested).
     denoise_event_weight: float = 4.0
