@@ -11,7 +11,7 @@ simply does not have it). The grammar (learned from the training fold's chains w
 library as prior, :func:`esec.grammar.learned_grammar`) says which: with ``L(a -> b)`` the
 log-probability of column ``b`` after column ``a`` (the sum over the 30 rows of their
 aspect's PCFG log-probabilities) and a noise model in which each observed cell is wrong for
-one frame with probability ``cell_error`` (``Params.denoise_cell_error``), keeping column
+one unit of duration with probability ``cell_error`` (``Params.denoise_cell_error``), keeping column
 ``c`` after the accepted column ``a`` scores ``L(a -> c)`` counted relative to staying
 (each changed row adds ``log P(b | a) - log P(a | a)``, unchanged rows add nothing) and
 the chain goes on from ``c``; rejecting it scores ``d(a, c) · w_c · log(cell_error)`` and
@@ -176,7 +176,9 @@ def _repair_pairs(m: npt.NDArray[np.intp], look_ahead: bool = True) -> npt.NDArr
             sides = [out[rows, c - 1]] if c else []
             if look_ahead and c + 1 < n:
                 sides.append(m[rows, c + 1])
-            ok = [q for q in sides if _pair_ok(*(int(v) for v in q))]
+            # U is never produced where the observation has none.
+            ok = [q for q in sides if _pair_ok(*(int(v) for v in q))
+                  and not np.any((q == _U) & (obs != _U))]
             same = [q for q in ok if q[1] == obs[1]]
             pick = same[0] if same else (ok[0] if ok else None)
             if pick is not None:

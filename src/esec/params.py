@@ -128,10 +128,11 @@ class Params:
     #: (seconds); the dynamic window of the thesis (0.5 s) so that an episode's chain starts
     #: with the hand free and settled.
     episode_padding: float = 0.5
-    #: Grammar denoising: probability that an observed cell is wrong for one frame (the
-    #: noise model of the event-level decoder, ``esec.denoise``; spec-notes "Denoising").
+    #: Grammar denoising: probability that an observed cell is wrong for one unit of
+    #: duration (the noise model of the event-level decoder, ``esec.denoise``; spec-notes
+    #: "Denoising").
     denoise_cell_error: float = 0.05
-    #: Grammar denoising: frames of evidence one column counts for where columns carry no
+    #: Grammar denoising: units of evidence one column counts for where columns carry no
     #: duration (key-frame graphs, the library's chains); 4 keeps every library chain as it
     #: is under the library grammar (tested).
     denoise_event_weight: float = 4.0
@@ -140,7 +141,7 @@ class Params:
     denoise_event_seconds: float = 0.5
     #: Grammar denoising: the log-odds (nats) by which rejecting an observed column as noise
     #: must beat keeping it (the conservative decision rule; spec-notes "Denoising").
-    denoise_margin: float = 2.0
+    denoise_margin: float = 4.0
     #: Grammar learned from data: weight, in transitions per symbol, of the library's
     #: probabilities as the prior of each rule (thesis Appendix A; spec-notes "Denoising").
     grammar_prior_weight: float = 5.0
