@@ -6,12 +6,14 @@ rows, own columns) equals the library's SEC, the share whose nearest library cha
 similarity of thesis §4.7) is its own class among the ten chapter-5 actions and among all
 35, the mean similarity to the own matrix, and the mean number of columns beside the
 library's. Chains are extracted with the default parameter profile (``--profile NAME``:
-one of ``esec.params.PROFILES``). ``--diagnose`` also aligns every chain with its
+one of ``esec.params.PROFILES``); ``--alignment dtw`` compares columns aligned by dynamic
+time warping (``esec.compare.aligned_similarity_to_many``, the recognisers' default) instead
+of by position (eq. 3-5, the default here). ``--diagnose`` also aligns every chain with its
 library chain (edit distance over columns, a column's cost the number of differing cells)
 and prints per class the most frequent extra columns (by the changes that open them), the
 library columns missed and the cells that differ in aligned columns. Usage: ``python
 benchmarks/sim_vs_library.py [--per-class 30] [--seed 0] [--style mixed] [--tracker vr]
-[--noise none] [--fps F] [--profile NAME] [--diagnose]``.
+[--noise none] [--fps F] [--profile NAME] [--alignment position|dtw] [--diagnose]``.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.chain import ROW_LABELS, chain_from_recording, sec_from_chain
-from esec.compare import similarity
+from esec.compare import aligned_similarity_to_many, similarity, stack_from_chains
 from esec.library import load_library
 from esec.params import DEFAULT_PROFILE, PROFILES
 from esec.sim import ACTIONS, simulate_action
@@ -92,6 +94,7 @@ def main() -> None:
     ap.add_argument("--style", default="mixed", choices=["a", "b", "mixed"])
     ap.add_argument("--tracker", default="vr", choices=["vr", "mocap", "rgbd"])
     ap.add_argument("--profile", default=None, choices=sorted(PROFILES))
+    ap.add_argument("--alignment", default="position", choices=["position", "dtw"])
     ap.add_argument("--diagnose", action="store_true",
                     help="print the most frequent differences from the library chains")
     args = ap.parse_args()
@@ -99,6 +102,7 @@ def main() -> None:
     lib = load_library()
     ten = {a: lib[a].chain for a in ACTIONS}
     every = {name: act.chain for name, act in lib.items()}
+    stack = stack_from_chains(list(every.values()))
     t0 = time.perf_counter()
     print(
         f"{'action':<11} {'ESEC =':>7} {'SEC =':>6} {'near10':>7} {'near35':>7} "
@@ -129,7 +133,11 @@ def main() -> None:
                 diagnose(ch.matrix, ten[a].matrix, tally)
             exact += ch.equals(ten[a])
             sec_ok += sec_from_chain(ch).equals(sec_from_chain(ten[a]))
-            sims = {name: similarity(ch, c) for name, c in every.items()}
+            sims = (
+                dict(zip(every, aligned_similarity_to_many(ch, stack).tolist(), strict=True))
+                if args.alignment == "dtw"
+                else {name: similarity(ch, c) for name, c in every.items()}
+            )
             own.append(sims[a])
             best10 = max(ACTIONS, key=lambda b: sims[b])
             best35 = max(sims, key=lambda b: sims[b])
@@ -155,7 +163,7 @@ def main() -> None:
         f"{'all':<11} {totals[0] / m:>7.0%} {totals[1] / m:>6.0%} {totals[2] / m:>7.0%} "
         f"{totals[3] / m:>7.0%} {np.mean(all_sims):>5.1f}%"
     )
-    profile = f"profile {args.profile or DEFAULT_PROFILE}"
+    profile = f"profile {args.profile or DEFAULT_PROFILE}, alignment {args.alignment}"
     print(
         f"{m} recordings (style {args.style}, tracker {args.tracker}, noise {args.noise}, "
         f"{profile}) in {time.perf_counter() - t0:.1f} s"
