@@ -35,6 +35,15 @@ def _blip(chain: Chain, after: int, row: int, sym: Symbol, frames: list[int]) ->
     return Chain(out, tuple(f), name=chain.name)
 
 
+def _push_with_a_static_blip() -> Chain:
+    """The library's push, one event a second at 30 fps, with a one-frame H,1 To (a static
+    relation that keeps eq. 13: ArT -> To while touching) after its third column."""
+    chain = load_library()["push"].chain
+    frames = [0, 30, 60, 90, 120, 150]
+    ss = row_index(Aspect.STATIC, ("H", "1"))
+    return _blip(Chain(chain.matrix, tuple(frames)), 2, ss, Symbol.To, frames)
+
+
 def test_clean_library_chains_stay_as_they_are(grammar: Grammar) -> None:
     # The thesis reports FPR = 0: on the chains the grammar was learned from, nothing is
     # flagged and nothing changes.
@@ -64,11 +73,8 @@ def test_a_one_frame_flicker_is_removed_as_a_whole_event(grammar: Grammar, metho
 
 @pytest.mark.parametrize("method", ["greedy", "viterbi"])
 def test_a_long_event_is_kept_even_if_rare(grammar: Grammar, method: str) -> None:
-    chain = load_library()["push"].chain
-    frames = [0, 30, 60, 90, 120, 150]
-    ss = row_index(Aspect.STATIC, ("H", "1"))
     # a static relation that keeps eq. 13 (ArT -> To while touching), for one frame...
-    noisy = _blip(Chain(chain.matrix, tuple(frames)), 2, ss, Symbol.To, frames)
+    noisy = _push_with_a_static_blip()
     assert denoise_chain(noisy, grammar, method, n_frames=200, margin=0.0).corrections
     # ... and the same column lasting 25 frames: evidence, not flicker
     f = list(noisy.frames)
@@ -81,10 +87,7 @@ def test_a_long_event_is_kept_even_if_rare(grammar: Grammar, method: str) -> Non
 def test_the_margin_keeps_what_the_grammar_doubts_only_a_little(
     grammar: Grammar, method: str
 ) -> None:
-    chain = load_library()["push"].chain
-    frames = [0, 30, 60, 90, 120, 150]
-    ss = row_index(Aspect.STATIC, ("H", "1"))
-    noisy = _blip(Chain(chain.matrix, tuple(frames)), 2, ss, Symbol.To, frames)
+    noisy = _push_with_a_static_blip()
     # One wrong cell for one frame: under the library grammar rejecting the flicker is
     # more probable than keeping it, but by far fewer than 1000 nats.
     assert denoise_chain(noisy, grammar, method, n_frames=200, margin=0.0).corrections
@@ -209,10 +212,7 @@ def test_a_pair_that_breaks_eq13_takes_the_triple_sharing_its_static(
 def test_duration_counts_in_event_seconds_when_the_rate_is_known(
     grammar: Grammar, method: str
 ) -> None:
-    chain = load_library()["push"].chain
-    frames = [0, 30, 60, 90, 120, 150]
-    ss = row_index(Aspect.STATIC, ("H", "1"))
-    noisy = _blip(Chain(chain.matrix, tuple(frames)), 2, ss, Symbol.To, frames)
+    noisy = _push_with_a_static_blip()
     f = list(noisy.frames)
     f[3] -= 24  # the flicker lasts 25 frames
     long = Chain(noisy.matrix, tuple(f))
