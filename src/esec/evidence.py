@@ -246,6 +246,20 @@ class _Held:
     token: Bools
 
 
+def _free(i: Ints, j: Ints, n: int) -> Callable[[Bools], Bools]:
+    """``free(near)`` of :func:`_contact` for pairs ``(i, j)`` of ``n`` objects: per pair
+    (the last axis of ``near``, ``(pairs,)`` in the stream, ``(frames, pairs)`` in the
+    batch), whether one of its two objects is near no pair's partner at all."""
+    def free(near: Bools) -> Bools:
+        busy = np.zeros((*near.shape[:-1], n), dtype=np.bool_)
+        *lead, k = np.nonzero(near)
+        busy[(*lead, i[k])] = True
+        busy[(*lead, j[k])] = True
+        out: Bools = ~busy[..., i] | ~busy[..., j]
+        return out
+    return free
+
+
 def _contact(
     how: type[_Frames] | type[_Step], before: _Held, tol: _Tol, enter: Bools, keep: Bools,
     gap: Floats, support: Bools, dist: Floats, dist_r: Floats, rel: Floats, together: Bools,
@@ -463,16 +477,7 @@ def robust_relations(
     cols = np.arange(n_pairs)[None, :]
     carry = max(k, kr)
     reach = np.maximum(np.maximum(np.maximum(tol.leave, tol.hold), tol.far), tol.comove)
-    free = None
-    if p.reach_comotion > 0:
-        incidence = np.zeros((n_pairs, n))
-        incidence[np.arange(n_pairs), i] = 1.0
-        incidence[np.arange(n_pairs), j] = 1.0
-
-        def free(near: Bools) -> Bools:
-            busy = (near.astype(np.float64) @ incidence) > 0
-            out: Bools = ~busy[:, i] | ~busy[:, j]
-            return out
+    free = None if p.reach_comotion <= 0 else _free(i, j, n)
     # The rows of the frames before the block that a window may reach back to.
     back_gap, back_dist = np.zeros((0, n_pairs)), np.zeros((0, n_pairs))
     back_off = np.zeros((0, n_pairs, 3))
@@ -667,15 +672,6 @@ class RobustTracker:
             self._tols[key] = got
         return got
 
-    def _free(self, ic: Ints, jc: Ints) -> Callable[[Bools], Bools]:
-        def free(near: Bools) -> Bools:
-            busy = np.zeros(self.n, dtype=np.bool_)
-            busy[ic[near]] = True
-            busy[jc[near]] = True
-            out: Bools = ~busy[ic] | ~busy[jc]
-            return out
-        return free
-
     def push(
         self,
         boxes: Floats,
@@ -777,7 +773,7 @@ class RobustTracker:
             _Step, _Held(before.near[c], before.held[c], before.token[c]), tol, enter, keep,
             gap, _support(ov), dist, dist_r, pair_norms[2], together,
             still_o[ic] | still_o[jc], both, self._may_arrive[c],
-            None if p.reach_comotion <= 0 else self._free(ic, jc),
+            None if p.reach_comotion <= 0 else _free(ic, jc, self.n),
         )
         static = static_from_boxes(now_i, now_j, touch, p, tol.inside)
         dynamic = _codes(touch, gc, ma, mi, mj, dist, p.neighbour_radius)

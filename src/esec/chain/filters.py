@@ -157,13 +157,12 @@ class EventGrouper:
     ) -> None:
         self.window = max(1, window)
         self.settle = max(self.window, settle)
-        #: Rows whose changes never end a settling event (None: no row may settle).
-        self._settling = None if settle_rows is None else np.asarray(settle_rows, dtype=bool)
-        if self._settling is None or not self._settling.any():
+        # Rows whose changes never end a settling event (None: no row may settle).
+        settling = None if settle_rows is None else np.asarray(settle_rows, dtype=bool)
+        if settling is None or not settling.any():
             self.settle = self.window
-        self._fixed: npt.NDArray[np.bool_] | None = (
-            None if self._settling is None else ~self._settling
-        )
+        #: The rows that may not settle: a change of one ends a settling event.
+        self._fixed: npt.NDArray[np.bool_] | None = None if settling is None else ~settling
         self._f = -1  # the last frame pushed
         self._current: npt.NDArray[Any] | None = None  # symbols of the last column
         self._open: int | None = None  # first frame of the open event
