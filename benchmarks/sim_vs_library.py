@@ -26,7 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.chain import ROW_LABELS, chain_from_recording, sec_from_chain
-from esec.compare import aligned_similarity_to_many, similarity, stack_from_chains
+from esec.compare import ALIGNMENTS, aligned_similarity_to_many, similarity, stack_from_chains
 from esec.library import load_library
 from esec.params import DEFAULT_PROFILE, PROFILES
 from esec.sim import ACTIONS, simulate_action
@@ -94,7 +94,7 @@ def main() -> None:
     ap.add_argument("--style", default="mixed", choices=["a", "b", "mixed"])
     ap.add_argument("--tracker", default="vr", choices=["vr", "mocap", "rgbd"])
     ap.add_argument("--profile", default=None, choices=sorted(PROFILES))
-    ap.add_argument("--alignment", default="position", choices=["position", "dtw"])
+    ap.add_argument("--alignment", default="position", choices=list(ALIGNMENTS))
     ap.add_argument("--diagnose", action="store_true",
                     help="print the most frequent differences from the library chains")
     args = ap.parse_args()

@@ -249,6 +249,18 @@ def column_d_from_cells(column: Cells, cells: Cells) -> Floats:
     return out
 
 
+def _query_and_stack(query: Chain, chains: ChainStack | Sequence[Chain], sec: bool
+                     ) -> tuple[ChainStack, Cells]:
+    """The stack (built from ``chains`` unless it is one) and the query's compared matrix,
+    refused when the two compare different rows."""
+    stack = chains if isinstance(chains, ChainStack) else stack_from_chains(chains, sec)
+    q = _prepare(query, stack.sec)
+    if q.shape[0] != stack.cells.shape[0]:
+        raise ChainError(f"chain {query.name!r}: kind {query.kind} compares {q.shape[0]} rows, "
+                         f"the chains it is compared with {stack.cells.shape[0]}")
+    return stack, q
+
+
 def similarity_to_many(query: Chain, chains: ChainStack | Sequence[Chain],
                        sec: bool = False) -> Floats:
     """Similarity in percent of ``query`` to every chain (thesis §4.7, eq. 5).
@@ -256,11 +268,7 @@ def similarity_to_many(query: Chain, chains: ChainStack | Sequence[Chain],
     ``chains`` may be a prepared :class:`ChainStack` (its own ``sec`` flag then decides the
     variant) or a list of chains. Returns an array of ``len(chains)`` values in [0, 100].
     """
-    stack = chains if isinstance(chains, ChainStack) else stack_from_chains(chains, sec)
-    q = _prepare(query, stack.sec)
-    if q.shape[0] != stack.cells.shape[0]:
-        raise ChainError(f"chain {query.name!r}: kind {query.kind} compares {q.shape[0]} rows, "
-                         f"the chains it is compared with {stack.cells.shape[0]}")
+    stack, q = _query_and_stack(query, chains, sec)
     return _similarities(q, stack.cells, stack.lengths)
 
 
@@ -364,11 +372,7 @@ def aligned_similarity_to_many(query: Chain, chains: ChainStack | Sequence[Chain
                                sec: bool = False) -> Floats:
     """Similarity in percent of ``query`` to every chain with the columns aligned by
     dynamic time warping (:class:`PrefixAligner`) instead of by position (eq. 3-5)."""
-    stack = chains if isinstance(chains, ChainStack) else stack_from_chains(chains, sec)
-    q = _prepare(query, stack.sec)
-    if q.shape[0] != stack.cells.shape[0]:
-        raise ChainError(f"chain {query.name!r}: kind {query.kind} compares {q.shape[0]} rows, "
-                         f"the chains it is compared with {stack.cells.shape[0]}")
+    stack, q = _query_and_stack(query, chains, sec)
     aligner = PrefixAligner(stack)
     for c in range(q.shape[1]):
         aligner.push(q[:, c])
