@@ -10,8 +10,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from esec.chain import Chain, row_index
-from esec.denoise import CausalDenoiser, _pair_ok, denoise_chain, detect_cells
-from esec.errors import ParameterError
+from esec.denoise import (
+    CausalDenoiser,
+    _pair_ok,
+    _vocabulary_fix,
+    denoise_chain,
+    detect_cells,
+)
+from esec.errors import ChainError, ParameterError
 from esec.grammar import Grammar, learned_grammar
 from esec.library import library_chains, load_library
 from esec.params import Params
@@ -225,3 +231,80 @@ def test_duration_counts_in_event_seconds_when_the_rate_is_known(
     slow = denoise_chain(long, grammar, method, n_frames=250, margin=0.0, fps=10.0,
                          event_seconds=0.5)
     assert slow.chain.equals(long)  # 2.5 s: five units
+
+
+def _late_change(chain: Chain) -> tuple[Chain, int, int]:
+    """``chain`` with the first row that changes after its first column changing one event
+    late, where that keeps eq. 13: the cell keeps the value of the column before (a column
+    no other chain has, one cell from the true one). Returns the chain, column and row."""
+    m0 = chain.matrix
+    for c in range(1, chain.n_columns - 1):
+        rows = np.flatnonzero(m0[:, c] != m0[:, c - 1])
+        for row in rows if rows.size > 2 else ():
+            m = m0.copy()
+            m[row, c] = m0[row, c - 1]
+            p = int(row) % 10
+            if _pair_ok(*(int(v) for v in m[[p, p + 10, p + 20], c])):
+                return Chain(m, chain.frames, name=chain.name), c, int(row)
+    raise AssertionError("no late change keeps eq. 13")
+
+
+def test_grammar_counts_whole_columns_of_the_training_chains() -> None:
+    push = load_library()["push"].chain
+    g = Grammar().fit([push, push, push])
+    assert g.column_count(push.matrix[:, 1]) == 3
+    late, c, _ = _late_change(push)
+    assert g.column_count(late.matrix[:, c]) == 0
+    assert int(g.column_counts_.sum()) == 3 * push.n_columns
+    with pytest.raises(ChainError, match="column of 30"):
+        g.column_count(np.zeros(29, dtype=np.int8))
+
+
+def test_a_rare_column_one_cell_from_a_frequent_one_is_replaced_as_a_whole() -> None:
+    push = load_library()["push"].chain
+    frames = (0, 30, 60, 90, 120, 150)
+    timed = Chain(push.matrix, frames, name="push")
+    late, c, row = _late_change(timed)
+    # ten training chains make the true column; the late one never occurs
+    g = learned_grammar([timed] * 10, Grammar().fit(library_chains()))
+    for method in ("greedy", "viterbi"):
+        # a margin no column rejection reaches: only the vocabulary corrects
+        kept = denoise_chain(late, g, method, n_frames=180, margin=1e6, fps=30.0)
+        assert kept.chain.equals(late)
+        # 1 s = 2 units; log(10 / 1) = 2.3 >= 1.0 per unit: replaced
+        out = denoise_chain(late, g, method, n_frames=180, margin=1e6, fps=30.0,
+                            vocabulary_ratio=1.0)
+        assert np.array_equal(out.chain.matrix, timed.matrix)
+        assert [(k.row, k.column) for k in out.corrections] == [(row, c)]
+        # 2.3 nats are not 2 x 1.5: the evidence is too weak for a column this long
+        strict = denoise_chain(late, g, method, n_frames=180, margin=1e6, fps=30.0,
+                               vocabulary_ratio=1.5)
+        assert strict.chain.equals(late)
+
+
+def test_the_vocabulary_never_brings_u_where_the_observation_has_a_relation() -> None:
+    push = load_library()["push"].chain
+    timed = Chain(push.matrix, (0, 30, 60, 90, 120, 150), name="push")
+    g = learned_grammar([timed] * 50, Grammar().fit(library_chains()))
+    # a training column that differs only by U where the observation has a relation
+    m = timed.matrix.copy()
+    u_row = int(np.flatnonzero(m[:, 0] == int(Symbol.U))[0])
+    m[u_row, 1] = int(Symbol.N)  # observed: a relation where the true column has U
+    # (such a pair breaks eq. 13, which the pair repair sees first; the vocabulary on its
+    # own must not bring the U either)
+    w = np.full(timed.n_columns, 2.0)
+    fixed = _vocabulary_fix(m.astype(np.intp), w, g, 0.1)
+    assert np.array_equal(fixed, m)
+    # the same column one cell from the true one without U is replaced
+    m[u_row, 1] = int(Symbol.U)
+    late, _, _ = _late_change(timed)
+    fixed = _vocabulary_fix(late.matrix.astype(np.intp), w, g, 0.1)
+    assert np.array_equal(fixed, timed.matrix)
+
+
+def test_a_bad_vocabulary_ratio_is_a_clear_error(grammar: Grammar) -> None:
+    chain = load_library()["push"].chain
+    with pytest.raises(ParameterError, match="vocabulary ratio"):
+        denoise_chain(chain, grammar, "greedy", vocabulary_ratio=-1.0)
+    with pytest.raises(ParameterError, match="denoise_vocabulary_ratio"):
+        Params(denoise_vocabulary_ratio=-0.5)

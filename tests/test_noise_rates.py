@@ -5,9 +5,12 @@ import pytest
 
 from esec.chain import Chain, row_index
 from esec.denoise import detect_cells
-from esec.grammar import Grammar
-from esec.learn.noise import frames_from_chain, noise_rates, total_rates
+from esec.errors import ChainError
+from esec.grammar import Grammar, learned_grammar
+from esec.learn.noise import frames_from_chain, noise_rates, rates_by_class, total_rates
+from esec.learn.samples import Sample
 from esec.library import library_chains, load_library
+from esec.params import Params
 from esec.symbols import Aspect, Symbol
 
 
@@ -87,3 +90,28 @@ def test_hand_span_ignores_drop_outs_and_ends_when_the_hand_leaves() -> None:
     # A hand that never leaves: the action lasts to the end of the recording.
     never = Chain(chain.matrix[:, :6], timed.frames[:6])
     assert hand_span_from_chain(never, 80) == (10, 79)
+
+
+def test_each_recording_is_denoised_by_the_grammar_of_the_other_folds(
+        grammar: Grammar) -> None:
+    frames = [0, 30, 60, 90, 120, 150]
+    clean = _timed(load_library()["push"].chain, frames)
+    m = clean.matrix.copy()
+    dsr = row_index(Aspect.DYNAMIC, ("H", "G"))
+    m[dsr, 3] = int(Symbol.MA)
+    noisy = Chain(m, clean.frames)
+    samples = [Sample(f"r{i}", "push", c, 0, 199, 200, 30.0)
+               for i, c in enumerate((noisy, clean, clean))]
+    truth = [Sample(f"r{i}", "push", clean, 0, 199, 200, 30.0) for i in range(3)]
+    p = Params(denoise_vocabulary_ratio=0.1, denoise_margin=1e6)
+    # out of fold: the false column of r0 occurs in no other chain, the true one twice
+    out = rates_by_class(samples, truth, "greedy", grammar, p, folds=3)["push"]
+    assert (out.false_events, out.detected, out.corrected) == (1, 1, 1)
+    expect = noise_rates(noisy, clean, 200, learned_grammar([clean, clean], grammar), "greedy",
+                         margin=1e6, fps=30.0, vocabulary_ratio=0.1)
+    assert out.wrong_frames_after == expect.wrong_frames_after == 0
+    # in-sample (one fold) the chain's own column counts: log(2 / 2) < 0.1 x 2 units
+    one = rates_by_class(samples, truth, "greedy", grammar, p, folds=1)["push"]
+    assert one.detected == 0
+    with pytest.raises(ChainError, match="fold"):
+        rates_by_class(samples, truth, "greedy", grammar, p, folds=0)

@@ -186,6 +186,44 @@ def _repair_pairs(m: npt.NDArray[np.intp], look_ahead: bool = True) -> npt.NDArr
     return out
 
 
+def _vocabulary_fix(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], grammar: Grammar,
+                    log_ratio: float) -> npt.NDArray[np.intp]:
+    """``m`` with every column replaced as a whole by a column of the grammar's event
+    vocabulary (the training chains' columns, :attr:`Grammar.columns_`) that is one cell
+    away, whose differing cell holds the value of the column before or after (the
+    relation changed one event early or late) and that introduces no U, when the training
+    chains make it so much more often that ``log(count(y) / (count(x) + 1))`` reaches
+    ``log_ratio`` (> 0; 0 switches the correction off) per unit of the column's duration
+    ``w`` (a long column needs more evidence). Of several such columns the most frequent
+    is taken. Decided on the observed neighbours (no cascade)."""
+    vocab = grammar.columns_.astype(np.intp)
+    counts = grammar.column_counts_.astype(np.float64)
+    n = m.shape[1]
+    out = m.copy()
+    if vocab.shape[1] == 0 or log_ratio <= 0:
+        return out
+    for c in range(n):
+        col = m[:, c:c + 1]
+        diff = vocab != col
+        one = np.count_nonzero(diff, axis=0) == 1
+        if not one.any():
+            continue
+        prev = m[:, c - 1:c] if c else col
+        nxt = m[:, c + 1:c + 2] if c + 1 < n else col
+        from_neighbour = ~diff | (vocab == prev) | (vocab == nxt)
+        no_new_u = ~(diff & (vocab == _U))
+        ok = one & np.all(from_neighbour & no_new_u, axis=0)
+        if not ok.any():
+            continue
+        exact = np.flatnonzero(~np.any(diff, axis=0))
+        own = float(counts[exact[0]]) if exact.size else 0.0
+        cand = np.flatnonzero(ok)
+        j = int(cand[np.argmax(counts[cand])])
+        if np.log(counts[j] / (own + 1.0)) >= log_ratio * float(w[c]):
+            out[:, c] = vocab[:, j]
+    return out
+
+
 def detect_cells(chain: Chain, grammar: Grammar) -> list[tuple[int, int]]:
     """Cells whose transition from the previous column the grammar does not allow (rule
     type 2, per aspect) or that break the column consistency rules (rule type 3)."""
@@ -311,15 +349,21 @@ def denoise_chain(
     chain: Chain, grammar: Grammar, method: DenoiseMethod = "greedy",
     cell_error: float = 0.05, n_frames: int | None = None, event_weight: float = 4.0,
     margin: float = 0.0, fps: float | None = None, event_seconds: float = 0.5,
+    vocabulary_ratio: float = 0.0,
 ) -> Denoised:
     """Detect and correct false events of an extracted ESEC (offline). ``method`` is
     ``none``, ``greedy`` or ``viterbi`` (module docstring); ``n_frames`` is the length of
     the recording (the last column's duration); ``margin`` the log-odds by which rejecting
-    a column must beat keeping it."""
+    a column must beat keeping it; ``vocabulary_ratio`` the log-ratio per unit of duration
+    by which a column of the event vocabulary must outnumber the observed one to replace
+    it (:func:`_vocabulary_fix`; 0: never)."""
     check_denoiser(method)
     _check_margin(margin)
     if not 0 < cell_error < 1:
         raise ParameterError(f"denoise cell error: expected a number in (0, 1), got {cell_error}")
+    if not (vocabulary_ratio >= 0 and np.isfinite(vocabulary_ratio)):
+        raise ParameterError(
+            f"denoise vocabulary ratio: expected a number >= 0, got {vocabulary_ratio}")
     m = _checked(chain)
     detected = tuple(detect_cells(chain, grammar)) if chain.n_columns else ()
     if method == "none" or chain.n_columns == 0:
@@ -327,7 +371,7 @@ def denoise_chain(
     w = _weights(chain, n_frames, event_weight, fps, event_seconds)
     sc = _Scorer(grammar)
     observed = m
-    m = _repair_pairs(m)
+    m = _vocabulary_fix(_repair_pairs(m), w, grammar, vocabulary_ratio)
     src = (_greedy(m, w, sc, cell_error, margin=margin) if method == "greedy"
            else _viterbi(m, w, sc, cell_error, margin))
     out = m[:, src]

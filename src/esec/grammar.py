@@ -149,7 +149,11 @@ class Grammar:
     ``(3, 21, 21)`` the same per block of ten rows, ``start_counts_`` ``(3, 21)`` first
     symbols per aspect, ``end_counts_`` ``(21,)`` last symbols (followed by ``tr``),
     ``probabilities_`` ``(21, 21)`` the PCFG (rows sum to 1 where a symbol occurs
-    followed by anything but ``tr``), ``n_chains_``.
+    followed by anything but ``tr``), ``n_chains_``; ``columns_`` ``(30, K)`` the
+    distinct columns of the training chains and ``column_counts_`` ``(K,)`` how often each
+    occurs (the event vocabulary the event-level denoiser corrects towards,
+    :mod:`esec.denoise`; the prior adds none: the library's columns are not the events
+    extracted chains make).
     """
 
     counts_: Counts
@@ -158,6 +162,8 @@ class Grammar:
     end_counts_: Counts
     probabilities_: npt.NDArray[np.float64]
     log_probabilities_: npt.NDArray[np.float64]
+    columns_: npt.NDArray[np.int8]
+    column_counts_: Counts
     n_chains_: int
 
     def fit(self, chains: Sequence[Chain], prior: Grammar | None = None,
@@ -192,6 +198,7 @@ class Grammar:
         with np.errstate(invalid="ignore", divide="ignore"):
             self.probabilities_ = np.where(totals > 0, self.counts_ / np.maximum(totals, 1), 0.0)
         self.n_chains_ = len(chains)
+        self.columns_, self.column_counts_ = _column_vocabulary(chains)
         self.log_probabilities_ = self._smoothed(prior, prior_weight)
         if prior is not None:
             prior._require_fit()
@@ -288,6 +295,15 @@ class Grammar:
                         Rule.TOUCH_STATIC}
         return [p for p in chain_problems(chain, start=False) if p.rule in column_rules]
 
+    def column_count(self, column: npt.ArrayLike) -> int:
+        """How many columns of the training chains hold exactly these 30 symbols."""
+        self._require_fit()
+        col = np.asarray(column, dtype=np.int8)
+        if col.shape != (N_ROWS,):
+            raise ChainError(f"grammar: expected a column of {N_ROWS} codes, got {col.shape}")
+        hit = np.flatnonzero(np.all(self.columns_ == col[:, None], axis=0))
+        return int(self.column_counts_[hit[0]]) if hit.size else 0
+
     # Output --------------------------------------------------------------------------
 
     def symbols(self) -> list[Symbol]:
@@ -318,6 +334,16 @@ class Grammar:
             "thesis_table3": {k: dict(v) for k, v in THESIS_TABLE3.items()},
             "thesis_rules": {k: list(v) for k, v in THESIS_RULES.items()},
         }
+
+
+def _column_vocabulary(chains: Sequence[Chain]) -> tuple[npt.NDArray[np.int8], Counts]:
+    """The distinct columns of ``chains`` ``(30, K)`` and how often each occurs ``(K,)``:
+    the events the training chains make, counted as whole columns."""
+    mats = [c.matrix for c in chains if c.matrix.shape[1]]
+    if not mats:
+        return np.zeros((N_ROWS, 0), dtype=np.int8), np.zeros(0, dtype=np.int64)
+    cols, counts = np.unique(np.concatenate(mats, axis=1), axis=1, return_counts=True)
+    return cols.astype(np.int8), counts.astype(np.int64)
 
 
 def learned_grammar(chains: Sequence[Chain], prior: Grammar, prior_weight: float = 5.0

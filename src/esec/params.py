@@ -142,6 +142,10 @@ class Params:
     #: Grammar denoising: the log-odds (nats) by which rejecting an observed column as noise
     #: must beat keeping it (the conservative decision rule; spec-notes "Denoising").
     denoise_margin: float = 4.0
+    #: Grammar denoising: log-ratio (nats per unit of duration) by which a column of the
+    #: event vocabulary one cell away must outnumber the observed column in the training
+    #: chains to replace it as a whole (0 = off; spec-notes "Denoising").
+    denoise_vocabulary_ratio: float = 0.0
     #: Grammar learned from data: weight, in transitions per symbol, of the library's
     #: probabilities as the prior of each rule (thesis Appendix A; spec-notes "Denoising").
     grammar_prior_weight: float = 5.0
@@ -301,6 +305,11 @@ class Params:
         if not (self.denoise_margin >= 0 and math.isfinite(self.denoise_margin)):
             raise ParameterError(
                 f"parameter denoise_margin: expected a number >= 0, got {self.denoise_margin}"
+            )
+        if not self.denoise_vocabulary_ratio >= 0:
+            raise ParameterError(
+                f"parameter denoise_vocabulary_ratio: expected a number >= 0, "
+                f"got {self.denoise_vocabulary_ratio}"
             )
         if self.grammar_prior_weight < 0:
             raise ParameterError(

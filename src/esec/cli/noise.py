@@ -46,7 +46,9 @@ def noise(clean: str, noisy: str, denoise: str, workers: int | None, as_json: bo
           tuning: Tuning, strict: bool) -> int:
     """Pair each recording of --noisy with the recording of the same relative path in
     --clean (the same scene without noise) and measure how many errors of the noisy chain
-    the grammar detects and corrects (thesis §5.1, Table 2). Rates are fractions."""
+    the grammar detects and corrects (thesis §5.1, Table 2). Each recording is denoised by
+    the grammar learned from the noisy chains of the other folds (five, by position in the
+    sorted list). Rates are fractions."""
     methods = [m.strip() for m in denoise.split(",") if m.strip()]
     for m in methods:
         if m not in ("greedy", "viterbi"):
@@ -68,8 +70,8 @@ def noise(clean: str, noisy: str, denoise: str, workers: int | None, as_json: bo
                                      workers=workers or 1, label="extracting noisy")
     per_method: dict[str, dict[str, object]] = {}
     for m in methods:
-        # The grammar: learned from the noisy chains (no label, no clean chain) with the
-        # library's as prior.
+        # The grammar: learned from the noisy chains of the other folds (no label, no clean
+        # chain, not the chain itself) with the library's as prior.
         per_class = rates_by_class(noisy_s, clean_s, m, library_grammar(), params)  # type: ignore[arg-type]
         total = total_rates(list(per_class.values()))
         per_method[m] = {

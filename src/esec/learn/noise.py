@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Final
 
 import numpy as np
 import numpy.typing as npt
@@ -82,12 +83,14 @@ def noise_rates(
     noisy: Chain, clean: Chain, n_frames: int, grammar: Grammar, method: DenoiseMethod,
     cell_error: float = 0.05, event_weight: float = 4.0, margin: float = 0.0,
     fps: float | None = None, event_seconds: float = 0.5,
+    vocabulary_ratio: float = 0.0,
 ) -> NoiseRates:
     """False events of ``noisy`` against ``clean`` and what ``method`` detects and corrects
     (``grammar``: learned without ``clean``, e.g. from the noisy chains and the library)."""
     true_columns = {clean.matrix[:, c].tobytes() for c in range(clean.n_columns)}
     den = denoise_chain(noisy, grammar, method, cell_error, n_frames, event_weight, margin,
-                        fps=fps, event_seconds=event_seconds)
+                        fps=fps, event_seconds=event_seconds,
+                        vocabulary_ratio=vocabulary_ratio)
     fixed = noisy.matrix.copy()  # the corrected columns, aligned with the noisy ones
     for corr in den.corrections:
         fixed[corr.row, corr.column] = int(corr.after)
@@ -122,20 +125,34 @@ def total_rates(rates: Sequence[NoiseRates]) -> NoiseRates:
         "wrong_frames_before", "wrong_frames_after", "one_frame", "one_cell")))
 
 
+#: Folds of :func:`rates_by_class`: each recording is denoised by the grammar of the others.
+NOISE_FOLDS: Final = 5
+
+
 def rates_by_class(
     noisy: Sequence[Sample], clean: Sequence[Sample], method: DenoiseMethod,
-    prior: Grammar, params: Params | None = None,
+    prior: Grammar, params: Params | None = None, folds: int = NOISE_FOLDS,
 ) -> dict[str, NoiseRates]:
     """Rates of ``method`` per class over paired samples (``noisy[i]`` is the scene of
-    ``clean[i]`` with noise). The grammar is learned from the noisy chains alone with
-    ``prior`` (the library's) as prior: no label and no clean chain goes into it, as in
-    cross-validation where it is learned from the training fold."""
+    ``clean[i]`` with noise). Recording ``i`` falls in fold ``i % folds`` and is denoised
+    by the grammar learned from the noisy chains of the other folds with ``prior`` (the
+    library's) as prior: no label, no clean chain and not the chain itself goes into it, as
+    in cross-validation where it is learned from the training fold (the event vocabulary
+    would otherwise count every observed column at least once). ``folds=1``: one grammar
+    of all noisy chains."""
     p = params if params is not None else default_params()
-    grammar = learned_grammar([s.chain for s in noisy], prior, p.grammar_prior_weight)
+    if folds < 1:
+        raise ChainError(f"noise rates: expected at least one fold, got {folds}")
+    k = min(folds, len(noisy))
+    grammars = []
+    for f in range(k):
+        train = [s.chain for i, s in enumerate(noisy) if k == 1 or i % k != f]
+        grammars.append(learned_grammar(train, prior, p.grammar_prior_weight))
     out: dict[str, list[NoiseRates]] = {}
-    for n, c in zip(noisy, clean, strict=True):
+    for i, (n, c) in enumerate(zip(noisy, clean, strict=True)):
         out.setdefault(n.label, []).append(noise_rates(
-            n.chain, c.chain, min(n.n_frames, c.n_frames), grammar, method,
+            n.chain, c.chain, min(n.n_frames, c.n_frames), grammars[i % k], method,
             p.denoise_cell_error, p.denoise_event_weight, p.denoise_margin,
-            fps=n.fps, event_seconds=p.denoise_event_seconds))
+            fps=n.fps, event_seconds=p.denoise_event_seconds,
+            vocabulary_ratio=p.denoise_vocabulary_ratio))
     return {k: total_rates(v) for k, v in sorted(out.items())}
