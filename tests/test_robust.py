@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from esec.chain import ChainBuilder, chain_from_recording
+from esec.errors import ParameterError
 from esec.evidence import bridge_gaps, dwell, latch, support_from_boxes
 from esec.params import PROFILES, ROBUST, Params
 from esec.recording import recording_from_boxes
@@ -396,3 +398,76 @@ def test_an_object_moving_with_a_free_hand_at_a_distance_is_held() -> None:
     rows = [tracker.push(busy.boxes[f], busy.visible[f])  # type: ignore[attr-defined]
             for f in range(busy.n_frames)]  # type: ignore[attr-defined]
     assert np.array_equal(np.array([r.touch for r in rows]), rel.touch)
+
+
+def _reach_down(noise: float, seed: int = 0) -> object:
+    """Camera-like boxes: a hand comes down from 30 cm above a cup at 0.2 m/s and stops
+    at 1.5 s with its box over the cup's upper half (a camera's hand box is larger than
+    the hand), still until 3 s. The boxes meet from above from about 1.2 s."""
+    fps = 30.0
+    t = np.arange(0, 3.0, 1 / fps)
+    rng = np.random.default_rng(seed)
+    cup = np.tile([0.0, 0.0, 0.05], (t.size, 1))
+    hand = np.tile([0.0, 0.0, 0.10], (t.size, 1))
+    hand[:, 2] += np.clip(1.5 - t, 0, None) * 0.2
+    table = np.tile([-1, -1, -0.02, 1, 1, 0.0], (t.size, 1))
+    boxes = np.stack([_box(hand, 0.1), table, _box(cup, 0.1)], axis=1)
+    boxes[:, [0, 2]] += rng.normal(0, noise, (t.size, 2, 6))
+    return recording_from_boxes(["hand", "table", "cup"], boxes, fps=fps,
+                                roles={"hand": "hand", "ground": "table"})
+
+
+def test_a_hand_reaching_down_touches_once_it_stops() -> None:
+    """A hand's box lying on an object's is a touch only once the two rest relative to
+    each other (``hand_support="at_rest"``): the hand still coming down is not touching the
+    cup although its box lies on the cup's; "at_once" reads the first overlap as a touch."""
+    rec = _reach_down(noise=0.003)
+    t = np.asarray(rec.times)  # type: ignore[attr-defined]
+    q = pair_lookup(3)[0, 2]
+    touch = relations_from_recording(rec, ROBUST).touch[:, q] == Symbol.T
+    assert ROBUST.hand_support == "at_rest"
+    assert not touch[t < 1.45].any()
+    assert touch[(t > 1.8)].all()
+    at_once = relations_from_recording(rec, ROBUST.with_(hand_support="at_once")).touch[:, q]
+    assert (at_once[(t > 1.35) & (t < 1.45)] == Symbol.T).all()
+
+
+def test_hand_support_names_its_rule() -> None:
+    with pytest.raises(ParameterError, match="hand_support"):
+        Params(hand_support="sometimes")
+
+
+def test_a_hold_survives_a_tracker_dropout() -> None:
+    """The camera loses the hand for 0.5 s while it lifts the cup: the hold goes on when it
+    comes back (only frames that show both can tell a departure or a separation), in the
+    stream as in the batch."""
+    rec = _grasp_scene(hold=2.5, leave=5.0, noise=0.003)
+    t = np.asarray(rec.times)  # type: ignore[attr-defined]
+    vis = np.asarray(rec.visible).copy()  # type: ignore[attr-defined]
+    lost = (t > 3.0) & (t < 3.5)
+    vis[lost, 0] = False
+    boxes = np.asarray(rec.boxes)  # type: ignore[attr-defined]
+    rec = recording_from_boxes(["hand", "table", "cup"], boxes, vis, fps=rec.fps,  # type: ignore[attr-defined]
+                               roles={"hand": "hand", "ground": "table"})
+    q = pair_lookup(3)[0, 2]
+    batch = relations_from_recording(rec, ROBUST)
+    touch = batch.touch[:, q]
+    assert (touch[(t > 1.6) & (t < 3.0)] == Symbol.T).all()
+    assert (touch[lost & (t > 3.1)] == Symbol.A).all()
+    assert (touch[(t > 3.6) & (t < 4.9)] == Symbol.T).all()
+    assert not (touch[t > 5.6] == Symbol.T).any()
+    # The stream again with twelve far boxes (more than 64 pairs: it skips the pairs out
+    # of reach, and the lost hand's pairs with them).
+    far = np.tile(_box(np.array([[5.0, 0.0, 0.05]]), 0.1), (t.size, 12, 1))
+    far[..., [0, 3]] += np.arange(12)[None, :, None] * 0.5
+    far += np.random.default_rng(1).normal(0, 0.003, far.shape)  # the camera's jitter
+    boxes = np.concatenate([boxes, far], axis=1)
+    vis = np.concatenate([vis, np.ones((t.size, 12), dtype=bool)], axis=1)
+    ids = ["hand", "table", "cup", *(f"far{k}" for k in range(12))]
+    rec = recording_from_boxes(ids, boxes, vis, fps=rec.fps,  # type: ignore[attr-defined]
+                               roles={"hand": "hand", "ground": "table"})
+    batch = relations_from_recording(rec, ROBUST)
+    assert np.array_equal(batch.touch[:, pair_lookup(15)[0, 2]], touch)
+    tracker = RelationTracker(rec.objects, rec.fps, rec.up, ROBUST)
+    rows = [tracker.push(boxes[f], vis[f]) for f in range(rec.n_frames)]
+    assert np.array_equal(np.array([r.touch for r in rows]), batch.touch)

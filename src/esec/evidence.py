@@ -13,8 +13,10 @@ Every rule is causal, and the batch path (:func:`robust_relations`) and the stre
   ``contact_tolerance + contact_release``; moving and GC/MA end below ``movement_release``
   and ``distance_release`` times their thresholds;
 * on noisy box recordings a pair within the contact tolerance touches only with evidence:
-  one box rests on the other (the contact face is horizontal) or the two have moved
-  together (``comotion_ratio``), and then until they separate. Exact boxes, oriented cubes
+  one box rests on the other (the contact face is horizontal; a hand's only while the two
+  rest relative to each other, ``hand_support``) or the two have moved together
+  (``comotion_ratio``), and then until they separate (seen separating: a drop-out of the
+  tracker does not end it). Exact boxes, oriented cubes
   and point clouds keep the exact tests;
 * a pair's (touch, static, dynamic) triple changes once the new triple has held
   ``min_duration`` seconds (in seconds, so the frame rate does not change the chain).
@@ -264,6 +266,7 @@ def _contact(
     how: type[_Frames] | type[_Step], before: _Held, tol: _Tol, enter: Bools, keep: Bools,
     gap: Floats, support: Bools, dist: Floats, dist_r: Floats, rel: Floats, together: Bools,
     still: Bools, both: Bools, may_arrive: Bools, free: Callable[[Bools], Bools] | None,
+    support_at_rest: Bools,
 ) -> tuple[Bools, _Held]:
     """Touch of a block of pairs (module docstring), the same expressions for every frame
     of the batch (``how`` = :class:`_Frames`) and for one streamed frame (:class:`_Step`).
@@ -271,19 +274,24 @@ def _contact(
     ``rel`` is the norm of the change of the centre offset over the short (rest) window,
     ``dist``/``dist_r`` the centre distance now and at the start of that window; ``still``:
     one of the two has not moved over it; ``free(near)``: one of the two is near nothing
-    else (``None``: no contact from co-motion at a distance)."""
+    else (``None``: no contact from co-motion at a distance); ``support_at_rest``: pairs
+    whose support counts only while they rest relative to each other (a hand's).
+
+    A hold ends by a departure or a separation, which only frames that show both objects
+    can tell: a tracker that loses the hand (or the object) for a while does not end it."""
     near = how.latch(enter & both, ~keep | ~both, before.near)
     rest = (rel <= tol.move_on) & both
     depart = (dist - dist_r > tol.depart) & still & both
     token = how.latch(both & (gap > tol.far), ~both | (near & rest), before.token)
     had_token = how.before(token, before.token)
-    gone = ~both | depart | ~(gap <= tol.hold)
+    gone = both & (depart | ~(gap <= tol.hold))
     arrive = near & rest & had_token & may_arrive
     start = (near & together) | arrive
     if free is not None:
         start = start | (together & (gap <= tol.comove) & both & free(near))
     held = how.latch(start, gone, before.held)
-    touch: Bools = np.where(tol.evidence, (near & support) | held, near)
+    supported = near & support & (rest | ~support_at_rest)
+    touch: Bools = np.where(tol.evidence, supported | held, near)
     return touch, _Held(near, held, token)
 
 
@@ -470,6 +478,10 @@ def robust_relations(
     still = norm_r <= tol.move_on
     packed = np.empty((n_frames, n_pairs), dtype=np.int16)
     may_arrive = _may_arrive(objects, pairs)
+    # Before the noise is measured every pair needs evidence (it may be a camera), but a
+    # hand's rest is not asked for yet: at 2 fps the frame that shows the hand arriving
+    # cannot show it at rest.
+    support_at_rest = may_arrive[None] & (p.hand_support == "at_rest") & ~unknown[:, None]
     state = _Held(*(np.zeros(n_pairs, dtype=np.bool_) for _ in range(3)))
     gc = ma = np.zeros((1, n_pairs), dtype=np.bool_)
     cache = None if points is None else CloudCache()
@@ -517,6 +529,7 @@ def robust_relations(
         touch, state = _contact(
             _Frames, state, bt, enter, keep, gap, _support(ov), dist, ext_dist[ref_r, cols],
             rel, together, still[sl, i] | still[sl, j], both, may_arrive, free,
+            support_at_rest[sl],
         )
         static = static_from_boxes(now_i, now_j, touch, p, bt.inside)
         ref_value = ext_gap if p.dynamic_distance == "gap" else ext_dist
@@ -639,6 +652,7 @@ class RobustTracker:
         self._moving = np.zeros(n, dtype=np.bool_)
         self._state = _Held(*(np.zeros(n_pairs, dtype=np.bool_) for _ in range(3)))
         self._may_arrive = _may_arrive(objects, pairs)
+        self._support_at_rest = self._may_arrive & (p.hand_support == "at_rest")
         self._gc = np.zeros(n_pairs, dtype=np.bool_)
         self._ma = np.zeros(n_pairs, dtype=np.bool_)
         # Codes of a pair beyond every threshold: N, O, Q.
@@ -774,6 +788,7 @@ class RobustTracker:
             gap, _support(ov), dist, dist_r, pair_norms[2], together,
             still_o[ic] | still_o[jc], both, self._may_arrive[c],
             None if p.reach_comotion <= 0 else _free(ic, jc, self.n),
+            self._support_at_rest[c] & (not unknown),
         )
         static = static_from_boxes(now_i, now_j, touch, p, tol.inside)
         dynamic = _codes(touch, gc, ma, mi, mj, dist, p.neighbour_radius)
@@ -786,7 +801,8 @@ class RobustTracker:
             # The others: apart beyond every threshold (the arrival token set), N, O, Q.
             near = np.zeros(i.size, dtype=np.bool_)
             near[c] = held.near
-            kept = np.zeros(i.size, dtype=np.bool_)
+            # A pair skipped because one of the two is not seen keeps its hold (as above).
+            kept = before.held & ~both_all
             kept[c] = held.held
             token = both_all.copy()
             token[c] = held.token

@@ -12,13 +12,16 @@ from typing import Any
 
 from esec.errors import ParameterError
 
-__all__ = ["AROUND_RULES", "DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "MAVRE", "PROFILES", "ROBUST",
+__all__ = ["AROUND_RULES", "DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "HAND_SUPPORT_RULES", "MAVRE",
+           "PROFILES", "ROBUST",
            "Params", "changed_parameters", "default_params"]
 
 #: The distances the dynamic relations' GC/MA/S test may measure (``Params.dynamic_distance``).
 DYNAMIC_DISTANCES: tuple[str, ...] = ("centre", "gap")
 #: The readings of Around a static relation may use (``Params.around``).
 AROUND_RULES: tuple[str, ...] = ("faces", "lateral")
+#: What a hand's box lying on an object's box says (``Params.hand_support``).
+HAND_SUPPORT_RULES: tuple[str, ...] = ("at_once", "at_rest")
 
 
 @dataclass(frozen=True, slots=True)
@@ -203,12 +206,24 @@ class Params:
     #: else is held (a camera segments a stirring whisk centimetres from the hand that holds
     #: it); a hand already touching something moves that. 0 = off.
     reach_comotion: float = 0.0
+    #: Contact from evidence, support of a hand: "at_once", a hand whose box lies on an
+    #: object's touches it like any object resting on another; "at_rest", only while the
+    #: two are at rest relative to each other (relative displacement over ``rest_window``
+    #: within the movement threshold). Gravity makes a box resting on another a contact,
+    #: but a hand is carried by its arm: a hand reaching down to an object overlaps its
+    #: box from above before it stops at it (spec-notes "Robust relations").
+    hand_support: str = "at_once"
 
     def __post_init__(self) -> None:
         if self.dynamic_distance not in DYNAMIC_DISTANCES:
             raise ParameterError(
                 f"parameter dynamic_distance: expected one of {', '.join(DYNAMIC_DISTANCES)}, "
                 f"got {self.dynamic_distance!r}"
+            )
+        if self.hand_support not in HAND_SUPPORT_RULES:
+            raise ParameterError(
+                f"parameter hand_support: expected one of {', '.join(HAND_SUPPORT_RULES)}, "
+                f"got {self.hand_support!r}"
             )
         if self.around not in AROUND_RULES:
             raise ParameterError(
@@ -217,7 +232,7 @@ class Params:
             )
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("dynamic_distance", "around"):
+            if f.name in ("dynamic_distance", "around", "hand_support"):
                 continue
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ParameterError(f"parameter {f.name}: expected a number, got {value!r}")
@@ -390,6 +405,7 @@ ROBUST: Params = Params(
     comotion_ratio=0.5,
     hold_slack=0.12,
     reach_comotion=0.09,
+    hand_support="at_rest",
     episode_merge_gap=1.5,
 )
 
