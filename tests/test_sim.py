@@ -252,8 +252,10 @@ def test_the_target_falls_apart_in_two_pieces_at_the_knife(action: str) -> None:
     # most 1.5 cm.
     assert np.all(lo <= whole[:3] + 1e-4) and np.all(hi >= whole[3:] - 1e-4)
     assert float(np.max(hi - lo - (whole[3:] - whole[:3]))) <= 0.0151
+    # The knife rests on the pieces as they fall apart (it came back up to the top).
     knife = s.index(Cast.TOOL)
-    assert float(np.min(gap(b[first, knife], b[first, pieces]))) == 0.0
+    assert float(np.min(gap(b[first, knife], b[first, pieces]))) <= 1e-12
+    assert abs(b[first, knife, 2] - b[first - 1, target, 5]) <= 1e-9
 
 
 def test_lay_turns_the_block_a_quarter_on_the_table() -> None:

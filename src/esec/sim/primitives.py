@@ -13,7 +13,7 @@ the scene's :class:`~esec.sim.style.Style`, the same ranges for every action.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from math import comb
 
 import numpy as np
@@ -34,7 +34,7 @@ __all__ = [
     "loops",
     "pause",
     "retreat",
-    "strokes",
+    "strike_through",
     "tip_over",
 ]
 
@@ -295,18 +295,17 @@ def loops(
     b.tl.move(path, max(_MIN_T, cycles / freq))
 
 
-def strokes(b: Build, depth: float, n: int, at_bottom: Callable[[], None] | None = None) -> None:
-    """``n`` quick strokes straight down by ``depth`` and back up (chopping);
-    ``at_bottom`` runs when the first stroke reaches the bottom (the target falls apart)."""
+def strike_through(b: Build, depth: float, share: float) -> None:
+    """A chopping stroke through ``depth`` from where the blade rests on top: a quick
+    strike ``share`` of the way in (the blade wedges), a pause, a slower press on through
+    to the bottom, a pause, and a quick draw back up to where it started."""
     top = b.tl.pos[b.hand].copy()
-    for k in range(n):
-        _timed(b, _bezier([top, top - UP * depth]), b.u(b.style.peak_speed) * 0.6)
-        if k == 0 and at_bottom is not None:
-            at_bottom()
-        b.tl.hold(b.u((0.05, 0.3)))
-        _timed(b, _bezier([top - UP * depth, top]), b.u(b.style.peak_speed) * 0.5)
-        if k < n - 1:
-            b.tl.hold(b.u((0.05, 0.3)))
+    wedge = top - UP * depth * share
+    _timed(b, _bezier([top, wedge]), b.u(b.style.peak_speed) * 0.6)
+    pause(b)
+    fine_move(b, top - UP * depth)
+    b.tl.hold(b.u((0.05, 0.3)))
+    _timed(b, _bezier([top - UP * depth, top]), b.u(b.style.peak_speed) * 0.5)
 
 
 def tip_over(b: Build, obj: int, axis: int, sign: float) -> None:

@@ -100,9 +100,11 @@ def _put_aside(b: Build, knife: int, ref: int) -> None:
 
 
 def chop(b: Build) -> None:
-    """Chop: the knife comes down onto the target and strikes through it to the table;
-    the target falls apart, the knife comes back up out of the pieces and is put aside
-    (thesis ch. 5, "Chop": once the target is divided the tool untouches the pieces)."""
+    """Chop: the knife is set on the target, strikes into it and is pressed on through to
+    the table, comes back up to the target's top, and the target falls apart under it; the
+    knife is lifted off the pieces and put aside (thesis ch. 5, "Chop": once the target is
+    divided the tool untouches the pieces; Fig. 5.19: the blade is inside the target, on
+    the table, back on the target's top, and only then is the target divided)."""
     knife, target, cut_axis = _knife_and_target(b)
     p.enter(b, [knife, target])
     _take_knife(b, knife, target, float(b.tl.size[target][2]))
@@ -111,32 +113,50 @@ def chop(b: Build) -> None:
     p.carry_to(b, knife, on_top)
     b.tl.hold(b.u((0.05, 0.3)))
     depth = float(b.tl.size[target][2])
-    p.strokes(b, depth, 1, at_bottom=lambda: _split(b, knife, target, cut_axis))
+    p.strike_through(b, depth, b.u((0.3, 0.7)))
+    p.pause(b)
+    _split(b, knife, target, cut_axis)
+    b.tl.hold(b.u((0.05, 0.3)))
     _put_aside(b, knife, target)
 
 
 def cut(b: Build) -> None:
-    """Cut: the knife saws its way down into the target, which falls apart; the knife is
-    lifted out and put aside."""
+    """Cut: the knife is set on the target, saws its way down into it and is drawn back up
+    to its top, and the target falls apart under it; the knife is lifted off the pieces and
+    put aside (thesis ch. 5, "Cut"; Fig. 5.20: the blade is inside the target, back on its
+    top, and only then is the target divided)."""
     knife, target, cut_axis = _knife_and_target(b)
     depth = float(b.tl.size[target][2]) * b.u((0.4, 0.7))
     p.enter(b, [knife, target])
     _take_knife(b, knife, target, depth)
     xy = _over_target(b, knife, target, cut_axis)
-    hover = b.u((0.01, 0.03))
-    p.carry_to(b, knife, b.rest_on(knife, xy, on=target) + UP * hover, hover=b.u((0.01, 0.03)))
+    p.carry_to(b, knife, b.rest_on(knife, xy, on=target))
+    p.pause(b)
     blade = side(1 - cut_axis, 1.0)
-    amp = min(b.u(b.style.loop_amp), float(b.tl.half(target)[1 - cut_axis]) * 0.5)
+    # The blade saws along its length within the target's footprint.
+    along = 1 - cut_axis
+    room = float(b.tl.half(target)[along] - b.tl.half(knife)[along]) - abs(
+        float(xy[along] - b.tl.pos[target][along])
+    )
+    amp = min(b.u(b.style.loop_amp), 0.5 * room - 0.001)
+    if amp < 0.003:
+        raise Retry
     freq = b.u(b.style.loop_freq) * 0.6
     t = b.u((1.2, 2.5))
+    on_top = b.tl.pos[b.hand].copy()
     p.loops(
         b,
         blade * amp,
-        UP * 0.002,
+        # The stroke's dip is downward only: the blade never rises back off the top.
+        -UP * 0.002,
         cycles=max(1.0, round(t * freq)),
         freq=freq,
-        drift=-UP * (hover + depth),
+        drift=-UP * depth,
     )
+    b.tl.hold(b.u((0.05, 0.3)))
+    # Drawn straight back up out of the cut, the blade's edge ends on the target's top.
+    p.fine_move(b, on_top)
+    p.pause(b)
     _split(b, knife, target, cut_axis)
     b.tl.hold(b.u((0.05, 0.3)))
     _put_aside(b, knife, target)
