@@ -286,3 +286,80 @@ def test_threaded_similarity_works_in_a_forked_child() -> None:
     with multiprocessing.get_context("fork").Pool(1) as pool:
         child = pool.apply_async(_child_query, (1,)).get(timeout=120)
     assert child == parent
+
+
+# Reference forms of the robust rules' frame filters, one frame at a time as the stream
+# applies them (esec.evidence.latch, dwell).
+
+
+def _latch_by_frame(on: npt.NDArray[np.bool_], off: npt.NDArray[np.bool_],
+                    initial: npt.NDArray[np.bool_]) -> npt.NDArray[np.bool_]:
+    out = np.empty_like(on)
+    state = initial.copy()
+    for f in range(on.shape[0]):
+        state = on[f] | (state & ~off[f])
+        out[f] = state
+    return out
+
+
+def _dwell_by_frame(codes: npt.NDArray[np.int16], frames: int,
+                    at_once: npt.NDArray[np.bool_]) -> npt.NDArray[np.int16]:
+    out = np.empty_like(codes)
+    run = np.zeros(codes.shape[1:], dtype=np.int64)
+    for f in range(codes.shape[0]):
+        run = np.where(codes[f] == codes[f - 1], run + 1, 1) if f else np.ones_like(run)
+        take = (run >= frames) | at_once[f] | (f == 0)
+        out[f] = np.where(take, codes[f], out[f - 1] if f else codes[f])
+    return out
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 60), st.integers(1, 6), st.integers(2, 9))
+def test_latch_and_dwell_equal_their_frame_by_frame_rules(
+    seed: int, n_frames: int, n_pairs: int, frames: int
+) -> None:
+    from esec.evidence import dwell, latch
+
+    rng = np.random.default_rng(seed)
+    on = rng.random((n_frames, n_pairs)) < rng.random()
+    off = rng.random((n_frames, n_pairs)) < rng.random()
+    initial = rng.random(n_pairs) < 0.5
+    assert np.array_equal(latch(on, off, initial), _latch_by_frame(on, off, initial))
+    # Few distinct codes, so that runs of every length occur; negative codes too.
+    codes = rng.integers(-2, 3, (n_frames, n_pairs)).astype(np.int16)
+    codes[rng.random(codes.shape) < 0.5] = 7
+    at_once = rng.random(codes.shape) < 0.1
+    got = dwell(codes, frames, at_once)
+    assert got.dtype == np.int16
+    assert np.array_equal(got, _dwell_by_frame(codes, frames, at_once))
+    wide = dwell(codes.astype(np.int64), frames, at_once)  # the general (gather) path
+    assert np.array_equal(wide, got.astype(np.int64))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 40), st.sampled_from(["faces", "lateral"]))
+def test_static_from_planes_is_static_from_boxes(seed: int, n: int, around: str) -> None:
+    """The planes form (the hot path's layout, with the overlap and neighbour test passed
+    in) gives the codes of the boxes form, box for box."""
+    from esec.evidence import _overlap
+    from esec.relations import static_from_planes
+
+    rng = np.random.default_rng(seed)
+    params = Params(around=around)
+    # Coarse grid coordinates: equal bounds, shared faces and nested boxes are common.
+    lo = rng.integers(0, 6, (2, n, 3)) * 0.1
+    boxes = np.concatenate([lo, lo + rng.integers(0, 5, (2, n, 3)) * 0.1], axis=-1)
+    a, b = boxes
+    same = rng.random(n) < 0.2
+    b[same] = a[same]
+    touch = rng.random(n) < 0.3
+    margin = rng.random(n) * 0.05
+    want = static_from_boxes(a, b, touch, params, margin)
+    pa, pb = np.ascontiguousarray(a.T), np.ascontiguousarray(b.T)
+    assert np.array_equal(static_from_planes(pa, pb, touch, params, margin), want)
+    d = centres_from_boxes(a) - centres_from_boxes(b)
+    near = (np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2])
+            <= params.neighbour_radius) | touch
+    got = static_from_planes(pa, pb, touch, params, margin, overlap=_overlap(pa, pb),
+                             near=near)
+    assert np.array_equal(got, want)

@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
-from typing import Final, Protocol
+from typing import Any, Final, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -90,12 +90,12 @@ def latch(on: npt.ArrayLike, off: npt.ArrayLike, initial: npt.ArrayLike | bool =
     b = np.asarray(off, dtype=np.bool_)
     if a.shape[0] == 0:
         return a.copy()
-    event = a | b
-    idx = np.arange(a.shape[0]).reshape((-1,) + (1,) * (a.ndim - 1))
-    last = np.maximum.accumulate(np.where(event, idx, -1), axis=0)
-    took = np.take_along_axis(a, np.maximum(last, 0), axis=0)
+    # Each event as 2·frame + on: the running maximum is the last event, its low bit its
+    # value (one pass, no gather).
+    idx = np.arange(0, 2 * a.shape[0], 2, dtype=np.int32).reshape((-1,) + (1,) * (a.ndim - 1))
+    last = np.maximum.accumulate(np.where(a | b, idx + a, np.int32(-1)), axis=0)
     init = np.broadcast_to(np.asarray(initial, dtype=np.bool_), a.shape[1:])
-    out: Bools = np.where(last >= 0, took, init)
+    out: Bools = np.where(last >= 0, (last & 1).astype(np.bool_), init)
     return out
 
 
@@ -108,16 +108,30 @@ def dwell(codes: npt.ArrayLike, frames: int, at_once: npt.ArrayLike | None = Non
     if frames <= 1 or r.shape[0] == 0:
         return r.copy()
     n = r.shape[0]
-    idx = np.arange(n).reshape((n,) + (1,) * (r.ndim - 1))
-    change = np.ones(r.shape, dtype=np.bool_)
-    change[1:] = r[1:] != r[:-1]
-    run_start = np.maximum.accumulate(np.where(change, idx, 0), axis=0)
-    stable = (idx - run_start + 1) >= frames
+    # Stable: the last ``frames`` values are equal (a run of at least ``frames``), found
+    # with ``frames - 2`` passes over booleans instead of run starts.
+    eq = r[1:] == r[:-1]
+    run = eq.copy()
+    for s in range(1, frames - 1):
+        run[s:] &= eq[:-s]
+    stable = np.zeros(r.shape, dtype=np.bool_)
+    stable[frames - 1:] = run[frames - 2:]
     if at_once is not None:
         stable |= np.asarray(at_once, dtype=np.bool_)
     stable[0] = True
+    if r.dtype == np.int16:
+        # Frame in the high bits, the code in the low 16: the running maximum carries the
+        # last stable frame's code (one pass, no gather).
+        wide: type[np.signedinteger[Any]] = np.int32 if n < (1 << 15) else np.int64
+        frame: npt.NDArray[np.signedinteger[Any]] = np.arange(n, dtype=wide)
+        low: npt.NDArray[np.signedinteger[Any]] = r.astype(wide)
+        key = (frame.reshape((n,) + (1,) * (r.ndim - 1)) << 16) | (low & 0xFFFF)
+        last = np.maximum.accumulate(np.where(stable, key, wide(-1)), axis=0)
+        out: npt.NDArray[np.int16] = (last & 0xFFFF).astype(np.uint16).view(np.int16)
+        return out
+    idx = np.arange(n).reshape((n,) + (1,) * (r.ndim - 1))
     last_stable = np.maximum.accumulate(np.where(stable, idx, 0), axis=0)
-    out: npt.NDArray[np.int16] = np.take_along_axis(r, last_stable, axis=0)
+    out = np.take_along_axis(r, last_stable, axis=0)
     return out
 
 
@@ -125,17 +139,23 @@ def support_from_boxes(a: npt.ArrayLike, b: npt.ArrayLike) -> Bools:
     """Vertical contact of canonical boxes ``(..., 6)``: their footprints overlap and they
     meet across a horizontal face (the overlap along the up axis is the smallest), i.e. one
     rests on the other. Gravity makes such a contact real without further evidence."""
-    return _support(_overlap(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)))
+    a, b = np.broadcast_arrays(np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64))
+    return _support(_overlap(np.moveaxis(a, -1, 0), np.moveaxis(b, -1, 0)))
+
+
+# Boxes in the hot paths are planes ``(6, ...)``: each bound one contiguous array.
 
 
 def _overlap(a: Floats, b: Floats) -> Floats:
-    """Per-axis overlap ``(..., 3)`` of boxes ``(..., 6)`` (negative: their separation)."""
-    out: Floats = np.minimum(a[..., 3:], b[..., 3:]) - np.maximum(a[..., :3], b[..., :3])
+    """Per-axis overlap ``(3, ...)`` of box planes ``(6, ...)`` (negative: their
+    separation)."""
+    out: Floats = np.minimum(a[3:], b[3:])
+    out -= np.maximum(a[:3], b[:3])
     return out
 
 
 def _support(ov: Floats) -> Bools:
-    o0, o1, o2 = ov[..., 0], ov[..., 1], ov[..., 2]
+    o0, o1, o2 = ov[0], ov[1], ov[2]
     out: Bools = (o0 > 0) & (o1 > 0) & (o2 <= np.minimum(o0, o1))
     return out
 
@@ -144,14 +164,14 @@ def _gap(ov: Floats) -> Floats:
     """:func:`esec.geometry.box_gap` from the overlap: per axis the separation is
     ``max(lo) - min(hi)`` where positive, the larger of box_gap's two cross differences
     (the same floating-point number: rounding is monotone)."""
-    g = np.maximum(-ov, 0.0)
-    gx, gy, gz = g[..., 0], g[..., 1], g[..., 2]
+    gx, gy, gz = np.maximum(-ov, 0.0)
     out: Floats = np.sqrt(gx * gx + gy * gy + gz * gz)
     return out
 
 
-def _norm(d: Floats) -> Floats:
-    dx, dy, dz = d[..., 0], d[..., 1], d[..., 2]
+def _norm(d: Floats, axis: int = -1) -> Floats:
+    """Euclidean norm over the components on the last axis (``axis=0``: planes)."""
+    dx, dy, dz = (d[..., 0], d[..., 1], d[..., 2]) if axis == -1 else (d[0], d[1], d[2])
     out: Floats = np.sqrt(dx * dx + dy * dy + dz * dz)
     return out
 
@@ -431,7 +451,7 @@ def robust_relations(
     are computed once, in blocks of frames, and the values at a window's reference frame
     are looked up (the last rows of the block before are carried over).
     """
-    from esec.relations import static_from_boxes
+    from esec.relations import static_from_planes
 
     p = params
     raw_vis = np.asarray(visible, dtype=np.bool_)
@@ -463,6 +483,10 @@ def robust_relations(
     objs = np.arange(n)[None, :]
     cen = _centres(smooth)
     disp = cen - cen[np.maximum(np.maximum(frames - k, 0), starts), objs]
+    # Planes (components first) of what the pairs gather: contiguous gathers and sums.
+    planes = np.ascontiguousarray(np.moveaxis(smooth, -1, 0))
+    cen_p = np.ascontiguousarray(np.moveaxis(cen, -1, 0))
+    disp_p = np.ascontiguousarray(np.moveaxis(disp, -1, 0))
     norm_w = _norm(disp)
     norm_r = _norm(cen - cen[np.maximum(np.maximum(frames - kr, 0), starts), objs])
     mov_on, mov_off = _moves_events(norm_w, tol, vis)
@@ -480,25 +504,28 @@ def robust_relations(
     free = None if p.reach_comotion <= 0 else _free(i, j, n)
     # The rows of the frames before the block that a window may reach back to.
     back_gap, back_dist = np.zeros((0, n_pairs)), np.zeros((0, n_pairs))
-    back_off = np.zeros((0, n_pairs, 3))
+    back_off = np.zeros((3, 0, n_pairs))
     step = max(1, _BLOCK // max(1, n_pairs))
     for first in range(0, n_frames, step):
         sl = slice(first, min(n_frames, first + step))
         fr = frames[sl]
         bt = tol.rows(sl)
-        now_i, now_j = smooth[sl, i], smooth[sl, j]
+        block = planes[:, sl]
+        now_i, now_j = block[:, :, i], block[:, :, j]
         ov = _overlap(now_i, now_j)
         gap = _gap(ov)
-        off = cen[sl, i] - cen[sl, j]
-        dist = _norm(off)
+        c_blk = cen_p[:, sl]
+        off = c_blk[:, :, i] - c_blk[:, :, j]
+        dist = _norm(off, 0)
         ext_gap = np.concatenate((back_gap, gap))
         ext_dist = np.concatenate((back_dist, dist))
-        ext_off = np.concatenate((back_off, off))
+        ext_off = np.concatenate((back_off, off), axis=1)
         base = first - back_gap.shape[0]
         s_ij = np.maximum(starts[sl, i], starts[sl, j])
-        ref = np.maximum(np.maximum(fr - k, 0), s_ij) - base
-        ref_r = np.maximum(np.maximum(fr - kr, 0), s_ij) - base
-        back_gap, back_dist, back_off = ext_gap[-carry:], ext_dist[-carry:], ext_off[-carry:]
+        at_w = _reference(np.maximum(fr - k, 0), s_ij, base, cols)
+        at_r = _reference(np.maximum(fr - kr, 0), s_ij, base, cols)
+        back_gap, back_dist = ext_gap[-carry:], ext_dist[-carry:]
+        back_off = ext_off[:, -carry:]
         both = vis[sl, i] & vis[sl, j]
         if exact_geometry:
             bp = None if points is None else {q: seq[sl] for q, seq in points.items()}
@@ -511,16 +538,18 @@ def robust_relations(
             keep = gap <= bt.leave
         mi, mj = moving[sl, i], moving[sl, j]
         nw = norm_w[sl]
-        dd = _norm(disp[sl, i] - disp[sl, j])
+        d_blk = disp_p[:, sl]
+        dd = _norm(d_blk[:, :, i] - d_blk[:, :, j], 0)
         together = _comove(dd, nw[:, i], nw[:, j], mi, mj, p.comotion_ratio)
-        rel = _norm(off - ext_off[ref_r, cols])
+        rel = _norm(off - ext_off[(slice(None), *at_r)], 0)
         touch, state = _contact(
-            _Frames, state, bt, enter, keep, gap, _support(ov), dist, ext_dist[ref_r, cols],
+            _Frames, state, bt, enter, keep, gap, _support(ov), dist, ext_dist[at_r],
             rel, together, still[sl, i] | still[sl, j], both, may_arrive, free,
         )
-        static = static_from_boxes(now_i, now_j, touch, p, bt.inside)
+        static = static_from_planes(now_i, now_j, touch, p, bt.inside, overlap=ov,
+                                    near=(dist <= p.neighbour_radius) | touch)
         ref_value = ext_gap if p.dynamic_distance == "gap" else ext_dist
-        delta = (gap if p.dynamic_distance == "gap" else dist) - ref_value[ref, cols]
+        delta = (gap if p.dynamic_distance == "gap" else dist) - ref_value[at_w]
         # Beyond the neighbour radius and every contact threshold a pair is Q and keeps
         # no Getting close / Moving apart state (the stream skips such pairs).
         cand = both & ((dist <= p.neighbour_radius) | (gap <= reach[sl]))
@@ -534,6 +563,17 @@ def robust_relations(
     changes[1:] = presence[1:] != presence[:-1]
     t, s, d = _unpack(dwell(packed, p.duration_frames(fps), changes))
     return RobustRelations(t, s, d, est)
+
+
+def _reference(ref: Ints, s_ij: Ints, base: int, cols: Ints
+               ) -> tuple[Ints, Ints] | tuple[Ints]:
+    """The index of each pair's window reference ``max(ref, s_ij)`` (``ref (F, 1)`` the
+    frame a window reaches back to, ``s_ij (F, P)`` the pair's visible-run start) into
+    arrays whose first row is frame ``base``: rows only (a cheap gather) when no run
+    started inside a window, else row and column per pair."""
+    if not np.any(s_ij > ref):
+        return (ref[:, 0] - base,)
+    return np.maximum(ref, s_ij) - base, cols
 
 
 def _smooth_batch(canon: Floats, visible: Bools, alphas: Floats) -> Floats:
@@ -681,7 +721,7 @@ class RobustTracker:
         cubes: Floats | None = None,
         points: Mapping[int, Floats | None] | None = None,
     ) -> tuple[Codes, Codes, Codes]:
-        from esec.relations import static_from_boxes
+        from esec.relations import static_from_planes
 
         p = self.p
         f = self.frame
@@ -736,7 +776,7 @@ class RobustTracker:
             if c.size * 5 >= 4 * i.size:
                 c = slice(None)
         ic, jc = i[c], j[c]
-        now_i, now_j = smooth[ic], smooth[jc]
+        now_i, now_j = smooth.T[:, ic], smooth.T[:, jc]
         ov = _overlap(now_i, now_j)
         gap = _gap(ov)
         off = cen[ic] - cen[jc]
@@ -749,7 +789,7 @@ class RobustTracker:
         dist, dist_r = pair_norms[0], pair_norms[1]
         both = both_all[c]
         if p.dynamic_distance == "gap":
-            delta = gap - _gap(_overlap(self._box_ring[ref, ic], self._box_ring[ref, jc]))
+            delta = gap - _gap(_overlap(self._box_ring[ref, ic].T, self._box_ring[ref, jc].T))
         else:
             delta = dist - _norm(self._centre_ring[ref, ic] - self._centre_ring[ref, jc])
         cand = both & ((dist <= p.neighbour_radius) | (gap <= reach))
@@ -775,7 +815,8 @@ class RobustTracker:
             still_o[ic] | still_o[jc], both, self._may_arrive[c],
             None if p.reach_comotion <= 0 else _free(ic, jc, self.n),
         )
-        static = static_from_boxes(now_i, now_j, touch, p, tol.inside)
+        static = static_from_planes(now_i, now_j, touch, p, tol.inside, overlap=ov,
+                                    near=(dist <= p.neighbour_radius) | touch)
         dynamic = _codes(touch, gc, ma, mi, mj, dist, p.neighbour_radius)
         absent_now = ~both_all
         destroyed = np.asarray(destroyed, dtype=np.bool_)

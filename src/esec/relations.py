@@ -53,6 +53,7 @@ __all__ = [
     "relations_from_recording",
     "run_starts_from_visibility",
     "static_from_boxes",
+    "static_from_planes",
     "touch_from_boxes",
     "touch_symbols",
 ]
@@ -188,50 +189,97 @@ def static_from_boxes(
     """
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
+    a, b = np.broadcast_arrays(a, b)  # the boxes' broadcasting, before the bounds lead
+    return static_from_planes(np.moveaxis(a, -1, 0), np.moveaxis(b, -1, 0), touch, params,
+                              inside_margin)
+
+
+def static_from_planes(
+    a: npt.ArrayLike,
+    b: npt.ArrayLike,
+    touch: npt.ArrayLike,
+    params: Params = THESIS_PARAMS,
+    inside_margin: npt.ArrayLike | None = None,
+    *,
+    overlap: Floats | None = None,
+    near: Bools | None = None,
+) -> Codes:
+    """:func:`static_from_boxes` of boxes given as planes ``(6, ...)`` (the six bounds on
+    the first axis): the hot path's layout, where every bound is one contiguous array.
+
+    ``overlap`` (``(3, ...)``: ``min(max_a, max_b) - max(min_a, min_b)`` per axis) and
+    ``near`` (the neighbour test: centre distance within ``neighbour_radius`` or
+    touching) may be passed when the caller has them already; they must be those numbers.
+    """
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
     t = np.asarray(touch, dtype=bool)
-    # All three axes at once (the same elementwise expressions as axis by axis).
-    lo_a, hi_a, lo_b, hi_b = a[..., :3], a[..., 3:], b[..., :3], b[..., 3:]
-    overlap = np.minimum(hi_a, hi_b) - np.maximum(lo_a, lo_b)
+    lo_a, hi_a, lo_b, hi_b = a[:3], a[3:], b[:3], b[3:]
+    if overlap is None:
+        overlap = np.minimum(hi_a, hi_b)
+        overlap -= np.maximum(lo_a, lo_b)
     ov = overlap >= 0  # no exception condition on this axis (strict ">")
-    shifted = ((hi_a > hi_b) & (lo_a > lo_b)) | ((hi_a < hi_b) & (lo_a < lo_b))
-    length = np.maximum(overlap, 0.0)
-    ov0, ov1, ov2 = ov[..., 0], ov[..., 1], ov[..., 2]
-    l0, l1, l2 = length[..., 0], length[..., 1], length[..., 2]
-    vertical = ov0 & ov1 & shifted[..., 2]
-    lat0 = ov1 & ov2 & shifted[..., 0]
-    lat1 = ov0 & ov2 & shifted[..., 1]
+    shifted = hi_a > hi_b
+    shifted &= lo_a > lo_b
+    below = hi_a < hi_b
+    below &= lo_a < lo_b
+    shifted |= below
+    l0, l1, l2 = np.maximum(overlap, 0.0)
+    vertical = ov[0] & ov[1]
+    vertical &= shifted[2]
+    lat0 = ov[1] & ov[2]
+    lat0 &= shifted[0]
+    lat1 = ov[0] & ov[2]
+    lat1 &= shifted[1]
     lateral_shadow = np.maximum(np.where(lat0, l1 * l2, -1.0), np.where(lat1, l0 * l2, -1.0))
     take_vertical = vertical & (l0 * l1 >= lateral_shadow)
+    lat0 |= lat1
     # Category, then one table lookup with the touch state (fewer passes than masks).
     cat = np.where(
         take_vertical,
-        np.where(a[..., 5] > b[..., 5], _I8(_CAT_AB), _I8(_CAT_BE)),
-        np.where(lat0 | lat1, _I8(_CAT_AR), _I8(_CAT_O)),
+        np.where(a[5] > b[5], _I8(_CAT_AB), _I8(_CAT_BE)),
+        np.where(lat0, _I8(_CAT_AR), _I8(_CAT_O)),
     )
     margin = params.inside_margin if inside_margin is None else np.asarray(inside_margin)
     # Inside(a, b) in the canonical frame (thesis §4.5, translated from y-down): a's extents
     # within b's laterally and min2_b <= min2_a < max2_b - margin; Surround = Inside(b, a).
     lo_in = lo_b <= lo_a
     hi_in = hi_a <= hi_b
+    inside = lo_in[0] & lo_in[1]
+    inside &= lo_in[2]
+    inside &= hi_in[0]
+    inside &= hi_in[1]
+    inside &= a[2] < b[5] - margin
     lo_out = lo_a <= lo_b
     hi_out = hi_b <= hi_a
-    inside = (lo_in[..., 0] & lo_in[..., 1] & lo_in[..., 2] & hi_in[..., 0] & hi_in[..., 1]
-              & (a[..., 2] < b[..., 5] - margin))
-    surround = (lo_out[..., 0] & lo_out[..., 1] & lo_out[..., 2] & hi_out[..., 0]
-                & hi_out[..., 1] & (b[..., 2] < a[..., 5] - margin))
+    surround = lo_out[0] & lo_out[1]
+    surround &= lo_out[2]
+    surround &= hi_out[0]
+    surround &= hi_out[1]
+    surround &= b[2] < a[5] - margin
     both = inside & surround
     if np.any(both):
-        top_a, top_b = a[..., 5], b[..., 5]
+        top_a, top_b = a[5], b[5]
         inside = np.where(both, top_a < top_b, inside)
         surround = np.where(both, top_a > top_b, surround)
-    cat = np.where(inside, _I8(_CAT_IN), np.where(surround, _I8(_CAT_SA), cat))
-    near = (_distance(centres_from_boxes(a), centres_from_boxes(b)) <= params.neighbour_radius) | t
+    if near is None:
+        near = (_distance(centres_from_boxes(np.moveaxis(a, 0, -1)),
+                          centres_from_boxes(np.moveaxis(b, 0, -1))) <= params.neighbour_radius)
+        near = near | t
+    shape = np.broadcast_shapes(cat.shape, inside.shape, surround.shape, near.shape, t.shape)
+    if cat.shape != shape:
+        cat = np.broadcast_to(cat, shape).copy()
+    np.putmask(cat, inside, _I8(_CAT_IN))
+    np.putmask(cat, surround & ~inside, _I8(_CAT_SA))
     if params.around == "lateral":
         # The prose of §4.5: the lateral space within the radius is Around, whatever the
         # boxes' overlap on the other axes (a hand gone up and away from a block's side).
-        cat = np.where(cat == _CAT_O, _I8(_CAT_AR), cat)
-    cat = np.where(near, cat, _I8(_CAT_O))
-    out: Codes = _STATIC_TABLE[cat.astype(np.intp) * 2 + t]
+        np.putmask(cat, cat == _CAT_O, _I8(_CAT_AR))
+    np.putmask(cat, ~near, _I8(_CAT_O))
+    idx = cat.astype(np.intp)
+    idx *= 2
+    idx += t
+    out: Codes = _STATIC_TABLE[idx]
     return out
 
 
