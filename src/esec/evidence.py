@@ -785,7 +785,8 @@ class RobustTracker:
         ref_r = np.maximum(max(f - self.rest, 0), s_ij) % w
         off_r = self._centre_ring[ref_r, ic] - self._centre_ring[ref_r, jc]
         d_w = disp[0]
-        pair_norms = _norm(np.stack((off, off_r, off - off_r, d_w[ic] - d_w[jc])))
+        pair_norms = _norm(np.concatenate((off, off_r, off - off_r, d_w[ic] - d_w[jc])))
+        pair_norms = pair_norms.reshape(4, -1)
         dist, dist_r = pair_norms[0], pair_norms[1]
         both = both_all[c]
         if p.dynamic_distance == "gap":

@@ -204,8 +204,14 @@ class ChainCore:
         if self._finished:
             raise ChainError(f"{self.source}: push after finish()")
         f0 = self._f
-        t, s, d = _unpack(self._filters[0].push_block(_pack(touch, static, dynamic)))
-        vis = self._filters[1].push_block(np.asarray(visible, dtype=np.int8)).astype(np.bool_)
+        if self._filters[0].min_hold <= 1:
+            # No hold filter: the codes as they come (packing them would change nothing).
+            t, s, d = (np.asarray(x, dtype=np.int8) for x in (touch, static, dynamic))
+            vis = np.asarray(visible, dtype=np.bool_)
+        else:
+            t, s, d = _unpack(self._filters[0].push_block(_pack(touch, static, dynamic)))
+            vis = self._filters[1].push_block(
+                np.asarray(visible, dtype=np.int8)).astype(np.bool_)
         k = t.shape[0]
         if k == 0:
             return []
