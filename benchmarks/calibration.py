@@ -16,11 +16,26 @@ Every measurement is on recordings the fitted parameters never saw:
   ``--floor``: accuracy (whole chain), predicted correctly, its share of the accuracy,
   mean P_F of the right answers (an answer only at the end counts 0) and the share
   answered "unknown": the across-style side of the open-set trade-off.
+- ``frontier A B``: how early a rule that names the top class can be on the test data at
+  all. Trained on A (temperature, threshold and floors fitted as always), tested on B, and
+  the reverse: the fitted operating point; the best mean P_F over *every* threshold at
+  which predicted correctly stays at or above 90 % of the accuracy (the threshold chosen
+  on the test data: an upper bound for any fitted threshold); and two per-recording bounds
+  of any rule that names the class most similar to the prefix: deciding at the first
+  column from which that class is right to the end, and at the first column where it is
+  right at all.
+- ``separation A B``: why a similarity floor cannot tell an action the model was not
+  trained on from a trained action done in another style. Per class k of A: the
+  similarity to k of its own held-out recordings (cross-validation inside A), of B's
+  recordings of k (the other style), and of A's recordings of the other classes scored
+  against a model without their class whose best class is k (left out).
 - ``summary EVALUATE.json...``: one markdown row per ``esec evaluate --json`` file.
 
     python benchmarks/calibration.py held-out DIR [--belief 0.95]
     python benchmarks/calibration.py open-set DIR [--leave CLASS] [--floor own,left-out,none]
     python benchmarks/calibration.py cross A B [--floor own,left-out,none]
+    python benchmarks/calibration.py frontier A B [--floor own,none]
+    python benchmarks/calibration.py separation A B
     python benchmarks/calibration.py summary EVALUATE.json...
 
 Recordings are extracted with ``--profile`` (default: the CLI's default profile) and
@@ -35,8 +50,16 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from esec.learn.calibrate import UNKNOWN
-from esec.learn.predict import OnlinePredictor
+from esec.learn.calibrate import (
+    UNKNOWN,
+    belief_from_scores,
+    cv_trajectories,
+    left_out_scores,
+    outcomes_over_thresholds,
+    prefix_scores,
+)
+from esec.learn.classify import ChainClassifier
+from esec.learn.predict import OnlinePredictor, prediction_power
 from esec.learn.samples import Sample, samples_from_dataset
 from esec.learn.splits import monte_carlo_splits
 from esec.params import DEFAULT_PROFILE, PROFILES
@@ -51,6 +74,16 @@ def _fit(train: Sequence[Sample], alignment: str, floor: str = "own",
 def _early(model: OnlinePredictor, s: Sample) -> tuple[str, float, str]:
     p = model.predict_early(s.chain, s.first, s.last)
     return p.label, p.prediction_power, p.rule
+
+
+def _event_power(model: OnlinePredictor, s: Sample) -> float:
+    """P_F with the decision frame at the *start* of the deciding column (its event frame)
+    instead of the frame it became known (accepted): what an offline count of eq. 7 on
+    the same decisions would give. The library reports the accepted frame."""
+    p = model.predict_early(s.chain, s.first, s.last)
+    if p.rule in ("end", "floor"):
+        return 0.0
+    return prediction_power(s.chain.frames[p.decision_column - 1], s.first, s.last)
 
 
 def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: float,
@@ -141,8 +174,8 @@ def open_set(samples: Sequence[Sample], leave: str | None, fraction: float, seed
 def cross(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alignment: str,
           floors: Sequence[str]) -> None:
     print("| train → test | floor | accuracy | predicted correctly | of accuracy | P_F mean "
-          "| unknown | decided before the end |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+          "| P_F mean, event frame | unknown | decided before the end |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for (train, test), (src, dst) in (((a, b), names), ((b, a), names[::-1])):
         for floor in floors:
             model = _fit(train, alignment, floor)
@@ -151,13 +184,125 @@ def cross(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alig
             answers = [_early(model, s) for s in test]
             right = [p for (label, p, _), s in zip(answers, test, strict=True)
                      if label == s.label]
+            at_event = [_event_power(model, s) for (label, _, _), s
+                        in zip(answers, test, strict=True) if label == s.label]
             unknown = sum(label == UNKNOWN for label, _, _ in answers) / n
             early = sum(rule == "belief" for _, _, rule in answers) / n
             pc = len(right) / n
             print(f"| {src} → {dst} | {floor} | {100 * acc:.1f}% | {100 * pc:.1f}% | "
                   f"{100 * pc / acc if acc else 0:.0f}% | "
-                  f"{np.mean(right) if right else 0:.1f}% | {100 * unknown:.1f}% | "
+                  f"{np.mean(right) if right else 0:.1f}% | "
+                  f"{np.mean(at_event) if at_event else 0:.1f}% | {100 * unknown:.1f}% | "
                   f"{100 * early:.1f}% |")
+
+
+def _outcomes(model: OnlinePredictor, s: Sample, taus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per threshold: whether the calibrated rule names the right class, and its P_F."""
+    scores = prefix_scores(model.classifier_, s.chain)
+    beliefs = belief_from_scores(scores, model.temperature_)
+    floors = np.asarray(model.calibration_.floors if model.calibration_ else [], dtype=float)
+    row, label = outcomes_over_thresholds(beliefs, scores, floors, taus)
+    classes = [str(c) for c in model.classes_]
+    right = np.array([lab >= 0 and classes[lab] == s.label for lab in label])
+    frames = s.chain.accepted_frames
+    power = np.array([prediction_power(frames[r], s.first, s.last) if r < len(frames) else 0.0
+                      for r in row])
+    return right, np.where(right, power, 0.0)
+
+
+def _bounds(model: OnlinePredictor, s: Sample) -> tuple[float | None, float | None]:
+    """P_F of deciding at the first column from which the (strictly) most similar class is
+    the right one to the end, and at the first column where it is right; None: never."""
+    scores = prefix_scores(model.classifier_, s.chain)
+    classes = [str(c) for c in model.classes_]
+    truth = classes.index(s.label) if s.label in classes else -1
+    order = np.sort(scores, axis=1)
+    unique = order[:, -1] > order[:, -2]  # a tie names no class
+    ok = unique & (np.argmax(scores, axis=1) == truth)
+    frames = s.chain.accepted_frames
+    if not ok.any():
+        return None, None
+    first = prediction_power(frames[int(np.flatnonzero(ok)[0])], s.first, s.last)
+    if not ok[-1]:
+        return None, first
+    bad = np.flatnonzero(~ok)
+    stable = int(bad[-1]) + 1 if bad.size else 0
+    return prediction_power(frames[stable], s.first, s.last), first
+
+
+def frontier(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alignment: str,
+             floors: Sequence[str], share: float = 0.9) -> None:
+    print("| train → test | floor | accuracy | fitted threshold: predicted correctly / P_F "
+          f"| best P_F at ≥ {100 * share:.0f} % of the accuracy (threshold) "
+          "| bound: right from there on | bound: first right |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for (train, test), (src, dst) in (((a, b), names), ((b, a), names[::-1])):
+        for floor in floors:
+            model = _fit(train, alignment, floor)
+            n = len(test)
+            acc = sum(model.classifier_.classify(s.chain).label == s.label for s in test) / n
+            taus = np.unique(np.concatenate([
+                np.linspace(0.1, 1.0, 91), 1.0 - np.geomspace(1e-6, 0.1, 60),
+                [model.threshold_]]))
+            right = np.zeros(taus.size)
+            power = np.zeros(taus.size)
+            for s in test:
+                r, p = _outcomes(model, s, taus)
+                right += r
+                power += p
+            pc = right / n
+            pf = np.where(right > 0, power / np.maximum(right, 1), 0.0)
+            fit = int(np.flatnonzero(taus == model.threshold_)[0])
+            ok = pc >= share * acc
+            best = (f"{pf[ok].max():.1f}% ({taus[ok][int(np.argmax(pf[ok]))]:.4g})"
+                    if ok.any() else "none")
+            stable, first = zip(*(_bounds(model, s) for s in test), strict=True)
+            st = [x for x in stable if x is not None]
+            fr = [x for x in first if x is not None]
+            print(f"| {src} → {dst} | {floor} | {100 * acc:.1f}% | {100 * pc[fit]:.1f}% / "
+                  f"{pf[fit]:.1f}% | {best} | {np.mean(st) if st else 0:.1f}% "
+                  f"({len(st)} of {n}) | {np.mean(fr) if fr else 0:.1f}% ({len(fr)} of {n}) |")
+
+
+def separation(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str],
+               alignment: str, quantile: float = 0.05) -> None:
+    chains, labels = [s.chain for s in a], [s.label for s in a]
+    classes = sorted(set(labels))
+    trajs = cv_trajectories(chains, labels, classes, False, 5, 0, alignment)
+    own = {k: [float(t.scores[-1, k]) for t in trajs if t.true == k and t.scores.size]
+           for k in range(len(classes))}
+    model = ChainClassifier(alignment=alignment).fit(chains, labels)
+    other = {k: [float(prefix_scores(model, s.chain)[-1, k]) for s in b
+                 if s.label == c and s.chain.n_columns] for k, c in enumerate(classes)}
+    novel = left_out_scores(chains, labels, classes, False, alignment)
+    taken = {k: [float(row[k]) for _, row in novel if int(np.argmax(row)) == k]
+             for k in range(len(classes))}
+    print(f"Similarity (percent, prefix similarity over the whole observation) to class k, "
+          f"trained on {names[0]}; floor = the {quantile:g} quantile of the own held-out "
+          f"ones (the default floor):\n")
+    print(f"| class k | own held out: min / median | {names[1]} (other style): min / median "
+          "| left out, taken by k: n, median, max | other style below the floor "
+          "| left out at or above the floor |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    below = above = n_other = n_left = 0
+    for k, c in enumerate(classes):
+        floor = float(np.quantile(own[k], quantile)) if own[k] else 0.0
+        o, t = np.array(other[k]), np.array(taken[k])
+        below += int(np.sum(o < floor))
+        above += int(np.sum(t >= floor))
+        n_other += o.size
+        n_left += t.size
+        left = (f"{t.size}, {np.median(t):.1f}, {t.max():.1f}" if t.size else "0")
+        print(f"| {c} | {min(own[k]):.1f} / {np.median(own[k]):.1f} | "
+              f"{o.min():.1f} / {np.median(o):.1f} | {left} | {int(np.sum(o < floor))} of "
+              f"{o.size} | {int(np.sum(t >= floor))} of {t.size} |" if o.size and own[k] else
+              f"| {c} | - | - | {left} | - | - |")
+    all_other = np.concatenate([np.array(v) for v in other.values()])
+    all_left = np.concatenate([np.array(v) for v in taken.values()])
+    print(f"| all | median {np.median(np.concatenate([np.array(v) for v in own.values()])):.1f} "
+          f"| median {np.median(all_other):.1f} | {all_left.size}, median "
+          f"{np.median(all_left):.1f} | {below} of {n_other} ({100 * below / max(1, n_other):.0f}%)"
+          f" | {above} of {n_left} ({100 * above / max(1, n_left):.0f}%) |")
 
 
 def summary(paths: Sequence[str]) -> None:
@@ -182,7 +327,8 @@ def summary(paths: Sequence[str]) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    parser.add_argument("mode", choices=["held-out", "open-set", "cross", "summary"])
+    parser.add_argument("mode", choices=["held-out", "open-set", "cross", "frontier",
+                                         "separation", "summary"])
     parser.add_argument("dataset", nargs="+",
                         help="DIR; A B (cross); or evaluate JSON files (summary)")
     parser.add_argument("--belief", type=float, default=0.95)
@@ -200,11 +346,19 @@ def main() -> None:
         return
     params = PROFILES[args.profile]
     floors = [f.strip() for f in args.floor.split(",") if f.strip()]
-    if args.mode == "cross":
+    if args.mode in ("cross", "frontier", "separation"):
         if len(args.dataset) != 2:
-            parser.error("cross: expected two data set folders, A B")
+            parser.error(f"{args.mode}: expected two data set folders, A B")
         a, b = (samples_from_dataset(d, params, workers=args.workers) for d in args.dataset)
-        cross(a, b, (args.dataset[0], args.dataset[1]), args.alignment, floors)
+        pair = (args.dataset[0], args.dataset[1])
+        if args.mode == "cross":
+            cross(a, b, pair, args.alignment, floors)
+        elif args.mode == "frontier":
+            frontier(a, b, pair, args.alignment, floors)
+        else:
+            separation(a, b, pair, args.alignment)
+            print()
+            separation(b, a, pair[::-1], args.alignment)
         return
     samples = samples_from_dataset(args.dataset[0], params, workers=args.workers)
     if args.mode == "held-out":
