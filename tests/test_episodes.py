@@ -27,6 +27,7 @@ from esec.library import load_library
 from esec.params import Params
 from esec.readers.kit import TruthSegment, read_kit_ground_truth, read_kit_take
 from esec.readers.take import Take
+from esec.recording import recording_from_boxes
 from test_kit_synth import entries, write_take, write_truth
 
 Truth = dict[str, tuple[TruthSegment, ...]]
@@ -54,6 +55,81 @@ def test_the_split_of_the_synthetic_take(take: Take) -> None:
     assert eps[0].start == 30 - pad and eps[2].start == 45 - pad
     # padding stops half-way between neighbouring episodes of one hand
     assert eps[0].end < eps[1].start
+
+
+def test_the_split_of_the_synthetic_take_with_the_default_profile(take: Take) -> None:
+    """The default (robust) profile merges contact gaps up to 1.5 s, but not from the pour
+    to the sponge: the hand touches another object after 1.3 s in which it retreated and
+    came back (more than the padding of two episodes)."""
+    eps = episodes_from_take(take)
+    got = [(e.hand, e.touch, e.release, e.objects) for e in eps]
+    assert len(got) == 3
+    assert got[0][:2] == ("right_hand", 30) and 100 <= got[0][2] <= 102
+    assert got[0][3] == ("bottle_1",)
+    assert got[1][:2] == ("right_hand", 140) and got[1][3] == ("sponge_1",)
+    assert got[2][:3] == ("left_hand", 45, 90) and got[2][3] == ("bowl_1",)
+
+
+def test_a_short_gap_joins_contacts_with_another_object_only_without_room_for_idle() -> None:
+    """fps 10, merge gap 1.5 s (15 frames), padding 0.5 s: the same object again after 12
+    frames is one episode (a re-grasp); another object after 12 frames (more than the
+    two paddings, 10 frames) is a new episode, after 8 frames the same one."""
+    p = Params(episode_merge_gap=1.5, episode_min_contact=0.2, episode_padding=0.5)
+
+    def split(first: tuple[int, int, int], second: tuple[int, int, int]) -> list[tuple[int, int]]:
+        m = np.zeros((80, 2), dtype=bool)
+        for k, a, b in (first, second):
+            m[a : b + 1, k] = True
+        return [(e.touch, e.release) for e in episodes_from_contact(m, ["a", "b"], "h", 10.0, p)]
+
+    assert split((0, 10, 20), (0, 33, 40)) == [(10, 40)]
+    assert split((0, 10, 20), (1, 33, 40)) == [(10, 20), (33, 40)]
+    assert split((0, 10, 20), (1, 29, 40)) == [(10, 40)]
+    # Merging never bridges more than the merge gap, whatever the objects.
+    assert split((0, 10, 20), (0, 37, 40)) == [(10, 20), (37, 40)]
+
+
+def test_an_episode_needs_the_object_to_move_with_the_hand() -> None:
+    """With co-motion given (camera boxes), a contact in which the hand never moves an
+    object for ``episode_min_contact`` is not an episode; one that does is."""
+    p = Params(episode_merge_gap=0.5, episode_min_contact=0.2, episode_padding=0.1)
+    contact = _mask([(10, 30), (50, 70)])
+    moving = np.zeros_like(contact)
+    moving[12:13, 0] = True  # one frame: a coincidence of jitter
+    moving[55:60, 0] = True  # half a second at 10 fps: the hand moves it
+    eps = episodes_from_contact(contact, ["a", "b"], "h", 10.0, p, moving)
+    assert [(e.touch, e.release) for e in eps] == [(50, 70)]
+    assert len(episodes_from_contact(contact, ["a", "b"], "h", 10.0, p)) == 2
+
+
+def _camera_take(lift: bool) -> Take:
+    """Camera-like boxes (3 mm jitter): a hand comes to a cup, holds it still for 2 s and,
+    with ``lift``, lifts it 10 cm and puts it back, then leaves."""
+    fps = 30.0
+    t = np.arange(0, 6.0, 1 / fps)
+    rng = np.random.default_rng(3)
+    cup = np.tile([0.0, 0.0, 0.05], (t.size, 1))
+    if lift:
+        cup[:, 2] += np.clip(np.minimum(t - 2.5, 4.5 - t), 0, 0.5) * 0.2
+    hand = cup + np.array([0.08, 0.0, 0.0])
+    hand[:, 0] += np.clip(1.0 - t, 0, None) * 0.3 + np.clip(t - 5.0, 0, None) * 0.3
+    table = np.tile([-1, -1, -0.02, 1, 1, 0.0], (t.size, 1))
+    half = 0.05
+    boxes = np.stack([np.concatenate([hand - half, hand + half], axis=1), table,
+                      np.concatenate([cup - half, cup + half], axis=1)], axis=1)
+    boxes[:, [0, 2]] += rng.normal(0, 0.003, (t.size, 2, 6))
+    rec = recording_from_boxes(["right_hand", "table", "cup"], boxes, fps=fps,
+                               roles={"ground": "table"})
+    return Take(rec, np.arange(t.size, dtype=np.int64), hands={"right": "right_hand"})
+
+
+def test_a_camera_hand_holding_still_is_idle_one_that_lifts_acts() -> None:
+    """On camera boxes the default profile keeps an episode only where the cup moves with
+    the hand: the same approach and hold without the lift is idle."""
+    lifted = episodes_from_take(_camera_take(lift=True))
+    assert [e.objects for e in lifted] == [("cup",)]
+    assert 0.8 * 30 <= lifted[0].touch <= 1.7 * 30 and lifted[0].release >= 4.5 * 30
+    assert episodes_from_take(_camera_take(lift=False)) == []
 
 
 def test_the_other_hand_is_no_contact_and_the_ground_is_none(take: Take) -> None:

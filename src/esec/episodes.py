@@ -5,7 +5,9 @@ are its stated future work (thesis ch. 6 §6.0.2). Here each hand in turn is the
 own chains, the other hand being an ordinary object (or left out). A hand's stream is cut
 into *episodes*: from the first touch of an object after idle to the release, padded by the
 approach and the retreat (``Params.episode_padding``); contact gaps shorter than
-``Params.episode_merge_gap`` do not end an episode and contacts shorter than
+``Params.episode_merge_gap`` do not end an episode when the hand touches again an object
+it touched before the gap (a contact with other objects only is a new one), and contacts
+shorter than
 ``Params.episode_min_contact`` are brushes. Each episode has its own chain (thesis §4.2-4.5
 on the episode's frames), classified against a library (thesis §4.9) and predicted online
 (§4.10, eq. 7 over the episode). Not in the thesis: spec-notes "Real data".
@@ -90,11 +92,21 @@ def contact_from_recording(
     ``contact_tolerance``, refined by oriented cubes and point clouds where the recording
     has them; thesis §4.5). The hand itself, the Ground and the ``ignore`` ids are always
     False."""
+    return _contact_and_comotion(rec, hand, ignore, params)[0]
+
+
+def _contact_and_comotion(
+    rec: Recording, hand: str, ignore: Sequence[str] = (), params: Params | None = None
+) -> tuple[Bools, Bools | None]:
+    """:func:`contact_from_recording` and, where contact is inferred from camera boxes
+    (evidence), the frames in which the hand and each object move together (MT); else
+    ``None``."""
     p = params if params is not None else default_params()
     h = rec.index(hand)
     n = rec.n_objects
+    comoving: Bools | None = None
     if p.robust:
-        touch = _robust_contact(rec, h, p)
+        touch, comoving = _robust_contact(rec, h, p)
     else:
         pairs = np.stack([np.full(n, h), np.arange(n)], axis=1)
         boxes = np.where(rec.visible[..., None], np.asarray(rec.boxes, dtype=np.float64), np.nan)
@@ -103,27 +115,38 @@ def contact_from_recording(
     if rec.ground_index is not None:
         off.append(rec.ground_index)
     touch[:, off] = False
-    return touch
+    if comoving is not None:
+        comoving[:, off] = False
+    return touch, comoving
 
 
-def _robust_contact(rec: Recording, h: int, p: Params) -> Bools:
+def _robust_contact(rec: Recording, h: int, p: Params) -> tuple[Bools, Bools | None]:
     """The hand's row of the robust touch relation (``esec.evidence``): on noisy box
-    trackers a touch needs support or co-motion, so a hand resting beside a bowl is idle."""
+    trackers a touch needs support or co-motion, so a hand resting beside a bowl is idle.
+    With it, on recordings whose contact needs evidence, the hand's MT frames."""
     from esec.relations import relations_from_recording
     from esec.roles import pair_lookup
 
     rel = relations_from_recording(rec, p)
     lut = pair_lookup(rec.n_objects)
     out = np.zeros((rec.n_frames, rec.n_objects), dtype=np.bool_)
+    mt = np.zeros((rec.n_frames, rec.n_objects), dtype=np.bool_)
     for k in range(rec.n_objects):
         if k != h:
             out[:, k] = rel.touch[:, lut[h, k]] == Symbol.T
+            mt[:, k] = rel.dynamic[:, lut[h, k]] == Symbol.MT
     # The minimum duration delays the decision, not the event: an accepted change began
     # duration - 1 frames before it was accepted (the episode is cut after the fact).
     lag = min(p.duration_frames(rec.fps) - 1, max(0, rec.n_frames - 1))
     if lag > 0:
         out = np.concatenate((out[lag:], np.repeat(out[-1:], lag, axis=0)))
-    return out
+        mt = np.concatenate((mt[lag:], np.repeat(mt[-1:], lag, axis=0)))
+    est = rel.noise
+    evidence = (
+        est is not None and not est.exact and rec.cubes is None and rec.points is None
+        and p.comotion_ratio > 0 and est.size > p.evidence_noise
+    )
+    return out, (mt if evidence else None)
 
 
 def _runs(mask: Bools) -> list[tuple[int, int]]:
@@ -136,10 +159,14 @@ def _runs(mask: Bools) -> list[tuple[int, int]]:
 
 
 def episodes_from_contact(
-    contact: Bools, ids: Sequence[str], hand: str, fps: float, params: Params | None = None
+    contact: Bools, ids: Sequence[str], hand: str, fps: float, params: Params | None = None,
+    comoving: Bools | None = None,
 ) -> list[Episode]:
     """Cut one hand's contact ``(F, N)`` into episodes (module docstring for the rules).
-    Neighbouring episodes share no frame: padding stops half-way between them."""
+    Neighbouring episodes share no frame: padding stops half-way between them. With
+    ``comoving`` ``(F, N)`` (the hand and the object move together), an episode needs that
+    for ``episode_min_contact`` with an object it touches: on camera boxes holding still
+    and resting beside look alike, and a hand that never moves an object is idle."""
     p = params if params is not None else default_params()
     c = np.asarray(contact, dtype=np.bool_)
     n_frames = c.shape[0]
@@ -147,13 +174,21 @@ def episodes_from_contact(
     merge = round(p.episode_merge_gap * fps)
     shortest = max(1, round(p.episode_min_contact * fps))
     pad = max(1, round(p.episode_padding * fps))
-    runs: list[list[int]] = []
+    merged: list[tuple[int, int, set[int]]] = []
     for a, b in _runs(any_touch):
-        if runs and a - runs[-1][1] - 1 < merge:
-            runs[-1][1] = b
+        objs = {int(k) for k in np.flatnonzero(c[a : b + 1].any(axis=0))}
+        # A short gap is a re-grasp or a drop-out of the same object. A contact with other
+        # objects only joins when the gap leaves no room for a retreat and an approach (one
+        # padding each), i.e. for the hand to go idle between two manipulations.
+        gap = a - merged[-1][1] - 1 if merged else 0
+        if merged and gap < (merge if objs & merged[-1][2] else min(merge, 2 * pad)):
+            merged[-1] = (merged[-1][0], b, merged[-1][2] | objs)
         else:
-            runs.append([a, b])
-    runs = [r for r in runs if r[1] - r[0] + 1 >= shortest]
+            merged.append((a, b, objs))
+    runs = [(a, b) for a, b, _ in merged if b - a + 1 >= shortest]
+    if comoving is not None:
+        moved = np.asarray(comoving, dtype=np.bool_) & c
+        runs = [(a, b) for a, b in runs if moved[a : b + 1].sum(axis=0).max() >= shortest]
     out: list[Episode] = []
     for k, (a, b) in enumerate(runs):
         lo = 0 if k == 0 else (runs[k - 1][1] + a) // 2 + 1
@@ -223,8 +258,8 @@ def episodes_from_take(
     out: list[Episode] = []
     for hid in hs.values():
         others = [h for h in hs.values() if h != hid]
-        contact = contact_from_recording(rec, hid, others, params)
-        out.extend(episodes_from_contact(contact, rec.ids, hid, rec.fps, params))
+        contact, comoving = _contact_and_comotion(rec, hid, others, params)
+        out.extend(episodes_from_contact(contact, rec.ids, hid, rec.fps, params, comoving))
     return out
 
 
