@@ -52,6 +52,10 @@ def test_small_experiment_reports_the_figures_evaluate_computes(
         assert pred == f"{100 * m['predicted_correctly']:.1f}%", name
 
     text = index.read_text()
+    # Every page the index links to was written (the learned grammar's is `esec noise`'s).
+    links = re.findall(r"\]\(([^)#]+)\)", text)
+    assert "noise-low.md" in links
+    assert all((tmp_path / "exp" / link).is_file() for link in links), links
     assert "| low | greedy |" in text and "| low | viterbi |" in text
     for row in re.findall(r"^\| low \| \w+ \| (\d+) \| (\d+) \|", text, re.M):
         events, false_events = map(int, row)

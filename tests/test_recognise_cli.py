@@ -207,7 +207,7 @@ def test_predict_rule_and_the_library_alone(dataset: Path, queries: Path,
     # One ideal chain per class cannot be cross-validated: one line naming the way out.
     code, out, err = _run(["predict", "--library", query], capsys)
     assert code == 2 and out == ""
-    assert "at least 2 per class" in err
+    assert "one ideal chain per action" in err and "--train DIR" in err
     assert "--rule thesis" in err and "Traceback" not in err
     code, out, _ = _run(["predict", "--library", query, "--rule", "thesis", "--json"], capsys)
     assert code == 0 and json.loads(out)["rule"] in ("prefix", "similarity", "end")

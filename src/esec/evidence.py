@@ -34,7 +34,6 @@ from typing import Any, Final, Protocol
 
 import numpy as np
 import numpy.typing as npt
-from scipy.signal import lfilter
 
 from esec.geometry import CloudCache, canonical_boxes, touch_levels_from_geometry
 from esec.params import Params
@@ -609,6 +608,9 @@ def _smooth_batch(canon: Floats, visible: Bools, alphas: Floats) -> Floats:
     if a >= 1.0:
         out[f:] = np.where(visible[f:, :, None], canon[f:], np.nan)
         return out
+    # Imported here: scipy.signal costs every command a second at start-up.
+    from scipy.signal import lfilter
+
     # The rest with one gain: lfilter per object and visible run, seeded with the state.
     for o in range(canon.shape[1]):
         v = visible[f:, o]

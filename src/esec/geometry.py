@@ -10,13 +10,15 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache
-from typing import Final, Literal
+from typing import TYPE_CHECKING, Final, Literal
 
 import numpy as np
 import numpy.typing as npt
-from scipy.spatial import cKDTree
 
 from esec.errors import ParameterError
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 __all__ = [
     "UP_AXES",
@@ -102,9 +104,14 @@ def _crop_columns(
     return out
 
 
-def _tree(points: FloatArray) -> cKDTree:
+def _tree(points: FloatArray, kept: bool = False) -> cKDTree:
     """A kd-tree for one nearest-neighbour pass: unbalanced and without node shrinking,
-    about twice as fast to build; its answers are exact all the same."""
+    about twice as fast to build; its answers are exact all the same. ``kept``: a tree
+    queried again and again, worth balancing."""
+    from scipy.spatial import cKDTree  # imported here: scipy.spatial slows every start-up
+
+    if kept:
+        return cKDTree(points)
     return cKDTree(points, balanced_tree=False, compact_nodes=False)
 
 
@@ -384,7 +391,7 @@ class CloudCache:
             # Any point within tol of a cropped point lies in the crop region, so the
             # whole-cloud tree gives the same nearest distances as a tree of the crop.
             if held.tree is None:
-                held.tree = cKDTree(held.cols.T)  # kept: worth balancing
+                held.tree = _tree(held.cols.T, kept=True)
             d, _ = held.tree.query(small, k=1, distance_upper_bound=bound)
             return tuple(bool(np.any(d <= t)) for t in tols)
         # A tree of the small crop (cheap to build), queried with the large crop in

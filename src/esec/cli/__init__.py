@@ -20,6 +20,7 @@ on stderr.
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
@@ -76,6 +77,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``esec`` with ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
     args = list(sys.argv[1:] if argv is None else argv)
     cli = build_cli()
+    stdout = sys.stdout
     try:
         if not args:
             raise click.UsageError("expected a command; see 'esec --help'")
@@ -93,11 +95,29 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"esec: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
     except BrokenPipeError:
-        return 0
+        return _reader_gone()
+    except SystemExit:
+        # click answers a closed pipe by wrapping sys.stdout and exiting 1; the command did
+        # its work and the reader (``esec ... | head``) stopped reading: exit 0, as above.
+        if sys.stdout is not stdout:
+            return _reader_gone()
+        raise
     except (KeyboardInterrupt, click.Abort):
         print("esec: interrupted", file=sys.stderr)
         return 130
     return int(code or 0)
+
+
+def _reader_gone() -> int:
+    """Exit status 0 for a reader that closed the pipe, with stdout pointed at the null
+    device so that the interpreter's last flush fails neither (it would exit 120)."""
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.__stdout__.fileno() if sys.__stdout__ is not None else 1)
+        os.close(null)
+    except (OSError, ValueError):
+        pass
+    return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -153,6 +153,12 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
     longer changed. JSON: one object for one recording (as before), a list of them for
     several; each carries the belief trajectory (frame, column, probabilities)."""
     refuse_reader_options(source)
+    if rule == "calibrated" and train is None:
+        # The ideal chains are one per action: nothing to cross-validate a belief on.
+        raise click.UsageError(
+            "--rule calibrated (the default) fits its belief by cross-validation on labelled "
+            "recordings (2+ per action), and --library/--library-dir give one ideal chain per "
+            "action: add --train DIR, or use --rule thesis")
     params = tuning.params()
     docs = []
     with terminal_progress():
