@@ -144,7 +144,7 @@ class Params:
     denoise_event_seconds: float = 0.5
     #: Grammar denoising: the log-odds (nats) by which rejecting an observed column as noise
     #: must beat keeping it (the conservative decision rule; spec-notes "Denoising").
-    denoise_margin: float = 4.0
+    denoise_margin: float = 8.0
     #: Grammar denoising: log-ratio (nats per unit of duration) by which a column of the
     #: event vocabulary one cell away must outnumber the observed column in the training
     #: chains to replace it as a whole (0 = off; spec-notes "Denoising").
