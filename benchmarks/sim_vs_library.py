@@ -8,25 +8,32 @@ similarity of thesis §4.7) is its own class among the ten chapter-5 actions and
 library's. Chains are extracted with the default parameter profile (``--profile NAME``:
 one of ``esec.params.PROFILES``); ``--alignment dtw`` compares columns aligned by dynamic
 time warping (``esec.compare.aligned_similarity_to_many``, the recognisers' default) instead
-of by position (eq. 3-5, the default here). ``--diagnose`` also aligns every chain with its
+of by position (eq. 3-5, the default here). ``--param NAME=VALUE`` (repeatable, as on
+the command line) changes one parameter of the profile, to measure a rule's trade-off on
+the same scenes. ``--diagnose`` also aligns every chain with its
 library chain (edit distance over columns, a column's cost the number of differing cells)
 and prints per class the most frequent extra columns (by the changes that open them), the
 library columns missed and the cells that differ in aligned columns. Usage: ``python
 benchmarks/sim_vs_library.py [--per-class 30] [--seed 0] [--style mixed] [--tracker vr]
-[--noise none] [--fps F] [--profile NAME] [--alignment position|dtw] [--diagnose]``.
+[--noise none] [--fps F] [--profile NAME] [--param NAME=VALUE] [--alignment position|dtw]
+[--diagnose]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from collections import Counter
+from dataclasses import fields
 
 import numpy as np
 import numpy.typing as npt
 
 from esec.chain import ROW_LABELS, chain_from_recording, sec_from_chain
+from esec.cli._common import Tuning
 from esec.compare import ALIGNMENTS, aligned_similarity_to_many, similarity, stack_from_chains
+from esec.errors import ParameterError
 from esec.library import load_library
 from esec.params import DEFAULT_PROFILE, PROFILES
 from esec.sim import ACTIONS, simulate_action
@@ -94,11 +101,18 @@ def main() -> None:
     ap.add_argument("--style", default="mixed", choices=["a", "b", "mixed"])
     ap.add_argument("--tracker", default="vr", choices=["vr", "mocap", "rgbd"])
     ap.add_argument("--profile", default=None, choices=sorted(PROFILES))
+    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                    help="change one parameter of the profile (repeatable)")
     ap.add_argument("--alignment", default="position", choices=list(ALIGNMENTS))
     ap.add_argument("--diagnose", action="store_true",
                     help="print the most frequent differences from the library chains")
     args = ap.parse_args()
-    params = PROFILES[DEFAULT_PROFILE if args.profile is None else args.profile]
+    name = DEFAULT_PROFILE if args.profile is None else args.profile
+    try:
+        params = Tuning(name, tuple(args.param)).params()
+    except ParameterError as e:
+        print(f"sim_vs_library.py: {e}", file=sys.stderr)
+        raise SystemExit(2) from None
     lib = load_library()
     ten = {a: lib[a].chain for a in ACTIONS}
     every = {name: act.chain for name, act in lib.items()}
@@ -163,7 +177,10 @@ def main() -> None:
         f"{'all':<11} {totals[0] / m:>7.0%} {totals[1] / m:>6.0%} {totals[2] / m:>7.0%} "
         f"{totals[3] / m:>7.0%} {np.mean(all_sims):>5.1f}%"
     )
-    profile = f"profile {args.profile or DEFAULT_PROFILE}, alignment {args.alignment}"
+    changed = {f.name: getattr(params, f.name) for f in fields(params)
+               if getattr(params, f.name) != getattr(PROFILES[name], f.name)}
+    profile = (f"profile {name}" + "".join(f", {k}={v}" for k, v in changed.items())
+               + f", alignment {args.alignment}")
     print(
         f"{m} recordings (style {args.style}, tracker {args.tracker}, noise {args.noise}, "
         f"{profile}) in {time.perf_counter() - t0:.1f} s"

@@ -104,3 +104,32 @@ def test_the_diagnosis_aligns_an_extra_and_a_missed_column() -> None:
     assert pairs[:2] == [(0, 0), (1, 1)]
     assert set(pairs[2:]) == {(2, None), (3, 2), (None, 3)}
     assert mod.alignment(want, want) == [(c, c) for c in range(4)]
+
+
+def test_sim_vs_library_param_changes_the_profile_and_refuses_a_bad_one() -> None:
+    """``--param NAME=VALUE`` measures a changed rule on the same scenes: the summary names
+    the change, and the chains differ from the profile's own (a GC/MA threshold of 1 mm
+    turns every slow approach into Getting close); an unknown name or a bad value is one
+    error line and exit 2, before any scene is simulated."""
+    script = str(ROOT / "benchmarks" / "sim_vs_library.py")
+
+    def run(*extra: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run([sys.executable, script, "--per-class", "1", *extra],
+                              capture_output=True, text=True, check=False, cwd=ROOT)
+
+    own, changed = run(), run("--param", "distance_threshold=0.001")
+    assert own.returncode == 0 and changed.returncode == 0, changed.stderr
+    assert "distance_threshold=0.001" in changed.stdout
+    assert "distance_threshold" not in own.stdout
+    # A value equal to the thesis' default is still a change of the profile.
+    back = run("--param", "contact_release=0")
+    assert back.returncode == 0 and "contact_release=0.0" in back.stdout
+
+    def cols(out: str) -> list[str]:
+        return [line.split()[6] for line in out.splitlines()[1:11]]
+
+    assert cols(own.stdout) != cols(changed.stdout)
+    for bad in ("bogus=1", "distance_threshold=x", "distance_threshold"):
+        done = run("--param", bad)
+        assert done.returncode == 2 and done.stdout == ""
+        assert len(done.stderr.strip().splitlines()) == 1 and "--param" in done.stderr
