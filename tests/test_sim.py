@@ -523,6 +523,27 @@ def test_points_api_and_npz_round_trip(tmp_path: Path) -> None:
     np.testing.assert_allclose(c1, c0, atol=1e-6)
 
 
+@pytest.mark.parametrize("tracker", ["mocap", "rgbd"])
+def test_clouds_follow_the_trackers_repeats_and_switches(tracker: str) -> None:
+    """A tracker that repeats the previous sample or switches two identities reports that
+    measurement, cloud and all: every visible frame of an object with clouds has one (the
+    writer refused such recordings), and a repeated frame (mocap) repeats the cloud."""
+    model = TrackerModel("test", duplicate=0.2, switch=0.01, drop=0.02) if tracker == "rgbd" \
+        else tracker
+    rec = simulate_action("chop", seed=3, points=True, noise="low", style="b", fps=15,
+                          tracker=model)
+    assert rec.points is not None
+    repeats = 0
+    for i, seq in rec.points.items():
+        for f, cloud in enumerate(seq):
+            assert (cloud is not None) == bool(rec.visible[f, i]), (i, f)
+            prev = seq[f - 1] if f else None
+            if cloud is not None and prev is not None and np.array_equal(cloud, prev):
+                repeats += 1
+    # The hand moves all the time, and a repeated sample repeats its cloud exactly.
+    assert repeats > 0
+
+
 # ------------------------------------------------------------------ options and errors
 
 

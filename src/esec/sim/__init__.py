@@ -221,9 +221,16 @@ def recording_from_scene(
                     boxes[f, i] = np.concatenate((c.min(axis=0), c.max(axis=0)))
     visible = scene.visible.copy()
     if not track.is_exact:
-        boxes, visible = apply_tracker(
+        boxes, visible, origin = apply_tracker(
             boxes, visible, scene.held(), track, tgen, camera, hand, ground
         )
+        if clouds is not None:
+            # A repeated sample or a switched identity carries its cloud along.
+            was = clouds
+            clouds = {
+                i: [was[si][sf] if si in was else None for sf, si in origin[:, i].tolist()]
+                for i in was
+            }
     centres = 0.5 * (boxes[..., :3] + boxes[..., 3:])
     boxes, visible, centres = noisy_boxes(
         boxes, visible, centres, _contact_changes(scene), model, gen, hand=hand, ground=ground

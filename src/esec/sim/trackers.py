@@ -38,6 +38,7 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
+IntArray = npt.NDArray[np.intp]
 
 
 class TrackerName(StrEnum):
@@ -155,13 +156,19 @@ def apply_tracker(
     camera: FloatArray,
     hand: int,
     ground: int,
-) -> tuple[FloatArray, BoolArray]:
+) -> tuple[FloatArray, BoolArray, IntArray]:
     """What ``model`` reports for exact boxes ``(F, N, 6)`` (NaN where not visible);
-    ``held (F, N)`` says which object the hand holds. Returns boxes and visibility; the
-    Ground (a support plane) is never dropped, switched or jittered."""
+    ``held (F, N)`` says which object the hand holds. Returns boxes, visibility and, per
+    reported frame and object, the frame and object ``(F, N, 2)`` whose measurement it is
+    (a repeated sample is the frame before's, a switched identity the other object's: a
+    point cloud goes with it); the Ground (a support plane) is never dropped, switched or
+    jittered."""
     out = boxes.copy()
     vis = visible.copy()
     n_frames, n = vis.shape
+    source: IntArray = np.stack(
+        np.meshgrid(np.arange(n_frames), np.arange(n), indexing="ij"), axis=-1
+    ).astype(np.intp)
     movable = np.ones(n, dtype=bool)
     movable[ground] = False
     if model.inflate[1] > 0:
@@ -232,6 +239,7 @@ def apply_tracker(
         for f in np.flatnonzero(rep):
             out[f] = out[f - 1]
             vis[f] = vis[f - 1]
+            source[f] = source[f - 1]
     cand = [i for i in range(n) if i not in (hand, ground)]
     if model.switch > 0 and len(cand) >= 2:
         # Each switch swaps two objects' boxes for 1-5 frames.
@@ -241,6 +249,7 @@ def apply_tracker(
             s1 = min(n_frames, s0 + int(rng.integers(1, 6)))
             out[s0:s1, [a, b]] = out[s0:s1, [b, a]]
             vis[s0:s1, [a, b]] = vis[s0:s1, [b, a]]
+            source[s0:s1, [a, b]] = source[s0:s1, [b, a]]
     if model.drop > 0:
         drop_at = rng.random(size=(n_frames, n)) < model.drop
         drop_at[:, ground] = False
@@ -250,4 +259,4 @@ def apply_tracker(
             miss[f : f + runs[f, i], i] = True
         vis &= ~miss
     out[~vis] = np.nan
-    return out, vis
+    return out, vis, source
