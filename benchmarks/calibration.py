@@ -29,6 +29,13 @@ Every measurement is on recordings the fitted parameters never saw:
   similarity to k of its own held-out recordings (cross-validation inside A), of B's
   recordings of k (the other style), and of A's recordings of the other classes scored
   against a model without their class whose best class is k (left out).
+- ``tradeoff A B``: the floor's two sides at once, per ``--quantiles`` (the
+  ``floor_quantile`` of the default floor; "none" = no floor): across styles (trained on
+  A tested on B and the reverse) predicted correctly, its share of the accuracy, mean P_F
+  and the share answered "unknown"; open set (each class of A, then of B, left out of a
+  ``--train-fraction`` split of the others) the left-out recordings answered "unknown"
+  and, as the price, the known held-out ones. Temperature and threshold are refitted per
+  quantile on the same cross-validated trajectories.
 - ``summary EVALUATE.json...``: one markdown row per ``esec evaluate --json`` file.
 
     python benchmarks/calibration.py held-out DIR [--belief 0.95]
@@ -36,6 +43,7 @@ Every measurement is on recordings the fitted parameters never saw:
     python benchmarks/calibration.py cross A B [--floor own,left-out,none]
     python benchmarks/calibration.py frontier A B [--floor own,none]
     python benchmarks/calibration.py separation A B
+    python benchmarks/calibration.py tradeoff A B [--quantiles none,0,0.05,0.1,0.25]
     python benchmarks/calibration.py summary EVALUATE.json...
 
 Recordings are extracted with ``--profile`` (default: the CLI's default profile) and
@@ -53,13 +61,14 @@ import numpy as np
 from esec.learn.calibrate import (
     UNKNOWN,
     belief_from_scores,
+    calibration_from_trajectories,
     cv_trajectories,
     left_out_scores,
     outcomes_over_thresholds,
     prefix_scores,
 )
 from esec.learn.classify import ChainClassifier
-from esec.learn.predict import OnlinePredictor, prediction_power
+from esec.learn.predict import OnlinePredictor, prediction_from_chain, prediction_power
 from esec.learn.samples import Sample, samples_from_dataset
 from esec.learn.splits import monte_carlo_splits
 from esec.params import DEFAULT_PROFILE, PROFILES
@@ -305,6 +314,67 @@ def separation(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str],
           f" | {above} of {n_left} ({100 * above / max(1, n_left):.0f}%) |")
 
 
+class _Fitted:
+    """A classifier and its held-out trajectories, calibrated per floor quantile."""
+
+    def __init__(self, train: Sequence[Sample], alignment: str, seed: int) -> None:
+        chains, labels = [s.chain for s in train], [s.label for s in train]
+        self.classes = sorted(set(labels))
+        self.model = ChainClassifier(alignment=alignment).fit(chains, labels)
+        self.trajs = cv_trajectories(chains, labels, self.classes, False, 5, seed, alignment)
+
+    def answers(self, test: Sequence[Sample], quantile: float | None) -> list[tuple[str, float]]:
+        cal = calibration_from_trajectories(
+            self.trajs, len(self.classes), 0.95, 0.0 if quantile is None else quantile,
+            "none" if quantile is None else "own")
+        out = []
+        for s in test:
+            p = prediction_from_chain(self.model, s.chain, s.first, s.last, None, cal)
+            out.append((p.label, p.prediction_power))
+        return out
+
+
+def tradeoff(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str],
+             alignment: str, quantiles: Sequence[float | None], fraction: float,
+             seed: int) -> None:
+    rows: dict[float | None, list[str]] = {q: [] for q in quantiles}
+    for train, test in ((a, b), (b, a)):
+        fitted = _Fitted(train, alignment, seed)
+        n = len(test)
+        acc = sum(fitted.model.classify(s.chain).label == s.label for s in test) / n
+        for q in quantiles:
+            ans = fitted.answers(test, q)
+            right = [p for (label, p), s in zip(ans, test, strict=True) if label == s.label]
+            unknown = sum(label == UNKNOWN for label, _ in ans) / n
+            pc = len(right) / n
+            rows[q].append(f"{100 * pc:.1f}% ({100 * pc / acc if acc else 0:.0f}%) / "
+                           f"{np.mean(right) if right else 0:.1f}% / {100 * unknown:.1f}%")
+    for data in (a, b):
+        counts = {q: [0, 0, 0, 0] for q in quantiles}
+        for c in sorted({s.label for s in data}):
+            rest = [s for s in data if s.label != c]
+            tr, te = monte_carlo_splits([s.label for s in rest], 1, fraction, seed)[0]
+            fitted = _Fitted([rest[i] for i in tr], alignment, seed)
+            novel = [s for s in data if s.label == c]
+            known = [rest[i] for i in te]
+            for q in quantiles:
+                k = counts[q]
+                k[0] += sum(label == UNKNOWN for label, _ in fitted.answers(novel, q))
+                k[1] += len(novel)
+                k[2] += sum(label == UNKNOWN for label, _ in fitted.answers(known, q))
+                k[3] += len(known)
+        for q in quantiles:
+            u, n, ku, kn = counts[q]
+            rows[q].append(f"{100 * u / max(1, n):.1f}% ({100 * ku / max(1, kn):.1f}%)")
+    src, dst = names
+    print(f"| floor quantile | {src} → {dst}: predicted correctly (of accuracy) / P_F / unknown "
+          f"| {dst} → {src}: the same | open set {src}: left out answered unknown (known "
+          f"held out) | open set {dst}: the same |")
+    print("| --- | --- | --- | --- | --- |")
+    for q in quantiles:
+        print(f"| {'none' if q is None else f'{q:g}'} | " + " | ".join(rows[q]) + " |")
+
+
 def summary(paths: Sequence[str]) -> None:
     import json
 
@@ -328,7 +398,7 @@ def summary(paths: Sequence[str]) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("mode", choices=["held-out", "open-set", "cross", "frontier",
-                                         "separation", "summary"])
+                                         "separation", "tradeoff", "summary"])
     parser.add_argument("dataset", nargs="+",
                         help="DIR; A B (cross); or evaluate JSON files (summary)")
     parser.add_argument("--belief", type=float, default=0.95)
@@ -338,6 +408,8 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--profile", default=DEFAULT_PROFILE, choices=sorted(PROFILES))
     parser.add_argument("--alignment", default="dtw", choices=["dtw", "position"])
+    parser.add_argument("--quantiles", default="none,0,0.05,0.1,0.25",
+                        help="tradeoff: comma-separated floor quantiles, 'none' = no floor")
     parser.add_argument("--floor", default="own",
                         help="comma-separated floors (open-set, cross): own, left-out, none")
     args = parser.parse_args()
@@ -346,7 +418,7 @@ def main() -> None:
         return
     params = PROFILES[args.profile]
     floors = [f.strip() for f in args.floor.split(",") if f.strip()]
-    if args.mode in ("cross", "frontier", "separation"):
+    if args.mode in ("cross", "frontier", "separation", "tradeoff"):
         if len(args.dataset) != 2:
             parser.error(f"{args.mode}: expected two data set folders, A B")
         a, b = (samples_from_dataset(d, params, workers=args.workers) for d in args.dataset)
@@ -355,6 +427,10 @@ def main() -> None:
             cross(a, b, pair, args.alignment, floors)
         elif args.mode == "frontier":
             frontier(a, b, pair, args.alignment, floors)
+        elif args.mode == "tradeoff":
+            qs = [None if q.strip() == "none" else float(q)
+                  for q in args.quantiles.split(",") if q.strip()]
+            tradeoff(a, b, pair, args.alignment, qs, args.train_fraction, args.seed)
         else:
             separation(a, b, pair, args.alignment)
             print()
