@@ -107,6 +107,10 @@ def main() -> None:
     ap.add_argument("--diagnose", action="store_true",
                     help="print the most frequent differences from the library chains")
     args = ap.parse_args()
+    if args.per_class < 1:
+        print(f"sim_vs_library.py: --per-class: expected a positive number of scenes, got "
+              f"{args.per_class}", file=sys.stderr)
+        raise SystemExit(2)
     name = DEFAULT_PROFILE if args.profile is None else args.profile
     try:
         params = Tuning(name, tuple(args.param)).params()

@@ -133,3 +133,12 @@ def test_sim_vs_library_param_changes_the_profile_and_refuses_a_bad_one() -> Non
         done = run("--param", bad)
         assert done.returncode == 2 and done.stdout == ""
         assert len(done.stderr.strip().splitlines()) == 1 and "--param" in done.stderr
+
+
+def test_sim_vs_library_refuses_no_scenes() -> None:
+    """``--per-class 0`` is one error line and exit 2 (it divided by zero at the end)."""
+    done = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "sim_vs_library.py"),
+                           "--per-class", "0"], capture_output=True, text=True, check=False,
+                          cwd=ROOT)
+    assert done.returncode == 2 and done.stdout == ""
+    assert len(done.stderr.strip().splitlines()) == 1 and "--per-class" in done.stderr

@@ -100,8 +100,8 @@ class Belief:
 
 @dataclass(frozen=True)
 class Decision:
-    """The prediction: ``label`` decided at event column ``column`` (1-based), which
-    started at ``frame``; ``rule`` says which part of the rule decided it."""
+    """The prediction: ``label`` decided at event column ``column`` (1-based), accepted
+    (known to a stream) at ``frame``; ``rule`` says which part of the rule decided it."""
 
     label: str
     column: int
