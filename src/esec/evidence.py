@@ -170,9 +170,9 @@ def _gap(ov: Floats) -> Floats:
     return out
 
 
-def _norm(d: Floats, axis: int = -1) -> Floats:
-    """Euclidean norm over the components on the last axis (``axis=0``: planes)."""
-    dx, dy, dz = (d[..., 0], d[..., 1], d[..., 2]) if axis == -1 else (d[0], d[1], d[2])
+def _norm(d: Floats, planes: bool = False) -> Floats:
+    """Euclidean norm over the components on the last axis (``planes``: the first)."""
+    dx, dy, dz = (d[0], d[1], d[2]) if planes else (d[..., 0], d[..., 1], d[..., 2])
     out: Floats = np.sqrt(dx * dx + dy * dy + dz * dz)
     return out
 
@@ -327,14 +327,16 @@ _N_PACKED: Final = np.int16(int(Symbol.N) * _PACK * _PACK)
 
 
 def _codes(
-    touch: Bools, gc: Bools, ma: Bools, mov_i: Bools, mov_j: Bools, cen: Floats, radius: float,
+    touch: Bools, gc: Bools, ma: Bools, mov_i: Bools, mov_j: Bools, neighbours: Bools,
 ) -> Codes:
+    """Dynamic codes; Q for pairs that are not ``neighbours`` (centres within the
+    neighbour radius, or touching)."""
     together = np.where(
         mov_i & mov_j, _I8(Symbol.MT), np.where(mov_i | mov_j, _I8(Symbol.FMT), _I8(Symbol.HT))
     )
     apart = np.where(gc, _I8(Symbol.GC), np.where(ma, _I8(Symbol.MA), _I8(Symbol.S)))
     dyn = np.where(touch, together, apart)
-    out: Codes = np.where((cen <= radius) | touch, dyn, _I8(Symbol.Q)).astype(_I8)
+    out: Codes = np.where(neighbours, dyn, _I8(Symbol.Q)).astype(_I8)
     return out
 
 
@@ -527,7 +529,7 @@ def robust_relations(
         gap = _gap(ov)
         c_blk = cen_p[:, sl]
         off = c_blk[:, :, i] - c_blk[:, :, j]
-        dist = _norm(off, 0)
+        dist = _norm(off, planes=True)
         ext_gap = np.concatenate((back_gap, gap))
         ext_dist = np.concatenate((back_dist, dist))
         ext_off = np.concatenate((back_off, off), axis=1)
@@ -550,25 +552,27 @@ def robust_relations(
         mi, mj = moving[sl, i], moving[sl, j]
         nw = norm_w[sl]
         d_blk = disp_p[:, sl]
-        dd = _norm(d_blk[:, :, i] - d_blk[:, :, j], 0)
+        dd = _norm(d_blk[:, :, i] - d_blk[:, :, j], planes=True)
         together = _comove(dd, nw[:, i], nw[:, j], mi, mj, p.comotion_ratio)
-        rel = _norm(off - ext_off[(slice(None), *at_r)], 0)
+        rel = _norm(off - ext_off[(slice(None), *at_r)], planes=True)
         touch, state = _contact(
             _Frames, state, bt, enter, keep, gap, _support(ov), dist, ext_dist[at_r],
             rel, together, still[sl, i] | still[sl, j], both, may_arrive, free,
             support_at_rest[sl],
         )
+        within = dist <= p.neighbour_radius
+        neighbours = within | touch
         static = static_from_planes(now_i, now_j, touch, p, bt.inside, overlap=ov,
-                                    near=(dist <= p.neighbour_radius) | touch)
+                                    near=neighbours)
         ref_value = ext_gap if p.dynamic_distance == "gap" else ext_dist
         delta = (gap if p.dynamic_distance == "gap" else dist) - ref_value[at_w]
         # Beyond the neighbour radius and every contact threshold a pair is Q and keeps
         # no Getting close / Moving apart state (the stream skips such pairs).
-        cand = both & ((dist <= p.neighbour_radius) | (gap <= reach[sl]))
+        cand = both & (within | (gap <= reach[sl]))
         gc = latch((delta < -bt.dist_on) & cand, ~(delta <= -bt.dist_off) | ~cand, gc[-1])
         ma = latch((delta > bt.dist_on) & cand, ~(delta >= bt.dist_off) | ~cand, ma[-1])
         state = _Held(state.near[-1], state.held[-1], state.token[-1])
-        dynamic = _codes(touch, gc, ma, mi, mj, dist, p.neighbour_radius)
+        dynamic = _codes(touch, gc, ma, mi, mj, neighbours)
         packed[sl] = _packed_codes(touch, static, dynamic, ~both, destroyed[sl])
     presence = ~vis[:, i] | ~vis[:, j] | destroyed
     changes = np.zeros(presence.shape, dtype=np.bool_)
@@ -809,7 +813,8 @@ class RobustTracker:
             delta = gap - _gap(_overlap(self._box_ring[ref, ic].T, self._box_ring[ref, jc].T))
         else:
             delta = dist - _norm(self._centre_ring[ref, ic] - self._centre_ring[ref, jc])
-        cand = both & ((dist <= p.neighbour_radius) | (gap <= reach))
+        within = dist <= p.neighbour_radius
+        cand = both & (within | (gap <= reach))
         gc = ((delta < -tol.dist_on) & cand) | (self._gc[c] & (delta <= -tol.dist_off) & cand)
         ma = ((delta > tol.dist_on) & cand) | (self._ma[c] & (delta >= tol.dist_off) & cand)
         if exact_geometry:
@@ -833,9 +838,10 @@ class RobustTracker:
             None if p.reach_comotion <= 0 else _free(ic, jc, self.n),
             self._support_at_rest[c] & (not unknown),
         )
+        neighbours = within | touch
         static = static_from_planes(now_i, now_j, touch, p, tol.inside, overlap=ov,
-                                    near=(dist <= p.neighbour_radius) | touch)
-        dynamic = _codes(touch, gc, ma, mi, mj, dist, p.neighbour_radius)
+                                    near=neighbours)
+        dynamic = _codes(touch, gc, ma, mi, mj, neighbours)
         absent_now = ~both_all
         destroyed = np.asarray(destroyed, dtype=np.bool_)
         if isinstance(c, slice):

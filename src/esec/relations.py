@@ -233,12 +233,11 @@ def static_from_planes(
     lat1 &= shifted[1]
     lateral_shadow = np.maximum(np.where(lat0, l1 * l2, -1.0), np.where(lat1, l0 * l2, -1.0))
     take_vertical = vertical & (l0 * l1 >= lateral_shadow)
-    lat0 |= lat1
     # Category, then one table lookup with the touch state (fewer passes than masks).
     cat = np.where(
         take_vertical,
         np.where(a[5] > b[5], _I8(_CAT_AB), _I8(_CAT_BE)),
-        np.where(lat0, _I8(_CAT_AR), _I8(_CAT_O)),
+        np.where(lat0 | lat1, _I8(_CAT_AR), _I8(_CAT_O)),
     )
     margin = params.inside_margin if inside_margin is None else np.asarray(inside_margin)
     # Inside(a, b) in the canonical frame (thesis §4.5, translated from y-down): a's extents
@@ -263,9 +262,9 @@ def static_from_planes(
         inside = np.where(both, top_a < top_b, inside)
         surround = np.where(both, top_a > top_b, surround)
     if near is None:
-        near = (_distance(centres_from_boxes(np.moveaxis(a, 0, -1)),
-                          centres_from_boxes(np.moveaxis(b, 0, -1))) <= params.neighbour_radius)
-        near = near | t
+        # Centre distance written out per component, as _distance does.
+        dx, dy, dz = (a[:3] + a[3:]) * 0.5 - (b[:3] + b[3:]) * 0.5
+        near = (np.sqrt(dx * dx + dy * dy + dz * dz) <= params.neighbour_radius) | t
     shape = np.broadcast_shapes(cat.shape, inside.shape, surround.shape, near.shape, t.shape)
     if cat.shape != shape:
         cat = np.broadcast_to(cat, shape).copy()
