@@ -117,10 +117,10 @@ def test_sim_vs_library_param_changes_the_profile_and_refuses_a_bad_one() -> Non
         return subprocess.run([sys.executable, script, "--per-class", "1", *extra],
                               capture_output=True, text=True, check=False, cwd=ROOT)
 
-    own, changed = run(), run("--param", "distance_threshold=0.001")
+    own, changed = run(), run("--param", "trend_distance=0.001")
     assert own.returncode == 0 and changed.returncode == 0, changed.stderr
-    assert "distance_threshold=0.001" in changed.stdout
-    assert "distance_threshold" not in own.stdout
+    assert "trend_distance=0.001" in changed.stdout
+    assert "trend_distance" not in own.stdout
     # A value equal to the thesis' default is still a change of the profile.
     back = run("--param", "contact_release=0")
     assert back.returncode == 0 and "contact_release=0.0" in back.stdout

@@ -45,6 +45,6 @@ def test_the_first_hour_guide_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPat
         assert (frame, sentence) in told, outputs["explain"]
     assert outputs["classify --library"].startswith("my_put.json: put_on_top (84.9% similar)")
     # The prose after the commands quotes these two answers.
-    assert outputs["classify my_data"].startswith("my_put.json: put_on_top (87.2% similar)")
+    assert outputs["classify my_data"].startswith("my_put.json: put_on_top (85.1% similar)")
     assert outputs["predict"].startswith("my_put.json: unknown at frame")
     assert outputs["validate"] == "my_put.json: ok (6 frames, 4 objects, 2 fps)\n"

@@ -82,7 +82,11 @@ def test_classify_against_the_library_only(dataset: Path,
 
 def test_predict_json_shape(dataset: Path, queries: Path,
                             capsys: pytest.CaptureFixture[str]) -> None:
-    query = sorted((queries / "take_down").iterdir())[-1]
+    # A push, 99.5 % like its training chains: the calibrated rule decides a trained class
+    # (a take down of this seed is 94.7 % like its own and is answered "unknown" by the
+    # similarity floor fitted on three chains per class: spec-notes "The trade-off is in
+    # the data").
+    query = sorted((queries / "push").iterdir())[-1]
     code, out, _ = _run(["predict", "--train", str(dataset), str(query), "--json",
                          "--workers", "1"], capsys)
     assert code == 0

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from esec.errors import EsecError, ParameterError, RecordingError
-from esec.params import Params
+from esec.params import Params, default_params
 from esec.relations import (
     RelationTracker,
     between_from_boxes,
@@ -263,17 +263,66 @@ def along_x(n: int, x0: float, step: float) -> np.ndarray:
     return track
 
 
+#: The default profile with the window rule of Getting close / Moving apart (thesis §4.5
+#: eq. 1-2): the distance's change over the dynamic window against ξ.
+WINDOW = default_params().with_(dynamic_rule="window")
+
+
 def test_getting_close_moving_apart_stable_over_the_window() -> None:
     # fps 10: K = 5. The distance shrinks by 1/32 m per frame; over the window the change
     # passes -0.1 m at the fourth frame of the window (4/32 = 0.125), before that S.
     rec = two_box_recording(along_x(12, 0.0, 1 / 32), still(12, 0.75))
-    dyn = relations_from_recording(rec).dynamic[:, 0]
+    dyn = relations_from_recording(rec, WINDOW).dynamic[:, 0]
     assert [S(c) for c in dyn[:4]] == [S.S] * 4  # Δ = 0, -1/32, -2/32, -3/32
     assert all(S(c) is S.GC for c in dyn[4:])  # Δ over min(f, 5) frames <= -4/32
     back = two_box_recording(along_x(12, 0.5, -1 / 32), still(12, 0.75))
-    assert [S(c) for c in relations_from_recording(back).dynamic[4:, 0]] == [S.MA] * 8
+    assert [S(c) for c in relations_from_recording(back, WINDOW).dynamic[4:, 0]] == [S.MA] * 8
     parallel = two_box_recording(along_x(12, 0.0, 1 / 32), along_x(12, 0.5, 1 / 32))
     assert set(relations_from_recording(parallel).dynamic[:, 0].tolist()) == {S.S}
+
+
+def _runs(codes: np.ndarray) -> list[Symbol]:
+    """The symbols of ``codes`` with repeats removed."""
+    return [S(int(c)) for k, c in enumerate(codes) if k == 0 or c != codes[k - 1]]
+
+
+@pytest.mark.parametrize("step", [0.004, 0.016, 0.05])
+def test_the_trend_rule_is_free_of_the_speed(step: float) -> None:
+    # fps 10: a cube approaches another by 24 cm at 4 mm, 1.6 cm or 5 cm a frame (4, 16 or
+    # 50 cm/s), then rests. Getting close once the gap has fallen by more than the trend
+    # distance (3 cm) and while it still falls (by more than 5 mm over the window).
+    p = default_params()
+    assert p.dynamic_rule == "trend"
+    n_move = round(0.24 / step)
+    track = np.concatenate((along_x(n_move + 1, 0.0, step), still(20, n_move * step)))
+    rec = two_box_recording(track, still(track.shape[0], 0.75))
+    dyn = relations_from_recording(rec, p).dynamic[:, 0]
+    assert _runs(dyn) == [S.S, S.GC, S.S]
+    first = next(f for f in range(1, n_move + 1) if step * f > p.trend_distance)
+    assert S(int(dyn[first - 1])) is S.S and S(int(dyn[first])) is S.GC
+    # It ends once the window (K = 5 frames) holds no more motion.
+    k = p.window_frames(10.0)
+    assert S(int(dyn[n_move + k - 1])) is S.GC and S(int(dyn[n_move + k])) is S.S
+    # Moving apart the same way.
+    away = np.concatenate((track[::-1], still(20, 0.0)))
+    back = two_box_recording(away, still(away.shape[0], 0.75))
+    assert _runs(relations_from_recording(back, p).dynamic[:, 0]) == [S.S, S.MA, S.S]
+    # The window rule sees a speed: the slow approach (2 cm over the window) stays Stable.
+    window = _runs(relations_from_recording(rec, WINDOW).dynamic[:, 0])
+    assert window == ([S.S] if step * k <= WINDOW.distance_threshold else [S.S, S.GC, S.S])
+
+
+def test_the_trend_rule_ignores_a_wobble_below_the_trend_distance() -> None:
+    # A cube swaying 2 cm to and fro (10 cm/s) beside another: its gap changes fast but
+    # never by the trend distance: Stable throughout, where the window rule at a lower
+    # threshold would flicker.
+    n = 60
+    sway = still(n)
+    sway[:, 0] = 0.01 * np.sin(np.arange(n) * 2 * np.pi / 10)
+    rec = two_box_recording(sway, still(n, 0.75))
+    assert _runs(relations_from_recording(rec).dynamic[:, 0]) == [S.S]
+    low = WINDOW.with_(distance_threshold=0.005)
+    assert len(_runs(relations_from_recording(rec, low).dynamic[:, 0])) > 3
 
 
 def test_touching_families_moving_halting_fixed_moving_together() -> None:
@@ -490,7 +539,7 @@ def test_with_the_recording_reader() -> None:
         ],
     }
     rec = recording_from_json(doc)
-    rel = relations_from_recording(rec)
+    rel = relations_from_recording(rec, WINDOW)
     hand_table, hand_c1, table_c1 = 0, 1, 2  # pairs (0, 1), (0, 2), (1, 2)
     assert set(rel.static[:, table_c1].tolist()) == {S.Bo}  # table below c1, touching
     assert set(rel.static[:, hand_table].tolist()) == {S.Ab}
@@ -498,7 +547,7 @@ def test_with_the_recording_reader() -> None:
     # K = 5 frames; the distance shrinks 6 cm a frame: GC once the change passes 10 cm.
     assert [S(x) for x in rel.dynamic[:, hand_c1]] == [S.S] * 2 + [S.GC] * 3 + [S.FMT]
     assert [S(x) for x in rel.touch[:, hand_c1]] == [S.N] * 5 + [S.T]
-    tracker = RelationTracker(rec.objects, rec.fps, rec.up)
+    tracker = RelationTracker(rec.objects, rec.fps, rec.up, WINDOW)
     for f in range(rec.boxes.shape[0]):
         cubes = None if rec.cubes is None else rec.cubes[f]
         row = tracker.push(rec.boxes[f], rec.visible[f], cubes)

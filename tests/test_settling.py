@@ -74,12 +74,20 @@ def test_settled_columns_hold_what_follows_each_event(fps: float) -> None:
     # What is left of dynamic-only columns is motion itself: the cube stops in the air,
     # it starts down, the hand comes to rest after drawing back.
     assert _dynamic_only_columns(settled) == 3
-    # Without settling the same relations arrive later, as columns of their own: after
-    # the grasp (HT), the lift (MA), the start down (GC) and the set-down (HT).
-    unsettled = chain_from_recording(rec, ROBUST.with_(dynamic_settling=0.0))
+    # The window rule of Getting close / Moving apart (a speed: thesis eq. 1-2) settles to
+    # the same chain. Without settling its relations arrive later, as columns of their
+    # own: after the grasp (HT), the lift (MA), the start down (GC) and the set-down (HT).
+    window = ROBUST.with_(dynamic_rule="window")
+    assert chain_from_recording(rec, window).equals(settled)
+    unsettled = chain_from_recording(rec, window.with_(dynamic_settling=0.0))
     assert _column_at(unsettled, fps, GRASP)["dsr:H,1"] is Symbol.FMT
     assert _column_at(unsettled, fps, LIFT)["dsr:1,G"] is Symbol.S
     assert unsettled.n_columns == settled.n_columns + 4
+    # The trend rule (the default) sees the lift's Moving apart at once, settled or not;
+    # without settling only the grasp's and set-down's halts come late.
+    trend = chain_from_recording(rec, ROBUST.with_(dynamic_settling=0.0))
+    assert _column_at(trend, fps, LIFT)["dsr:1,G"] is Symbol.MA
+    assert trend.n_columns == settled.n_columns + 2
 
 
 def test_settled_chain_streams_as_it_batches_and_keeps_touch_changes_apart() -> None:

@@ -197,6 +197,7 @@ class _Tol:
     depart: Floats
     hold: Floats
     comove: Floats
+    trend: Floats
     evidence: Bools
 
     def rows(self, sl: slice) -> _Tol:
@@ -205,21 +206,49 @@ class _Tol:
 
 def _tolerances(sigma: Floats, evidence: Bools, p: Params) -> _Tol:
     ks = p.noise_scale * sigma
+    ds = p.distance_noise_scale * sigma
+    # Under the trend rule the window's change is a rate test, widened by the noise as
+    # the movement test is; the window rule's ξ is the thesis' (its own noise scale).
+    on, off = ((p.trend_rate + ks, p.distance_release * p.trend_rate + ks)
+               if p.dynamic_rule == "trend" else
+               (p.distance_threshold + ds, p.distance_release * p.distance_threshold + ds))
     return _Tol(
         enter=p.contact_tolerance + ks,
         leave=p.contact_tolerance + p.contact_release + ks,
         move_on=p.movement_threshold + ks,
         move_off=p.movement_release * p.movement_threshold + ks,
-        dist_on=p.distance_threshold + p.distance_noise_scale * sigma,
-        dist_off=p.distance_release * p.distance_threshold + p.distance_noise_scale * sigma,
+        dist_on=on,
+        dist_off=off,
         inside=p.inside_margin + ks,
         far=p.contact_tolerance + p.approach_gap + ks,
         depart=p.departure_distance + ks,
         hold=p.contact_tolerance + p.contact_release + p.hold_slack + ks,
         comove=(p.contact_tolerance + p.contact_release + p.reach_comotion + ks
                 if p.reach_comotion > 0 else ks * 0.0 - np.inf),
+        trend=p.trend_distance + ks,
         evidence=evidence,
     )
+
+
+def _extremes(seen: Floats, frames: int, rows: int) -> tuple[Floats, Floats]:
+    """Per column, the least and the greatest value of each of the last ``rows`` rows and
+    the ``frames - 1`` rows before it (NaN rows, frames a pair was no candidate, do not
+    count; a column of NaN only gives +inf and -inf)."""
+    from scipy.ndimage import maximum_filter1d, minimum_filter1d
+
+    nan = np.isnan(seen)
+    origin = (frames - 1) // 2  # a trailing window: rows f - frames + 1 .. f
+    lo = minimum_filter1d(np.where(nan, np.inf, seen), frames, axis=0, origin=origin,
+                          mode="nearest")
+    hi = maximum_filter1d(np.where(nan, -np.inf, seen), frames, axis=0, origin=origin,
+                          mode="nearest")
+    return lo[lo.shape[0] - rows:], hi[hi.shape[0] - rows:]
+
+
+def _trend(cur: Floats, lo: Floats, hi: Floats, tol: _Tol) -> tuple[Bools, Bools]:
+    """Whether the distance has risen (fallen) by more than the trend distance since its
+    extreme of the trend window."""
+    return cur - lo > tol.trend, hi - cur > tol.trend
 
 
 def _moves_events(norm: Floats, tol: _Tol, visible: Bools) -> tuple[Bools, Bools]:
@@ -518,6 +547,8 @@ def robust_relations(
     # The rows of the frames before the block that a window may reach back to.
     back_gap, back_dist = np.zeros((0, n_pairs)), np.zeros((0, n_pairs))
     back_off = np.zeros((3, 0, n_pairs))
+    trend_w = p.trend_frames(fps) if p.dynamic_rule == "trend" else 0
+    back_seen = np.zeros((0, n_pairs))
     step = max(1, _BLOCK // max(1, n_pairs))
     for first in range(0, n_frames, step):
         sl = slice(first, min(n_frames, first + step))
@@ -569,8 +600,17 @@ def robust_relations(
         # Beyond the neighbour radius and every contact threshold a pair is Q and keeps
         # no Getting close / Moving apart state (the stream skips such pairs).
         cand = both & (within | (gap <= reach[sl]))
-        gc = latch((delta < -bt.dist_on) & cand, ~(delta <= -bt.dist_off) | ~cand, gc[-1])
-        ma = latch((delta > bt.dist_on) & cand, ~(delta >= bt.dist_off) | ~cand, ma[-1])
+        if trend_w:
+            cur = gap if p.dynamic_distance == "gap" else dist
+            ext_seen = np.concatenate((back_seen, np.where(cand, cur, np.nan)))
+            lo, hi = _extremes(ext_seen, trend_w, cur.shape[0])
+            back_seen = ext_seen[max(0, ext_seen.shape[0] - (trend_w - 1)):]
+            rise, fall = _trend(cur, lo, hi, bt)
+            gc_on, ma_on = (delta < -bt.dist_on) & fall & cand, (delta > bt.dist_on) & rise & cand
+        else:
+            gc_on, ma_on = (delta < -bt.dist_on) & cand, (delta > bt.dist_on) & cand
+        gc = latch(gc_on, ~(delta <= -bt.dist_off) | ~cand, gc[-1])
+        ma = latch(ma_on, ~(delta >= bt.dist_off) | ~cand, ma[-1])
         state = _Held(state.near[-1], state.held[-1], state.token[-1])
         dynamic = _codes(touch, gc, ma, mi, mj, neighbours)
         packed[sl] = _packed_codes(touch, static, dynamic, ~both, destroyed[sl])
@@ -701,6 +741,11 @@ class RobustTracker:
         self._support_at_rest = self._may_arrive & (p.hand_support == "at_rest")
         self._gc = np.zeros(n_pairs, dtype=np.bool_)
         self._ma = np.zeros(n_pairs, dtype=np.bool_)
+        # The trend rule's last frames of each pair's distance (+inf / -inf where the pair
+        # was no candidate), for the least and the greatest.
+        self._trend_w = p.trend_frames(fps) if p.dynamic_rule == "trend" else 0
+        self._lo_ring = np.full((self._trend_w, n_pairs), np.inf)
+        self._hi_ring = np.full((self._trend_w, n_pairs), -np.inf)
         # Codes of a pair beyond every threshold: N, O, Q.
         self._far_codes = np.full(n_pairs, _N_PACKED + np.int16(
             int(Symbol.O) * _PACK + int(Symbol.Q)), dtype=np.int16)
@@ -815,8 +860,19 @@ class RobustTracker:
             delta = dist - _norm(self._centre_ring[ref, ic] - self._centre_ring[ref, jc])
         within = dist <= p.neighbour_radius
         cand = both & (within | (gap <= reach))
-        gc = ((delta < -tol.dist_on) & cand) | (self._gc[c] & (delta <= -tol.dist_off) & cand)
-        ma = ((delta > tol.dist_on) & cand) | (self._ma[c] & (delta >= tol.dist_off) & cand)
+        gc_on, ma_on = (delta < -tol.dist_on) & cand, (delta > tol.dist_on) & cand
+        if self._trend_w:
+            cur = gap if p.dynamic_distance == "gap" else dist
+            row_t = f % self._trend_w
+            self._lo_ring[row_t] = np.inf
+            self._hi_ring[row_t] = -np.inf
+            self._lo_ring[row_t, c] = np.where(cand, cur, np.inf)
+            self._hi_ring[row_t, c] = np.where(cand, cur, -np.inf)
+            rise, fall = _trend(cur, self._lo_ring[:, c].min(axis=0),
+                                self._hi_ring[:, c].max(axis=0), tol)
+            gc_on, ma_on = gc_on & fall, ma_on & rise
+        gc = gc_on | (self._gc[c] & (delta <= -tol.dist_off) & cand)
+        ma = ma_on | (self._ma[c] & (delta >= tol.dist_off) & cand)
         if exact_geometry:
             raw = np.where(raw_v[:, None], boxes, np.nan)[None]
             cseq = None if cubes is None else cubes[None]

@@ -12,7 +12,7 @@ from typing import Any
 
 from esec.errors import ParameterError
 
-__all__ = ["AROUND_RULES", "DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "HAND_SUPPORT_RULES", "MAVRE",
+__all__ = ["AROUND_RULES", "DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "DYNAMIC_RULES", "HAND_SUPPORT_RULES", "MAVRE",
            "PROFILES", "ROBUST",
            "Params", "changed_parameters", "default_params"]
 
@@ -22,6 +22,8 @@ DYNAMIC_DISTANCES: tuple[str, ...] = ("centre", "gap")
 AROUND_RULES: tuple[str, ...] = ("faces", "lateral")
 #: What a hand's box lying on an object's box says (``Params.hand_support``).
 HAND_SUPPORT_RULES: tuple[str, ...] = ("at_once", "at_rest")
+#: The tests Getting close / Moving apart may use (``Params.dynamic_rule``).
+DYNAMIC_RULES: tuple[str, ...] = ("window", "trend")
 
 
 @dataclass(frozen=True, slots=True)
@@ -217,6 +219,21 @@ class Params:
     #: but a hand is carried by its arm: a hand reaching down to an object overlaps its
     #: box from above before it stops at it (spec-notes "Robust relations").
     hand_support: str = "at_once"
+    #: The Getting close / Moving apart test. "window": thesis §4.5 eq. 1-2, the distance
+    #: changed by more than ``distance_threshold`` over the dynamic window, which is a
+    #: speed (20 cm/s at ξ = 0.1 m and K = 0.5 s: a slow lift or approach is Stable).
+    #: "trend": free of the speed, the distance has changed by more than
+    #: ``trend_distance`` since its extreme of the last ``trend_window`` seconds and is
+    #: still changing (by more than ``trend_rate`` over the dynamic window); it stops when
+    #: the change over the window falls below ``distance_release`` times ``trend_rate``.
+    #: Spec-notes "Speed-free Getting close / Moving apart".
+    dynamic_rule: str = "window"
+    #: The change of distance (metres) since the window's extreme that makes a trend.
+    trend_distance: float = 0.03
+    #: How far back (seconds) the trend's extreme is looked for.
+    trend_window: float = 2.0
+    #: The change over the dynamic window (metres) that says the distance is still changing.
+    trend_rate: float = 0.005
 
     def __post_init__(self) -> None:
         if self.dynamic_distance not in DYNAMIC_DISTANCES:
@@ -229,6 +246,11 @@ class Params:
                 f"parameter hand_support: expected one of {', '.join(HAND_SUPPORT_RULES)}, "
                 f"got {self.hand_support!r}"
             )
+        if self.dynamic_rule not in DYNAMIC_RULES:
+            raise ParameterError(
+                f"parameter dynamic_rule: expected one of {', '.join(DYNAMIC_RULES)}, "
+                f"got {self.dynamic_rule!r}"
+            )
         if self.around not in AROUND_RULES:
             raise ParameterError(
                 f"parameter around: expected one of {', '.join(AROUND_RULES)}, "
@@ -236,13 +258,14 @@ class Params:
             )
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("dynamic_distance", "around", "hand_support"):
+            if f.name in ("dynamic_distance", "dynamic_rule", "around", "hand_support"):
                 continue
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ParameterError(f"parameter {f.name}: expected a number, got {value!r}")
             if not math.isfinite(value):
                 raise ParameterError(f"parameter {f.name}: expected a finite number, got {value}")
-        positive = ("neighbour_radius", "distance_threshold", "dynamic_window")
+        positive = ("neighbour_radius", "distance_threshold", "dynamic_window", "trend_distance",
+                    "trend_window", "trend_rate")
         for name in positive:
             if getattr(self, name) <= 0:
                 raise ParameterError(
@@ -347,7 +370,7 @@ class Params:
         return (
             self.contact_release > 0 or self.movement_release < 1 or self.distance_release < 1
             or self.smoothing_time > 0 or self.min_duration > 0 or self.noise_scale > 0
-            or self.comotion_ratio > 0
+            or self.comotion_ratio > 0 or self.dynamic_rule == "trend"
         )
 
     def duration_frames(self, fps: float) -> int:
@@ -365,6 +388,10 @@ class Params:
     def settling_frames(self, fps: float) -> int:
         """The settling of an event's dynamic rows in frames (at least the event window)."""
         return max(self.event_frames(fps), round(self.dynamic_settling * fps))
+
+    def trend_frames(self, fps: float) -> int:
+        """The trend window in frames at ``fps`` (at least 1)."""
+        return max(1, round(self.trend_window * fps))
 
     def window_frames(self, fps: float) -> int:
         """K, the dynamic window in frames for a recording at ``fps`` (at least 1)."""
@@ -404,6 +431,7 @@ ROBUST: Params = Params(
     event_window=0.25,
     dynamic_settling=0.6,
     dynamic_distance="gap",
+    dynamic_rule="trend",
     around="lateral",
     contact_release=0.01,
     movement_release=0.5,

@@ -111,7 +111,9 @@ def chop(b: Build) -> None:
     xy = _over_target(b, knife, target, cut_axis)
     on_top = b.rest_on(knife, xy, on=target)
     p.carry_to(b, knife, on_top)
-    b.tl.hold(b.u((0.05, 0.3)))
+    # The knife rests on the target before the strike (Fig. 5.19: object 1 touches object
+    # 2, then starts to penetrate it): a rest of its own, not a passing touch.
+    b.tl.hold(b.u((0.4, 1.0)))
     depth = float(b.tl.size[target][2])
     p.strike_through(b, depth, b.u((0.3, 0.7)))
     p.pause(b)
@@ -130,8 +132,10 @@ def cut(b: Build) -> None:
     p.enter(b, [knife, target])
     _take_knife(b, knife, target, depth)
     xy = _over_target(b, knife, target, cut_axis)
+    # The blade lands sawing: the first touch is already a stroke along the target's
+    # surface (Fig. 5.20: object 1 starts moving on the surface of object 2), unlike the
+    # chop, whose knife rests on the target before it strikes.
     p.carry_to(b, knife, b.rest_on(knife, xy, on=target))
-    p.pause(b)
     blade = side(1 - cut_axis, 1.0)
     # The blade saws along its length within the target's footprint.
     along = 1 - cut_axis
