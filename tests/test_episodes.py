@@ -64,12 +64,13 @@ def test_the_split_of_the_synthetic_take_with_the_default_profile(take: Take) ->
     eps = episodes_from_take(take)
     got = [(e.hand, e.touch, e.release, e.objects) for e in eps]
     assert len(got) == 3
-    # The release is accepted once the new (touch, static, dynamic) triple has held the
-    # minimum duration: up to 0.1 s after the hand lets go at frame 100.
+    # A release is accepted once the new (touch, static, dynamic) triple has held the
+    # minimum duration: up to 0.1 s after the hand lets go (frames 100 and 90).
     assert got[0][:2] == ("right_hand", 30) and 100 <= got[0][2] <= 103
     assert got[0][3] == ("bottle_1",)
     assert got[1][:2] == ("right_hand", 140) and got[1][3] == ("sponge_1",)
-    assert got[2][:3] == ("left_hand", 45, 90) and got[2][3] == ("bowl_1",)
+    assert got[2][:2] == ("left_hand", 45) and 90 <= got[2][2] <= 93
+    assert got[2][3] == ("bowl_1",)
 
 
 def test_a_short_gap_joins_contacts_with_another_object_only_without_room_for_idle() -> None:

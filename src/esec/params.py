@@ -12,8 +12,8 @@ from typing import Any
 
 from esec.errors import ParameterError
 
-__all__ = ["AROUND_RULES", "DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "DYNAMIC_RULES", "HAND_SUPPORT_RULES", "MAVRE",
-           "PROFILES", "ROBUST",
+__all__ = ["AROUND_RULES", "DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "DYNAMIC_RULES",
+           "HAND_SUPPORT_RULES", "MAVRE", "PROFILES", "ROBUST",
            "Params", "changed_parameters", "default_params"]
 
 #: The distances the dynamic relations' GC/MA/S test may measure (``Params.dynamic_distance``).
