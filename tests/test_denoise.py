@@ -308,3 +308,104 @@ def test_a_bad_vocabulary_ratio_is_a_clear_error(grammar: Grammar) -> None:
         denoise_chain(chain, grammar, "greedy", vocabulary_ratio=-1.0)
     with pytest.raises(ParameterError, match="denoise_vocabulary_ratio"):
         Params(denoise_vocabulary_ratio=-0.5)
+
+
+def _dropout_chain(absent_frames: int, start: int = 1, until_end: bool = False,
+                   ) -> tuple[Chain, Chain]:
+    """A clean pick-and-place-like chain of objects H, 1, G (30 fps, one event a second)
+    and its noisy twin in which object 1 is lost by the tracker (all its pairs A) for
+    ``absent_frames`` frames from 10 frames into column ``start`` (to the end of the chain
+    with ``until_end``), while the hand's pair with the ground goes on changing."""
+    n_rows = 30
+    tn_h1, tn_1g = row_index(Aspect.TOUCH, ("H", "1")), row_index(Aspect.TOUCH, ("1", "G"))
+    ss_h1, ss_1g = row_index(Aspect.STATIC, ("H", "1")), row_index(Aspect.STATIC, ("1", "G"))
+    ds_h1, ds_1g = row_index(Aspect.DYNAMIC, ("H", "1")), row_index(Aspect.DYNAMIC, ("1", "G"))
+    ss_hg, ds_hg = row_index(Aspect.STATIC, ("H", "G")), row_index(Aspect.DYNAMIC, ("H", "G"))
+    tn_hg = row_index(Aspect.TOUCH, ("H", "G"))
+    cols = []
+    # (H,1), (1,G), (H,G): touch, static, dynamic per event
+    events = [
+        (("N", "Ar", "MA"), ("T", "To", "HT"), ("N", "Ab", "S")),
+        (("T", "ArT", "HT"), ("T", "To", "HT"), ("N", "Ab", "S")),
+        (("T", "ArT", "HT"), ("N", "Ab", "MA"), ("N", "Ab", "S")),
+        (("T", "ArT", "HT"), ("N", "Ab", "GC"), ("N", "Ab", "S")),
+        (("N", "Ar", "MA"), ("T", "To", "HT"), ("N", "Ab", "Q")),
+    ]
+    for h1, one_g, hg in events:
+        col = np.full(n_rows, int(Symbol.U), dtype=np.int8)
+        for (t, s, d), rows in ((h1, (tn_h1, ss_h1, ds_h1)), (one_g, (tn_1g, ss_1g, ds_1g)),
+                                (hg, (tn_hg, ss_hg, ds_hg))):
+            col[list(rows)] = [int(Symbol[t]), int(Symbol[s]), int(Symbol[d])]
+        cols.append(col)
+    frames = [0, 30, 60, 90, 120]
+    clean = Chain(np.stack(cols, axis=1), tuple(frames), name="clean")
+    m = clean.matrix
+    one = [tn_h1, ss_h1, ds_h1, tn_1g, ss_1g, ds_1g]
+    f0 = frames[start] + 10
+    f1 = 150 if until_end else f0 + absent_frames
+    new_cols, new_frames = [], []
+    for c, f in enumerate(frames):
+        nxt = frames[c + 1] if c + 1 < len(frames) else 150
+        # split column c at the drop-out's edges
+        for a, b, lost in ((f, min(nxt, f0), False), (max(f, f0), min(nxt, f1), True),
+                           (max(f, f1), nxt, False)):
+            if a >= b:
+                continue
+            col = m[:, c].copy()
+            if lost:
+                col[one] = int(Symbol.A)
+            if new_cols and np.array_equal(new_cols[-1], col):
+                continue
+            new_cols.append(col)
+            new_frames.append(a)
+    noisy = Chain(np.stack(new_cols, axis=1), tuple(new_frames), name="noisy")
+    return clean, noisy
+
+
+@pytest.mark.parametrize("method", ["greedy", "viterbi"])
+def test_a_short_tracker_dropout_takes_the_relations_of_before(
+    grammar: Grammar, method: str
+) -> None:
+    # Object 1 is lost for 9 frames (0.3 s) within the second event: its pairs
+    # keep the relations of before; the hand-ground pair, which does not involve it, is
+    # left as observed, and the chain becomes the clean one.
+    clean, noisy = _dropout_chain(9)
+    assert noisy.n_columns == clean.n_columns + 2  # the event split by the drop-out
+    out = denoise_chain(noisy, grammar, method, n_frames=150, fps=30.0, margin=1e9,
+                        dropout_units=2.0)
+    assert out.chain.equals(clean)
+    changed_rows = {c.row for c in out.corrections}
+    one_rows = {row_index(a, p) for a in Aspect for p in (("H", "1"), ("1", "G"))}
+    assert changed_rows == one_rows
+    assert {c.column for c in out.corrections} == {2}
+    assert all(c.before == Symbol.A for c in out.corrections)
+    # off by default in the function and with 0 units
+    for units in (0.0,):
+        kept = denoise_chain(noisy, grammar, method, n_frames=150, fps=30.0, margin=1e9,
+                             dropout_units=units)
+        assert kept.chain.equals(noisy)
+
+
+def test_a_long_absence_or_an_object_leaving_is_no_dropout(grammar: Grammar) -> None:
+    # 45 frames at 30 fps = 3 units of 0.5 s > 2: kept (the object was away).
+    _, long_gap = _dropout_chain(45)
+    out = denoise_chain(long_gap, grammar, "greedy", n_frames=150, fps=30.0, margin=1e9,
+                        dropout_units=2.0)
+    assert out.chain.equals(long_gap)
+    # the same gap with a larger limit is undone
+    out = denoise_chain(long_gap, grammar, "greedy", n_frames=150, fps=30.0, margin=1e9,
+                        dropout_units=3.5)
+    assert not out.chain.equals(long_gap)
+    # absent to the end: the object left, nothing to undo
+    _, gone = _dropout_chain(0, start=3, until_end=True)
+    out = denoise_chain(gone, grammar, "greedy", n_frames=150, fps=30.0, margin=1e9,
+                        dropout_units=100.0)
+    assert out.chain.equals(gone)
+
+
+def test_a_bad_dropout_limit_is_a_clear_error(grammar: Grammar) -> None:
+    _, noisy = _dropout_chain(9)
+    with pytest.raises(ParameterError, match="drop-out"):
+        denoise_chain(noisy, grammar, "greedy", dropout_units=-1.0)
+    with pytest.raises(ParameterError, match="denoise_dropout_units"):
+        Params(denoise_dropout_units=float("nan"))

@@ -186,6 +186,42 @@ def _repair_pairs(m: npt.NDArray[np.intp], look_ahead: bool = True) -> npt.NDArr
     return out
 
 
+def _repair_dropouts(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64],
+                     max_units: float) -> npt.NDArray[np.intp]:
+    """``m`` with every tracker drop-out undone: a run of columns in which a pair is
+    (A, A, A) — an object not seen — that lasts at most ``max_units`` units of duration
+    ``w`` and is preceded and followed by the pair present (no A, X or U; the run neither
+    starts nor ends the chain) takes the pair's triple of the column before. Objects do
+    not vanish and come back within a moment in a manipulation (they leave, A, or are
+    destroyed, X, for good); a short A run between two sightings is the tracker losing
+    them, and their relations hold through it (spec-notes "Denoising"). 0: off."""
+    out = m.copy()
+    n = m.shape[1]
+    if max_units <= 0 or n < 3:
+        return out
+    absent = np.zeros((N_PAIRS, n), dtype=bool)
+    present = np.zeros((N_PAIRS, n), dtype=bool)
+    for p in range(N_PAIRS):
+        trip = m[_pair_rows(p)]
+        absent[p] = np.all(trip == _A, axis=0)
+        present[p] = ~np.any(np.isin(trip, (_A, _X, _U)), axis=0)
+    for p in range(N_PAIRS):
+        rows = _pair_rows(p)
+        c = 1
+        while c < n:
+            if not (absent[p, c] and present[p, c - 1]):
+                c += 1
+                continue
+            e = c
+            while e < n and absent[p, e]:
+                e += 1
+            if e < n and present[p, e] and float(w[c:e].sum()) <= max_units:
+                at = np.ix_(np.asarray(rows, dtype=np.intp), np.arange(c, e))
+                out[at] = m[rows, c - 1][:, None]
+            c = e
+    return out
+
+
 def _vocabulary_fix(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], grammar: Grammar,
                     log_ratio: float) -> npt.NDArray[np.intp]:
     """``m`` with every column replaced as a whole by a column of the grammar's event
@@ -349,18 +385,22 @@ def denoise_chain(
     chain: Chain, grammar: Grammar, method: DenoiseMethod = "greedy",
     cell_error: float = 0.05, n_frames: int | None = None, event_weight: float = 4.0,
     margin: float = 0.0, fps: float | None = None, event_seconds: float = 0.5,
-    vocabulary_ratio: float = 0.0,
+    vocabulary_ratio: float = 0.0, dropout_units: float = 0.0,
 ) -> Denoised:
     """Detect and correct false events of an extracted ESEC (offline). ``method`` is
     ``none``, ``greedy`` or ``viterbi`` (module docstring); ``n_frames`` is the length of
     the recording (the last column's duration); ``margin`` the log-odds by which rejecting
     a column must beat keeping it; ``vocabulary_ratio`` the log-ratio per unit of duration
     by which a column of the event vocabulary must outnumber the observed one to replace
-    it (:func:`_vocabulary_fix`; 0: never)."""
+    it (:func:`_vocabulary_fix`; 0: never); ``dropout_units`` the longest tracker
+    drop-out, in units of duration, that is undone (:func:`_repair_dropouts`; 0: none)."""
     check_denoiser(method)
     _check_margin(margin)
     if not 0 < cell_error < 1:
         raise ParameterError(f"denoise cell error: expected a number in (0, 1), got {cell_error}")
+    if not (dropout_units >= 0 and np.isfinite(dropout_units)):
+        raise ParameterError(
+            f"denoise drop-out units: expected a number >= 0, got {dropout_units}")
     if not (vocabulary_ratio >= 0 and np.isfinite(vocabulary_ratio)):
         raise ParameterError(
             f"denoise vocabulary ratio: expected a number >= 0, got {vocabulary_ratio}")
@@ -371,7 +411,8 @@ def denoise_chain(
     w = _weights(chain, n_frames, event_weight, fps, event_seconds)
     sc = _Scorer(grammar)
     observed = m
-    m = _vocabulary_fix(_repair_pairs(m), w, grammar, vocabulary_ratio)
+    m = _vocabulary_fix(_repair_pairs(_repair_dropouts(m, w, dropout_units)), w, grammar,
+                        vocabulary_ratio)
     src = (_greedy(m, w, sc, cell_error, margin=margin) if method == "greedy"
            else _viterbi(m, w, sc, cell_error, margin))
     out = m[:, src]

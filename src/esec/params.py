@@ -144,11 +144,15 @@ class Params:
     denoise_event_seconds: float = 0.5
     #: Grammar denoising: the log-odds (nats) by which rejecting an observed column as noise
     #: must beat keeping it (the conservative decision rule; spec-notes "Denoising").
-    denoise_margin: float = 8.0
+    denoise_margin: float = 16.0
     #: Grammar denoising: log-ratio (nats per unit of duration) by which a column of the
     #: event vocabulary one cell away must outnumber the observed column in the training
     #: chains to replace it as a whole (0 = off; spec-notes "Denoising").
     denoise_vocabulary_ratio: float = 0.0
+    #: Grammar denoising: an object missing (all its pairs A) for at most this many units
+    #: of duration (``denoise_event_seconds``) while present before and after is a tracker
+    #: drop-out: its pairs keep the relations of before (0 = off; spec-notes "Denoising").
+    denoise_dropout_units: float = 2.0
     #: Grammar learned from data: weight, in transitions per symbol, of the library's
     #: probabilities as the prior of each rule (thesis Appendix A; spec-notes "Denoising").
     grammar_prior_weight: float = 5.0
@@ -321,6 +325,10 @@ class Params:
             raise ParameterError(
                 f"parameter denoise_margin: expected a number >= 0, got {self.denoise_margin}"
             )
+        if not (self.denoise_dropout_units >= 0 and math.isfinite(self.denoise_dropout_units)):
+            raise ParameterError(
+                f"parameter denoise_dropout_units: expected a number >= 0, "
+                f"got {self.denoise_dropout_units}")
         if not self.denoise_vocabulary_ratio >= 0:
             raise ParameterError(
                 f"parameter denoise_vocabulary_ratio: expected a number >= 0, "

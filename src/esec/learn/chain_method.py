@@ -98,7 +98,7 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
             sample.chain, self.grammar_, self.denoise,  # type: ignore[arg-type]
             p.denoise_cell_error, sample.n_frames, p.denoise_event_weight, p.denoise_margin,
             fps=sample.fps, event_seconds=p.denoise_event_seconds,
-            vocabulary_ratio=p.denoise_vocabulary_ratio,
+            vocabulary_ratio=p.denoise_vocabulary_ratio, dropout_units=p.denoise_dropout_units,
         ).chain
 
     def causal_denoiser(self) -> CausalDenoiser | None:
