@@ -76,7 +76,7 @@ def _query(noise: str = "none") -> Chain:
 def workload(n: int = 100000) -> Callable[[], object]:
     """A callable running repeated queries against ``n`` chains (for profiling)."""
     chains, labels = _library(n)
-    model = ChainClassifier().fit(chains, labels)
+    model = ChainClassifier(alignment="position").fit(chains, labels)
     q = _query()
     return lambda: [model.classify(q) for _ in range(10)]
 
@@ -97,7 +97,7 @@ def run(sizes: tuple[int, ...] = SIZES, repeat: int = 15) -> dict[str, Any]:
     query = _query()
     out: dict[str, Any] = {"nn_query_ms": {}, "nn_query_p99_ms": {}, "widths": {}}
     for n in sizes:
-        model = ChainClassifier().fit(chains[:n], labels[:n])
+        model = ChainClassifier(alignment="position").fit(chains[:n], labels[:n])
         median, times = best_of(lambda m=model: m.classify(query), repeat)
         out["nn_query_ms"][str(n)] = 1000.0 * median
         out["nn_query_p99_ms"][str(n)] = float(np.percentile(times, 99) * 1000.0)
@@ -115,7 +115,7 @@ def run(sizes: tuple[int, ...] = SIZES, repeat: int = 15) -> dict[str, Any]:
                 _sim._PARALLEL_MIN = saved  # type: ignore[misc]
             out["nn_query_one_thread_ms"] = {str(n): 1000.0 * one}
     if "predictor" not in out:
-        model = ChainClassifier().fit(chains[:10000], labels[:10000])
+        model = ChainClassifier(alignment="position").fit(chains[:10000], labels[:10000])
         out["predictor"] = _predictor_ms(model, _query("low"))
     out["query_columns"] = query.n_columns
     return out

@@ -154,7 +154,8 @@ def main() -> None:
             sims = (
                 dict(zip(every, aligned_similarity_to_many(ch, stack).tolist(), strict=True))
                 if args.alignment == "dtw"
-                else {name: similarity(ch, c) for name, c in every.items()}
+                else {name: similarity(ch, c, alignment="position")
+                      for name, c in every.items()}
             )
             own.append(sims[a])
             best10 = max(ACTIONS, key=lambda b: sims[b])

@@ -108,7 +108,7 @@ def test_one_extra_early_column_shifts_nothing_after_it() -> None:
             column(t1=S.T, t2=S.T), column(t2=S.T), column()]
     extra = [base[0], column(t0=S.N, s0=S.To), *base[1:]]
     a, b = chain_of(base), chain_of(extra)
-    positional = similarity(a, b)
+    positional = similarity(a, b, alignment="position")
     aligned = float(aligned_similarity_to_many(a, [b])[0])
     # One column pair differs in one static cell of one pair: d = 1/sqrt(3) once over
     # (7 + 8) weight, the two neighbours matching around it.

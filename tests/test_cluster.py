@@ -44,9 +44,11 @@ LIB = [A1, B1, A2, B2]
 
 
 def test_hand_computed_similarities() -> None:
-    assert similarity(A1, A2) == pytest.approx(90.0)  # two of 20 cells differ fully
-    assert similarity(B1, B2) == pytest.approx(100 * (1 - (1 / 3) ** 0.5 / 20))
-    assert similarity(A1, B2) == pytest.approx(5.0)  # 19 of 20 cells differ fully
+    # The thesis' clustering compares by position (eq. 3-5).
+    by_position = {"alignment": "position"}
+    assert similarity(A1, A2, **by_position) == pytest.approx(90.0)  # 2 of 20 cells differ fully
+    assert similarity(B1, B2, **by_position) == pytest.approx(100 * (1 - (1 / 3) ** 0.5 / 20))
+    assert similarity(A1, B2, **by_position) == pytest.approx(5.0)  # 19 of 20 cells differ
 
 
 def test_two_clusters_at_the_thesis_cut() -> None:
@@ -72,7 +74,7 @@ def test_distance_exactly_at_the_cut_stays_apart() -> None:
     # Five of ten pairs differ fully: D = 0.5 exactly; "below 0.5" joins, 0.5 does not.
     x = chain("x", column(range(5)))
     y = chain("y", column([]))
-    assert similarity(x, y) == 50.0
+    assert similarity(x, y, alignment="position") == 50.0
     assert len(clustering_from_chains([x, y]).clusters()) == 2
 
 

@@ -237,7 +237,7 @@ def test_threaded_similarity_equals_one_chain_at_a_time() -> None:
     stack = stack_from_chains(chains)
     for q in _random_chains(rng, 3, 8):
         many = similarity_to_many(q, stack)
-        single = [similarity(q, c) for c in chains[:: 97]]
+        single = [similarity(q, c, alignment="position") for c in chains[:: 97]]
         assert many[:: 97].tolist() == single
 
 
@@ -249,7 +249,7 @@ def test_incremental_prefix_similarity_equals_recomputing_the_prefix(
     rng = np.random.default_rng(seed)
     chains = _random_chains(rng, 25, 9)
     labels = [f"c{k % 4}" for k in range(len(chains))]
-    model = ChainClassifier(sec=sec).fit(chains, labels)
+    model = ChainClassifier(sec=sec, alignment="position").fit(chains, labels)
     rows = 10 if sec else 30
     query = rng.integers(3, 21, size=(rows, n_query)).astype(np.int8)
     for k in range(1, n_query):  # consecutive columns must differ

@@ -10,11 +10,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import esec
 from esec.cli import main
-from esec.compare import aligned_similarity_to_many
+from esec.compare import aligned_similarity_to_many, similarity_to_many
 from esec.params import DEFAULT_PROFILE, PROFILES
 from esec.sim import simulate_dataset
 
@@ -62,12 +63,35 @@ def test_classify_json_shape(dataset: Path, queries: Path, alignment: str,
     train = {label: [esec.chain_from_recording(r, params) for r in recs]
              for label, recs in _by_label(esec.read_dataset(dataset)).items()}
     for label, chains in train.items():
-        # --alignment position is the thesis' eq. 5; dtw pairs the columns by warping.
-        sims = (aligned_similarity_to_many(chain, chains) if alignment == "dtw"
-                else [esec.similarity(chain, c) for c in chains])
+        # --alignment position is the thesis' eq. 5; dtw pairs the columns by warping. The
+        # front door's similarity() with the same alignment gives the same figures.
+        sims = [esec.similarity(chain, c, alignment=alignment) for c in chains]
+        by_stack = (aligned_similarity_to_many(chain, chains) if alignment == "dtw"
+                    else similarity_to_many(chain, chains))
+        np.testing.assert_allclose(sims, by_stack, rtol=0, atol=1e-9)
         assert row["scores"][label] == pytest.approx(max(sims) / 100)
     assert row["label"] == "push" == max(row["scores"], key=row["scores"].get)
     assert row["similarity"] == pytest.approx(row["scores"]["push"])
+
+
+def test_the_printed_similarity_is_the_front_doors_default_similarity(
+        dataset: Path, queries: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A user who runs `esec classify` and then calls esec.similarity() on the same chains,
+    with nothing named on either side, gets the same figure."""
+    query = sorted((queries / "take_down").iterdir())[0]
+    code, out, _ = _run(["classify", str(query), "--train", str(dataset), "--workers", "1"],
+                        capsys)
+    assert code == 0
+    label, printed = re.fullmatch(r".*: (\w+) \((\d+\.\d)% similar\)\n", out).groups()
+    params = esec.default_params()
+    chain = esec.chain_from_recording(esec.read_recording(query), params)
+    best = max(esec.similarity(chain, esec.chain_from_recording(r, params))
+               for r in esec.read_dataset(dataset) if r.label == label)
+    assert f"{best:.1f}" == printed
+    by_position = max(esec.similarity(chain, esec.chain_from_recording(r, params),
+                                      alignment="position")
+                      for r in esec.read_dataset(dataset) if r.label == label)
+    assert by_position != best  # the two alignments do differ on this query
 
 
 def test_classify_against_the_library_only(dataset: Path,
@@ -265,3 +289,18 @@ def test_evaluate_curve_table_plot_and_fractions(
     op = doc["operating_point"]
     assert op["predicted_correctly"] == doc["predicted_correctly"]
     assert len(op["belief_thresholds"]) == 1 and 0 < op["belief_threshold"] <= 1
+
+
+def test_the_commands_default_alignment_is_the_librarys() -> None:
+    import click
+
+    from esec.cli.recognise import classify, evaluate, predict
+    from esec.compare import DEFAULT_ALIGNMENT
+    from esec.learn.chain_method import ChainMethod
+    from esec.learn.classify import ChainClassifier
+
+    for command in (classify, predict, evaluate):
+        (option,) = [p for p in command.params
+                     if isinstance(p, click.Option) and p.name == "alignment"]
+        assert option.default == DEFAULT_ALIGNMENT, command.name
+    assert ChainClassifier().alignment == ChainMethod().alignment == DEFAULT_ALIGNMENT

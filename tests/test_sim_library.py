@@ -64,7 +64,7 @@ def test_nearest_matrix_is_the_own_class_with_similarity_90(library: dict[str, C
         for style in ("a", "b"):
             rec = simulate_action(action, seed=26, style=style)
             chain = chain_from_recording(rec, PROFILES[DEFAULT_PROFILE])
-            sims = {a: similarity(chain, c) for a, c in library.items()}
+            sims = {a: similarity(chain, c, alignment="position") for a, c in library.items()}
             assert max(sims, key=lambda a: sims[a]) == action, (action, style)
             own.append(sims[action])
     assert float(np.mean(own)) >= 90.0

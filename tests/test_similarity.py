@@ -9,15 +9,21 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from esec import compare
 from esec.chain import N_PAIRS, N_ROWS, Chain, sec_from_chain
-from esec.compare import (
-    similarity,
-    similarity_matrix,
-    similarity_to_many,
-    stack_from_chains,
-)
-from esec.errors import ChainError
+from esec.compare import aligned_similarity_to_many, similarity_to_many, stack_from_chains
+from esec.errors import ChainError, ParameterError
 from esec.symbols import Symbol as S  # noqa: N817 (short cell names)
+
+
+# Every case of this module is the thesis' eq. 3-5: the column pairing by position, which
+# similarity() gives when asked by name (its default is the command line's, dtw).
+def similarity(a: Chain, b: Chain, sec: bool = False) -> float:
+    return compare.similarity(a, b, sec=sec, alignment="position")
+
+
+def similarity_matrix(chains: list[Chain], sec: bool = False) -> np.ndarray:
+    return compare.similarity_matrix(chains, sec=sec, alignment="position")
 
 
 def esec(columns: list[dict[int, S]], name: str = "") -> Chain:
@@ -169,3 +175,49 @@ def test_stack_layout() -> None:
     np.testing.assert_array_equal(stack.matrix(1), b.matrix)
     # b's padding repeats its last column.
     assert stack.cells[0, 1, 1] == int(S.N)
+
+
+# ------------------------------------------------------------ the alignment of similarity()
+
+
+def _shifted_pair() -> tuple[Chain, Chain]:
+    """b is a with one extra early column: by position every later column is shifted."""
+    cols = [{0: S.N}, {0: S.T}, {0: S.T, 1: S.T}, {1: S.T}, {1: S.T, 2: S.T}, {2: S.T}, {}]
+    extra = [cols[0], {0: S.N, 10: S.To}, *cols[1:]]
+    return esec(cols, "a"), esec(extra, "b")
+
+
+def test_the_default_alignment_is_the_command_lines_dtw() -> None:
+    a, b = _shifted_pair()
+    assert compare.DEFAULT_ALIGNMENT == "dtw"
+    aligned = float(aligned_similarity_to_many(a, [b])[0])
+    assert compare.similarity(a, b) == aligned == compare.similarity(a, b, alignment="dtw")
+    # The thesis' measure, by name, is a different (lower) figure on this pair.
+    assert compare.similarity(a, b, alignment="position") < aligned - 3
+    m = compare.similarity_matrix([a, b])
+    assert m[0, 1] == m[1, 0] == pytest.approx(aligned)
+    assert m[0, 0] == m[1, 1] == 100.0
+    assert compare.similarity_matrix([a, b], alignment="position")[0, 1] == similarity(a, b)
+
+
+def test_dtw_similarity_of_secs_compares_the_sec_columns() -> None:
+    a = esec([{0: S.N}, {0: S.T}, {0: S.T, 10: S.To}])  # a static change only
+    b = esec([{0: S.N}, {0: S.T}, {0: S.T, 1: S.T}])
+    # The touch rows of a repeat (its SEC has two columns), b's do not.
+    sec_a, sec_b = sec_from_chain(a), sec_from_chain(b)
+    assert sec_a.n_columns == 2 and sec_b.n_columns == 3
+    assert compare.similarity(a, b, sec=True) == compare.similarity(sec_a, sec_b, sec=True)
+    assert compare.similarity(a, b, sec=True) == float(
+        aligned_similarity_to_many(sec_a, [sec_b], sec=True)[0])
+    # A repeated column costs nothing under dtw: the SECs are as similar as their ESECs'
+    # touch rows allow, and less than identical.
+    assert 0.0 < compare.similarity(a, b, sec=True) < 100.0
+
+
+@pytest.mark.parametrize("bad", ["DTW", "time", None, 1])
+def test_an_unknown_alignment_is_a_parameter_error(bad: object) -> None:
+    a, b = _shifted_pair()
+    with pytest.raises(ParameterError, match="alignment: expected one of position, dtw"):
+        compare.similarity(a, b, alignment=bad)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="alignment"):
+        compare.similarity_matrix([a, b], alignment=bad)  # type: ignore[arg-type]

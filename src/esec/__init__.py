@@ -1,22 +1,30 @@
 """esec: Enriched Semantic Event Chains (Ziaeetabar, Göttingen 2019).
 
-Understand manipulation actions from how objects relate in space and time: read tracked
-objects, compute touch, static and dynamic relations per frame, build the ESEC matrix, and
-recognise or predict the action as early as possible.
+Which manipulation does a hand perform, known as early as possible, from how tracked
+objects relate in space and time. The pipeline, and the names of this namespace for it:
 
-This namespace is the whole public surface; everything else lives in modules a user need
-not import::
+1. Read a recording (``esec.recording/1``): ``read_recording``, ``read_recording_checked``
+   (with plausibility warnings), ``read_dataset``; or build one from arrays with
+   ``recording_from_boxes`` / ``recording_from_points``; ``simulate_action`` makes one.
+2. Relations per frame and pair (touch, static, dynamic), roles, then the event chain:
+   ``chain_from_recording`` (batch) or ``ChainBuilder`` (one ``Frame`` at a time);
+   ``sec_from_chain`` keeps the touch rows. Thresholds: ``Params`` (the thesis' rules),
+   ``default_params()`` (the ``robust`` profile every command and function uses).
+3. Compare chains: ``similarity`` / ``similarity_matrix`` (percent; ``alignment="dtw"`` as
+   every command, ``"position"`` the thesis' eq. 3-5); ``load_library`` the 35 ideal chains.
+4. Recognise and predict: ``chain_method("esec")`` (or ``"sec"``; ``HMMMethod``), fitted on
+   ``samples_from_dataset(folder)``; ``.predict_early(sample)`` gives a ``Prediction``, and
+   ``FramePredictor`` decides live, frame by frame (``Belief``, ``Decision``).
+5. Errors are ``EsecError`` subclasses: one message naming the file and the place.
 
-    import esec
+Example::
 
-    rec = esec.read_recording("put_on_top.json")
-    chain = esec.chain_from_recording(rec)       # the default profile; esec.Params(): the thesis
-    builder = esec.ChainBuilder(rec.objects, rec.fps, rec.up)
-    for frame in rec.frames():
-        builder.push(frame)
-    assert builder.finish().equals(chain)
+    rec = esec.read_recording("my_put.json")
+    chain = esec.chain_from_recording(rec)
+    print(chain.to_table())
 
-Names load on first use, so ``import esec`` (and every command of the CLI) stays quick.
+The detail of each name is in its own documentation (``help(esec.ChainBuilder)``) and in
+its module (``esec.compare``, ``esec.learn``, ...); the README has a walk-through.
 """
 
 from __future__ import annotations

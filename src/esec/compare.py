@@ -1,10 +1,16 @@
-"""Similarity of two event chains (thesis §4.7, eq. 3-5).
+"""Similarity of two event chains (thesis §4.7, eq. 3-5), in percent (0-100).
 
-Two chains are compared cell by cell after the shorter one is padded by repeating its last
-column (thesis §4.7, text after eq. 3). For each fundamental-object pair ``i`` and column
-``j`` the three aspects give ``L1, L2, L3 ∈ {0, 1}`` (touch, static, dynamic differ) and the
-compound difference ``d = sqrt(L1 + L2 + L3)`` (eq. 3); ``D`` is the mean of ``d`` over the
-``10 × k`` cells (eq. 4) and ``Sim = (1 − D) · 100`` (eq. 5).
+Two ways of pairing the columns (:data:`ALIGNMENTS`): ``"dtw"``, the default everywhere
+(:data:`DEFAULT_ALIGNMENT`: :func:`similarity`, the classifiers and predictors, every
+command's ``--alignment``), aligns them by dynamic time warping (:class:`PrefixAligner`);
+``"position"`` is the thesis' measure, below. Every similarity here is on the thesis'
+percent scale; the command line's ``--json`` gives it as a fraction.
+
+By position, two chains are compared cell by cell after the shorter one is padded by
+repeating its last column (thesis §4.7, text after eq. 3). For each fundamental-object
+pair ``i`` and column ``j`` the three aspects give ``L1, L2, L3 ∈ {0, 1}`` (touch, static,
+dynamic differ) and the compound difference ``d = sqrt(L1 + L2 + L3)`` (eq. 3); ``D`` is
+the mean of ``d`` over the ``10 × k`` cells (eq. 4) and ``Sim = (1 − D) · 100`` (eq. 5).
 
 As printed, ``d`` reaches ``√3`` and ``Sim`` can be negative; esec divides ``d`` by the
 square root of the number of aspects compared (``√3`` for an ESEC, ``1`` for a SEC) so that
@@ -35,6 +41,7 @@ from esec.errors import ChainError
 
 __all__ = [
     "ALIGNMENTS",
+    "DEFAULT_ALIGNMENT",
     "ChainStack",
     "PrefixAligner",
     "aligned_similarity_to_many",
@@ -272,39 +279,18 @@ def similarity_to_many(query: Chain, chains: ChainStack | Sequence[Chain],
     return _similarities(q, stack.cells, stack.lengths)
 
 
-def similarity(a: Chain, b: Chain, sec: bool = False) -> float:
-    """Similarity in percent of two chains (thesis §4.7, eq. 3-5, normalised d/√3).
-
-    100 for identical chains, 0 when every pair differs in every aspect at every column.
-    With ``sec`` the SECs are compared: touch rows only, with SEC's own event columns.
-    """
-    mb = _prepare(b, sec)
-    ma = _prepare(a, sec)
-    if ma.shape[0] != mb.shape[0]:
-        raise ChainError(f"chains {a.name!r} and {b.name!r}: kinds {a.kind} and {b.kind} "
-                         "cannot be compared")
-    lengths = np.array([mb.shape[1]], dtype=np.intp)
-    return float(_similarities(ma, mb[:, :, None], lengths)[0])
-
-
-def similarity_matrix(chains: Sequence[Chain] | ChainStack, sec: bool = False) -> Floats:
-    """All pairwise similarities: an ``(n, n)`` symmetric array with 100 on the diagonal."""
-    stack = chains if isinstance(chains, ChainStack) else stack_from_chains(chains, sec)
-    out = np.empty((stack.size, stack.size), dtype=np.float64)
-    for i in range(stack.size):
-        query = stack.matrix(i)
-        out[i] = _similarities(query, stack.cells, stack.lengths)
-    # d is symmetric cell by cell, so the sums agree exactly; keep it exact regardless.
-    out = np.minimum(out, out.T)
-    np.fill_diagonal(out, 100.0)
-    return out
-
-
 #: How columns of two chains are paired: ``position`` (thesis eq. 3-5: column j with
 #: column j, the shorter chain padded by its last column) or ``dtw`` (the columns aligned by
 #: dynamic time warping, so that an extra or a missing column shifts nothing after it;
 #: ``docs/spec-notes.md``, "Aligned similarity").
 ALIGNMENTS: Final = ("position", "dtw")
+
+#: The column pairing used wherever none is named: in :func:`similarity`,
+#: :func:`similarity_matrix`, the classifiers and predictors and every command
+#: (``--alignment``), so that a similarity computed in Python is the one the command line
+#: prints. The thesis' eq. 3-5 is ``alignment="position"``, which every reproduction of a
+#: thesis figure passes by name (``docs/spec-notes.md``, "Aligned similarity").
+DEFAULT_ALIGNMENT: Final = "dtw"
 
 
 def check_alignment(alignment: object) -> str:
@@ -373,7 +359,55 @@ def aligned_similarity_to_many(query: Chain, chains: ChainStack | Sequence[Chain
     """Similarity in percent of ``query`` to every chain with the columns aligned by
     dynamic time warping (:class:`PrefixAligner`) instead of by position (eq. 3-5)."""
     stack, q = _query_and_stack(query, chains, sec)
+    return _aligned(q, stack)
+
+
+def _aligned(query: Cells, stack: ChainStack) -> Floats:
+    """The whole-chain DTW similarity of one compared matrix ``(rows, n)`` to every chain
+    of ``stack``."""
     aligner = PrefixAligner(stack)
-    for c in range(q.shape[1]):
-        aligner.push(q[:, c])
+    for c in range(query.shape[1]):
+        aligner.push(query[:, c])
     return aligner.whole
+
+
+def similarity(a: Chain, b: Chain, sec: bool = False,
+               alignment: str = DEFAULT_ALIGNMENT) -> float:
+    """Similarity in percent (0-100) of two chains: 100 for identical chains, 0 when every
+    pair differs in every aspect at every column.
+
+    ``alignment`` pairs the columns: ``"dtw"`` (the default, as on the command line: the
+    columns aligned by dynamic time warping, :class:`PrefixAligner`) or ``"position"``
+    (the thesis' §4.7, eq. 3-5, normalised d/√3: column j with column j, the shorter chain
+    padded by its last column). With ``sec`` the SECs are compared: touch rows only, with
+    SEC's own event columns.
+    """
+    check_alignment(alignment)
+    mb = _prepare(b, sec)
+    ma = _prepare(a, sec)
+    if ma.shape[0] != mb.shape[0]:
+        raise ChainError(f"chains {a.name!r} and {b.name!r}: kinds {a.kind} and {b.kind} "
+                         "cannot be compared")
+    lengths = np.array([mb.shape[1]], dtype=np.intp)
+    if alignment == "dtw":
+        stack = ChainStack(np.ascontiguousarray(mb[:, :, None]), lengths, (b.name,), sec)
+        return float(_aligned(ma, stack)[0])
+    return float(_similarities(ma, mb[:, :, None], lengths)[0])
+
+
+def similarity_matrix(chains: Sequence[Chain] | ChainStack, sec: bool = False,
+                      alignment: str = DEFAULT_ALIGNMENT) -> Floats:
+    """All pairwise similarities in percent: an ``(n, n)`` symmetric array with 100 on the
+    diagonal; ``alignment`` and ``sec`` as in :func:`similarity`."""
+    check_alignment(alignment)
+    stack = chains if isinstance(chains, ChainStack) else stack_from_chains(chains, sec)
+    out = np.empty((stack.size, stack.size), dtype=np.float64)
+    for i in range(stack.size):
+        query = stack.matrix(i)
+        out[i] = (_aligned(query, stack) if alignment == "dtw"
+                  else _similarities(query, stack.cells, stack.lengths))
+    # d is symmetric cell by cell (and the DTW path cost in both directions), so the two
+    # triangles agree up to rounding; keep the matrix exactly symmetric regardless.
+    out = np.minimum(out, out.T)
+    np.fill_diagonal(out, 100.0)
+    return out

@@ -18,6 +18,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from esec.chain import Chain
 from esec.compare import (
+    DEFAULT_ALIGNMENT,
     ChainStack,
     aligned_similarity_to_many,
     check_alignment,
@@ -40,7 +41,8 @@ Labels = npt.NDArray[np.str_]
 @dataclass(frozen=True)
 class Classification:
     """The answer for one chain: ``label``, its best ``similarity`` and the best similarity
-    per class (``scores``)."""
+    per class (``scores``), both in percent (0-100); ``nearest`` indexes the training
+    chain that gave ``similarity``."""
 
     label: str
     similarity: float
@@ -85,14 +87,15 @@ class ChainClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
 
     ``X`` is a sequence of :class:`~esec.chain.Chain`, ``y`` their labels. ``sec=True``
     compares SECs (the touch rows with their own event columns, §4.7). ``alignment``
-    pairs the columns by ``position`` (eq. 3-5, the thesis) or by ``dtw`` (dynamic time
-    warping, :func:`esec.compare.aligned_similarity_to_many`).
+    pairs the columns by ``dtw`` (the default, as on the command line: dynamic time
+    warping, :func:`esec.compare.aligned_similarity_to_many`) or by ``position`` (the
+    thesis' eq. 3-5). Similarities and scores are in percent (0-100).
 
     Learned: ``classes_`` (sorted labels), ``label_codes_`` (class index of every training
     chain), ``stack_`` (the training chains as one padded array).
     """
 
-    def __init__(self, sec: bool = False, alignment: str = "position") -> None:
+    def __init__(self, sec: bool = False, alignment: str = DEFAULT_ALIGNMENT) -> None:
         self.sec = sec
         self.alignment = alignment
 
@@ -113,7 +116,7 @@ class ChainClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         return self
 
     def similarities(self, chain: Chain) -> Floats:
-        """Similarity of ``chain`` to every training chain, in training order."""
+        """Similarity in percent of ``chain`` to every training chain, in training order."""
         check_is_fitted(self)
         if self.alignment == "dtw":
             return aligned_similarity_to_many(chain, self.stack_)

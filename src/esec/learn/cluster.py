@@ -124,7 +124,8 @@ def clustering_from_chains(chains: Sequence[Chain], sec: bool = False,
     """Hierarchical clustering of ``chains`` by ESEC (or SEC) similarity (thesis §4.8)."""
     if not chains:
         raise ChainError("clustering: no chains given")
-    sim = similarity_matrix(chains, sec=sec)
+    # The thesis' clustering (§4.8, its figures) compares by position, eq. 3-5.
+    sim = similarity_matrix(chains, sec=sec, alignment="position")
     return clustering_from_similarity(sim, [c.name for c in chains], sec, params)
 
 

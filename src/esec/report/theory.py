@@ -107,7 +107,7 @@ def _prediction_section(esec: PredictionTree, sec: PredictionTree,
     by_name = {c.name: c for c in chains}
     if "cut" in by_name and "chop" in by_name:
         cut, chop = sec_from_chain(by_name["cut"]), sec_from_chain(by_name["chop"])
-        s = similarity(cut, chop, sec=True)
+        s = similarity(cut, chop, sec=True, alignment="position")
         cut_chop = (
             " As in the thesis (§5.3), the SECs of cut and chop are identical."
             if s == 100 else
