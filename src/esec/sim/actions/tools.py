@@ -198,12 +198,21 @@ def stir(b: Build) -> None:
     # The loop sweeps ±radius along u and [0, 2 radius] along v from where it starts.
     start = b.tl.pos[cont][:2] - v[:2] * radius
     rest = np.array([*start, b.tl.top(cont) - depth + b.tl.half(spoon)[2]])
-    p.carry_to(b, spoon, rest, hover=depth + b.u((0.02, 0.04)))
+    # The spoon is set on the container's top and rests there before it goes in, and
+    # rests there again when it comes out (the printed stir: "object 1 touches object 2
+    # on top" and "object 1 rests on top of object 2", halting, around the stirring).
+    rim = b.rest_on(spoon, start, on=cont)
+    p.carry_to(b, spoon, rim)
+    b.tl.hold(b.u((0.3, 0.6)))
+    hand_off = b.tl.pos[b.hand] - b.tl.pos[spoon]
+    p.fine_move(b, rest + hand_off)
     p.loops(
         b,
         u * radius,
         v * radius,
-        cycles=float(b.rng.integers(2, 5)),
+        cycles=float(b.rng.integers(2, 4)),
         freq=b.u(b.style.loop_freq) * 0.5,
     )
+    p.fine_move(b, rim + hand_off)
+    b.tl.hold(b.u((0.3, 0.6)))
     _put_aside(b, spoon, cont)
