@@ -4,7 +4,8 @@ For paired datasets (``--clean DIR --noisy DIR``, the same relative paths: ``ese
 simulate`` with the same seed and ``--noise none`` / ``low`` / ``high``), with the default
 profile, print:
 
-- the cell-frames that differ from the clean chains as extracted, and if every false event
+- the cell-frames that differ from the clean chains as extracted (and how many of them lie
+  in true columns: timing, a true event starting earlier or later), and if every false event
   (a noisy column that no column of the clean chain holds) were replaced by (a) the column
   before it (the event rejected) or (b) the clean column nearest to it in cells (an oracle
   that knows the clean chain): what rejecting and replacing whole columns could gain;
@@ -38,6 +39,14 @@ from esec.symbols import Symbol
 
 _U = int(Symbol.U)
 _FOLDS = 5
+_ORDER = (
+    "false events", "cell-frames as extracted", "of those, inside true columns",
+    "cell-frames, false events rejected",
+    "cell-frames, false events -> nearest clean column",
+    "cell-frames, class-conditional vocabulary", "vocabulary: false events fixed",
+    "vocabulary: true events changed",
+    "vocabulary: false events changed to other false events",
+)
 
 
 def _columns(m: npt.NDArray[np.int8]) -> set[bytes]:
@@ -75,6 +84,12 @@ def main() -> None:
         false = [j for j in range(xm.shape[1]) if xm[:, j].tobytes() not in truth]
         tot["false events"] += len(false)
         tot["cell-frames as extracted"] += _wrong(x, xm, c)
+        n = min(x.n_frames, c.n_frames)
+        starts = np.asarray(x.chain.frames)
+        at = np.clip(np.searchsorted(starts, np.arange(n), side="right") - 1, 0, xm.shape[1] - 1)
+        true_frame = ~np.isin(at, false)
+        diff = frames_from_chain(x.chain, n) != frames_from_chain(c.chain, n)
+        tot["of those, inside true columns"] += int(np.count_nonzero(diff[:, true_frame]))
         prev, near = xm.copy(), xm.copy()
         for j in false:
             if j:
@@ -111,8 +126,8 @@ def main() -> None:
         tot["cell-frames, class-conditional vocabulary"] += _wrong(x, out, c)
     print(f"{len(common)} recording pairs, {a.noisy} against {a.clean}; vocabulary: "
           f"rare <= {a.rare:g}, frequent >= {a.frequent:g}")
-    for k, v in tot.items():
-        print(f"  {k}: {v}")
+    for k in _ORDER:
+        print(f"  {k}: {tot[k]}")
 
 
 if __name__ == "__main__":

@@ -55,6 +55,7 @@ def test_a_detected_and_corrected_false_event_is_counted(grammar: Grammar) -> No
     assert r.detection_rate == 1.0 and r.correction_rate == 1.0
     assert r.false_alarms == 0
     assert r.wrong_frames_before == 1 and r.wrong_frames_after == 0
+    assert (r.frames_fixed, r.frames_broken) == (1, 0)
     # the flicker lasts one frame and is one cell away from a true column
     assert (r.one_frame, r.one_cell) == (1, 1)
 
@@ -115,3 +116,26 @@ def test_each_recording_is_denoised_by_the_grammar_of_the_other_folds(
     assert one.detected == 0
     with pytest.raises(ChainError, match="fold"):
         rates_by_class(samples, truth, "greedy", grammar, p, folds=0)
+
+
+def test_an_undone_dropout_counts_its_cell_frames_as_fixed(grammar: Grammar) -> None:
+    # push at 30 fps, one event a second; object 1 lost by the tracker for 9 frames in the
+    # middle of the third event (its pairs H,1 and 1,G all A): a false event, and the
+    # event after the drop-out repeats the third (split in two).
+    frames = [0, 30, 60, 90, 120, 150]
+    clean = _timed(load_library()["push"].chain, frames)
+    m = clean.matrix
+    lost = m[:, 2].copy()
+    rows = [row_index(a, p) for a in Aspect for p in (("H", "1"), ("1", "G"))]
+    lost[rows] = int(Symbol.A)
+    noisy = Chain(np.concatenate((m[:, :3], lost[:, None], m[:, 2:]), axis=1),
+                  (0, 30, 60, 70, 79, 90, 120, 150))
+    r = noise_rates(noisy, clean, 200, grammar, "greedy", margin=1e9, fps=30.0,
+                    dropout_units=2.0)
+    assert (r.false_events, r.detected, r.corrected, r.false_alarms) == (1, 1, 1, 0)
+    assert r.wrong_frames_before == 9 * len(rows) and r.wrong_frames_after == 0
+    assert (r.frames_fixed, r.frames_broken) == (9 * len(rows), 0)
+    # without the repair (and with the decoder's margin out of reach) nothing changes
+    off = noise_rates(noisy, clean, 200, grammar, "greedy", margin=1e9, fps=30.0)
+    assert (off.detected, off.frames_fixed, off.frames_broken) == (0, 0, 0)
+    assert off.wrong_frames_after == off.wrong_frames_before

@@ -93,7 +93,8 @@ def noise(clean: str, noisy: str, denoise: str, workers: int | None, as_json: bo
               f"{_pct(r['correction_rate'])} of those "  # type: ignore[arg-type]
               f"corrected; {r['false_alarms']} true events rejected; "
               f"cell-frames unlike the clean chain {r['wrong_frames_before']} -> "
-              f"{r['wrong_frames_after']}; of the false events {r['one_frame']} last one "
+              f"{r['wrong_frames_after']} ({r['frames_fixed']} fixed, "
+              f"{r['frames_broken']} broken); of the false events {r['one_frame']} last one "
               f"frame, {r['one_cell']} are one cell from a true column")
         for k, v in pc.items():
             print(f"  {k:<12} false events {v['false_events']:>4}  detected "

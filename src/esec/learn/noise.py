@@ -58,6 +58,8 @@ class NoiseRates:
     wrong_frames_after: int  # ... after denoising
     one_frame: int = 0  # false events that last one frame
     one_cell: int = 0  # false events one cell away from a column of the clean chain
+    frames_fixed: int = 0  # cell-frames unlike the clean chain that denoising made like it
+    frames_broken: int = 0  # cell-frames like the clean chain that denoising made unlike it
 
     @property
     def detection_rate(self) -> float | None:
@@ -75,6 +77,7 @@ class NoiseRates:
             "wrong_frames_before": self.wrong_frames_before,
             "wrong_frames_after": self.wrong_frames_after,
             "one_frame": self.one_frame, "one_cell": self.one_cell,
+            "frames_fixed": self.frames_fixed, "frames_broken": self.frames_broken,
             "detection_rate": self.detection_rate, "correction_rate": self.correction_rate,
         }
 
@@ -112,17 +115,21 @@ def noise_rates(
             detected += 1
             corrected += fixed[:, c].tobytes() in true_columns
     cf = frames_from_chain(clean, n_frames)
-    before = int(np.count_nonzero(frames_from_chain(noisy, n_frames) != cf))
-    after = int(np.count_nonzero(frames_from_chain(den.chain, n_frames) != cf))
+    wrong_before = frames_from_chain(noisy, n_frames) != cf
+    wrong_after = frames_from_chain(den.chain, n_frames) != cf
     return NoiseRates(noisy.n_columns, false_events, detected, corrected, false_alarms,
-                      len(cells), before, after, one_frame, one_cell)
+                      len(cells), int(np.count_nonzero(wrong_before)),
+                      int(np.count_nonzero(wrong_after)), one_frame, one_cell,
+                      int(np.count_nonzero(wrong_before & ~wrong_after)),
+                      int(np.count_nonzero(~wrong_before & wrong_after)))
 
 
 def total_rates(rates: Sequence[NoiseRates]) -> NoiseRates:
     """The rates pooled over many recordings (counts added)."""
     return NoiseRates(*(sum(getattr(r, f) for r in rates) for f in (
         "events", "false_events", "detected", "corrected", "false_alarms", "flagged",
-        "wrong_frames_before", "wrong_frames_after", "one_frame", "one_cell")))
+        "wrong_frames_before", "wrong_frames_after", "one_frame", "one_cell",
+        "frames_fixed", "frames_broken")))
 
 
 #: Folds of :func:`rates_by_class`: each recording is denoised by the grammar of the others.
