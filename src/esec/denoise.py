@@ -25,10 +25,12 @@ rate is not given; ``Params.denoise_event_weight`` per column in a key-frame cha
 chain numbered by event, whose columns carry no duration). A long column is therefore kept
 unless the grammar finds it far less probable than that many wrong cells.
 
-Before the decoding, a pair whose touch, static and dynamic cells break eq. 13 (rule type
-3) takes the triple of a neighbouring column that keeps it, preferring the one with the
-same static relation (:func:`_repair_pairs`): a cell-level correction, since such a column
-is no event of any noise-free chain.
+Before the decoding, a tracker drop-out (a pair (A, A, A) for a short while between two
+sightings of its objects) takes the pair's triple of before (:func:`_repair_dropouts`,
+``dropout_units``; offline only), and a pair whose touch, static and dynamic cells break
+eq. 13 (rule type 3) takes the triple of a neighbouring column that keeps it, preferring the
+one with the same static relation (:func:`_repair_pairs`): cell-level corrections, since
+such a column is no event of any noise-free chain.
 
 - ``greedy`` — left to right, each column decided against the last accepted one, looking
   one column ahead offline (the transition out of the column counts too); causally, on a
