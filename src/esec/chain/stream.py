@@ -30,6 +30,7 @@ from esec.errors import ChainError, RecordingError
 from esec.params import Params, default_params
 from esec.recording.model import Frame
 from esec.recording.objects import ObjectLike
+from esec.recording.validate import check_finite_boxes
 from esec.relations import RelationTracker, converse
 from esec.roles import (
     RoleAssignment,
@@ -335,6 +336,7 @@ class ChainBuilder:
         self.params = params if params is not None else default_params()
         self.up = up
         self._tracker = RelationTracker(objects, fps, up, self.params)
+        self._ids = tuple(o.id for o in self._tracker.objects)
         self._core = ChainCore(objects, self.params, roles, name, fps=fps)
         self.fps = fps
         self._last_time = -math.inf
@@ -354,6 +356,8 @@ class ChainBuilder:
         if self._core.finished:
             raise ChainError(f"{self._core.source}: push after finish()")
         self._last_time = check_frame_time(f.time, self._last_time, self._core.frame_count)
+        if f.n_objects == len(self._ids):  # (a wrong count is the tracker's error below)
+            check_finite_boxes(f.boxes, f.visible, self._ids, "<stream>", self._core.frame_count)
         rel = self._tracker.push(f.boxes, f.visible, f.cubes, f.points)
         # The tracker already holds this frame's canonical boxes (NaN where invisible).
         return self._core.push(

@@ -18,6 +18,7 @@ from esec.recording.validate import (
     _cloud,
     _float_array,
     _is_number,
+    visible_from_boxes,
 )
 
 
@@ -100,7 +101,12 @@ def recording_from_boxes(
 ) -> Recording:
     """A recording from an (F, N, 6) array of boxes in the order of ``ids``.
 
-    ``visible`` (F, N) defaults to "the box has no NaN"; ``times`` to ``f / fps``; ``roles``
+    Absent objects: ``visible`` (F, N) says which object is seen in which frame; without it,
+    an object is absent in a frame where its box is NaN in all six numbers. A visible
+    object's box must be six finite numbers: NaN (in part of a box) or ±inf is an error
+    naming the frame, the object and the coordinate, exactly as when the same frame is
+    pushed into :class:`~esec.chain.ChainBuilder` (``docs/spec-notes.md``, "Absent objects
+    and non-finite boxes"). ``times`` defaults to ``f / fps``; ``roles``
     maps a role to an object id (``{"hand": "h", "ground": "table"}``, as in
     :class:`~esec.chain.ChainBuilder`); ``parents`` and ``colors`` map ids to the
     ``objects[]`` fields of the format.
@@ -108,7 +114,7 @@ def recording_from_boxes(
     arr = _float_array(boxes, "boxes", source)
     if arr.ndim != 3 or arr.shape[1:] != (len(ids), 6):
         raise RecordingError(source, "boxes", f"expected shape (F, {len(ids)}, 6), got {arr.shape}")
-    vis = ~np.any(np.isnan(arr), axis=-1) if visible is None else np.asarray(visible)
+    vis = visible_from_boxes(arr) if visible is None else np.asarray(visible)
     if vis.dtype != np.bool_:
         raise RecordingError(source, "visible", f"expected a boolean array, got dtype {vis.dtype}")
     return Recording(

@@ -43,6 +43,12 @@ class Frame:
     the (M, 3) cloud of each object index that has clouds (``None`` where not visible), or
     ``None``. :meth:`Recording.frame` gives one; a live tracker builds its own. Arrays are
     read-only copies.
+
+    An object with ``visible`` False is absent in this frame and its box is not read; a
+    visible object's box must be six finite numbers, or pushing the frame is an error
+    naming the frame, the object and the coordinate (the rule of
+    :func:`~esec.recording.recording_from_boxes`; ``docs/spec-notes.md``, "Absent objects
+    and non-finite boxes").
     """
 
     time: float
@@ -152,7 +158,7 @@ class Recording:
             raise RecordingError(
                 src, "visible", f"expected shape {(n_frames, n)}, got {visible.shape}"
             )
-        _check_box_values(boxes, visible, src)
+        _check_box_values(boxes, visible, src, [o.id for o in objects])
         boxes[~visible] = np.nan
 
         cubes: FloatArray | None = None

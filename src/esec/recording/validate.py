@@ -204,17 +204,45 @@ def _float_array(value: object, name: str, file: str) -> FloatArray:
         raise RecordingError(file, name, "expected an array of numbers") from None
 
 
-def _check_box_values(boxes: FloatArray, visible: BoolArray, file: str) -> None:
+def visible_from_boxes(boxes: FloatArray) -> BoolArray:
+    """Where no visibility is given: an object is absent in a frame whose box is NaN in all
+    six numbers (the array form of "not in the frame's map", format ``frames[].objects``).
+    A box that is NaN only in part is not absent: it stays visible, and
+    :func:`check_finite_boxes` refuses it."""
+    return np.asarray(~np.all(np.isnan(boxes), axis=-1), dtype=np.bool_)
+
+
+def check_finite_boxes(boxes: FloatArray, visible: BoolArray, ids: Sequence[str], file: str,
+                       frame: int | None = None) -> None:
+    """The one rule for boxes given as arrays (``recording_from_boxes``, :class:`Recording`,
+    and every :class:`Frame` pushed into ``ChainBuilder`` or ``FramePredictor``): a visible
+    object's box is six finite numbers; NaN or ±inf in it is an error naming the frame,
+    the object and the coordinate (format spec: "NaN or infinite numbers ... are errors").
+    Absent objects' boxes are not read. ``boxes (F, N, 6)`` and ``visible (F, N)`` for a
+    recording; ``(N, 6)``, ``(N,)`` and its index ``frame`` for one frame of a stream."""
+    finite = np.isfinite(boxes)
+    bad = visible & ~np.all(finite, axis=-1)
+    if not np.any(bad):
+        return
+    *lead, n = (int(v) for v in np.argwhere(bad)[0])
+    k = int(np.flatnonzero(~finite[(*lead, n)])[0])
+    value = boxes[(*lead, n, k)]
+    f = lead[0] if frame is None else frame
+    # The array index is the place (as for every array given in Python); the frame, the
+    # object and the coordinate are said in words, the same on both paths.
+    place = f"boxes[{f}, {n}, {k}]" if frame is None else f"frame {f}: boxes[{n}, {k}]"
+    raise RecordingError(
+        file, place,
+        f"object {ids[n]!r} in frame {f}, {_BOX_NAMES[k]}: expected a finite number for a "
+        f"visible object, got {value} (an object absent in this frame is marked not "
+        "visible)",
+    )
+
+
+def _check_box_values(boxes: FloatArray, visible: BoolArray, file: str,
+                      ids: Sequence[str]) -> None:
     """Visible boxes finite with min <= max per axis (format spec, geometry ``box``)."""
-    bad = visible & ~np.all(np.isfinite(boxes), axis=-1)
-    if np.any(bad):
-        f, n = (int(v) for v in np.argwhere(bad)[0])
-        k = int(np.flatnonzero(~np.isfinite(boxes[f, n]))[0])
-        raise RecordingError(
-            file,
-            f"boxes[{f}, {n}, {k}]",
-            f"expected a finite number for a visible object, got {boxes[f, n, k]}",
-        )
+    check_finite_boxes(boxes, visible, ids, file)
     _check_magnitude(boxes, visible[..., None], file, "boxes")
     inverted = visible[..., None] & (boxes[..., 3:] < boxes[..., :3])
     if np.any(inverted):

@@ -1,0 +1,114 @@
+"""One rule for absent objects and non-finite boxes on the batch path
+(``recording_from_boxes``) and the streaming path (``ChainBuilder.push``,
+``FramePredictor.push``): an object marked not visible (without ``visible``: a box of NaN
+only) is absent in that frame, whatever its box holds; a visible object's box with NaN or
+±inf in it is an error naming the frame, the object and the coordinate."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import esec
+from esec.errors import RecordingError
+from esec.learn.samples import sample_from_recording
+
+F, OBJ = 40, "cube01"
+
+
+@pytest.fixture(scope="module")
+def rec() -> esec.Recording:
+    r = esec.simulate_action("put_on_top", 1, fps=30)
+    assert r.visible[:, r.index(OBJ)].all()  # seen in every frame before we hide it
+    return r
+
+
+def _batch(rec: esec.Recording, boxes: np.ndarray, visible: np.ndarray | None) -> esec.Chain:
+    roles = {o.role: o.id for o in rec.objects if o.role}
+    r = esec.recording_from_boxes(list(rec.ids), boxes, visible, fps=rec.fps, up=rec.up,
+                                  roles=roles, times=rec.times)
+    return esec.chain_from_recording(r)
+
+
+def _stream(rec: esec.Recording, boxes: np.ndarray, visible: np.ndarray) -> esec.Chain:
+    builder = esec.ChainBuilder(rec.objects, rec.fps, rec.up)
+    for f in range(rec.n_frames):
+        builder.push(esec.Frame(float(rec.times[f]), boxes[f], visible[f]))
+    return builder.finish()
+
+
+def _hidden(rec: esec.Recording, frames: slice) -> tuple[np.ndarray, np.ndarray]:
+    """The boxes with OBJ gone in ``frames`` as NaN rows, and the visibility saying so."""
+    n = rec.index(OBJ)
+    boxes = rec.boxes.copy()
+    boxes[frames, n] = np.nan
+    visible = rec.visible.copy()
+    visible[frames, n] = False
+    return boxes, visible
+
+
+def test_an_absent_object_gives_the_same_chain_on_both_paths(rec: esec.Recording) -> None:
+    # The cube is carried from about frame 45: hiding it then changes the chain (an A).
+    carried = slice(50, 80)
+    boxes, visible = _hidden(rec, carried)
+    by_nan_rows = _batch(rec, boxes, None)  # no visible: a box of NaN only is absent
+    assert not by_nan_rows.equals(esec.chain_from_recording(rec))
+    assert by_nan_rows.equals(_batch(rec, boxes, visible))
+    assert by_nan_rows.equals(_stream(rec, boxes, visible))
+    # An absent object's box is not read: any numbers there give the same chain.
+    garbage = boxes.copy()
+    garbage[carried, rec.index(OBJ)] = [np.inf, -1.0, np.nan, 5.0, 0.0, 1e300]
+    assert by_nan_rows.equals(_batch(rec, garbage, visible))
+    assert by_nan_rows.equals(_stream(rec, garbage, visible))
+
+
+def _corrupt(rec: esec.Recording, k: int, value: float) -> np.ndarray:
+    boxes = rec.boxes.copy()
+    boxes[F, rec.index(OBJ), k] = value
+    return boxes
+
+
+def _what(message: str) -> str:
+    return message.split("]: ", 1)[1]
+
+
+@pytest.mark.parametrize(("k", "name", "value"), [
+    (2, "zmin", np.nan), (3, "xmax", np.inf), (5, "zmax", -np.inf),
+])
+def test_a_non_finite_visible_box_is_one_error_on_both_paths(
+        rec: esec.Recording, k: int, name: str, value: float) -> None:
+    boxes = _corrupt(rec, k, value)
+    n = rec.index(OBJ)
+    messages = []
+    # Batch: without visible (a box NaN in part is not "absent") and with it.
+    for visible in (None, rec.visible):
+        with pytest.raises(RecordingError) as batch:
+            _batch(rec, boxes, visible)
+        messages.append(str(batch.value))
+        assert batch.value.path == f"boxes[{F}, {n}, {k}]"
+    with pytest.raises(RecordingError) as stream:
+        _stream(rec, boxes, rec.visible)
+    messages.append(str(stream.value))
+    assert stream.value.path == f"frame {F}: boxes[{n}, {k}]"
+    # The live predictor reads frames through the same builder: the same error.
+    params = esec.default_params()
+    train = [sample_from_recording(esec.simulate_action(a, 2, fps=30), params)
+             for a in ("push", "put_on_top")]
+    method = esec.chain_method("esec", rule="thesis").fit(train)
+    live = esec.FramePredictor(method, rec.objects, rec.fps, rec.up)
+    with pytest.raises(RecordingError) as predictor:
+        for f in range(F + 1):
+            live.push(esec.Frame(float(rec.times[f]), boxes[f], rec.visible[f]))
+    assert str(predictor.value) == str(stream.value)
+    # One message on every path, naming the object, the frame and the coordinate.
+    assert {_what(m) for m in messages} == {
+        f"object '{OBJ}' in frame {F}, {name}: expected a finite number for a visible "
+        f"object, got {value} (an object absent in this frame is marked not visible)"}
+
+
+def test_an_object_missing_from_a_streamed_frame_is_an_error_not_an_absence(
+        rec: esec.Recording) -> None:
+    builder = esec.ChainBuilder(rec.objects, rec.fps, rec.up)
+    keep = [i for i in range(rec.n_objects) if rec.ids[i] != OBJ]
+    with pytest.raises(RecordingError, match=r"frame 0: expected boxes \(\d+, 6\)"):
+        builder.push(esec.Frame(0.0, rec.boxes[0, keep], rec.visible[0, keep]))
