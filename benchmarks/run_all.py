@@ -25,6 +25,7 @@ import bench_evaluate
 import bench_points
 import bench_recognition
 import bench_stream
+import cli_startup
 from esec.fileio import atomic_write_text
 from esec.params import DEFAULT_PROFILE
 from timing import machine_info
@@ -110,6 +111,8 @@ def _measure(quick: bool) -> tuple[dict[str, Any], list[Row]]:
     recog = bench_recognition.run(repeat=3 if quick else 15)
     print("evaluate ...", file=sys.stderr, flush=True)
     ev = bench_evaluate.run(3 if quick else 30, 2 if quick else 20)
+    print("command-line start-up ...", file=sys.stderr, flush=True)
+    startup = cli_startup.run(3 if quick else 9)
     sb = stream["boxes"]
     results: dict[str, Any] = {
         "stream_ms_per_frame": {n: sb[n]["median_ms"] for n in sb},
@@ -134,6 +137,9 @@ def _measure(quick: bool) -> tuple[dict[str, Any], list[Row]]:
         "extraction_profile": DEFAULT_PROFILE,
         "stream_ms_per_frame_thesis": {n: r["median_ms"] for n, r in thesis_stream.items()},
         "batch_pair_frames_per_s_thesis": thesis_batch["pair_frames_per_s"],
+        "cli_startup_ms": {name: r["median_ms"] for name, r in startup.items()},
+        "cli_startup_heavy_imports": {name: r["heavy_imports"]
+                                      for name, r in startup.items()},
     }
     rows = [
         *(Row(f"stream, {n} objects as boxes (median)", sb[n]["median_ms"], "ms/frame",
@@ -161,6 +167,8 @@ def _measure(quick: bool) -> tuple[dict[str, Any], list[Row]]:
             "ms/column"),
         Row(f"esec evaluate, {ev['recordings']} recordings, --cv {ev['cv']}", ev["seconds"],
             "s"),
+        *(Row(f"start-up: `{name}` (median)", r["median_ms"], "ms")
+          for name, r in startup.items()),
     ]
     return results, rows
 
@@ -195,6 +203,22 @@ that flies to each cube, comes down on it, pushes it 3 cm and lifts off.
 - **evaluate**: wall time of a fresh `python -m esec evaluate DIR --json` process on 300
   simulated recordings (30 per class, noise `low`; simulation not timed), default
   `--cv 20`, extraction in worker processes (`--workers` default: all cores).
+- **start-up**: wall time of a fresh process running `esec --help` and `esec extract
+  --help` (`benchmarks/cli_startup.py`: interpreter start, imports, click), median of 9
+  runs after one warm-up run. Command modules load lazily (`esec.cli.COMMANDS`), and
+  scikit-learn, SciPy, hmmlearn and matplotlib only inside the commands that use them.
+
+## Command-line start-up before lazy loading
+
+`python benchmarks/cli_startup.py --runs 9 --src <export of b957140>/src` (every command
+module and scikit-learn imported by every command) and then on the lazy code, one after the
+other on the same machine, 2026-12-17 19:14 UTC, load average 4.3-4.9 on 2 cores (other
+engineers' runs):
+
+| command | before (b957140) | after | imports after |
+|---|---|---|---|
+| `esec --help` | 3965 ms (min 3283) | 101 ms (min 73) | no command module, no numpy |
+| `esec extract --help` | 3602 ms (min 3251) | 110 ms (min 106) | no numpy, SciPy, scikit-learn |
 
 ## Before the speed work
 

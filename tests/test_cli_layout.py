@@ -6,6 +6,7 @@ from __future__ import annotations
 import ast
 import importlib
 import io
+import subprocess
 import sys
 from pathlib import Path
 
@@ -13,7 +14,7 @@ import click
 import pytest
 
 import esec
-from esec.cli import COMMAND_MODULES, build_cli, main
+from esec.cli import COMMAND_MODULES, COMMANDS, build_cli, main
 
 CLI = Path(esec.__file__).parent / "cli"
 
@@ -43,7 +44,7 @@ def _commands(group: click.Group, prefix: str = "esec") -> list[tuple[str, click
 
 
 def test_every_command_has_a_description() -> None:
-    commands = _commands(build_cli())
+    commands = _commands(build_cli(lazy=False))
     assert len(commands) >= 17
     for path, cmd in commands:
         assert cmd.help and len(cmd.help.split()) >= 6, path
@@ -54,10 +55,59 @@ def test_every_command_has_a_description() -> None:
 
 
 def test_register_adds_to_the_group() -> None:
-    group = build_cli(["esec.cli.tree"])
+    group = build_cli(["esec.cli.tree"], lazy=False)
     assert list(group.commands) == ["tree"]
     importlib.import_module("esec.cli.grammar").register(group)
     assert list(group.commands) == ["tree", "grammar"]
+
+
+def test_the_command_table_is_what_the_modules_register() -> None:
+    # The lazy group shows COMMANDS' one-line help without importing the modules: it must
+    # be every command's own short help, in the modules' registration order.
+    eager = build_cli(lazy=False)
+    assert [name for name, _, _ in COMMANDS] == list(eager.commands)
+    for name, module, short in COMMANDS:
+        cmd = eager.commands[name]
+        assert cmd.callback is not None and (
+            cmd.callback.__module__ == module or isinstance(cmd, click.Group)), name
+        assert cmd.short_help == short, name
+    lazy = build_cli()
+    ctx = click.Context(lazy, info_name="esec")
+    assert lazy.list_commands(ctx) == list(eager.commands)
+    assert lazy.get_help(ctx) == eager.get_help(click.Context(eager, info_name="esec"))
+
+
+def test_a_lazy_command_loads_its_module_on_first_use() -> None:
+    lazy = build_cli()
+    assert lazy.commands == {}
+    ctx = click.Context(lazy, info_name="esec")
+    cmd = lazy.get_command(ctx, "predict")
+    assert cmd is not None and cmd.name == "predict"
+    # The module registers all of its commands at once, and nothing else.
+    assert set(lazy.commands) == {"classify", "predict", "evaluate"}
+    assert lazy.get_command(ctx, "frobnicate") is None
+
+
+def test_start_up_imports_no_command_module_and_no_heavy_library() -> None:
+    # A fresh interpreter, as every `esec` command starts: `esec --help` imports no command
+    # module and no numpy; `esec extract --help` and every other command module (imported
+    # as --help needs it) no scikit-learn, SciPy, hmmlearn or matplotlib.
+    code = (
+        "import io, sys, contextlib\n"
+        "from esec.cli import main, build_cli\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    assert main(['--help']) == 0\n"
+        "print(sorted(m for m in sys.modules if m.startswith('esec.cli.') or m == 'numpy'))\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    assert main(['extract', '--help']) == 0\n"
+        "print('numpy' in sys.modules)\n"
+        "build_cli(lazy=False)\n"
+        "heavy = ('sklearn', 'scipy', 'hmmlearn', 'matplotlib')\n"
+        "print(sorted({m.split('.')[0] for m in sys.modules} & set(heavy)))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.splitlines()
+    assert out == ["[]", "False", "[]"]
 
 
 def test_version(capsys: pytest.CaptureFixture[str]) -> None:

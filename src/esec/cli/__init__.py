@@ -4,10 +4,19 @@ Adding a command
 ----------------
 Write a module ``esec/cli/<name>.py`` with a module docstring and a function
 ``register(group: click.Group) -> None`` that adds its command(s) with
-``@group.command(...)``; give every command a docstring (its ``--help`` description).
-Then add the module's name to :data:`COMMAND_MODULES` below: that tuple is the only place
-where commands are registered, and its order is the order of ``esec --help``. Command
-modules never import each other; what they share lives in :mod:`esec.cli._common`.
+``@group.command(...)``; give every command a docstring (its ``--help`` description) and a
+``short_help``. Then add one row per command to :data:`COMMANDS` below: that table is the
+only place where commands are registered, its order is the order of ``esec --help``, and
+its one-line help is what ``esec --help`` shows (``tests/test_cli_layout.py`` checks that
+it is the command's own ``short_help``). Command modules never import each other; what
+they share lives in :mod:`esec.cli._common`.
+
+Start-up
+--------
+A command's module is imported only when that command runs (or shows its ``--help``):
+``esec --help`` imports no command module, and ``esec extract`` not the learners. Command
+modules import heavy libraries (scikit-learn, SciPy, hmmlearn, matplotlib) inside the
+functions that use them (``benchmarks/cli_startup.py``, ``docs/performance.md``).
 
 Errors
 ------
@@ -22,50 +31,114 @@ from __future__ import annotations
 import importlib
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import click
 
 from esec import __version__
 from esec.errors import EsecError
 
-__all__ = ["COMMAND_MODULES", "build_cli", "main"]
+__all__ = ["COMMANDS", "COMMAND_MODULES", "build_cli", "main"]
 
-#: Modules that register sub-commands, in the order shown by ``esec --help``.
-COMMAND_MODULES: tuple[str, ...] = (
-    "esec.cli.extract",
-    "esec.cli.simulate",
-    "esec.cli.validate",
-    "esec.cli.library",
-    "esec.cli.tree", "esec.cli.cluster", "esec.cli.grammar", "esec.cli.theory",
-    "esec.cli.recognise",
-    "esec.cli.noise",
-    "esec.cli.convert", "esec.cli.episodes",
-    "esec.cli.view", "esec.cli.study",
-    "esec.cli.demo",
+#: Every command: its name, the module that registers it and its one-line help, in the
+#: order shown by ``esec --help``.
+COMMANDS: tuple[tuple[str, str, str], ...] = (
+    ("extract", "esec.cli.extract", "print the ESEC (or SEC) of a recording"),
+    ("explain", "esec.cli.extract", "tell a recording's chain in words, column by column"),
+    ("simulate", "esec.cli.simulate", "write simulated recordings of the ten VR cube actions"),
+    ("validate", "esec.cli.validate", "check recordings against the esec.recording/1 format"),
+    ("library", "esec.cli.library", "the theoretical library of 35 ideal action chains"),
+    ("tree", "esec.cli.tree",
+     "prediction tree: at which column each library action becomes unique"),
+    ("cluster", "esec.cli.cluster",
+     "cluster the library actions by chain similarity (complete linkage)"),
+    ("grammar", "esec.cli.grammar",
+     "transition grammar (CFG/PCFG) learned from the library, beside Table 3"),
+    ("theory", "esec.cli.theory",
+     "write docs/theory.md: library analyses beside the thesis' numbers"),
+    ("classify", "esec.cli.recognise", "classify recordings by their nearest chain"),
+    ("predict", "esec.cli.recognise", "predict recordings' actions online, as early as possible"),
+    ("evaluate", "esec.cli.recognise", "cross-validate recognition and prediction on a data set"),
+    ("noise", "esec.cli.noise", "detection and correction rates of denoising (clean data known)"),
+    ("convert", "esec.cli.convert",
+     "convert real tracker output (KIT bimanual, MANIAC) to recordings"),
+    ("episodes", "esec.cli.episodes",
+     "per-hand episodes of a long take, each classified and predicted"),
+    ("view", "esec.cli.view", "replay a recording with its ESEC in the browser"),
+    ("study", "esec.cli.study", "the human prediction study: serve, export, import, analyse"),
+    ("demo", "esec.cli.demo", "simulate a small data set, evaluate ESEC/SEC/HMM, write a report"),
+    ("experiment", "esec.cli.demo", "the full simulated evaluation behind docs/experiments"),
 )
+
+#: Modules that register sub-commands, in the order of their first command in ``esec --help``.
+COMMAND_MODULES: tuple[str, ...] = tuple(dict.fromkeys(module for _, module, _ in COMMANDS))
 
 _CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 
 class _Group(click.Group):
+    """The ``esec`` group: commands in registration order, not alphabetical; a command
+    listed in ``lazy`` (name -> (module, one-line help)) is registered by importing its
+    module the first time it is looked up."""
+
+    def __init__(self, *args: Any, lazy: Mapping[str, tuple[str, str]] | None = None,
+                 **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.lazy: dict[str, tuple[str, str]] = dict(lazy or {})
+
     def list_commands(self, ctx: click.Context) -> list[str]:
-        return list(self.commands)  # registration order, not alphabetical
+        return [*self.lazy, *(name for name in self.commands if name not in self.lazy)]
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name not in self.commands and cmd_name in self.lazy:
+            importlib.import_module(self.lazy[cmd_name][0]).register(self)
+        return self.commands.get(cmd_name)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """As click's, but a command not loaded yet shows its one-line help from the table
+        (``esec --help`` imports no command module)."""
+        names = self.list_commands(ctx)
+        rows = []
+        for name in names:
+            cmd = self.commands.get(name)
+            if cmd is None and name not in self.lazy:
+                continue
+            if cmd is not None and cmd.hidden:
+                continue
+            rows.append((name, cmd))
+        if not rows:
+            return
+        limit = formatter.width - 6 - max(len(name) for name, _ in rows)
+        with formatter.section("Commands"):
+            formatter.write_dl([
+                (name, self.lazy[name][1] if cmd is None else cmd.get_short_help_str(limit))
+                for name, cmd in rows
+            ])
 
 
-def build_cli(modules: Sequence[str] | None = None) -> click.Group:
+def build_cli(modules: Sequence[str] | None = None, *, lazy: bool = True) -> click.Group:
     """The ``esec`` group with the commands of ``modules`` (default
-    :data:`COMMAND_MODULES`)."""
+    :data:`COMMAND_MODULES`). ``lazy`` (default) imports a command's module when the
+    command is first looked up; ``lazy=False`` registers every command at once."""
+    chosen = COMMAND_MODULES if modules is None else tuple(modules)
+    table = {name: (module, short) for name, module, short in COMMANDS if module in chosen}
 
-    @click.group(cls=_Group, context_settings=_CONTEXT)
+    @click.group(cls=_Group, context_settings=_CONTEXT, lazy=table if lazy else None)
     @click.version_option(__version__, "--version", prog_name="esec",
                           message="%(prog)s %(version)s")
     def esec() -> None:
         """Enriched Semantic Event Chains: recognise and predict manipulation actions from
         how tracked objects relate in space and time."""
 
-    for name in COMMAND_MODULES if modules is None else modules:
-        importlib.import_module(name).register(esec)
+    if not lazy:
+        for name in chosen:
+            importlib.import_module(name).register(esec)
+    else:  # a module of ``modules`` with no row in the table: registered at once
+        for name in chosen:
+            if name not in {module for module, _ in table.values()}:
+                importlib.import_module(name).register(esec)
+    assert isinstance(esec, click.Group)
     return esec
 
 

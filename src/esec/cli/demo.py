@@ -10,7 +10,6 @@ import click
 
 from esec.cli._common import Tuning, terminal_progress, tuning_options
 from esec.errors import ParameterError
-from esec.report.experiment import ExperimentConfig, run_experiment
 
 __all__ = ["register"]
 
@@ -51,6 +50,9 @@ def _command(name: str, help_text: str, out: str, per_class: int, noise: str, cv
     @tuning_options()
     def run(out: str, per_class: int, noise: str, cv: int, seed: int, workers: int | None,
             tuning: Tuning) -> int:
+        # The evaluation (scikit-learn, SciPy, matplotlib) loads only when the command runs.
+        from esec.report.experiment import ExperimentConfig, run_experiment
+
         start = time.monotonic()
         cfg = ExperimentConfig(Path(out), per_class=per_class, noise_levels=_levels(noise),
                                cv=cv, seed=seed, denoisers=denoisers, workers=workers,

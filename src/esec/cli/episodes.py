@@ -5,6 +5,7 @@ prediction."""
 from __future__ import annotations
 
 import sys
+from typing import TYPE_CHECKING
 
 import click
 
@@ -19,8 +20,10 @@ from esec.cli._common import (
     training_samples,
     tuning_options,
 )
-from esec.episodes import EpisodeResult, analyse_episodes, evaluation_from_results
 from esec.errors import ParameterError
+
+if TYPE_CHECKING:  # esec.episodes (and the learners under it) load when the command runs
+    from esec.episodes import EpisodeResult
 
 __all__ = ["register", "text_from_result"]
 
@@ -55,6 +58,7 @@ def episodes(take: str, ground_truth: str | None, train: str | None, library: bo
     """Cut each hand's stream of a take into manipulations (first touch after idle to
     release and retreat), extract each one's ESEC with that hand as the Hand, classify it
     and predict it online. Without --train the theoretical library is used."""
+    from esec.episodes import analyse_episodes, evaluation_from_results
     from esec.readers.kit import read_kit_ground_truth
 
     params = tuning.params()

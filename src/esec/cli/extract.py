@@ -11,11 +11,10 @@ explain``) adds, per column, its frame, its sentence and the rows that changed.
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
-from esec.chain import Extraction, extraction_from_recording, sec_from_chain
 from esec.cli._common import (
     Source,
     Tuning,
@@ -26,9 +25,9 @@ from esec.cli._common import (
     strict_option,
     tuning_options,
 )
-from esec.symbols import Symbol
-from esec.tracker_noise import noise_from_recording
-from esec.vocabulary import column_changes, explanation_lines, legend_lines
+
+if TYPE_CHECKING:  # the pipeline (numpy and all) loads when a command runs, not for --help
+    from esec.chain import Extraction
 
 __all__ = ["register", "text_from_extraction"]
 
@@ -37,6 +36,10 @@ def text_from_extraction(ex: Extraction, sec: bool = False, source: str = "",
                          explain: bool = False) -> str:
     """The table of the chain (or its SEC), its start frames, the legend of its symbols
     and the role report; with ``explain`` a sentence and the changed rows per column."""
+    from esec.chain import sec_from_chain
+    from esec.symbols import Symbol
+    from esec.vocabulary import explanation_lines, legend_lines
+
     chain = sec_from_chain(ex.chain) if sec else ex.chain
     kind = "SEC" if sec else "ESEC"
     head = f"{kind} of {source}" + (f" ({chain.name})" if chain.name else "")
@@ -69,6 +72,10 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
     1, 2, 3) and the ESEC matrix of a recording (.json or .json.gz), or of a take folder
     with --from. The JSON form carries, per column, the rows that changed and a sentence
     ("changes")."""
+    from esec.chain import Extraction, extraction_from_recording, sec_from_chain
+    from esec.tracker_noise import noise_from_recording
+    from esec.vocabulary import column_changes
+
     take = None
     params = tuning.params()
     if source.fmt == "maniac-graph":
@@ -114,6 +121,9 @@ def explain(recording: str, sec: bool, tuning: Tuning, hand: str | None,
     """Extract the chain of a recording and tell it column by column: the frame where the
     column starts, one sentence of what happened ("the hand lifts cube off table") and the
     rows that changed (tn H,1 N→T), after a legend of the symbols and who the roles are."""
+    from esec.chain import extraction_from_recording, sec_from_chain
+    from esec.vocabulary import explanation_lines
+
     rec = read_checked(recording, strict)
     roles = {k: v for k, v in (("hand", hand), ("ground", ground)) if v is not None}
     ex = extraction_from_recording(rec, tuning.params(), roles or None)
@@ -128,6 +138,7 @@ def explain(recording: str, sec: bool, tuning: Tuning, hand: str | None,
 def _extract_graph(folder: str, as_json: bool, sec: bool, params: Any) -> int:
     """The chain of a MANIAC demonstration folder (kind ``sec+dsr``), its roles and what
     the reader decided (inferred hand and ground, fragments, SEC.dat)."""
+    from esec.chain import Extraction, sec_from_chain
     from esec.keyframes import extraction_from_graph
     from esec.readers.maniac_graph import read_keyframe_graph
 

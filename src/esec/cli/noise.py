@@ -19,9 +19,6 @@ from esec.cli._common import (
     workers_option,
 )
 from esec.errors import DatasetError, ParameterError
-from esec.learn.chain_method import library_grammar
-from esec.learn.noise import rates_by_class, total_rates
-from esec.learn.samples import samples_from_paths
 from esec.recording import dataset_paths
 
 __all__ = ["register"]
@@ -49,6 +46,11 @@ def noise(clean: str, noisy: str, denoise: str, workers: int | None, as_json: bo
     the grammar detects and corrects (thesis §5.1, Table 2). Each recording is denoised by
     the grammar learned from the noisy chains of the other folds (five, by position in the
     sorted list). Rates are fractions."""
+    # The learners (and scikit-learn under them) load only when the command runs.
+    from esec.learn.chain_method import library_grammar
+    from esec.learn.noise import rates_by_class, total_rates
+    from esec.learn.samples import samples_from_paths
+
     methods = [m.strip() for m in denoise.split(",") if m.strip()]
     for m in methods:
         if m not in ("greedy", "viterbi"):
