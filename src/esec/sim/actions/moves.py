@@ -24,6 +24,9 @@ def lay(b: Build) -> None:
     axis, sign = grip_face(b, tool)
     p.grasp(b, tool, axis, sign, side_overlap(b, tool), carry=False)
     p.tip_over(b, tool, axis, sign)
+    # The hand stops with the block lying before it lets go (the printed lay: "the hand
+    # stops moving object 1", a column of its own, before "the hand untouches object 1").
+    b.tl.hold(b.u((0.4, 1.0)))
     p.let_go(b, tool)
     p.retreat(b, tool, upward=True)
 
