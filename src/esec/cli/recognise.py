@@ -149,8 +149,9 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
     training data fitted for --target-precision; until then the answer is "not yet", and
     "unknown" when no trained action is similar enough. --rule thesis decides as soon as
     the chain so far leaves one candidate class (thesis §4.10). Reports the decision frame
-    and column, the prediction power P_F (eq. 7) and the frame from which the answer no
-    longer changed. JSON: one object for one recording (as before), a list of them for
+    and column, the prediction power P_F (eq. 7) and the frame from which the running best
+    guess stayed on the decided label ("stable from frame"). JSON (docs/json-output.md;
+    shares and powers as fractions): one object for one recording, a list of them for
     several; each carries the belief trajectory (frame, column, probabilities)."""
     refuse_reader_options(source)
     if rule == "calibrated" and train is None:

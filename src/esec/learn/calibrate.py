@@ -109,7 +109,11 @@ def decision_index(belief: Floats, threshold: float) -> int | None:
 class Calibration:
     """The fitted belief and decision: temperature, threshold, per-class floors (percent
     similarity, in class order) and the held-out precision the threshold reached (None:
-    the target was not reached, and the threshold is 1)."""
+    the target was not reached, and the threshold is 1).
+
+    Units: ``threshold`` is a **fraction** (the top class probability, 0-1, that decides);
+    ``cv_precision`` a fraction (0-1); ``floors`` similarities in **percent** (0-100);
+    ``temperature`` scales percent similarities before the softmax."""
 
     temperature: float
     threshold: float
@@ -351,7 +355,11 @@ def calibration_from_trajectories(
 class CurvePoint:
     """Earliness against correctness at one threshold: the share of recordings answered
     right (decided at the threshold or, never reaching it, by the end), the mean P_F of
-    the right answers (percent) and the share decided before the end."""
+    the right answers (percent) and the share decided before the end.
+
+    Units: ``threshold``, ``predicted_correctly`` and ``decided_early`` are **fractions**
+    (0-1); ``prediction_power_mean`` is P_F in **percent** (0-100; a fraction in the
+    CLI's ``--json``)."""
 
     threshold: float
     predicted_correctly: float

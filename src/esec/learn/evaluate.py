@@ -53,7 +53,9 @@ Outcome = tuple[bool, bool, float]
 
 @dataclass(frozen=True)
 class TestResult:
-    """One test recording in one split."""
+    """One test recording in one split. ``decision_frame`` is a frame index,
+    ``decision_column`` 1-based; ``prediction_power`` is P_F (eq. 7) in **percent**
+    (0-100; a fraction in the CLI's ``--json``); ``belief_threshold`` a fraction (0-1)."""
 
     sample: str  # the sample's name (its file)
     split: int
@@ -71,7 +73,12 @@ class TestResult:
 @dataclass(frozen=True)
 class ClassSummary:
     """The figures of one class (or of all): shares in [0, 1], P_F in percent; ``None``
-    where there is nothing to count."""
+    where there is nothing to count.
+
+    Units: ``accuracy`` (whole-recording classification right) and
+    ``predicted_correctly`` (early decision right) are **fractions** (0-1);
+    ``prediction_power_mean``/``_median`` are P_F over the right early decisions in
+    **percent** (0-100; fractions in the CLI's ``--json``); ``tests`` is a count."""
 
     tests: int
     accuracy: float | None

@@ -86,7 +86,15 @@ class Belief:
     """What the predictor thinks after ``columns`` observed columns: the running best
     guess, the prefix similarity per class (percent) and, under the calibrated rule, the
     probability per class; ``answer`` is the decided label ("unknown" included) or
-    "not yet"."""
+    "not yet".
+
+    Units: ``columns`` counts the event columns seen (1 after the first); ``frame`` is the
+    last column's accepted frame (a frame index of the recording); ``scores`` per class
+    the best prefix similarity in **percent** (0-100, the thesis' scale, as
+    :func:`esec.similarity`); ``probabilities`` per class a **fraction** (0-1, summing to
+    1); ``candidates`` a count of training chains. The CLI's ``--json`` gives scores as
+    fractions (``docs/json-output.md``).
+    """
 
     columns: int
     frame: int
@@ -101,7 +109,11 @@ class Belief:
 @dataclass(frozen=True)
 class Decision:
     """The prediction: ``label`` decided at event column ``column`` (1-based), accepted
-    (known to a stream) at ``frame``; ``rule`` says which part of the rule decided it."""
+    (known to a stream) at ``frame`` (a frame index); ``rule`` says which part of the rule
+    decided it: ``belief`` (the calibrated belief reached its threshold), ``prefix`` or
+    ``similarity`` (the thesis' rule, §4.10: one class left among the chains sharing the
+    prefix, or one class leading in prefix similarity), ``end`` (not before the end of the
+    observation) or ``floor`` ("unknown" at the end: no trained class similar enough)."""
 
     label: str
     column: int
@@ -117,7 +129,26 @@ DecisionCallback = Callable[[Decision], object]
 class Prediction:
     """Offline summary of one recording's early prediction (``label`` "unknown" when no
     trained class was similar enough; ``rule`` "end" when the belief never reached the
-    threshold: the answer was "not yet" to the end)."""
+    threshold: the answer was "not yet" to the end).
+
+    Fields and units:
+
+    - ``decision_frame``: the frame index at which the decision was known (the deciding
+      column's accepted frame; ``last_frame`` for rule ``end`` or ``floor``);
+      ``decision_column``: that event column, 1-based; ``columns``: the chain's columns.
+    - ``prediction_power``: P_F of thesis eq. 7 in **percent** (0-100):
+      ``(1 - (decision_frame - first_frame) / (last_frame - first_frame)) * 100``, clipped;
+      ``event_prediction_power``: P_E of eq. 6 in **percent**, ``(1 - decision_column /
+      columns) * 100``. The CLI's ``--json`` gives both as fractions.
+    - ``stable_from_frame``: the frame from which the running best guess
+      (:attr:`Belief.label`) stays on the decided ``label`` until the end: the ``frame``
+      of the first belief of that final run. It can come before ``decision_frame`` (the
+      guess was right before the rule was sure of it); it is ``last_frame`` when the last
+      guess is another class (for example when the answer is "unknown").
+    - ``beliefs``: the :class:`Belief` after every column; ``first_frame``/``last_frame``:
+      the frames at which the hand enters and leaves (eq. 7); ``calibration``: the
+      calibrated rule's fitted parameters (None under the thesis' rule).
+    """
 
     label: str
     decision_frame: int
@@ -127,6 +158,7 @@ class Prediction:
     prediction_power: float  # P_F, eq. 7
     event_prediction_power: float  # P_E, eq. 6
     stable_from_frame: int  # from here the running best guess stays on the decided label
+    # (the frame of the first belief of the final run of that label; last_frame if none)
     beliefs: tuple[Belief, ...]
     first_frame: int = 0  # the frames at which the hand enters and leaves (eq. 7)
     last_frame: int = 0

@@ -42,7 +42,9 @@ __all__ = ["FrameBelief", "FramePredictor"]
 class FrameBelief:
     """After one frame: the new chain columns (symbol codes), the belief after the latest
     column (running guess, per-class similarity and, calibrated, probability) and the
-    decision once made (it never changes afterwards)."""
+    decision once made (it never changes afterwards). ``frame`` is the index of the frame
+    just pushed (0-based); units of the belief as in :class:`~esec.learn.predict.Belief`
+    (similarities in percent, probabilities as fractions)."""
 
     frame: int
     new_columns: tuple[Column, ...]
