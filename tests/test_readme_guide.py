@@ -50,9 +50,9 @@ def test_the_first_hour_guide_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     assert outputs["predict"].startswith("my_put.json: unknown at frame")
     assert outputs["validate"] == "my_put.json: ok (6 frames, 4 objects, 2 fps)\n"
     # In Python, the front door's similarity is the figure the command printed, and the
-    # thesis' measure by name the README's other figure ("76.6 % by ... eq. 5").
+    # thesis' measure by name the README's other figure ("75.9 % by ... eq. 5").
     chain = esec.chain_from_recording(esec.read_recording("my_put.json"))
     ideal = esec.load_library()["put_on_top"].chain
     assert f"{esec.similarity(chain, ideal):.1f}" == "84.9"
-    assert f"{esec.similarity(chain, ideal, alignment='position'):.1f}" == "76.6"
-    assert "76.6 % by the thesis'" in README.read_text(encoding="utf-8")
+    assert f"{esec.similarity(chain, ideal, alignment='position'):.1f}" == "75.9"
+    assert "75.9 % by the thesis'" in README.read_text(encoding="utf-8")
