@@ -868,9 +868,14 @@ class RobustTracker:
             self._hi_ring[row_t] = -np.inf
             self._lo_ring[row_t, c] = np.where(cand, cur, np.inf)
             self._hi_ring[row_t, c] = np.where(cand, cur, -np.inf)
-            rise, fall = _trend(cur, self._lo_ring[:, c].min(axis=0),
-                                self._hi_ring[:, c].max(axis=0), tol)
-            gc_on, ma_on = gc_on & fall, ma_on & rise
+            # The extremes matter only where the rate test already passes (few pairs).
+            need = np.flatnonzero(gc_on | ma_on)
+            if need.size:
+                cols = need if isinstance(c, slice) else c[need]
+                rise, fall = _trend(cur[need], self._lo_ring[:, cols].min(axis=0),
+                                    self._hi_ring[:, cols].max(axis=0), tol)
+                gc_on[need] &= fall
+                ma_on[need] &= rise
         gc = gc_on | (self._gc[c] & (delta <= -tol.dist_off) & cand)
         ma = ma_on | (self._ma[c] & (delta >= tol.dist_off) & cand)
         if exact_geometry:
