@@ -112,3 +112,30 @@ def test_an_object_missing_from_a_streamed_frame_is_an_error_not_an_absence(
     keep = [i for i in range(rec.n_objects) if rec.ids[i] != OBJ]
     with pytest.raises(RecordingError, match=r"frame 0: expected boxes \(\d+, 6\)"):
         builder.push(esec.Frame(0.0, rec.boxes[0, keep], rec.visible[0, keep]))
+
+
+def test_a_refused_frame_changes_nothing_and_the_stream_goes_on(rec: esec.Recording) -> None:
+    # A live tracker that sends one broken frame can send it again, corrected: the chain
+    # and the prediction are those of the recording without the broken frame.
+    bad = _corrupt(rec, 2, np.nan)
+    builder = esec.ChainBuilder(rec.objects, rec.fps, rec.up)
+    params = esec.default_params()
+    train = [sample_from_recording(esec.simulate_action(a, 2, fps=30), params)
+             for a in ("push", "put_on_top")]
+    method = esec.chain_method("esec", rule="thesis").fit(train)
+    live = esec.FramePredictor(method, rec.objects, rec.fps, rec.up)
+    for f in range(rec.n_frames):
+        if f == F:
+            broken = esec.Frame(float(rec.times[f]), bad[f], rec.visible[f])
+            with pytest.raises(RecordingError):
+                builder.push(broken)
+            with pytest.raises(RecordingError):
+                live.push(broken)
+            assert live.frame == F - 1
+        builder.push(rec.frame(f))
+        live.push(rec.frame(f))
+    assert builder.finish().equals(esec.chain_from_recording(rec))
+    offline = method.predict_early(sample_from_recording(rec, params))
+    online = live.finish()
+    assert (online.label, online.decision_frame, online.decision_column) == (
+        offline.label, offline.decision_frame, offline.decision_column)

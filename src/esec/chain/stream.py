@@ -355,10 +355,13 @@ class ChainBuilder:
                      time=self._core.frame_count / self.fps)
         if self._core.finished:
             raise ChainError(f"{self._core.source}: push after finish()")
-        self._last_time = check_frame_time(f.time, self._last_time, self._core.frame_count)
+        t = check_frame_time(f.time, self._last_time, self._core.frame_count)
         if f.n_objects == len(self._ids):  # (a wrong count is the tracker's error below)
             check_finite_boxes(f.boxes, f.visible, self._ids, "<stream>", self._core.frame_count)
         rel = self._tracker.push(f.boxes, f.visible, f.cubes, f.points)
+        # Only a frame that passed every check advances the stream: after a refused frame
+        # the caller may push a corrected one (or the next) as if it had never come.
+        self._last_time = t
         # The tracker already holds this frame's canonical boxes (NaN where invisible).
         return self._core.push(
             rel.touch, rel.static, rel.dynamic, f.visible, self._tracker.canonical

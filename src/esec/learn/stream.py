@@ -123,8 +123,8 @@ class FramePredictor:
         points=None)`` still works but warns."""
         f = frame_of(frame, visible, cubes, points, "FramePredictor.push",
                      time=(self.frame + 1) / self.builder.fps)
-        self.frame += 1
         cols = self.builder.push(f)
+        self.frame += 1  # only once the frame was taken (a refused frame changes nothing)
         for col in cols:
             self._feed(col)
         belief = self.predictor.beliefs[-1] if self.predictor.beliefs else None
