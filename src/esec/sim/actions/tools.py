@@ -111,7 +111,9 @@ def chop(b: Build) -> None:
     xy = _over_target(b, knife, target, cut_axis)
     on_top = b.rest_on(knife, xy, on=target)
     p.carry_to(b, knife, on_top)
-    b.tl.hold(b.u((0.05, 0.3)))
+    # The knife rests on the target before the strike (Fig. 5.19: object 1 touches object
+    # 2, then starts to penetrate it): a rest of its own, not a passing touch.
+    b.tl.hold(b.u((0.4, 1.0)))
     depth = float(b.tl.size[target][2])
     p.strike_through(b, depth, b.u((0.3, 0.7)))
     p.pause(b)
@@ -130,8 +132,10 @@ def cut(b: Build) -> None:
     p.enter(b, [knife, target])
     _take_knife(b, knife, target, depth)
     xy = _over_target(b, knife, target, cut_axis)
+    # The blade lands sawing: the first touch is already a stroke along the target's
+    # surface (Fig. 5.20: object 1 starts moving on the surface of object 2), unlike the
+    # chop, whose knife rests on the target before it strikes.
     p.carry_to(b, knife, b.rest_on(knife, xy, on=target))
-    p.pause(b)
     blade = side(1 - cut_axis, 1.0)
     # The blade saws along its length within the target's footprint.
     along = 1 - cut_axis
@@ -194,12 +198,21 @@ def stir(b: Build) -> None:
     # The loop sweeps ±radius along u and [0, 2 radius] along v from where it starts.
     start = b.tl.pos[cont][:2] - v[:2] * radius
     rest = np.array([*start, b.tl.top(cont) - depth + b.tl.half(spoon)[2]])
-    p.carry_to(b, spoon, rest, hover=depth + b.u((0.02, 0.04)))
+    # The spoon is set on the container's top and rests there before it goes in, and
+    # rests there again when it comes out (the printed stir: "object 1 touches object 2
+    # on top" and "object 1 rests on top of object 2", halting, around the stirring).
+    rim = b.rest_on(spoon, start, on=cont)
+    p.carry_to(b, spoon, rim)
+    b.tl.hold(b.u((0.3, 0.6)))
+    hand_off = b.tl.pos[b.hand] - b.tl.pos[spoon]
+    p.fine_move(b, rest + hand_off)
     p.loops(
         b,
         u * radius,
         v * radius,
-        cycles=float(b.rng.integers(2, 5)),
+        cycles=float(b.rng.integers(2, 4)),
         freq=b.u(b.style.loop_freq) * 0.5,
     )
+    p.fine_move(b, rim + hand_off)
+    b.tl.hold(b.u((0.3, 0.6)))
     _put_aside(b, spoon, cont)
