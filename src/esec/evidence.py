@@ -596,12 +596,12 @@ def robust_relations(
         static = static_from_planes(now_i, now_j, touch, p, bt.inside, overlap=ov,
                                     near=neighbours)
         ref_value = ext_gap if p.dynamic_distance == "gap" else ext_dist
-        delta = (gap if p.dynamic_distance == "gap" else dist) - ref_value[at_w]
+        cur = gap if p.dynamic_distance == "gap" else dist
+        delta = cur - ref_value[at_w]
         # Beyond the neighbour radius and every contact threshold a pair is Q and keeps
         # no Getting close / Moving apart state (the stream skips such pairs).
         cand = both & (within | (gap <= reach[sl]))
         if trend_w:
-            cur = gap if p.dynamic_distance == "gap" else dist
             ext_seen = np.concatenate((back_seen, np.where(cand, cur, np.nan)))
             lo, hi = _extremes(ext_seen, trend_w, cur.shape[0])
             back_seen = ext_seen[max(0, ext_seen.shape[0] - (trend_w - 1)):]
@@ -741,11 +741,10 @@ class RobustTracker:
         self._support_at_rest = self._may_arrive & (p.hand_support == "at_rest")
         self._gc = np.zeros(n_pairs, dtype=np.bool_)
         self._ma = np.zeros(n_pairs, dtype=np.bool_)
-        # The trend rule's last frames of each pair's distance (+inf / -inf where the pair
-        # was no candidate), for the least and the greatest.
+        # The trend rule's last frames of each pair's distance (NaN where the pair was no
+        # candidate), as the batch path's ``seen``.
         self._trend_w = p.trend_frames(fps) if p.dynamic_rule == "trend" else 0
-        self._lo_ring = np.full((self._trend_w, n_pairs), np.inf)
-        self._hi_ring = np.full((self._trend_w, n_pairs), -np.inf)
+        self._seen_ring = np.full((self._trend_w, n_pairs), np.nan)
         # Codes of a pair beyond every threshold: N, O, Q.
         self._far_codes = np.full(n_pairs, _N_PACKED + np.int16(
             int(Symbol.O) * _PACK + int(Symbol.Q)), dtype=np.int16)
@@ -864,16 +863,16 @@ class RobustTracker:
         if self._trend_w:
             cur = gap if p.dynamic_distance == "gap" else dist
             row_t = f % self._trend_w
-            self._lo_ring[row_t] = np.inf
-            self._hi_ring[row_t] = -np.inf
-            self._lo_ring[row_t, c] = np.where(cand, cur, np.inf)
-            self._hi_ring[row_t, c] = np.where(cand, cur, -np.inf)
-            # The extremes matter only where the rate test already passes (few pairs).
+            self._seen_ring[row_t] = np.nan
+            self._seen_ring[row_t, c] = np.where(cand, cur, np.nan)
+            # The extremes matter only where the rate test already passes (few pairs, each
+            # a candidate now: fmin / fmax skip the NaN of the other frames).
             need = np.flatnonzero(gc_on | ma_on)
             if need.size:
                 cols = need if isinstance(c, slice) else c[need]
-                rise, fall = _trend(cur[need], self._lo_ring[:, cols].min(axis=0),
-                                    self._hi_ring[:, cols].max(axis=0), tol)
+                seen = self._seen_ring[:, cols]
+                rise, fall = _trend(cur[need], np.fmin.reduce(seen, axis=0),
+                                    np.fmax.reduce(seen, axis=0), tol)
                 gc_on[need] &= fall
                 ma_on[need] &= rise
         gc = gc_on | (self._gc[c] & (delta <= -tol.dist_off) & cand)
