@@ -177,6 +177,24 @@ def _norm(d: Floats, planes: bool = False) -> Floats:
     return out
 
 
+def _ranges(cen: Floats, starts: Ints, lags: Sequence[int]) -> list[Floats]:
+    """Per frame and object, for each of ``lags``, the largest distance between the centre
+    and its centres of the last ``lag`` frames of its visible run (``cen (F, N, 3)``,
+    ``starts (F, N)``); NaN where the object is invisible."""
+    frames = np.arange(cen.shape[0], dtype=np.intp)[:, None]
+    objs = np.arange(cen.shape[1])[None, :]
+    out = np.zeros(cen.shape[:2])
+    got: dict[int, Floats] = {}
+    for lag in range(1, max(lags) + 1):
+        ref = np.maximum(np.maximum(frames - lag, 0), starts)
+        np.fmax(out, _norm(cen - cen[ref, objs]), out=out)
+        if lag in lags:
+            snap = out.copy()
+            snap[np.isnan(cen[..., 0])] = np.nan
+            got[lag] = snap
+    return [got[lag] for lag in lags]
+
+
 def _centres(b: Floats) -> Floats:
     out: Floats = (b[..., :3] + b[..., 3:]) * 0.5
     return out
@@ -190,6 +208,8 @@ class _Tol:
     leave: Floats
     move_on: Floats
     move_off: Floats
+    move_stop: Floats
+    noise: Floats
     dist_on: Floats
     dist_off: Floats
     inside: Floats
@@ -217,6 +237,9 @@ def _tolerances(sigma: Floats, evidence: Bools, p: Params) -> _Tol:
         leave=p.contact_tolerance + p.contact_release + ks,
         move_on=p.movement_threshold + ks,
         move_off=p.movement_release * p.movement_threshold + ks,
+        noise=ks,
+        move_stop=(p.movement_release * p.movement_threshold * p.stop_window / p.dynamic_window
+                   + ks),
         dist_on=on,
         dist_off=off,
         inside=p.inside_margin + ks,
@@ -251,11 +274,17 @@ def _trend(cur: Floats, lo: Floats, hi: Floats, tol: _Tol) -> tuple[Bools, Bools
     return cur - lo > tol.trend, hi - cur > tol.trend
 
 
-def _moves_events(norm: Floats, tol: _Tol, visible: Bools) -> tuple[Bools, Bools]:
-    """Start and stop of "moves" from the norm of an object's displacement over its
-    window."""
+def _moves_events(norm: Floats, tol: _Tol, visible: Bools, stop: Floats | None = None
+                  ) -> tuple[Bools, Bools]:
+    """Start and stop of "moves" from how far an object's centre went over its window
+    (``norm``) and, with a stop window, over that shorter window (``stop``)."""
     on = (norm > tol.move_on) & visible
     off = ~(norm >= tol.move_off) | ~visible  # NaN (just appeared) stops
+    if stop is not None:
+        # Still over the stop window: stopped, whatever the longer window still holds.
+        stopped = stop <= tol.move_stop
+        on &= ~stopped
+        off |= stopped
     return on, off
 
 
@@ -526,9 +555,23 @@ def robust_relations(
     cen_p = np.ascontiguousarray(np.moveaxis(cen, -1, 0))
     disp_p = np.ascontiguousarray(np.moveaxis(disp, -1, 0))
     norm_w = _norm(disp)
+    k_stop = p.stop_frames(fps)
+    if p.movement_measure == "range":
+        norm_m, norm_s = _ranges(cen, starts, [k, max(k_stop, 1)])
+        # A maximum over the window's frames: its noise floor is above one displacement's.
+        norm_m = norm_m - p.range_noise * tol.noise
+        norm_s = norm_s - p.range_noise * tol.noise
+    else:
+        norm_m = norm_w
+        norm_s = _norm(cen - cen[np.maximum(np.maximum(frames - k_stop, 0), starts), objs])
     norm_r = _norm(cen - cen[np.maximum(np.maximum(frames - kr, 0), starts), objs])
-    mov_on, mov_off = _moves_events(norm_w, tol, vis)
+    mov_on, mov_off = _moves_events(norm_m, tol, vis, norm_s if k_stop else None)
     moving = latch(mov_on, mov_off)
+    # Contact from evidence keeps the window's displacement: the range and the stop
+    # window read the motion codes (MT / HT / FMT); on camera boxes their finer view of
+    # motion would make jitter and pauses change who holds what.
+    moving_c = (moving if norm_m is norm_w and not k_stop
+                else latch(*_moves_events(norm_w, tol, vis)))
     still = norm_r <= tol.move_on
     packed = np.empty((n_frames, n_pairs), dtype=np.int16)
     may_arrive = _may_arrive(objects, pairs)
@@ -584,7 +627,8 @@ def robust_relations(
         nw = norm_w[sl]
         d_blk = disp_p[:, sl]
         dd = _norm(d_blk[:, :, i] - d_blk[:, :, j], planes=True)
-        together = _comove(dd, nw[:, i], nw[:, j], mi, mj, p.comotion_ratio)
+        together = _comove(dd, nw[:, i], nw[:, j], moving_c[sl, i], moving_c[sl, j],
+                           p.comotion_ratio)
         rel = _norm(off - ext_off[(slice(None), *at_r)], planes=True)
         touch, state = _contact(
             _Frames, state, bt, enter, keep, gap, _support(ov), dist, ext_dist[at_r],
@@ -723,6 +767,8 @@ class RobustTracker:
         self.n = n
         self.window = p.window_frames(fps)
         self.rest = p.rest_frames(fps)
+        self._range = p.movement_measure == "range"
+        self.stop = p.stop_frames(fps)
         self.alpha = ema_alpha(p.smoothing_time, fps)
         self.meter = NoiseMeter(fps, p, _ground_indices(objects))
         self.smoother = _Smoother(n)
@@ -736,6 +782,8 @@ class RobustTracker:
         self._starts = np.full(n, -1, dtype=np.intp)
         self._was = np.zeros(n, dtype=np.bool_)
         self._moving = np.zeros(n, dtype=np.bool_)
+        self._moving_c = self._moving
+        self._fine = self._range or self.stop > 0
         self._state = _Held(*(np.zeros(n_pairs, dtype=np.bool_) for _ in range(3)))
         self._may_arrive = _may_arrive(objects, pairs)
         self._support_at_rest = self._may_arrive & (p.hand_support == "at_rest")
@@ -823,8 +871,32 @@ class RobustTracker:
         np.remainder(refs, w, out=refs)
         disp = cen - self._centre_ring[refs, self._objs]
         norms = _norm(disp)
-        mov_on, mov_off = _moves_events(norms[0], tol, v)
+        stop: Floats | None = None
+        if self._range:
+            # Ring rows of frames before the window or the visible run do not count.
+            age = ((row - np.arange(w)) % w)[:, None]
+            run = (f - self._starts)[None, :]
+            spread = _norm(cen[None] - self._centre_ring)
+            # As the batch path: the largest over the valid rows (at least 0), less the
+            # range's extra noise term.
+            extra = p.range_noise * tol.noise
+            moved = np.where(v, np.where(age <= np.minimum(self.window, run), spread, 0.0)
+                             .max(axis=0) - extra, np.nan)
+            if self.stop:
+                stop = np.where(v, np.where(age <= np.minimum(self.stop, run), spread, 0.0)
+                                .max(axis=0) - extra, np.nan)
+        else:
+            moved = norms[0]
+            if self.stop:
+                back = np.maximum(max(f - self.stop, 0), self._starts) % w
+                stop = _norm(cen - self._centre_ring[back, self._objs])
+        mov_on, mov_off = _moves_events(moved, tol, v, stop)
         self._moving = mov_on | (self._moving & ~mov_off)
+        if self._fine:
+            c_on, c_off = _moves_events(norms[0], tol, v)
+            self._moving_c = c_on | (self._moving_c & ~c_off)
+        else:
+            self._moving_c = self._moving
         still_o = norms[1] <= tol.move_on
         i, j = self._i, self._j
         both_all = v[i] & v[j]
@@ -889,7 +961,8 @@ class RobustTracker:
             enter, keep = gap <= tol.enter, gap <= tol.leave
         mi, mj = self._moving[ic], self._moving[jc]
         nw = norms[0]
-        together = _comove(pair_norms[3], nw[ic], nw[jc], mi, mj, p.comotion_ratio)
+        together = _comove(pair_norms[3], nw[ic], nw[jc], self._moving_c[ic],
+                           self._moving_c[jc], p.comotion_ratio)
         before = self._state
         touch, held = _contact(
             _Step, _Held(before.near[c], before.held[c], before.token[c]), tol, enter, keep,

@@ -20,6 +20,8 @@ __all__ = ["AROUND_RULES", "DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "DYNAMIC_RULE
 DYNAMIC_DISTANCES: tuple[str, ...] = ("centre", "gap")
 #: The readings of Around a static relation may use (``Params.around``).
 AROUND_RULES: tuple[str, ...] = ("faces", "lateral")
+#: What "moves" measures (``Params.movement_measure``).
+MOVEMENT_MEASURES: tuple[str, ...] = ("displacement", "range")
 #: What a hand's box lying on an object's box says (``Params.hand_support``).
 HAND_SUPPORT_RULES: tuple[str, ...] = ("at_once", "at_rest")
 #: The tests Getting close / Moving apart may use (``Params.dynamic_rule``).
@@ -166,6 +168,23 @@ class Params:
     #: Hysteresis of "moves": an object starts moving above ``movement_threshold`` and
     #: stops below this fraction of it (1 = no hysteresis).
     movement_release: float = 1.0
+    #: What "moves" measures over the dynamic window: "displacement", the distance between
+    #: the centre now and a window ago (thesis §4.5, P3: O_i^f != O_i^(f+θ)); "range", the
+    #: largest distance between the centre now and any centre of the window, so that an
+    #: object going back and forth (sawing, stirring, shaking at about one cycle per
+    #: window) is not taken for one at rest. Spec-notes "Back-and-forth motion".
+    movement_measure: str = "displacement"
+    #: "Moves" also stops when the centre stayed within the release speed over the last
+    #: ``stop_window`` seconds (``movement_release * movement_threshold`` per dynamic
+    #: window, scaled to the shorter window): over the dynamic window alone an object that
+    #: came to rest still counts as moving for most of a window after it stopped, and a
+    #: short rest (a knife set on what it will chop) is never seen. 0 = off (the thesis'
+    #: window only). Spec-notes "Seeing a stop".
+    stop_window: float = 0.0
+    #: The range of ``movement_measure`` is a maximum over the window's frames, so tracker
+    #: noise raises it more than one displacement: its tolerances take this many more
+    #: times the noise term (``noise_scale`` times the measured noise).
+    range_noise: float = 1.0
     #: Hysteresis of GC/MA/S: Getting close / Moving apart start at |Δ| > ξ and return to S
     #: when |Δ| falls below this fraction of ξ (1 = no hysteresis).
     distance_release: float = 1.0
@@ -245,6 +264,11 @@ class Params:
                 f"parameter dynamic_distance: expected one of {', '.join(DYNAMIC_DISTANCES)}, "
                 f"got {self.dynamic_distance!r}"
             )
+        if self.movement_measure not in MOVEMENT_MEASURES:
+            raise ParameterError(
+                f"parameter movement_measure: expected one of {', '.join(MOVEMENT_MEASURES)}, "
+                f"got {self.movement_measure!r}"
+            )
         if self.hand_support not in HAND_SUPPORT_RULES:
             raise ParameterError(
                 f"parameter hand_support: expected one of {', '.join(HAND_SUPPORT_RULES)}, "
@@ -262,7 +286,8 @@ class Params:
             )
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("dynamic_distance", "dynamic_rule", "around", "hand_support"):
+            if f.name in ("dynamic_distance", "dynamic_rule", "around", "hand_support",
+                          "movement_measure"):
                 continue
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ParameterError(f"parameter {f.name}: expected a number, got {value!r}")
@@ -315,7 +340,8 @@ class Params:
         for name in ("contact_release", "smoothing_time", "min_duration", "noise_scale",
                      "distance_noise_scale", "evidence_noise",
                      "noise_floor", "comotion_ratio", "approach_gap", "rest_window",
-                     "departure_distance", "hold_slack", "reach_comotion"):
+                     "departure_distance", "hold_slack", "reach_comotion", "stop_window",
+                     "range_noise"):
             if getattr(self, name) < 0:
                 raise ParameterError(
                     f"parameter {name}: expected a number >= 0, got {getattr(self, name)}"
@@ -379,6 +405,7 @@ class Params:
             self.contact_release > 0 or self.movement_release < 1 or self.distance_release < 1
             or self.smoothing_time > 0 or self.min_duration > 0 or self.noise_scale > 0
             or self.comotion_ratio > 0 or self.dynamic_rule == "trend"
+            or self.movement_measure != "displacement" or self.stop_window > 0
         )
 
     def duration_frames(self, fps: float) -> int:
@@ -396,6 +423,13 @@ class Params:
     def settling_frames(self, fps: float) -> int:
         """The settling of an event's dynamic rows in frames (at least the event window)."""
         return max(self.event_frames(fps), round(self.dynamic_settling * fps))
+
+    def stop_frames(self, fps: float) -> int:
+        """The stop window in frames: 0 when off, else at least 1 and at most the dynamic
+        window."""
+        if self.stop_window <= 0:
+            return 0
+        return max(1, min(round(self.stop_window * fps), self.window_frames(fps)))
 
     def trend_frames(self, fps: float) -> int:
         """The trend window in frames at ``fps`` (at least 1)."""
@@ -452,6 +486,8 @@ ROBUST: Params = Params(
     reach_comotion=0.09,
     hand_support="at_rest",
     episode_merge_gap=1.5,
+    movement_measure="range",
+    stop_window=0.3,
 )
 
 #: The profile every command uses unless ``--profile`` names another: ``robust`` (on exact
