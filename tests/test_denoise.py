@@ -409,3 +409,31 @@ def test_a_bad_dropout_limit_is_a_clear_error(grammar: Grammar) -> None:
         denoise_chain(noisy, grammar, "greedy", dropout_units=-1.0)
     with pytest.raises(ParameterError, match="denoise_dropout_units"):
         Params(denoise_dropout_units=float("nan"))
+
+
+@pytest.mark.parametrize("sec", [True, False])
+def test_a_tie_the_denoising_makes_is_broken_by_the_observed_chains(sec: bool) -> None:
+    # Two classes whose clean chains are the same; one of them is always seen with a
+    # drop-out (as lay and push on the simulator). Denoised, the two tie; the observed
+    # chains tell them apart, and decide: denoising never loses what the observation had.
+    from esec.learn.chain_method import ChainMethod
+    from esec.learn.samples import Sample
+
+    def sample(chain: Chain, label: str, i: int) -> Sample:
+        return Sample(f"{label}{i}", label, chain, 0, 149, 150, 30.0)
+
+    clean, _ = _dropout_chain(9)
+    train = [sample(_dropout_chain(n)[1], "lay", n) for n in (9, 12)]
+    train += [sample(clean, "push", n) for n in (0, 1)]
+    params = Params(denoise_margin=1e9, denoise_vocabulary_ratio=0.0, denoise_dropout_units=2.0)
+    model = ChainMethod(sec=sec, denoise="greedy", params=params).fit(train)
+    lay_test, push_test = sample(_dropout_chain(10)[1], "lay", 10), sample(clean, "push", 2)
+    for s in (lay_test, push_test):
+        denoised = model.classifier_.classify(model._offline(s))
+        assert denoised.scores["lay"] == denoised.scores["push"] == 100.0  # the tie
+    assert model.predict([lay_test, push_test]).tolist() == ["lay", "push"]
+    found = model.classification(lay_test)
+    assert train[found.nearest].label == "lay" and found.similarity == 100.0
+    # without denoising there is nothing to break: the observed chains decide alone
+    plain = ChainMethod(sec=sec, params=params).fit(train)
+    assert plain.predict([lay_test, push_test]).tolist() == ["lay", "push"]

@@ -31,6 +31,9 @@ sightings of its objects) takes the pair's triple of before (:func:`_repair_drop
 eq. 13 (rule type 3) takes the triple of a neighbouring column that keeps it, preferring the
 one with the same static relation (:func:`_repair_pairs`): cell-level corrections, since
 such a column is no event of any noise-free chain.
+Then a column one cell from a column the training chains make far more often (the event
+vocabulary, :attr:`Grammar.columns_`) is replaced by it as a whole
+(:func:`_vocabulary_fix`, ``vocabulary_ratio``).
 
 - ``greedy`` — left to right, each column decided against the last accepted one, looking
   one column ahead offline (the transition out of the column counts too); causally, on a

@@ -149,8 +149,9 @@ class Params:
     denoise_margin: float = 16.0
     #: Grammar denoising: log-ratio (nats per unit of duration) by which a column of the
     #: event vocabulary one cell away must outnumber the observed column in the training
-    #: chains to replace it as a whole (0 = off; spec-notes "Denoising").
-    denoise_vocabulary_ratio: float = 0.0
+    #: chains to replace it as a whole (0 = off; 3: e³ ≈ 20 times as often per unit, where
+    #: the true events' rare forms are kept; spec-notes "Denoising", "Event vocabulary").
+    denoise_vocabulary_ratio: float = 3.0
     #: Grammar denoising: an object missing (all its pairs A) for at most this many units
     #: of duration (``denoise_event_seconds``) while present before and after is a tracker
     #: drop-out: its pairs keep the relations of before (0 = off; spec-notes "Denoising").

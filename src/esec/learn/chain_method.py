@@ -15,7 +15,13 @@ from esec.chain import Chain
 from esec.compare import check_alignment
 from esec.denoise import CausalDenoiser, check_denoiser, denoise_chain
 from esec.grammar import Grammar, learned_grammar
-from esec.learn.classify import ChainClassifier, Classification, Labels, checked_labels
+from esec.learn.classify import (
+    ChainClassifier,
+    Classification,
+    Labels,
+    checked_labels,
+    scores_from_similarities,
+)
 from esec.learn.predict import OnlinePredictor, Prediction, check_rule
 from esec.learn.recogniser import labels_of
 from esec.learn.samples import Sample
@@ -57,7 +63,9 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
 
     Training chains are denoised offline. A test chain is denoised offline for whole-chain
     classification and causally (column by column) for prediction, so that prediction never
-    sees the future.
+    sees the future. Where the denoised chains tie between classes (the best similarity
+    of two classes is the same), the observed chains break the tie (spec-notes "Denoising",
+    "Ties after denoising"): denoising never decides what it made indistinguishable.
 
     ``rule`` and ``target_precision`` choose the prediction rule
     (:class:`~esec.learn.predict.OnlinePredictor`): the calibrated belief (default) or the
@@ -67,7 +75,9 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     Learned: ``predictor_`` (:class:`OnlinePredictor`), ``classifier_`` (its
     :class:`ChainClassifier`), ``classes_``; with a denoiser, ``grammar_``: the grammar
     learned from the training chains with the library's as prior
-    (:func:`esec.grammar.learned_grammar`). It uses no label, and never a test chain.
+    (:func:`esec.grammar.learned_grammar`), and ``observed_classifier_``: a
+    :class:`ChainClassifier` of the training chains as observed (not denoised), which
+    breaks ties. The grammar uses no label, and never a test chain.
     """
 
     def __init__(
@@ -122,6 +132,8 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
             self.grammar_: Grammar = learned_grammar(
                 [s.chain for s in samples], library_grammar(), self._params().grammar_prior_weight
             )
+            self.observed_classifier_ = ChainClassifier(
+                sec=self.sec, alignment=self.alignment).fit([s.chain for s in samples], labels)
         self.predictor_ = OnlinePredictor(
             sec=self.sec, params=self.params, rule=self.rule,
             target_precision=self.target_precision, alignment=self.alignment,
@@ -135,7 +147,29 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     def classification(self, sample: Sample) -> Classification:
         """Label, best similarity and per-class scores of the whole (denoised) chain."""
         check_is_fitted(self)
-        return self.classifier_.classify(self._offline(sample))
+        found = self.classifier_.classify(self._offline(sample))
+        if self.denoise == "none":
+            return found
+        top = found.similarity
+        tied = [found.label, *(c for c, v in found.scores.items()
+                               if v == top and c != found.label)]
+        if len(tied) < 2:
+            return found
+        # The observed chains decide among the tied classes: their best similarity, then
+        # their mean (the classifier's own order), then the denoised order.
+        obs = self.observed_classifier_
+        classes = [str(c) for c in obs.classes_]
+        _, best, mean = scores_from_similarities(
+            obs.similarities(sample.chain), obs.label_codes_, classes)
+        key = {c: (best[i], mean[i]) for i, c in enumerate(classes)}
+        label = max(tied, key=lambda c: key[c])  # first of equal keys: the denoised order
+        if label == found.label:
+            return found
+        sims = self.classifier_.similarities(self._offline(sample))
+        codes = self.classifier_.label_codes_
+        in_class = np.flatnonzero(codes == classes.index(label))
+        nearest = int(in_class[np.argmax(sims[in_class])])
+        return Classification(label, found.similarity, found.scores, nearest)
 
     def predict(self, X: Sequence[Sample]) -> Labels:
         """The whole-recording label of every sample."""
