@@ -357,6 +357,30 @@ def test_push_slides_the_block_along_the_table() -> None:
     assert float(np.linalg.norm(s.centres[-1, tool, :2] - s.centres[0, tool, :2])) >= 0.08
 
 
+def test_a_grasping_hand_reaches_below_the_top_of_what_it_holds() -> None:
+    """Fingers close around what they lift, from a side or from above (small cubes are
+    taken from above when the hand can close around them): during the hold the hand's box
+    reaches at least 4 mm below the object's top, so it is around the object, not lying
+    on it; from above it lands on the top and closes down, so it never passes through."""
+    tops = 0
+    for action in ("shake", "put_on_top", "take_down"):
+        for style in ("a", "b"):
+            for k in range(8):
+                s = scene_for(action, seed=7, index=k, style=style)
+                hand, tool = s.index(Cast.HAND), s.index(Cast.TOOL)
+                b = s.boxes()
+                held = s.held()[:, tool]
+                assert held.any()
+                reach = b[held, tool, 5] - b[held, hand, 2]
+                assert float(np.max(reach)) >= 0.004 - 1e-9, (action, style, k)
+                # From above: the hand's box covers the object's centre on both
+                # horizontal axes.
+                c = 0.5 * (b[held, tool, :2] + b[held, tool, 3:5])
+                over = np.all((b[held, hand, :2] <= c) & (c <= b[held, hand, 3:5]), axis=1)
+                tops += int(over.all())
+    assert tops > 0, "no scene grasped from above"
+
+
 def test_shake_goes_back_and_forth_in_the_air() -> None:
     s = scene_for("shake", seed=5)
     tool = s.index(Cast.TOOL)

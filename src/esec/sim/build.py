@@ -53,6 +53,9 @@ class Build:
     allowed: set[frozenset[int]] = field(default_factory=set)
     hand: int = -1
     table: int = -1
+    #: How far the fingers of a grasp from above reach down the sides of each object the
+    #: hand holds that way (metres).
+    finger_depth: dict[int, float] = field(default_factory=dict)
 
     def u(self, r: tuple[float, float]) -> float:
         """A uniform draw from the range ``r``."""

@@ -155,7 +155,7 @@ def grasp_centre(b: Build, obj: int, axis: int, sign: float, overlap: float) -> 
     c = b.tl.pos[obj].copy()
     squeeze = b.u(_SQUEEZE)
     if axis == 2:
-        c[2] = b.tl.top(obj) + h[2] - squeeze
+        c[2] = b.tl.top(obj) + h[2] - squeeze - overlap
         return c
     c[axis] += sign * (b.tl.half(obj)[axis] + h[axis] - squeeze)
     c[2] = b.tl.top(obj) - overlap + h[2]
@@ -165,8 +165,26 @@ def grasp_centre(b: Build, obj: int, axis: int, sign: float, overlap: float) -> 
 def grasp(b: Build, obj: int, axis: int, sign: float, overlap: float, carry: bool = True) -> None:
     """Reach ``obj`` on its ``sign``·``axis`` face and take hold of it (``carry``: rigidly;
     otherwise the hand only touches it): a free move to a pre-grasp point off the face, a
-    hesitation now and then, the slow last part, and sometimes a regrasp."""
+    hesitation now and then, the slow last part, and sometimes a regrasp. From above
+    (``axis`` 2) the hand lands on the object's top and its fingers close ``overlap`` down
+    its sides, touching it on the way (:func:`let_go` opens them the same way)."""
     goal = grasp_centre(b, obj, axis, sign, overlap)
+    if axis == 2 and overlap > 0:
+        b.finger_depth[obj] = overlap
+        land = goal + UP * overlap
+        _reach(b, land, side(axis, sign))
+        _close(b, obj, goal, carry)
+        if b.chance(b.style.regrasp_p):
+            b.tl.hold(b.u((0.1, 0.3)))
+            _open(b, obj)
+            b.tl.release(obj)
+            fine_move(b, land + UP * b.u((0.01, 0.03)))
+            b.tl.hold(b.u((0.1, 0.4)))
+            fine_move(b, land)
+            _close(b, obj, goal, carry)
+        pause(b)
+        return
+    b.finger_depth.pop(obj, None)
     out = side(axis, sign)
     pre = goal + out * b.u(b.style.standoff) + UP * b.u((0.0, 0.04))
     if b.chance(0.5):
@@ -187,6 +205,37 @@ def grasp(b: Build, obj: int, axis: int, sign: float, overlap: float, carry: boo
         fine_move(b, goal)
         _take(b, obj, carry)
     pause(b)
+
+
+def _reach(b: Build, goal: FloatArray, out: FloatArray) -> None:
+    """The hand's way to ``goal`` on a face whose outward normal is ``out``: to a pre-grasp
+    point off the face, a hesitation now and then, the slow last part; or one movement
+    that bends into the normal near its end."""
+    pre = goal + out * b.u(b.style.standoff) + UP * b.u((0.0, 0.04))
+    if b.chance(0.5):
+        free_move(b, pre, lift=b.u((0.0, 0.08)))
+        _hesitate(b)
+        fine_move(b, goal)
+    else:
+        _blended(b, pre, goal)
+
+
+def _close(b: Build, obj: int, goal: FloatArray, carry: bool) -> None:
+    """From the object's top, the fingers close down its sides to ``goal``: touching from
+    the first contact, carrying once closed (``carry``)."""
+    b.tl.touch(obj)
+    fine_move(b, goal)
+    if carry:
+        b.tl.grip(obj)
+
+
+def _open(b: Build, obj: int) -> None:
+    """The fingers of a grasp from above open up the object's sides back to its top, still
+    touching it; nothing to do for a side grasp."""
+    depth = b.finger_depth.get(obj, 0.0)
+    if depth > 0:
+        b.tl.loosen(obj)
+        fine_move(b, b.tl.pos[b.hand] + UP * depth)
 
 
 def _take(b: Build, obj: int, carry: bool) -> None:
@@ -241,8 +290,10 @@ def carry_to(
 
 
 def let_go(b: Build, obj: int) -> None:
-    """A pause, then the hand lets go of ``obj``."""
+    """A pause, then the hand lets go of ``obj`` (fingers around it open first)."""
     pause(b)
+    _open(b, obj)
+    b.finger_depth.pop(obj, None)
     b.tl.release(obj)
 
 

@@ -129,13 +129,22 @@ class Timeline:
         self.move(lambda tau: np.broadcast_to(p, (tau.shape[0], 3)), duration)
 
     def grip(self, i: int) -> None:
-        """The hand touches object ``i`` from now on and carries it rigidly."""
-        self._carry[i] = (self.now, True)
+        """The hand touches object ``i`` from now on (or since it began touching it) and
+        carries it rigidly."""
+        start = self._carry[i][0] if i in self._carry else self.now
+        self._carry[i] = (start, True)
         self._spans[i].append((self.now, _carried(self.pos[i] - self.pos[self.hand], self.quat[i])))
 
     def touch(self, i: int) -> None:
         """The hand touches object ``i`` from now on without carrying it (see :meth:`drive`)."""
         self._carry[i] = (self.now, False)
+
+    def loosen(self, i: int) -> None:
+        """The hand stops carrying object ``i`` but still touches it: it rests where it is."""
+        start, carried = self._carry[i]
+        if carried:
+            self._spans[i].append((self.now, _at_rest(self.pos[i], self.quat[i])))
+        self._carry[i] = (start, False)
 
     def release(self, i: int) -> None:
         """The hand lets go of object ``i``: it rests where it is."""

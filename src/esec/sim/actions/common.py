@@ -9,7 +9,7 @@ import numpy as np
 from esec.sim.build import Build, Retry, side
 from esec.sim.layout import BRUSH
 
-__all__ = ["grip_face", "side_overlap"]
+__all__ = ["grip_face", "side_overlap", "top_p"]
 
 
 def grip_face(
@@ -31,12 +31,27 @@ def grip_face(
     raise Retry
 
 
-def side_overlap(b: Build, obj: int, below: float = 0.0) -> float:
-    """How far a side grasp reaches below the top of ``obj``: a share of the hand's height,
-    leaving ``BRUSH`` (plus ``below``, what the object will sink into) between the hand's
-    bottom and whatever the object stands on or in."""
+def top_p(b: Build, obj: int, p: float) -> float:
+    """The chance of grasping ``obj`` from above: ``p``, or 1 for a cube lower than 3 cm,
+    when the hand's fingers can close around it (the hand wider than the object by 1 cm
+    on both horizontal axes), else 0."""
+    fits = bool(np.all(b.tl.size[obj][:2] <= b.tl.size[b.hand][:2] - 0.01))
+    if not fits:
+        return 0.0
+    return 1.0 if float(b.tl.size[obj][2]) < 0.03 else p
+
+
+def side_overlap(b: Build, obj: int, below: float = 0.0, top: bool = False) -> float:
+    """How far a grasp reaches below the top of ``obj``: from a side, a share of the hand's
+    height; from above (``top``), the fingers a share of the object's height down its
+    sides; leaving ``BRUSH`` (plus ``below``, what the object will sink into) between the
+    hand's bottom and whatever the object stands on or in."""
     most = float(b.tl.size[obj][2]) - below - BRUSH - 0.003
     if most < 0.004:
         raise Retry
-    want = b.u((0.25, 0.6)) * float(b.tl.size[b.hand][2])
+    if top:
+        # Fingers closing on the object from above reach down its sides.
+        want = b.u((0.2, 0.5)) * float(b.tl.size[obj][2])
+    else:
+        want = b.u((0.25, 0.6)) * float(b.tl.size[b.hand][2])
     return float(np.clip(want, 0.004, most))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from esec.sim import primitives as p
-from esec.sim.actions.common import grip_face, side_overlap
+from esec.sim.actions.common import grip_face, side_overlap, top_p
 from esec.sim.build import UP, Build, Retry, side
 from esec.sim.layout import BRUSH, work_spot
 from esec.sim.model import Cast
@@ -58,9 +58,8 @@ def shake(b: Build) -> None:
     tool = b.add(Cast.TOOL, b.cube())
     b.put(tool, work_spot(b, tool))
     p.enter(b, [tool])
-    small = float(b.tl.size[tool][2]) < 0.03
-    axis, sign = grip_face(b, tool, top_p=1.0 if small else 0.2)
-    p.grasp(b, tool, axis, sign, 0.0 if axis == 2 else side_overlap(b, tool))
+    axis, sign = grip_face(b, tool, top_p=top_p(b, tool, 0.2))
+    p.grasp(b, tool, axis, sign, side_overlap(b, tool, top=axis == 2))
     home = b.tl.pos[tool].copy()
     p.free_move(b, b.tl.pos[b.hand] + UP * (BRUSH + b.u(b.style.lift) * 1.5))
     ang = b.u((0.0, 2.0 * np.pi))

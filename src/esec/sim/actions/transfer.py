@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from esec.sim import primitives as p
-from esec.sim.actions.common import grip_face, side_overlap
+from esec.sim.actions.common import grip_face, side_overlap, top_p
 from esec.sim.build import UP, Build
 from esec.sim.layout import BRUSH, spot_near, work_spot
 from esec.sim.model import Cast
@@ -18,10 +18,10 @@ _TOP_P = 0.2
 
 
 def _face(b: Build, obj: int, avoid: list[int]) -> tuple[int, float, float]:
-    """Face and grip depth for lifting ``obj``: small cubes are taken from the top."""
-    small = float(b.tl.size[obj][2]) < 0.03
-    axis, sign = grip_face(b, obj, avoid, top_p=1.0 if small else _TOP_P)
-    overlap = 0.0 if axis == 2 else side_overlap(b, obj)
+    """Face and grip depth for lifting ``obj``: small cubes are taken from the top when
+    the hand's fingers can close around them."""
+    axis, sign = grip_face(b, obj, avoid, top_p=top_p(b, obj, _TOP_P))
+    overlap = side_overlap(b, obj, top=axis == 2)
     return axis, sign, overlap
 
 
