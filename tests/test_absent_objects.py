@@ -12,6 +12,9 @@ import pytest
 import esec
 from esec.errors import RecordingError
 from esec.learn.samples import sample_from_recording
+from esec.relations import relations_from_recording
+from esec.roles import pair_lookup
+from esec.symbols import Symbol
 
 F, OBJ = 40, "cube01"
 
@@ -37,9 +40,9 @@ def _stream(rec: esec.Recording, boxes: np.ndarray, visible: np.ndarray) -> esec
     return builder.finish()
 
 
-def _hidden(rec: esec.Recording, frames: slice) -> tuple[np.ndarray, np.ndarray]:
-    """The boxes with OBJ gone in ``frames`` as NaN rows, and the visibility saying so."""
-    n = rec.index(OBJ)
+def _hidden(rec: esec.Recording, frames: slice, obj: str = OBJ) -> tuple[np.ndarray, np.ndarray]:
+    """The boxes with ``obj`` gone in ``frames`` as NaN rows, and the visibility saying so."""
+    n = rec.index(obj)
     boxes = rec.boxes.copy()
     boxes[frames, n] = np.nan
     visible = rec.visible.copy()
@@ -48,16 +51,22 @@ def _hidden(rec: esec.Recording, frames: slice) -> tuple[np.ndarray, np.ndarray]
 
 
 def test_an_absent_object_gives_the_same_chain_on_both_paths(rec: esec.Recording) -> None:
-    # The cube is carried from about frame 45: hiding it then changes the chain (an A).
-    carried = slice(50, 80)
-    boxes, visible = _hidden(rec, carried)
+    # Hiding the carried cube for 30 frames of its hold changes the chain (an A).
+    tool = esec.chain_from_recording(rec).roles["1"]
+    assert tool is not None
+    rel = relations_from_recording(rec, esec.default_params())
+    touch = rel.touch[:, pair_lookup(rec.n_objects)[rec.index("hand"), rec.index(tool)]]
+    held = np.flatnonzero(touch == Symbol.T)
+    assert held.size > 60
+    carried = slice(int(held[0]) + 15, int(held[0]) + 45)
+    boxes, visible = _hidden(rec, carried, tool)
     by_nan_rows = _batch(rec, boxes, None)  # no visible: a box of NaN only is absent
     assert not by_nan_rows.equals(esec.chain_from_recording(rec))
     assert by_nan_rows.equals(_batch(rec, boxes, visible))
     assert by_nan_rows.equals(_stream(rec, boxes, visible))
     # An absent object's box is not read: any numbers there give the same chain.
     garbage = boxes.copy()
-    garbage[carried, rec.index(OBJ)] = [np.inf, -1.0, np.nan, 5.0, 0.0, 1e300]
+    garbage[carried, rec.index(tool)] = [np.inf, -1.0, np.nan, 5.0, 0.0, 1e300]
     assert by_nan_rows.equals(_batch(rec, garbage, visible))
     assert by_nan_rows.equals(_stream(rec, garbage, visible))
 
