@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
-from typing import Any, Final, Protocol
+from typing import Any, Final, Protocol, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -688,8 +688,18 @@ class _Smoother:
     def __init__(self, n: int) -> None:
         self.state = np.zeros((n, 6))
         self.active = np.zeros(n, dtype=np.bool_)
+        self._all_active = n == 0  # every object seen in the frame before
 
-    def push(self, boxes: Floats, visible: Bools, alpha: float) -> Floats:
+    def push(self, boxes: Floats, visible: Bools, alpha: float, all_visible: bool | None = None
+             ) -> Floats:
+        """``all_visible``: whether ``visible`` is all True, if the caller knows."""
+        if all_visible is None:
+            all_visible = bool(visible.all())
+        if all_visible and self._all_active:
+            # Every object seen now and before: the masks below select y (or the boxes).
+            out = (alpha * boxes + (1.0 - alpha) * self.state) if alpha < 1.0 else boxes.copy()
+            self.state = out
+            return out
         out = np.where(visible[:, None], boxes, np.nan)
         if alpha < 1.0:
             # One step of lfilter([α], [1, α - 1]) with the state as its initial
@@ -698,18 +708,56 @@ class _Smoother:
             out = np.where((visible & self.active)[:, None], y, out)
         self.state = np.where(visible[:, None], out, self.state)
         self.active = visible.copy()
+        self._all_active = all_visible
         return out
+
+
+def _free_step(i: Ints, j: Ints, n: int) -> Callable[[Bools], Bools]:
+    """:func:`_free` of one streamed frame (``near (pairs,)``): the same booleans with
+    fewer and cheaper gathers (per-call cost dominates at a frame's few pairs)."""
+    def free(near: Bools) -> Bools:
+        busy = np.zeros(n, dtype=np.bool_)
+        k = near.nonzero()[0]
+        busy[i.take(k)] = True
+        busy[j.take(k)] = True
+        out: Bools = ~(busy.take(i) & busy.take(j))
+        return out
+    return free
+
+
+_TN_PACKED: Final = np.array([_N_PACKED, _T_PACKED], dtype=np.int16)
+
+
+def _packed_step(touch: Bools, static: Codes, dynamic: Codes) -> npt.NDArray[np.int16]:
+    """:func:`_packed_codes` of present pairs (no A, no X) in fewer passes: the same
+    integers (``t + s·32 + d``, exact in int16)."""
+    out = static.astype(np.int16)
+    out *= np.int16(_PACK)
+    out += dynamic
+    out += _TN_PACKED.take(touch.view(np.uint8))
+    return out
+
+
+def _read_only(a: npt.NDArray[Any]) -> npt.NDArray[Any]:
+    a.setflags(write=False)
+    return a
 
 
 class RobustTracker:
     """Streaming form of :func:`robust_relations`: ``push`` one frame's boxes (file
     coordinates, NaN rows invisible) returns its ``(touch, static, dynamic)`` codes.
 
-    Per object, ring buffers keep the smoothed boxes and centres of the dynamic window.
-    Pairs whose outcome is fixed (centres beyond the neighbour radius and gap beyond every
-    contact threshold: N, O, Q, not near, not held, no GC/MA state) are found with one
-    centre-distance bound and skip all other work, so that the cost follows the pairs that
-    are neighbours; when most pairs are, all are computed at once (the same numbers).
+    Per object, ring buffers keep the smoothed boxes and centres of the dynamic window;
+    per pair, rings keep the gap, centre offset and distance of the same frames, so that a
+    window's reference values are read, not recomputed (the very numbers: the same
+    expressions on the same boxes, computed at that frame). Pairs whose outcome is fixed
+    (centres beyond the neighbour radius and gap beyond every contact threshold: N, O, Q,
+    not near, not held, no GC/MA state) are found with one centre-distance bound and skip
+    all other work, so that the cost follows the pairs that are neighbours; when most pairs
+    are, all are computed at once (the same numbers). At a frame's few pairs the cost is
+    the number of numpy calls, not their size: while every object is seen and no run
+    started inside a window, the masks and per-pair reference rows are skipped (they would
+    select everything).
     """
 
     def __init__(
@@ -732,9 +780,22 @@ class RobustTracker:
         self._objs = np.arange(n)
         self._box_ring = np.full((w, n, 6), np.nan)
         self._centre_ring = np.full((w, n, 3), np.nan)
+        # Per pair and frame of the window: gap, centre offset, centre distance, and which
+        # pairs that frame computed (None: none yet).
+        self._gap_ring = np.full((w, n_pairs), np.nan)
+        self._off_ring = np.full((w, n_pairs, 3), np.nan)
+        self._dist_ring = np.full((w, n_pairs), np.nan)
+        self._ring_pairs: list[slice | Ints | None] = [None] * w
         self._refs = np.zeros((2, n), dtype=np.intp)
         self._starts = np.full(n, -1, dtype=np.intp)
+        self._pair_starts: Ints | None = None  # max of the two run starts, per pair
+        self._latest_start = -1
         self._was = np.zeros(n, dtype=np.bool_)
+        self._was_all = n == 0
+        self._since_zero = False
+        self._seen_all = _read_only(np.ones(n, dtype=np.bool_))
+        self._both_all = _read_only(np.ones(n_pairs, dtype=np.bool_))
+        self._no_pairs = _read_only(np.zeros(n_pairs, dtype=np.bool_))
         self._moving = np.zeros(n, dtype=np.bool_)
         self._state = _Held(*(np.zeros(n_pairs, dtype=np.bool_) for _ in range(3)))
         self._may_arrive = _may_arrive(objects, pairs)
@@ -749,6 +810,16 @@ class RobustTracker:
         self._far_codes = np.full(n_pairs, _N_PACKED + np.int16(
             int(Symbol.O) * _PACK + int(Symbol.Q)), dtype=np.int16)
         self._all = n_pairs <= 64  # few pairs: bounding them costs more than it saves
+        # The pairs computed in the frame before (None: all) and their per-pair constants.
+        self._prev_c: Ints | None = None
+        # The bound's inputs and answers of the frame before (see _candidates).
+        self._bound_boxes: Floats | None = None
+        self._bound_reach = 0.0
+        self._bound_hit = np.zeros(n_pairs, dtype=np.bool_)
+        self._pairs_of = [np.flatnonzero((self._i == o) | (self._j == o)) for o in range(n)]
+        self._per_c: tuple[Ints, Ints, Ints, Bools, Bools] | None = None
+        self._calm_since = 0
+        self._codes: tuple[Codes, Codes, Codes] | None = None
         self._dwell_frames = p.duration_frames(fps)
         self._last: npt.NDArray[np.int16] | None = None
         self._last_presence = np.zeros(n_pairs, dtype=np.bool_)
@@ -776,107 +847,236 @@ class RobustTracker:
             self._tols[key] = got
         return got
 
+    def _ring_has(self, row: int, c: slice | Ints) -> bool:
+        """Whether the pair rings' ``row`` holds every pair of ``c`` (that frame computed
+        them)."""
+        had = self._ring_pairs[row]
+        if had is None:
+            return False
+        if isinstance(had, slice):
+            return True
+        if isinstance(c, slice):
+            return False
+        return had is c or (had.size == c.size and had.tobytes() == c.tobytes())
+
+    def _candidates(self, smooth: Floats, cen: Floats, reach: float) -> slice | Ints:
+        """The pairs that may be neighbours or near (``slice(None)``: most pairs, all).
+
+        The bound of a pair whose two boxes are the very ones of the frame before gives
+        the answer it gave then: only the pairs of objects that moved are bounded again
+        (all pairs when many moved or the reach changed)."""
+        i, j = self._i, self._j
+        before = self._bound_boxes
+        k: Ints | None = None
+        if before is not None and reach == self._bound_reach:
+            moved = (smooth != before).any(axis=1).nonzero()[0]  # NaN rows count as moved
+            if moved.size == 1:
+                k = self._pairs_of[int(moved[0])]
+            elif moved.size * 4 < self.n:
+                k = (np.concatenate([self._pairs_of[o] for o in moved.tolist()])
+                     if moved.size else moved)
+        self._bound_boxes, self._bound_reach = smooth, reach
+        ik, jk = (i, j) if k is None else (i.take(k), j.take(k))
+        # Centres further apart than the radius and than the two half diagonals plus
+        # the reach cannot be neighbours nor near (|c_i - c_j| <= h_i + gap + h_j).
+        half = 0.5 * _norm(smooth[:, 3:] - smooth[:, :3])
+        d = cen.take(ik, axis=0) - cen.take(jk, axis=0)
+        dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+        bound = np.maximum(half.take(ik) + half.take(jk) + reach, self.p.neighbour_radius)
+        bound *= 1 + 1e-9
+        hit = (dx * dx + dy * dy + dz * dz) <= bound * bound
+        if k is None:
+            self._bound_hit = hit
+        else:
+            self._bound_hit[k] = hit
+        c = self._bound_hit.nonzero()[0]
+        if c.size * 5 >= 4 * i.size:
+            return slice(None)
+        return c
+
     def push(
         self,
         boxes: Floats,
         visible: Bools,
-        absent: Bools,
+        absent: Bools | None,
         destroyed: Bools,
         cubes: Floats | None = None,
         points: Mapping[int, Floats | None] | None = None,
+        canonical: Floats | None = None,
     ) -> tuple[Codes, Codes, Codes]:
+        """One frame. ``absent`` is not read (a pair is absent where one of its objects is
+        not ``visible``; kept for the callers); ``canonical``: the frame's canonical boxes
+        with NaN rows where not visible, if the caller has them."""
         from esec.relations import static_from_planes
 
         p = self.p
         f = self.frame
         self.frame += 1
         raw_v = np.asarray(visible, dtype=np.bool_)
-        raw_canon = canonical_boxes(np.where(raw_v[:, None], boxes, np.nan), self.up)
+        raw_canon = (canonical_boxes(np.where(raw_v[:, None], boxes, np.nan), self.up)
+                     if canonical is None else canonical)
         est = self.meter.push(raw_canon, raw_v)
         exact_geometry = cubes is not None or points is not None
         bridge = 0 if exact_geometry else self._dwell_frames - 1
-        self._since = np.where(raw_v, 0, self._since + 1)
-        self._held_box = np.where(raw_v[:, None], raw_canon, self._held_box)
-        v = self._since <= bridge
-        canon = np.where(v[:, None], self._held_box, np.nan)
+        if raw_v.all():
+            # Every object seen: no drop-out to bridge (the masks would keep every row).
+            if not self._since_zero:
+                self._since = np.zeros(self.n, dtype=np.int64)
+                self._since_zero = True
+            self._held_box = raw_canon
+            v, v_all, canon = self._seen_all, True, raw_canon
+        else:
+            self._since = np.where(raw_v, 0, self._since + 1)
+            self._since_zero = False
+            self._held_box = np.where(raw_v[:, None], raw_canon, self._held_box)
+            v = self._since <= bridge
+            v_all = bool(v.all())
+            canon = np.where(v[:, None], self._held_box, np.nan)
         sig, exact = (est.gap, est.exact) if p.noise_scale > 0 else (0.0, True)
         size = est.size if p.noise_scale > 0 else 0.0
         noisy = (not exact) and not exact_geometry
         alpha = self.alpha if noisy else 1.0
-        smooth = self.smoother.push(canon, v, alpha)
+        smooth = self.smoother.push(canon, v, alpha, v_all)
         eff = sig * smoothing_gain(alpha) if noisy else 0.0
         unknown = f < _UNMEASURED and p.noise_scale > 0 and not exact_geometry
         evidence = p.comotion_ratio > 0 and (
             (noisy and size > p.evidence_noise) or unknown)
         tol, reach = self._tolerance(float(eff), evidence)
-        self._starts = np.where(v & ~self._was, f, self._starts)
+        i, j = self._i, self._j
+        if not (v_all and self._was_all):
+            self._starts = np.where(v & ~self._was, f, self._starts)
+            self._pair_starts = None
+        if self._pair_starts is None:
+            self._pair_starts = np.maximum(self._starts.take(i), self._starts.take(j))
+            self._latest_start = int(self._starts.max()) if self.n else -1
         self._was = v
+        self._was_all = v_all
         w = self.window + 1
         row = f % w
         # Per object: centre, displacement over its dynamic and rest windows, "moves".
         cen = _centres(smooth)
         self._box_ring[row] = smooth
         self._centre_ring[row] = cen
-        refs = self._refs
-        np.maximum(max(f - self.window, 0), self._starts, out=refs[0])
-        np.maximum(max(f - self.rest, 0), self._starts, out=refs[1])
-        np.remainder(refs, w, out=refs)
-        disp = cen - self._centre_ring[refs, self._objs]
+        first_w, first_r = max(f - self.window, 0), max(f - self.rest, 0)
+        # No visible run started inside the windows: each reaches back to one row (the rest
+        # window is the shorter).
+        one_row = self._latest_start <= first_w
+        if one_row:
+            disp = cen - self._centre_ring[[first_w % w, first_r % w]]
+        else:
+            refs = self._refs
+            np.maximum(first_w, self._starts, out=refs[0])
+            np.maximum(first_r, self._starts, out=refs[1])
+            np.remainder(refs, w, out=refs)
+            disp = cen - self._centre_ring[refs, self._objs]
         norms = _norm(disp)
         mov_on, mov_off = _moves_events(norms[0], tol, v)
         self._moving = mov_on | (self._moving & ~mov_off)
         still_o = norms[1] <= tol.move_on
-        i, j = self._i, self._j
-        both_all = v[i] & v[j]
-        c: slice | Ints = slice(None)
-        if not self._all:
-            # Centres further apart than the radius and than the two half diagonals plus
-            # the reach cannot be neighbours nor near (|c_i - c_j| <= h_i + gap + h_j).
-            half = 0.5 * _norm(smooth[:, 3:] - smooth[:, :3])
-            d = cen[i] - cen[j]
-            dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
-            bound = np.maximum(half[i] + half[j] + reach, p.neighbour_radius) * (1 + 1e-9)
-            c = np.flatnonzero((dx * dx + dy * dy + dz * dz) <= bound * bound)
-            if c.size * 5 >= 4 * i.size:
-                c = slice(None)
-        ic, jc = i[c], j[c]
-        now_i, now_j = smooth.T[:, ic], smooth.T[:, jc]
+        both_all = self._both_all if v_all else v.take(i) & v.take(j)
+        c: slice | Ints = slice(None) if self._all else self._candidates(smooth, cen, reach)
+        full = isinstance(c, slice)
+        cs = cast(Ints, c)  # read only where not full
+        destroyed = np.asarray(destroyed, dtype=np.bool_)
+        any_destroyed = bool(destroyed.any())
+        if full:
+            ic, jc = i, j
+            may_arrive, support_at_rest = self._may_arrive, self._support_at_rest
+            self._prev_c = None
+            self._calm_since = f
+        else:
+            prev = self._prev_c
+            if prev is not None and prev.size == cs.size and prev.tobytes() == cs.tobytes():
+                c = cs = prev  # the same pairs as the frame before
+            else:
+                self._per_c = (cs, i.take(cs), j.take(cs), self._may_arrive.take(cs),
+                               self._support_at_rest.take(cs))
+            assert self._per_c is not None
+            _, ic, jc, may_arrive, support_at_rest = self._per_c
+            if not (c is prev and v_all and not any_destroyed):
+                self._calm_since = f
+            self._prev_c = cs
+        # Calm for longer than the minimum duration and the trend window: the same pairs
+        # computed in every frame, every object seen, none destroyed. Then every other pair
+        # has held N, O, Q long enough, and only the computed pairs' entries can change.
+        quiet = (not full and f - self._calm_since > max(self._dwell_frames, self._trend_w)
+                 and self._last_presence is self._no_pairs)
+        now_i, now_j = smooth.take(ic, axis=0).T, smooth.take(jc, axis=0).T
         ov = _overlap(now_i, now_j)
         gap = _gap(ov)
-        off = cen[ic] - cen[jc]
-        s_ij = np.maximum(self._starts[ic], self._starts[jc])
-        ref = np.maximum(max(f - self.window, 0), s_ij) % w
-        ref_r = np.maximum(max(f - self.rest, 0), s_ij) % w
-        off_r = self._centre_ring[ref_r, ic] - self._centre_ring[ref_r, jc]
+        cen_i, cen_j = cen.take(ic, axis=0), cen.take(jc, axis=0)
+        off = cen_i - cen_j
         d_w = disp[0]
-        pair_norms = _norm(np.concatenate((off, off_r, off - off_r, d_w[ic] - d_w[jc])))
-        pair_norms = pair_norms.reshape(4, -1)
-        dist, dist_r = pair_norms[0], pair_norms[1]
-        both = both_all[c]
-        if p.dynamic_distance == "gap":
-            delta = gap - _gap(_overlap(self._box_ring[ref, ic].T, self._box_ring[ref, jc].T))
+        dd = d_w.take(ic, axis=0) - d_w.take(jc, axis=0)
+        row_w, row_r = first_w % w, first_r % w
+        if one_row and self._ring_has(row_r, c):
+            off_r = self._off_ring[row_r] if full else self._off_ring[row_r].take(cs, axis=0)
+            pair_norms = _norm(np.concatenate((off, off - off_r, dd))).reshape(3, -1)
+            dist, rel = pair_norms[0], pair_norms[1]
+            dist_r = self._dist_ring[row_r] if full else self._dist_ring[row_r].take(cs)
+            dd_norm = pair_norms[2]
         else:
-            delta = dist - _norm(self._centre_ring[ref, ic] - self._centre_ring[ref, jc])
+            if one_row:
+                ring_r = self._centre_ring[row_r]
+                off_r = ring_r.take(ic, axis=0) - ring_r.take(jc, axis=0)
+            else:
+                s_ij = self._pair_starts if full else self._pair_starts.take(cs)
+                ref_r = np.maximum(first_r, s_ij) % w
+                off_r = self._centre_ring[ref_r, ic] - self._centre_ring[ref_r, jc]
+            pair_norms = _norm(np.concatenate((off, off_r, off - off_r, dd))).reshape(4, -1)
+            dist, dist_r, rel, dd_norm = pair_norms
+        both = both_all if full else (self._both_all[: cs.size] if v_all else both_all.take(cs))
+        gap_distance = p.dynamic_distance == "gap"
+        if one_row and self._ring_has(row_w, c):
+            ring = self._gap_ring if gap_distance else self._dist_ring
+            at_w = ring[row_w] if full else ring[row_w].take(cs)
+            delta = (gap if gap_distance else dist) - at_w
+        else:
+            if one_row:
+                ref: int | Ints = row_w
+            else:
+                s_ij = self._pair_starts if full else self._pair_starts.take(cs)
+                ref = np.maximum(first_w, s_ij) % w
+            if gap_distance:
+                delta = gap - _gap(_overlap(self._box_ring[ref, ic].T, self._box_ring[ref, jc].T))
+            else:
+                delta = dist - _norm(self._centre_ring[ref, ic] - self._centre_ring[ref, jc])
+        # This frame's pair values, for the windows of the frames to come.
+        if full:
+            self._gap_ring[row] = gap
+            self._off_ring[row] = off
+            self._dist_ring[row] = dist
+        else:
+            self._gap_ring[row, c] = gap
+            self._off_ring[row, c] = off
+            self._dist_ring[row, c] = dist
+        self._ring_pairs[row] = c
         within = dist <= p.neighbour_radius
         cand = both & (within | (gap <= reach))
         gc_on, ma_on = (delta < -tol.dist_on) & cand, (delta > tol.dist_on) & cand
         if self._trend_w:
-            cur = gap if p.dynamic_distance == "gap" else dist
+            cur = gap if gap_distance else dist
             row_t = f % self._trend_w
-            self._seen_ring[row_t] = np.nan
-            self._seen_ring[row_t, c] = np.where(cand, cur, np.nan)
+            if full:
+                self._seen_ring[row_t] = np.where(cand, cur, np.nan)
+            else:
+                if not quiet:  # (quiet: the other pairs' entries are NaN already)
+                    self._seen_ring[row_t] = np.nan
+                self._seen_ring[row_t, c] = np.where(cand, cur, np.nan)
             # The extremes matter only where the rate test already passes (few pairs, each
             # a candidate now: fmin / fmax skip the NaN of the other frames).
-            need = np.flatnonzero(gc_on | ma_on)
+            need = (gc_on | ma_on).nonzero()[0]
             if need.size:
-                cols = need if isinstance(c, slice) else c[need]
-                seen = self._seen_ring[:, cols]
-                rise, fall = _trend(cur[need], np.fmin.reduce(seen, axis=0),
+                cols = need if full else cs.take(need)
+                seen = self._seen_ring.take(cols, axis=1)
+                rise, fall = _trend(cur.take(need), np.fmin.reduce(seen, axis=0),
                                     np.fmax.reduce(seen, axis=0), tol)
                 gc_on[need] &= fall
                 ma_on[need] &= rise
-        gc = gc_on | (self._gc[c] & (delta <= -tol.dist_off) & cand)
-        ma = ma_on | (self._ma[c] & (delta >= tol.dist_off) & cand)
+        gc_before = self._gc if full else self._gc.take(cs)
+        ma_before = self._ma if full else self._ma.take(cs)
+        gc = gc_on | (gc_before & (delta <= -tol.dist_off) & cand)
+        ma = ma_on | (ma_before & (delta >= tol.dist_off) & cand)
         if exact_geometry:
             raw = np.where(raw_v[:, None], boxes, np.nan)[None]
             cseq = None if cubes is None else cubes[None]
@@ -887,32 +1087,35 @@ class RobustTracker:
                 cseq, pseq, cache=self._clouds, first_frame=f))
         else:
             enter, keep = gap <= tol.enter, gap <= tol.leave
-        mi, mj = self._moving[ic], self._moving[jc]
+        moving = self._moving
+        mi, mj = moving.take(ic), moving.take(jc)
         nw = norms[0]
-        together = _comove(pair_norms[3], nw[ic], nw[jc], mi, mj, p.comotion_ratio)
+        together = _comove(dd_norm, nw.take(ic), nw.take(jc), mi, mj, p.comotion_ratio)
         before = self._state
         touch, held = _contact(
-            _Step, _Held(before.near[c], before.held[c], before.token[c]), tol, enter, keep,
-            gap, _support(ov), dist, dist_r, pair_norms[2], together,
-            still_o[ic] | still_o[jc], both, self._may_arrive[c],
-            None if p.reach_comotion <= 0 else _free(ic, jc, self.n),
-            self._support_at_rest[c] & (not unknown),
+            _Step,
+            before if full else _Held(before.near.take(cs), before.held.take(cs),
+                                      before.token.take(cs)),
+            tol, enter, keep, gap, _support(ov), dist, dist_r, rel, together,
+            still_o.take(ic) | still_o.take(jc), both,
+            may_arrive, None if p.reach_comotion <= 0 else _free_step(ic, jc, self.n),
+            self._no_pairs[: ic.size] if unknown else support_at_rest,
         )
         neighbours = within | touch
         static = static_from_planes(now_i, now_j, touch, p, tol.inside, overlap=ov,
                                     near=neighbours)
         dynamic = _codes(touch, gc, ma, mi, mj, neighbours)
-        absent_now = ~both_all
-        destroyed = np.asarray(destroyed, dtype=np.bool_)
-        if isinstance(c, slice):
+        if quiet:
+            return self._quiet_codes(cs, held, gc, ma, _packed_step(touch, static, dynamic))
+        if full:
             self._state, self._gc, self._ma = held, gc, ma
-            packed = _packed_codes(touch, static, dynamic, absent_now, destroyed)
+            packed = _packed_step(touch, static, dynamic)
         else:
             # The others: apart beyond every threshold (the arrival token set), N, O, Q.
             near = np.zeros(i.size, dtype=np.bool_)
             near[c] = held.near
             # A pair skipped because one of the two is not seen keeps its hold (as above).
-            kept = before.held & ~both_all
+            kept = np.zeros(i.size, dtype=np.bool_) if v_all else before.held & ~both_all
             kept[c] = held.held
             token = both_all.copy()
             token[c] = held.token
@@ -922,16 +1125,56 @@ class RobustTracker:
             self._ma = np.zeros(i.size, dtype=np.bool_)
             self._ma[c] = ma
             packed = self._far_codes.copy()
-            packed[c] = _packed_codes(touch, static, dynamic, absent_now[c], destroyed[c])
-            packed = np.where(destroyed, _X_PACKED, np.where(absent_now, _A_PACKED, packed))
-        presence = absent_now | destroyed
+            packed[c] = _packed_step(touch, static, dynamic)
+        if not v_all:
+            np.putmask(packed, ~both_all, _A_PACKED)
+        if any_destroyed:
+            np.putmask(packed, destroyed, _X_PACKED)
+        presence = (~both_all | destroyed) if (any_destroyed or not v_all) else self._no_pairs
         if self._last is None or self._dwell_frames <= 1:
             self._run = np.ones(packed.shape, dtype=np.int64)
-            self._out = packed
+            self._out = packed.copy()
         else:
-            self._run = np.where(packed == self._last, self._run + 1, 1)
-            at_once = presence != self._last_presence
-            self._out = np.where((self._run >= self._dwell_frames) | at_once, packed, self._out)
+            # run + 1 where the triple is the one of the frame before, else 1.
+            run = self._run
+            np.multiply(run, packed == self._last, out=run)
+            run += 1
+            accept = run >= self._dwell_frames
+            if presence is not self._no_pairs or self._last_presence is not self._no_pairs:
+                accept |= presence != self._last_presence
+            np.copyto(self._out, packed, where=accept)
         self._last = packed
         self._last_presence = presence
-        return _unpack(self._out)
+        out = self._out
+        codes = _UNPACK[0].take(out), _UNPACK[1].take(out), _UNPACK[2].take(out)
+        if not full:  # kept for the quiet frames to come, which update their entries
+            self._codes = codes[0].copy(), codes[1].copy(), codes[2].copy()
+        return codes
+
+    def _quiet_codes(self, c: Ints, held: _Held, gc: Bools, ma: Bools,
+                     packed: npt.NDArray[np.int16]) -> tuple[Codes, Codes, Codes]:
+        """The end of :meth:`push` in a quiet frame: the computed pairs ``c`` update their
+        entries of the states, the minimum duration and the codes in place (the others
+        would be written as they are)."""
+        assert self._last is not None and self._codes is not None
+        state = self._state
+        state.near[c] = held.near
+        state.held[c] = held.held
+        state.token[c] = held.token
+        self._gc[c] = gc
+        self._ma[c] = ma
+        if self._dwell_frames <= 1:
+            out = packed
+        else:
+            run = self._run.take(c)
+            run *= packed == self._last.take(c)
+            run += 1
+            out = np.where(run >= self._dwell_frames, packed, self._out.take(c))
+            self._run[c] = run
+        self._last[c] = packed
+        self._out[c] = out
+        t, s, d = self._codes
+        t[c] = _UNPACK[0].take(out)
+        s[c] = _UNPACK[1].take(out)
+        d[c] = _UNPACK[2].take(out)
+        return t.copy(), s.copy(), d.copy()

@@ -219,11 +219,11 @@ def static_from_planes(
         overlap = np.minimum(hi_a, hi_b)
         overlap -= np.maximum(lo_a, lo_b)
     ov = overlap >= 0  # no exception condition on this axis (strict ">")
-    shifted = hi_a > hi_b
-    shifted &= lo_a > lo_b
-    below = hi_a < hi_b
-    below &= lo_a < lo_b
-    shifted |= below
+    # Each comparison of the two boxes' bounds once, all six at a time (rows 0-2 the
+    # minima, 3-5 the maxima).
+    gt, lt, ge, le = a > b, a < b, a >= b, a <= b
+    shifted = gt[3:] & gt[:3]
+    shifted |= lt[3:] & lt[:3]
     l0, l1, l2 = np.maximum(overlap, 0.0)
     vertical = ov[0] & ov[1]
     vertical &= shifted[2]
@@ -233,31 +233,22 @@ def static_from_planes(
     lat1 &= shifted[1]
     lateral_shadow = np.maximum(np.where(lat0, l1 * l2, -1.0), np.where(lat1, l0 * l2, -1.0))
     take_vertical = vertical & (l0 * l1 >= lateral_shadow)
-    # Category, then one table lookup with the touch state (fewer passes than masks).
-    cat = np.where(
-        take_vertical,
-        np.where(a[5] > b[5], _I8(_CAT_AB), _I8(_CAT_BE)),
-        np.where(lat0 | lat1, _I8(_CAT_AR), _I8(_CAT_O)),
-    )
     margin = params.inside_margin if inside_margin is None else np.asarray(inside_margin)
     # Inside(a, b) in the canonical frame (thesis §4.5, translated from y-down): a's extents
     # within b's laterally and min2_b <= min2_a < max2_b - margin; Surround = Inside(b, a).
-    lo_in = lo_b <= lo_a
-    hi_in = hi_a <= hi_b
-    inside = lo_in[0] & lo_in[1]
-    inside &= lo_in[2]
-    inside &= hi_in[0]
-    inside &= hi_in[1]
+    # (ge[:3]: min_b <= min_a, le[3:]: max_a <= max_b; le[:3] and ge[3:] the converse.)
+    inside = ge[0] & ge[1]
+    inside &= ge[2]
+    inside &= le[3]
+    inside &= le[4]
     inside &= a[2] < b[5] - margin
-    lo_out = lo_a <= lo_b
-    hi_out = hi_b <= hi_a
-    surround = lo_out[0] & lo_out[1]
-    surround &= lo_out[2]
-    surround &= hi_out[0]
-    surround &= hi_out[1]
+    surround = le[0] & le[1]
+    surround &= le[2]
+    surround &= ge[3]
+    surround &= ge[4]
     surround &= b[2] < a[5] - margin
     both = inside & surround
-    if np.any(both):
+    if both.any():
         top_a, top_b = a[5], b[5]
         inside = np.where(both, top_a < top_b, inside)
         surround = np.where(both, top_a > top_b, surround)
@@ -265,12 +256,36 @@ def static_from_planes(
         # Centre distance written out per component, as _distance does.
         dx, dy, dz = (a[:3] + a[3:]) * 0.5 - (b[:3] + b[3:]) * 0.5
         near = (np.sqrt(dx * dx + dy * dy + dz * dz) <= params.neighbour_radius) | t
-    shape = np.broadcast_shapes(cat.shape, inside.shape, surround.shape, near.shape, t.shape)
+    return _static_codes(take_vertical, a[5] > b[5], lat0 | lat1, inside, surround,
+                         np.asarray(near, dtype=bool), t, params.around)
+
+
+#: Arrays up to this size take the decision by one table lookup (per-call cost dominates).
+_SMALL: Final = 4096
+_STATIC_LUTS: dict[str, Codes] = {}
+
+
+def _static_decision(
+    take_vertical: Bools, above: Bools, lateral: Bools, inside: Bools, surround: Bools,
+    near: Bools, t: Bools, around: str,
+) -> Codes:
+    """The static code from the conditions of :func:`static_from_planes` (broadcasting)."""
+    # Category, then one table lookup with the touch state (fewer passes than masks).
+    cat = np.where(
+        take_vertical,
+        np.where(above, _I8(_CAT_AB), _I8(_CAT_BE)),
+        np.where(lateral, _I8(_CAT_AR), _I8(_CAT_O)),
+    )
+    shape = cat.shape
+    if not (inside.shape == shape and surround.shape == shape and near.shape == shape
+            and t.shape == shape):  # (the stream's case: one shape, nothing to broadcast)
+        shape = np.broadcast_shapes(cat.shape, inside.shape, surround.shape, near.shape,
+                                    t.shape)
     if cat.shape != shape:
         cat = np.broadcast_to(cat, shape).copy()
     np.putmask(cat, inside, _I8(_CAT_IN))
     np.putmask(cat, surround & ~inside, _I8(_CAT_SA))
-    if params.around == "lateral":
+    if around == "lateral":
         # The prose of §4.5: the lateral space within the radius is Around, whatever the
         # boxes' overlap on the other axes (a hand gone up and away from a block's side).
         np.putmask(cat, cat == _CAT_O, _I8(_CAT_AR))
@@ -279,6 +294,29 @@ def static_from_planes(
     idx *= 2
     idx += t
     out: Codes = _STATIC_TABLE[idx]
+    return out
+
+
+def _static_codes(
+    take_vertical: Bools, above: Bools, lateral: Bools, inside: Bools, surround: Bools,
+    near: Bools, t: Bools, around: str,
+) -> Codes:
+    """:func:`_static_decision`; for small arrays of one shape by a lookup in its own
+    table of the 128 combinations of the seven conditions (the same codes)."""
+    conds = (take_vertical, above, lateral, inside, surround, near, t)
+    shape = take_vertical.shape
+    if take_vertical.size > _SMALL or any(c.shape != shape for c in conds[1:]):
+        return _static_decision(*conds, around)
+    lut = _STATIC_LUTS.get(around)
+    if lut is None:
+        bits = (np.arange(128)[:, None] >> np.arange(6, -1, -1)) & 1 == 1
+        lut = _static_decision(*bits.T, around)  # type: ignore[call-arg]
+        _STATIC_LUTS[around] = lut
+    idx = take_vertical.astype(np.uint8)
+    for c in conds[1:]:
+        idx <<= 1
+        idx |= c
+    out: Codes = lut.take(idx)
     return out
 
 
@@ -645,7 +683,10 @@ class RelationTracker:
         )
         self._starts = np.full(n, -1, dtype=np.intp)
         self._was_visible = np.zeros(n, dtype=bool)
+        self._was_all = n == 0
         self._destroyed = np.zeros(n, dtype=bool)
+        self._none_destroyed = np.zeros(self.pairs.shape[0], dtype=bool)
+        self._none_destroyed.setflags(write=False)
         self.frame = 0  # index of the next frame to be pushed
         self._robust = (
             RobustTracker(self.objects, fps, up, self.pairs, params) if params.robust else None
@@ -680,8 +721,9 @@ class RelationTracker:
                 f"expected boxes ({n}, 6), visible ({n},), cubes ({n}, 10); got "
                 f"{b.shape}, {v.shape}, {None if c is None else c.shape}",
             )
-        if np.any(~np.isfinite(b[v])):
-            bad = int(np.flatnonzero(v & ~np.all(np.isfinite(b), axis=1))[0])
+        finite = np.isfinite(b)
+        if not finite.all() and not finite[v].all():
+            bad = int(np.flatnonzero(v & ~np.all(finite, axis=1))[0])
             raise RecordingError(
                 "<stream>", f"{where}.{self.objects[bad].id}", "visible box is not finite"
             )
@@ -692,10 +734,14 @@ class RelationTracker:
                     "<stream>", f"{where}.points", f"unknown object index {unknown[0]!r}"
                 )
         f = self.frame
-        b = np.where(v[:, None], b, np.nan)
+        seen_all = bool(v.all())
+        if not seen_all:
+            b = np.where(v[:, None], b, np.nan)
         i, j = self.pairs[:, 0], self.pairs[:, 1]
-        self._starts = np.where(v & ~self._was_visible, f, self._starts)
+        if not (seen_all and self._was_all):  # else no run starts
+            self._starts = np.where(v & ~self._was_visible, f, self._starts)
         self._was_visible = v
+        self._was_all = seen_all
         children = self._children
         if children.size:
             self._destroyed[self._parents[children[v[children]]]] = True
@@ -703,9 +749,9 @@ class RelationTracker:
         self.canonical = canon
         if self._robust is not None:
             self.frame += 1
-            t, s, d = self._robust.push(
-                b, v, ~(v[i] & v[j]), self._destroyed[i] | self._destroyed[j], c, points
-            )
+            destroyed = (self._destroyed.take(i) | self._destroyed.take(j)
+                         if self._destroyed.any() else self._none_destroyed)
+            t, s, d = self._robust.push(b, v, None, destroyed, c, points, canonical=canon)
             return FrameRelations(touch=t, static=s, dynamic=d)
         centres = centres_from_boxes(canon)
         self._ring[f % (self.window + 1)] = centres

@@ -253,7 +253,11 @@ class EventGrouper:
         """``push_block`` of one frame ``g`` after the first (the streaming hot path)."""
         out: list[Event] = []
         assert self._last is not None
-        changed = not np.array_equal(row, self._last)
+        last = self._last
+        if row.dtype == last.dtype and row.shape == last.shape and row.dtype.kind in "biu":
+            changed = row.tobytes() != last.tobytes()  # integer codes: the same test, cheaper
+        else:
+            changed = not np.array_equal(row, last)
         if self.window == 1 and self.settle == 1:
             if changed:
                 self._current = row.copy()

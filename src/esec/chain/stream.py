@@ -158,6 +158,10 @@ class ChainCore:
         self._tracker: RoleTracker | None = None
         self._columns: list[Column] = []
         self._specs: tuple[int, _PairSpecs] | None = None
+        #: _live_pairs' specs with the rows of the three aspects and the latest start.
+        self._column_specs: tuple[
+            _PairSpecs, npt.NDArray[np.intp], npt.NDArray[np.intp], npt.NDArray[np.intp],
+            npt.NDArray[np.intp], npt.NDArray[np.bool_], int] | None = None
         if (self.params.event_window > 0 or self.params.dynamic_settling > 0) and fps is None:
             raise ChainError(f"{source}: an event window needs the frame rate (fps)")
         self._events = EventGrouper(
@@ -186,6 +190,12 @@ class ChainCore:
         boxes: npt.ArrayLike | None = None,
     ) -> list[Column]:
         """One frame: ``(P,)`` codes, ``(N,)`` visibility, ``(N, 6)`` canonical boxes."""
+        tracker = self._tracker
+        if (tracker is not None and tracker.full and not self._finished
+                and self._filters[0].min_hold <= 1):
+            # Every role given and no hold filter: the frame's column directly (what
+            # push_block does for one frame, without its blocks and role steps).
+            return self._push_column(touch, static, dynamic)
         return self.push_block(
             np.asarray(touch)[None], np.asarray(static)[None], np.asarray(dynamic)[None],
             np.asarray(visible)[None], None if boxes is None else np.asarray(boxes)[None],
@@ -254,6 +264,29 @@ class ChainCore:
             columns[a:b, rows + 2 * N_PAIRS] = d[a:b, pcol]
         self._f += k
         return [self._append(event) for event in self._events.push_block(columns)]
+
+    def _push_column(
+        self, touch: npt.ArrayLike, static: npt.ArrayLike, dynamic: npt.ArrayLike
+    ) -> list[Column]:
+        f0 = self._f
+        specs = self._live_pairs()
+        if self._column_specs is None or self._column_specs[0] is not specs:
+            rows, pcol, flip, start = specs
+            self._column_specs = (specs, rows, rows + N_PAIRS, rows + 2 * N_PAIRS, pcol, flip,
+                                  int(start.max()) if start.size else -1)
+        _, rows_t, rows_s, rows_d, pcol, flip, latest = self._column_specs
+        column = np.full(N_ROWS, _U, dtype=np.int8)
+        if latest > f0:  # a pair whose roles are not both given yet at this frame
+            live = specs[3] <= f0
+            rows_t, rows_s, rows_d = rows_t[live], rows_s[live], rows_d[live]
+            pcol, flip = pcol[live], flip[live]
+        if pcol.size:
+            column[rows_t] = np.asarray(touch, dtype=np.int8).take(pcol)
+            st = np.asarray(static, dtype=np.int8).take(pcol)
+            column[rows_s] = np.where(flip, converse(st), st)
+            column[rows_d] = np.asarray(dynamic, dtype=np.int8).take(pcol)
+        self._f += 1
+        return [self._append(event) for event in self._events.push_block(column[None])]
 
     def _append(self, event: tuple[int, int, Codes]) -> Column:
         start, end, symbols = event
