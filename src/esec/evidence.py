@@ -726,6 +726,23 @@ def _free_step(i: Ints, j: Ints, n: int) -> Callable[[Bools], Bools]:
 
 
 _TN_PACKED: Final = np.array([_N_PACKED, _T_PACKED], dtype=np.int16)
+_CODES_LUT: list[Codes] = []
+
+
+def _codes_step(
+    touch: Bools, gc: Bools, ma: Bools, mov_i: Bools, mov_j: Bools, neighbours: Bools,
+) -> Codes:
+    """:func:`_codes` of one streamed frame by a lookup in the table of its 64 answers
+    (one per combination of the six conditions, computed by :func:`_codes` itself)."""
+    if not _CODES_LUT:
+        bits = (np.arange(64)[:, None] >> np.arange(5, -1, -1)) & 1 == 1
+        _CODES_LUT.append(_codes(*bits.T))
+    idx = touch.astype(np.uint8)
+    for b in (gc, ma, mov_i, mov_j, neighbours):
+        idx <<= 1
+        idx |= b
+    out: Codes = _CODES_LUT[0].take(idx)
+    return out
 
 
 def _packed_step(touch: Bools, static: Codes, dynamic: Codes) -> npt.NDArray[np.int16]:
@@ -1001,13 +1018,15 @@ class RobustTracker:
         # has held N, O, Q long enough, and only the computed pairs' entries can change.
         quiet = (not full and f - self._calm_since > max(self._dwell_frames, self._trend_w)
                  and self._last_presence is self._no_pairs)
-        now_i, now_j = smooth.take(ic, axis=0).T, smooth.take(jc, axis=0).T
+        # Per object its box, centre and window displacement side by side: one gather per
+        # end of the pairs, one difference for the centre offset and the displacements'.
+        table = np.concatenate((smooth, cen, disp[0]), axis=1)
+        rows_i, rows_j = table.take(ic, axis=0), table.take(jc, axis=0)
+        now_i, now_j = rows_i[:, :6].T, rows_j[:, :6].T
         ov = _overlap(now_i, now_j)
         gap = _gap(ov)
-        cen_i, cen_j = cen.take(ic, axis=0), cen.take(jc, axis=0)
-        off = cen_i - cen_j
-        d_w = disp[0]
-        dd = d_w.take(ic, axis=0) - d_w.take(jc, axis=0)
+        diff = rows_i[:, 6:] - rows_j[:, 6:]
+        off, dd = diff[:, :3], diff[:, 3:]
         row_w, row_r = first_w % w, first_r % w
         if one_row and self._ring_has(row_r, c):
             off_r = self._off_ring[row_r] if full else self._off_ring[row_r].take(cs, axis=0)
@@ -1104,7 +1123,7 @@ class RobustTracker:
         neighbours = within | touch
         static = static_from_planes(now_i, now_j, touch, p, tol.inside, overlap=ov,
                                     near=neighbours)
-        dynamic = _codes(touch, gc, ma, mi, mj, neighbours)
+        dynamic = _codes_step(touch, gc, ma, mi, mj, neighbours)
         if quiet:
             return self._quiet_codes(cs, held, gc, ma, _packed_step(touch, static, dynamic))
         if full:
