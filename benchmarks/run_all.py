@@ -235,6 +235,19 @@ this machine (`PYTHONPATH=<export of ee79aa2>/src`; `esec evaluate` timed with `
 | online predictor vs 10 000 chains | 7.9 ms/column |
 | esec evaluate, 300 recordings, --cv 20 | 88.6 s (same JSON output as now) |
 
+## Robust stream before the per-frame work
+
+`python benchmarks/bench_stream.py --clock cpu --objects 10` (median per-frame CPU time of
+the thread, 3000 frames after 30 warm-up frames) with `PYTHONPATH=<export of d6d7214>/src`
+and then on the code of this work (`982d265`), three times each, one after the other, on this
+machine on 2026-12-17 22:31 UTC, load average 5.5-5.8 on 2 cores (other engineers' runs; the
+CPU time is less affected by them than the wall clock, but not immune):
+
+| scene | before (d6d7214) | after (ms) |
+|---|---|---|
+| stream, 10 objects (median) | 0.513 / 0.521 / 0.518 ms | 0.338 / 0.338 / 0.336 |
+| stream, 10 active + 40 distractors (median) | 0.656 / 0.659 / 0.658 ms | 0.415 / 0.406 / 0.408 |
+
 ## How it is fast
 
 - Relations are vectorised over frames and pairs (batch) or pairs (stream); symbols are
@@ -243,8 +256,22 @@ this machine (`PYTHONPATH=<export of ee79aa2>/src`; `esec evaluate` timed with `
   distance over all pairs; only pairs that can touch (box gap <= contact tolerance) or are
   neighbours (centre distance <= 1 m) get the touch refinement, static and dynamic rules;
   the others are N / O / Q by definition. Touching pairs always count (a big table).
+- Robust stream (`RobustTracker.push`, the default profile): at a frame's few dozen pairs
+  the cost is the number of numpy calls, not their size, so the per-frame machinery makes
+  few: per pair, rings of the gap, centre offset and distance of the window's frames (a
+  window's reference values are read, not recomputed: the same numbers, computed at that
+  frame); while every object is seen and no visible run started inside a window, the
+  visibility masks and per-pair reference rows are skipped; one gather per pair end of box,
+  centre and displacement (`take`, three times faster than fancy indexing); the static and
+  dynamic decisions by one lookup in tables of their 128 and 64 answers, built by the
+  decision functions themselves. Cluttered scenes: the centre bound is redone only for the
+  pairs of objects that moved, and once the same pairs have been computed for longer than
+  the minimum duration and the trend window with every object seen, only their entries of
+  the states, the minimum duration and the codes are written (the others would be written
+  as they are). Codes and chains are bit-identical to the straightforward form (batch and
+  stream, every profile).
 - Canonical boxes by one cached gather and a product by +-1 instead of per-axis loops; the
-  chain builder reuses the tracker's canonical boxes.
+  chain builder reuses the tracker's canonical boxes (and so does the robust tracker).
 - Point clouds (`geometry.CloudCache`): AABBs by per-coordinate 1-D min/max (numpy's
   axis-0 reduction of (M, 3) arrays is about ten times slower), box prefilter, crop to the
   overlap of the boxes grown by the tolerance, kd-tree query of the smaller crop only;
