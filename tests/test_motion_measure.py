@@ -8,6 +8,7 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 
+from esec.chain import chain_from_recording
 from esec.errors import ParameterError
 from esec.params import ROBUST, Params
 from esec.recording import recording_from_boxes
@@ -131,3 +132,26 @@ def test_the_thesis_profile_keeps_the_displacement() -> None:
 def test_bad_motion_parameters_are_refused(changes: dict[str, object], word: str) -> None:
     with pytest.raises(ParameterError, match=word):
         Params().with_(**changes)
+
+
+@pytest.mark.parametrize(("action", "noise"), [("lay", "high"), ("lay", "low")])
+def test_jittered_cubes_widen_moves_by_the_noise_and_stream_equals_batch(
+        action: str, noise: str) -> None:
+    """Simulated VR cubes with tracker jitter keep the exact contact tests, but "moves"
+    widens by the measured noise: after the hand has let go and left, the laid block and
+    the table rest (HT), not Moving together (MT); the stream gives the batch's codes."""
+    from esec.sim import simulate_action
+
+    rec = simulate_action(action, seed=0, noise=noise, index=1)
+    assert rec.cubes is not None  # the block turns: written as oriented cubes
+    batch = relations_from_recording(rec, ROBUST)
+    tracker = RelationTracker(rec.objects, rec.fps, rec.up, ROBUST)
+    cubes = rec.cubes
+    rows = [tracker.push(rec.boxes[f], rec.visible[f], cubes[f]) for f in range(rec.n_frames)]
+    for name in ("touch", "static", "dynamic"):
+        assert np.array_equal(np.array([getattr(r, name) for r in rows]), getattr(batch, name))
+    tool = chain_from_recording(rec, ROBUST).roles["1"]
+    assert tool is not None
+    q = pair_lookup(rec.n_objects)[rec.index(tool), rec.index("table")]
+    last = batch.dynamic[-int(rec.fps):, q]
+    assert np.mean(last == Symbol.MT) < 0.2

@@ -544,6 +544,10 @@ def robust_relations(
     eff = np.where(noisy, sigma * smoothing_gain(alpha), 0.0)
     unknown = (np.arange(n_frames) < _UNMEASURED) & (p.noise_scale > 0) & (not exact_geometry)
     tol = _tolerances(eff[:, None], _needs_evidence(noisy, size, unknown, p)[:, None], p)
+    # Exact geometry keeps its exact contact tests, but a tracker's jitter on its cubes or
+    # clouds still moves their centres: "moves" widens by the measured noise.
+    tol_m = (tol if not exact_geometry else
+             _tolerances(np.where(exact, 0.0, sigma)[:, None], tol.evidence, p))
     k = p.window_frames(fps)
     kr = p.rest_frames(fps)
     frames = np.arange(n_frames, dtype=np.intp)[:, None]
@@ -559,13 +563,13 @@ def robust_relations(
     if p.movement_measure == "range":
         norm_m, norm_s = _ranges(cen, starts, [k, max(k_stop, 1)])
         # A maximum over the window's frames: its noise floor is above one displacement's.
-        norm_m = norm_m - p.range_noise * tol.noise
-        norm_s = norm_s - p.range_noise * tol.noise
+        norm_m = norm_m - p.range_noise * tol_m.noise
+        norm_s = norm_s - p.range_noise * tol_m.noise
     else:
         norm_m = norm_w
         norm_s = _norm(cen - cen[np.maximum(np.maximum(frames - k_stop, 0), starts), objs])
     norm_r = _norm(cen - cen[np.maximum(np.maximum(frames - kr, 0), starts), objs])
-    mov_on, mov_off = _moves_events(norm_m, tol, vis, norm_s if k_stop else None)
+    mov_on, mov_off = _moves_events(norm_m, tol_m, vis, norm_s if k_stop else None)
     moving = latch(mov_on, mov_off)
     # Contact from evidence keeps the window's displacement: the range and the stop
     # window read the motion codes (MT / HT / FMT); on camera boxes their finer view of
@@ -1007,6 +1011,8 @@ class RobustTracker:
         evidence = p.comotion_ratio > 0 and (
             (noisy and size > p.evidence_noise) or unknown)
         tol, reach = self._tolerance(float(eff), evidence)
+        # As the batch path: "moves" on exact geometry widens by the measured noise.
+        tol_m = tol if not exact_geometry or exact else self._tolerance(float(sig), evidence)[0]
         i, j = self._i, self._j
         if not (v_all and self._was_all):
             self._starts = np.where(v & ~self._was, f, self._starts)
@@ -1043,7 +1049,7 @@ class RobustTracker:
             spread = _norm(cen[None] - self._centre_ring)
             # As the batch path: the largest over the valid rows (at least 0), less the
             # range's extra noise term.
-            extra = p.range_noise * tol.noise
+            extra = p.range_noise * tol_m.noise
             moved = np.where(v, np.where(age <= np.minimum(self.window, run), spread, 0.0)
                              .max(axis=0) - extra, np.nan)
             if self.stop:
@@ -1054,7 +1060,7 @@ class RobustTracker:
             if self.stop:
                 back = np.maximum(max(f - self.stop, 0), self._starts) % w
                 stop = _norm(cen - self._centre_ring[back, self._objs])
-        mov_on, mov_off = _moves_events(moved, tol, v, stop)
+        mov_on, mov_off = _moves_events(moved, tol_m, v, stop)
         self._moving = mov_on | (self._moving & ~mov_off)
         if self._fine:
             c_on, c_off = _moves_events(norms[0], tol, v)
