@@ -862,6 +862,10 @@ class RobustTracker:
         self._moving = np.zeros(n, dtype=np.bool_)
         self._moving_c = self._moving
         self._fine = self._range or self.stop > 0
+        # Per ring row (this frame's): how many frames back each row is, and the rows of
+        # the stop window.
+        self._ages = [((r - np.arange(w)) % w)[:, None] for r in range(w)]
+        self._stop_rows = [np.flatnonzero(a[:, 0] <= self.stop) for a in self._ages]
         self._state = _Held(*(np.zeros(n_pairs, dtype=np.bool_) for _ in range(3)))
         self._may_arrive = _may_arrive(objects, pairs)
         self._support_at_rest = self._may_arrive & (p.hand_support == "at_rest")
@@ -1038,17 +1042,31 @@ class RobustTracker:
         stop: Floats | None = None
         if self._range:
             # Ring rows of frames before the window or the visible run do not count.
-            age = ((row - np.arange(w)) % w)[:, None]
-            run = (f - self._starts)[None, :]
+            age = self._ages[row]
             spread = _norm(cen[None] - self._centre_ring)
             # As the batch path: the largest over the valid rows (at least 0), less the
             # range's extra noise term.
             extra = p.range_noise * tol.noise
-            moved = np.where(v, np.where(age <= np.minimum(self.window, run), spread, 0.0)
-                             .max(axis=0) - extra, np.nan)
+            if self._latest_start <= f - self.window:
+                # Every run reaches back over the whole window: every row counts (the row
+                # of this frame gives the 0).
+                moved = spread.max(axis=0) - extra
+            else:
+                run = (f - self._starts)[None, :]
+                moved = np.where(age <= np.minimum(self.window, run), spread, 0.0
+                                 ).max(axis=0) - extra
+            if not v_all:
+                moved = np.where(v, moved, np.nan)
             if self.stop:
-                stop = np.where(v, np.where(age <= np.minimum(self.stop, run), spread, 0.0)
-                                .max(axis=0) - extra, np.nan)
+                if self._latest_start <= f - self.stop:
+                    # The rows of the stop window, this frame's (the 0) among them.
+                    stop = spread.take(self._stop_rows[row], axis=0).max(axis=0) - extra
+                else:
+                    run = (f - self._starts)[None, :]
+                    stop = np.where(age <= np.minimum(self.stop, run), spread, 0.0
+                                    ).max(axis=0) - extra
+                if not v_all:
+                    stop = np.where(v, stop, np.nan)
         else:
             moved = norms[0]
             if self.stop:
