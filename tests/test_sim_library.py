@@ -57,14 +57,24 @@ def test_fundamental_objects_are_the_cast(action: str) -> None:
         assert (cast.get(ids["3"] or "") if ids["3"] else None) == expect3
 
 
-@pytest.mark.xfail(strict=True, reason="the default profile does not yet hold on these scenes")
-def test_nearest_matrix_is_the_own_class_with_similarity_90(library: dict[str, Chain]) -> None:
+@pytest.mark.parametrize("alignment", [
+    "dtw",
+    # The thesis' eq. 3-5 pairs columns by position: an extra column shifts every later
+    # one (82.7 % mean, 8 of these 20 scenes named wrong on 17 Dec 2026).
+    pytest.param("position", marks=pytest.mark.xfail(
+        strict=True, reason="by position the default profile does not yet hold on these scenes")),
+])
+def test_nearest_matrix_is_the_own_class_with_similarity_90(
+        library: dict[str, Chain], alignment: str) -> None:
+    """Clean scenes of both styles with the default profile: the nearest of the ten
+    printed matrices is the scene's own action, at a mean similarity of at least 90 %,
+    under the default similarity (columns aligned by dynamic time warping)."""
     own: list[float] = []
     for action in ACTIONS:
         for style in ("a", "b"):
             rec = simulate_action(action, seed=26, style=style)
             chain = chain_from_recording(rec, PROFILES[DEFAULT_PROFILE])
-            sims = {a: similarity(chain, c, alignment="position") for a, c in library.items()}
+            sims = {a: similarity(chain, c, alignment=alignment) for a, c in library.items()}
             assert max(sims, key=lambda a: sims[a]) == action, (action, style)
             own.append(sims[action])
     assert float(np.mean(own)) >= 90.0
