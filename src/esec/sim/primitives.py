@@ -186,16 +186,7 @@ def grasp(b: Build, obj: int, axis: int, sign: float, overlap: float, carry: boo
         return
     b.finger_depth.pop(obj, None)
     out = side(axis, sign)
-    pre = goal + out * b.u(b.style.standoff) + UP * b.u((0.0, 0.04))
-    if b.chance(0.5):
-        # Two phases: transport to the pre-grasp point, (perhaps) a hesitation, the slow
-        # last part.
-        free_move(b, pre, lift=b.u((0.0, 0.08)))
-        _hesitate(b)
-        fine_move(b, goal)
-    else:
-        # One movement that bends into the face's normal near its end.
-        _blended(b, pre, goal)
+    _reach(b, goal, out)
     _take(b, obj, carry)
     if b.chance(b.style.regrasp_p):
         b.tl.hold(b.u((0.1, 0.3)))
@@ -213,10 +204,13 @@ def _reach(b: Build, goal: FloatArray, out: FloatArray) -> None:
     that bends into the normal near its end."""
     pre = goal + out * b.u(b.style.standoff) + UP * b.u((0.0, 0.04))
     if b.chance(0.5):
+        # Two phases: transport to the pre-grasp point, (perhaps) a hesitation, the slow
+        # last part.
         free_move(b, pre, lift=b.u((0.0, 0.08)))
         _hesitate(b)
         fine_move(b, goal)
     else:
+        # One movement that bends into the face's normal near its end.
         _blended(b, pre, goal)
 
 
