@@ -560,22 +560,26 @@ def robust_relations(
     disp_p = np.ascontiguousarray(np.moveaxis(disp, -1, 0))
     norm_w = _norm(disp)
     k_stop = p.stop_frames(fps)
+    norm_s: Floats | None = None
+    fine = p.movement_measure == "range" or k_stop > 0
     if p.movement_measure == "range":
-        norm_m, norm_s = _ranges(cen, starts, [k, max(k_stop, 1)])
+        got = _ranges(cen, starts, [k, k_stop] if k_stop else [k])
         # A maximum over the window's frames: its noise floor is above one displacement's.
-        norm_m = norm_m - p.range_noise * tol_m.noise
-        norm_s = norm_s - p.range_noise * tol_m.noise
+        extra = p.range_noise * tol_m.noise
+        norm_m = got[0] - extra
+        if k_stop:
+            norm_s = got[1] - extra
     else:
         norm_m = norm_w
-        norm_s = _norm(cen - cen[np.maximum(np.maximum(frames - k_stop, 0), starts), objs])
+        if k_stop:
+            norm_s = _norm(cen - cen[np.maximum(np.maximum(frames - k_stop, 0), starts), objs])
     norm_r = _norm(cen - cen[np.maximum(np.maximum(frames - kr, 0), starts), objs])
-    mov_on, mov_off = _moves_events(norm_m, tol_m, vis, norm_s if k_stop else None)
+    mov_on, mov_off = _moves_events(norm_m, tol_m, vis, norm_s)
     moving = latch(mov_on, mov_off)
     # Contact from evidence keeps the window's displacement: the range and the stop
     # window read the motion codes (MT / HT / FMT); on camera boxes their finer view of
     # motion would make jitter and pauses change who holds what.
-    moving_c = (moving if norm_m is norm_w and not k_stop
-                else latch(*_moves_events(norm_w, tol, vis)))
+    moving_c = latch(*_moves_events(norm_w, tol, vis)) if fine else moving
     still = norm_r <= tol.move_on
     packed = np.empty((n_frames, n_pairs), dtype=np.int16)
     may_arrive = _may_arrive(objects, pairs)
@@ -920,6 +924,20 @@ class RobustTracker:
             self._tols[key] = got
         return got
 
+    def _spread_max(self, spread: Floats, f: int, row: int, frames: int, rows: Ints | None,
+                    extra: Floats, v: Bools, v_all: bool) -> Floats:
+        """Per object the largest of ``spread (ring rows, N)`` over the last ``frames``
+        frames of its visible run (``rows``: those ring rows, ``None`` all), less
+        ``extra``; NaN where not seen. While every run reaches back over the window the
+        rows are taken whole (this frame's row gives the 0), else masked by age."""
+        if self._latest_start <= f - frames:
+            out = (spread if rows is None else spread.take(rows, axis=0)).max(axis=0) - extra
+        else:
+            run = (f - self._starts)[None, :]
+            out = np.where(self._ages[row] <= np.minimum(frames, run), spread, 0.0
+                           ).max(axis=0) - extra
+        return out if v_all else np.where(v, out, np.nan)
+
     def _ring_has(self, row: int, c: slice | Ints) -> bool:
         """Whether the pair rings' ``row`` holds every pair of ``c`` (that frame computed
         them)."""
@@ -1047,32 +1065,14 @@ class RobustTracker:
         norms = _norm(disp)
         stop: Floats | None = None
         if self._range:
-            # Ring rows of frames before the window or the visible run do not count.
-            age = self._ages[row]
             spread = _norm(cen[None] - self._centre_ring)
             # As the batch path: the largest over the valid rows (at least 0), less the
             # range's extra noise term.
             extra = p.range_noise * tol_m.noise
-            if self._latest_start <= f - self.window:
-                # Every run reaches back over the whole window: every row counts (the row
-                # of this frame gives the 0).
-                moved = spread.max(axis=0) - extra
-            else:
-                run = (f - self._starts)[None, :]
-                moved = np.where(age <= np.minimum(self.window, run), spread, 0.0
-                                 ).max(axis=0) - extra
-            if not v_all:
-                moved = np.where(v, moved, np.nan)
+            moved = self._spread_max(spread, f, row, self.window, None, extra, v, v_all)
             if self.stop:
-                if self._latest_start <= f - self.stop:
-                    # The rows of the stop window, this frame's (the 0) among them.
-                    stop = spread.take(self._stop_rows[row], axis=0).max(axis=0) - extra
-                else:
-                    run = (f - self._starts)[None, :]
-                    stop = np.where(age <= np.minimum(self.stop, run), spread, 0.0
-                                    ).max(axis=0) - extra
-                if not v_all:
-                    stop = np.where(v, stop, np.nan)
+                stop = self._spread_max(spread, f, row, self.stop, self._stop_rows[row],
+                                        extra, v, v_all)
         else:
             moved = norms[0]
             if self.stop:

@@ -26,6 +26,14 @@ MOVEMENT_MEASURES: tuple[str, ...] = ("displacement", "range")
 HAND_SUPPORT_RULES: tuple[str, ...] = ("at_once", "at_rest")
 #: The tests Getting close / Moving apart may use (``Params.dynamic_rule``).
 DYNAMIC_RULES: tuple[str, ...] = ("window", "trend")
+#: The parameters that name one of a closed set of rules, and that set.
+_CHOICES: dict[str, tuple[str, ...]] = {
+    "dynamic_distance": DYNAMIC_DISTANCES,
+    "movement_measure": MOVEMENT_MEASURES,
+    "hand_support": HAND_SUPPORT_RULES,
+    "dynamic_rule": DYNAMIC_RULES,
+    "around": AROUND_RULES,
+}
 
 
 @dataclass(frozen=True, slots=True)
@@ -260,35 +268,15 @@ class Params:
     trend_rate: float = 0.005
 
     def __post_init__(self) -> None:
-        if self.dynamic_distance not in DYNAMIC_DISTANCES:
-            raise ParameterError(
-                f"parameter dynamic_distance: expected one of {', '.join(DYNAMIC_DISTANCES)}, "
-                f"got {self.dynamic_distance!r}"
-            )
-        if self.movement_measure not in MOVEMENT_MEASURES:
-            raise ParameterError(
-                f"parameter movement_measure: expected one of {', '.join(MOVEMENT_MEASURES)}, "
-                f"got {self.movement_measure!r}"
-            )
-        if self.hand_support not in HAND_SUPPORT_RULES:
-            raise ParameterError(
-                f"parameter hand_support: expected one of {', '.join(HAND_SUPPORT_RULES)}, "
-                f"got {self.hand_support!r}"
-            )
-        if self.dynamic_rule not in DYNAMIC_RULES:
-            raise ParameterError(
-                f"parameter dynamic_rule: expected one of {', '.join(DYNAMIC_RULES)}, "
-                f"got {self.dynamic_rule!r}"
-            )
-        if self.around not in AROUND_RULES:
-            raise ParameterError(
-                f"parameter around: expected one of {', '.join(AROUND_RULES)}, "
-                f"got {self.around!r}"
-            )
+        for name, choices in _CHOICES.items():
+            value = getattr(self, name)
+            if value not in choices:
+                raise ParameterError(
+                    f"parameter {name}: expected one of {', '.join(choices)}, got {value!r}"
+                )
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("dynamic_distance", "dynamic_rule", "around", "hand_support",
-                          "movement_measure"):
+            if f.name in _CHOICES:
                 continue
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ParameterError(f"parameter {f.name}: expected a number, got {value!r}")
