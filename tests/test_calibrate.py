@@ -11,6 +11,8 @@ import pytest
 from esec.errors import DatasetError, ParameterError
 from esec.learn.calibrate import (
     CURVE_THRESHOLDS,
+    Calibration,
+    Trajectory,
     answer_of_row,
     belief_from_scores,
     calibration_from_trajectories,
@@ -18,10 +20,16 @@ from esec.learn.calibrate import (
     decision_index,
     outcomes_over_thresholds,
     prefix_scores,
+    withdrawn_at_end,
 )
 from esec.learn.classify import ChainClassifier
 from esec.learn.evaluate import evaluate
-from esec.learn.predict import OnlinePredictor, PredictionStream
+from esec.learn.predict import (
+    Decision,
+    OnlinePredictor,
+    PredictionStream,
+    prediction_from_stream,
+)
 from esec.learn.registry import method_factory
 from esec.learn.samples import Sample
 from esec.symbols import Symbol
@@ -95,7 +103,60 @@ def test_the_vectorised_replay_is_the_column_rule() -> None:
                 None)
             if want is None:  # undecided: the last column's answer
                 want = (k, answer_of_row(probs[-1], scores[-1], floors, tau, last=True))
+            as_taken = want
+            assert want[1] is not None
+            if want[0] < k and withdrawn_at_end(want[1], scores[-1], floors):
+                want = (want[0], -1)
             assert (int(row), int(label)) == want
+            rows0, labels0 = outcomes_over_thresholds(probs, scores, floors, [tau],
+                                                      withdraw=False)
+            assert (int(rows0[0]), int(labels0[0])) == as_taken
+
+
+def test_a_decision_is_withdrawn_only_for_another_class_below_its_floor() -> None:
+    floors = np.array([95.0, 95.0, 95.0])
+    # The whole chain's best class is another one and below its floor: withdrawn.
+    assert withdrawn_at_end(2, np.array([94.0, 90.0, 93.0]), floors)
+    # Still the best class, even below its floor (another style of a trained action).
+    assert not withdrawn_at_end(0, np.array([94.0, 90.0, 93.0]), floors)
+    # Another class is best but similar enough: a trained action; the decision stands.
+    assert not withdrawn_at_end(2, np.array([96.0, 90.0, 93.0]), floors)
+
+
+# After two columns of [C0, C4, C1, C2] class c leads (c1 starts C0, C4); the whole chain
+# is most like a (a1 is C0, C1, C2): under the dtw alignment, c 98.8 %, a 99.2 %.
+DIVERGING = chain_of([C0, C4, C1, C2], frames=[0, 5, 10, 15])
+
+
+def _diverging_stream(floor_a: float) -> tuple[PredictionStream, list[Decision]]:
+    model = ChainClassifier(alignment="dtw").fit(TRAIN, LABELS)
+    cal = Calibration(temperature=0.05, threshold=0.5, floors=(floor_a, 0.0, 0.0),
+                      cv_precision=None)
+    seen: list[Decision] = []
+    stream = PredictionStream(model, calibration=cal, on_decision=seen.append)
+    for k in range(DIVERGING.n_columns):
+        stream.push(DIVERGING.matrix[:, k], DIVERGING.accepted_frames[k])
+    return stream, seen
+
+
+def test_an_early_decision_is_withdrawn_when_the_whole_chain_is_unknown() -> None:
+    stream, seen = _diverging_stream(floor_a=99.5)
+    assert stream.decision is not None and stream.decision.label == "c"
+    assert stream.decision.column == 2
+    p = prediction_from_stream(stream, 0, 20)
+    assert (p.label, p.rule, p.decision_frame) == ("unknown", "withdrawn", 20)
+    assert p.withdrawn is not None and (p.withdrawn.label, p.withdrawn.column) == ("c", 2)
+    assert p.prediction_power == 0.0
+    # The robot heard the decision when it was taken, then its withdrawal.
+    assert [(d.label, d.rule) for d in seen] == [("c", "belief"), ("unknown", "withdrawn")]
+    assert stream.finish(20) is stream.decision and len(seen) == 2  # finish twice: once
+
+
+def test_an_early_decision_stands_when_the_other_class_is_similar_enough() -> None:
+    stream, seen = _diverging_stream(floor_a=99.0)  # a's 99.2 % is above its floor
+    p = prediction_from_stream(stream, 0, 20)
+    assert (p.label, p.rule, p.withdrawn) == ("c", "belief", None)
+    assert [(d.label, d.rule) for d in seen] == [("c", "belief")]
 
 
 def test_evaluate_never_shows_a_test_recording_to_the_calibration(
@@ -188,8 +249,6 @@ def test_rule_and_target_are_checked_at_fit() -> None:
 
 
 def test_left_out_floors_separate_own_recordings_from_simulated_unknown_actions() -> None:
-    from esec.learn.calibrate import Trajectory
-
     def traj(true: int, last: list[float]) -> Trajectory:
         return Trajectory(true, np.array([[100.0, 100.0], last]), (0, 5), 0, 5)
 
@@ -232,3 +291,20 @@ def test_floor_none_names_a_class_and_the_floor_is_checked() -> None:
         novel).label == "unknown"
     with pytest.raises(ParameterError, match="floor: expected one of own, left-out, none"):
         OnlinePredictor(floor="lowest").fit(TRAIN, LABELS)
+
+
+def test_the_threshold_counts_decisions_withdrawn_later_as_taken() -> None:
+    # t3 (class 1) looks like class 0 after two columns, then like nothing trained: its
+    # early decision for 0 is wrong and withdrawn at the end. The robot acted on it, so
+    # the precision the threshold is fitted to must count it: the fitted threshold lies
+    # above the belief that took it.
+    def traj(true: int, rows: list[list[float]]) -> Trajectory:
+        return Trajectory(true, np.array(rows), tuple(range(len(rows))), 0, len(rows))
+
+    t3 = traj(1, [[100, 100], [100, 90], [50, 60]])
+    trajs = [traj(0, [[100, 100], [100, 90], [100, 80]]),
+             traj(1, [[100, 100], [90, 100], [80, 100]]), t3]
+    cal = calibration_from_trajectories(trajs, 2, 0.95, 0.05)
+    probs = belief_from_scores(t3.scores, cal.temperature)
+    assert withdrawn_at_end(0, t3.scores[-1], np.asarray(cal.floors))
+    assert probs[1, 0] < cal.threshold  # the wrong early decision is not taken

@@ -30,7 +30,7 @@ NOISE_KEYS = {"events", "false_events", "detected", "corrected", "false_alarms",
               "wrong_frames_before", "wrong_frames_after", "detection_rate", "correction_rate",
               "one_frame", "one_cell", "frames_fixed", "frames_broken"}
 PREDICT_KEYS = {"file", "label", "decision_frame", "decision_column", "prediction_power",
-                "event_prediction_power", "stable_from_frame", "rule", "first_frame",
+                "event_prediction_power", "stable_from_frame", "rule", "withdrawn", "first_frame",
                 "last_frame", "prediction_rule", "belief_threshold", "target_precision",
                 "trajectory"}
 TRAJECTORY_KEYS = {"frame", "column", "answer", "label", "probabilities", "scores"}

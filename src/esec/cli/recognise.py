@@ -179,6 +179,7 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
                 "event_prediction_power": round(p.event_prediction_power, 4),
                 "stable_from_frame": p.stable_from_frame,
                 "rule": p.rule,
+                "withdrawn": None if p.withdrawn is None else p.withdrawn.label,
                 "prediction_rule": rule,
                 "belief_threshold": None if cal is None else cal.threshold,
                 "target_precision": target_precision if cal is not None else None,
@@ -198,7 +199,9 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
             how = f"belief >= {d['belief_threshold']:.3f}"
         else:
             how = {"end": "not decided before the end",
-                   "floor": "no trained action is similar enough"}.get(
+                   "floor": "no trained action is similar enough",
+                   "withdrawn": f"decided {d['withdrawn']} early, withdrawn at the end: "
+                                "the whole chain is like no trained action"}.get(
                        d["rule"], f"by {d['rule']}")
         print(
             f"{d['file']}: {d['label']} at frame {d['decision_frame']} (event column "

@@ -25,6 +25,11 @@ other folds, which gives held-out belief trajectories. From them
 The rule per column (:func:`answer_of_row`): the top class when its belief reaches τ and
 its similarity is at or above its floor; else "not yet". At the end of the observation an
 undecided recording gets its best class if that is at or above its floor, else "unknown".
+An early decision is withdrawn at the end (:func:`withdrawn_at_end`; the answer becomes
+"unknown") when the whole chain's most similar class is another one and that class is
+below its floor: the observation went on to an action none of the trained ones explains,
+so the early class, chosen on a prefix it shared with them, was a guess about an unknown
+action (``docs/spec-notes.md``, "Withdrawn decisions").
 """
 
 from __future__ import annotations
@@ -59,6 +64,7 @@ __all__ = [
     "left_out_scores",
     "outcomes_over_thresholds",
     "prefix_scores",
+    "withdrawn_at_end",
 ]
 
 Floats = npt.NDArray[np.float64]
@@ -135,12 +141,25 @@ def answer_of_row(
     return None
 
 
+def withdrawn_at_end(decided: int, last_scores: Floats, floors: Floats) -> bool:
+    """Whether an early decision for class ``decided`` is withdrawn at the end of the
+    observation (module docstring): the whole chain's most similar class (``last_scores``,
+    the prefix similarities after the last column) is another class and it is below its
+    floor. A decision the whole chain still supports, or one contradicted by another
+    trained class that is similar enough, stands."""
+    best = int(np.argmax(last_scores))
+    return best != decided and bool(last_scores[best] < floors[best])
+
+
 def outcomes_over_thresholds(
-    probs: Floats, scores: Floats, floors: Floats, thresholds: Sequence[float] | Floats
+    probs: Floats, scores: Floats, floors: Floats, thresholds: Sequence[float] | Floats,
+    withdraw: bool = True,
 ) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
     """For each threshold, the row at which the rule decides (``len(probs)``: not before
     the end) and the answer there (a class index, -1 "unknown"), all at once; the same
-    answers as :func:`answer_of_row` column by column."""
+    answers as :func:`answer_of_row` column by column, an early decision withdrawn at the
+    end (:func:`withdrawn_at_end`) answering -1 unless ``withdraw`` is False (the answer
+    when it was taken)."""
     n = probs.shape[0]
     taus = np.asarray(thresholds, dtype=np.float64)
     if n == 0:
@@ -153,6 +172,10 @@ def outcomes_over_thresholds(
     row = np.searchsorted(reach, taus, side="left").astype(np.intp)
     at_end = int(top[-1]) if known[-1] else -1
     label = np.where(row < n, top[np.minimum(row, n - 1)], at_end).astype(np.intp)
+    if withdraw and not known[-1]:
+        # The whole chain's best class is below its floor: every early decision for
+        # another class is withdrawn (withdrawn_at_end).
+        label = np.where((row < n) & (label != top[-1]), -1, label).astype(np.intp)
     return row, label
 
 
@@ -332,7 +355,9 @@ def calibration_from_trajectories(
     right = np.zeros(tops.size)
     decided = np.zeros(tops.size)
     for t, b in zip(trajs, beliefs, strict=True):
-        row, label = outcomes_over_thresholds(b, t.scores, floors, tops)
+        # The precision is that of the decisions when they are taken (a robot acts on
+        # them), so a decision withdrawn later still counts.
+        row, label = outcomes_over_thresholds(b, t.scores, floors, tops, withdraw=False)
         named = (row < b.shape[0]) & (label >= 0)  # a class named before the end
         decided += named
         right += named & (label == t.true)

@@ -68,6 +68,7 @@ class TestResult:
     decided_by: str | None = None  # the part of the rule that decided ("end": never before)
     belief_threshold: float | None = None  # the calibrated rule's fitted threshold
     curve: tuple[Outcome, ...] | None = None  # replayed at each of CURVE_THRESHOLDS
+    withdrawn: str | None = None  # the early decision withdrawn at the end ("withdrawn")
 
 
 @dataclass(frozen=True)
@@ -176,6 +177,7 @@ def _result(name: str, split: int, true_label: str, label: str, early: EarlyAnsw
             name, split, true_label, label, early.label, int(early.decision_frame),
             float(early.prediction_power), early.decision_column, early.rule,
             None if cal is None else cal.threshold, outcomes_of_prediction(early, true_label),
+            None if early.withdrawn is None else early.withdrawn.label,
         )
     return TestResult(name, split, true_label, label, early.label, int(early.decision_frame),
                       float(early.prediction_power))

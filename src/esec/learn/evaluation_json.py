@@ -32,6 +32,8 @@ def _figures(s: ClassSummary) -> dict[str, Any]:
 
 
 def _answer_before_end(r: TestResult) -> str:
+    if r.withdrawn is not None:  # the early decision, withdrawn only at the end
+        return r.withdrawn
     if r.predicted == UNKNOWN:
         return UNKNOWN
     return NOT_YET if r.decided_by == "end" else r.predicted

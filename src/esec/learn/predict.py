@@ -15,7 +15,9 @@ That is the thesis' rule (``rule="thesis"``). The default, ``rule="calibrated"``
 (:mod:`esec.learn.calibrate`), turns the prefix similarities into a class belief after every
 column and decides once the top belief reaches a threshold fitted by cross-validation on
 the training data to reach ``target_precision``; until then the answer is "not yet", and
-when no trained class is similar enough it is "unknown".
+when no trained class is similar enough it is "unknown" (at the end of the observation an
+early decision is withdrawn, "unknown", when the whole chain's most similar class is
+another one below its similarity floor).
 
 :class:`OnlinePredictor` is the estimator (fit on chains and labels); each observed action
 is followed by a :class:`PredictionStream` from :meth:`OnlinePredictor.stream`.
@@ -45,6 +47,7 @@ from esec.learn.calibrate import (
     calibration_from_trajectories,
     cv_trajectories,
     left_out_scores,
+    withdrawn_at_end,
 )
 from esec.learn.classify import (
     ChainClassifier,
@@ -74,8 +77,10 @@ __all__ = [
 #: Which part of the rule decided: the thesis' rule's prefix shared by one class only or
 #: similarity of the incomplete chains; the calibrated rule's belief reaching the threshold
 #: ("belief"); the end of the observation ("end", either rule), or under the calibrated
-#: rule the end with the best class below its similarity floor ("floor": "unknown").
-DecidedBy = Literal["prefix", "similarity", "belief", "floor", "end"]
+#: rule the end with the best class below its similarity floor ("floor": "unknown"), or
+#: an early decision withdrawn at the end ("withdrawn": "unknown",
+#: :func:`esec.learn.calibrate.withdrawn_at_end`).
+DecidedBy = Literal["prefix", "similarity", "belief", "floor", "end", "withdrawn"]
 
 #: The prediction rules: the calibrated belief (default) and the thesis' rule (§4.10).
 RULES: tuple[str, ...] = ("calibrated", "thesis")
@@ -113,7 +118,9 @@ class Decision:
     decided it: ``belief`` (the calibrated belief reached its threshold), ``prefix`` or
     ``similarity`` (the thesis' rule, §4.10: one class left among the chains sharing the
     prefix, or one class leading in prefix similarity), ``end`` (not before the end of the
-    observation) or ``floor`` ("unknown" at the end: no trained class similar enough)."""
+    observation), ``floor`` ("unknown" at the end: no trained class similar enough) or
+    ``withdrawn`` ("unknown" at the end: an early decision withdrawn because the whole
+    chain's most similar class is another one, below its similarity floor)."""
 
     label: str
     column: int
@@ -121,7 +128,8 @@ class Decision:
     rule: DecidedBy
 
 
-#: Called once, with the decision, when a stream decides (a robot acts on it).
+#: Called with the decision when a stream decides (a robot acts on it), and once more,
+#: with the ``withdrawn`` decision, if the end of the observation withdraws it.
 DecisionCallback = Callable[[Decision], object]
 
 
@@ -129,7 +137,8 @@ DecisionCallback = Callable[[Decision], object]
 class Prediction:
     """Offline summary of one recording's early prediction (``label`` "unknown" when no
     trained class was similar enough; ``rule`` "end" when the belief never reached the
-    threshold: the answer was "not yet" to the end).
+    threshold: the answer was "not yet" to the end; ``rule`` "withdrawn" when an early
+    decision, kept in ``withdrawn``, was withdrawn at the end: the answer is "unknown").
 
     Fields and units:
 
@@ -148,6 +157,8 @@ class Prediction:
     - ``beliefs``: the :class:`Belief` after every column; ``first_frame``/``last_frame``:
       the frames at which the hand enters and leaves (eq. 7); ``calibration``: the
       calibrated rule's fitted parameters (None under the thesis' rule).
+    - ``withdrawn``: the early decision that the end of the observation withdrew (the
+      one a stream's ``on_decision`` reported first); None when none was.
     """
 
     label: str
@@ -163,6 +174,7 @@ class Prediction:
     first_frame: int = 0  # the frames at which the hand enters and leaves (eq. 7)
     last_frame: int = 0
     calibration: Calibration | None = None  # the calibrated rule's fitted parameters
+    withdrawn: Decision | None = None  # the early decision withdrawn at the end, if any
 
 
 def prediction_power(frame: int, first: int, last: int) -> float:
@@ -301,7 +313,8 @@ class PredictionStream:
     ``model`` is a fitted :class:`ChainClassifier`; its ``sec`` flag decides whether ESEC
     columns (30 values) or SEC columns (10 touch values) are expected. With a
     ``calibration`` the calibrated rule decides (module docstring), else the thesis' rule.
-    ``on_decision`` is called once, with the decision, when it is made.
+    ``on_decision`` is called once, with the decision, when it is made, and once more,
+    with the ``withdrawn`` decision, if :meth:`finish` withdraws it.
     """
 
     def __init__(
@@ -338,6 +351,7 @@ class PredictionStream:
         self._aligner = (PrefixAligner(self.stack)
                          if getattr(self.model, "alignment", "position") == "dtw" else None)
         self.decision: Decision | None = None
+        self.withdrawn: Decision | None = None  # the early decision finish() withdrew
         self.beliefs: list[Belief] = []
 
     @property
@@ -440,7 +454,20 @@ class PredictionStream:
 
     def finish(self, frame: int) -> Decision:
         """End of the observation: if still undecided, the best class of the whole chain
-        decides at ``frame`` (rule "end"); ``on_decision`` is called then."""
+        decides at ``frame`` (rule "end"); under the calibrated rule an early decision is
+        withdrawn ("unknown", rule "withdrawn"; the early one stays in :attr:`withdrawn`)
+        when the whole chain's most similar class is another one, below its floor
+        (:func:`esec.learn.calibrate.withdrawn_at_end`). ``on_decision`` is called then."""
+        d = self.decision
+        if (d is not None and d.rule == "belief" and self._floors is not None
+                and self.beliefs):
+            last = self.beliefs[-1]
+            scores = np.array([last.scores[c] for c in self.classes])
+            if withdrawn_at_end(self.classes.index(d.label), scores, self._floors):
+                self.withdrawn = d
+                self.decision = Decision(UNKNOWN, self.n_columns, int(frame), "withdrawn")
+                if self.on_decision is not None:
+                    self.on_decision(self.decision)
         if self.decision is None:
             if not self.beliefs:
                 raise ChainError("predictor: no column was observed")
@@ -505,4 +532,5 @@ def prediction_from_stream(stream: PredictionStream, first: int, last: int) -> P
         first_frame=int(first),
         last_frame=int(last),
         calibration=stream.calibration,
+        withdrawn=stream.withdrawn,
     )
