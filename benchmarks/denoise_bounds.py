@@ -9,6 +9,15 @@ profile, print:
   (a noisy column that no column of the clean chain holds) were replaced by (a) the column
   before it (the event rejected) or (b) the clean column nearest to it in cells (an oracle
   that knows the clean chain): what rejecting and replacing whole columns could gain;
+- the clean columns the noisy chain misses (no noisy column holds them): events a
+  correction would have to insert;
+- with ``--cv N`` (default 5; 0: off), cross-validated accuracy (the splits of ``esec
+  evaluate --cv N``: 2/3 of each class trains, seed 0; nearest chain, ``dtw``), ESEC and
+  SEC, of: the chains as extracted; the clean twins (train and test: a perfect
+  denoiser); the oracle of above (every false event -> the nearest clean column) on train
+  and test chains, and on the test chains only (training chains as extracted); the clean
+  twin of the test chain against training chains as extracted. This shows what an
+  event-level correction could win in accuracy at best;
 - the precision of a class-conditional event vocabulary that knows the test recording's
   class: a column that at most ``--rare`` of the same class' other noisy chains (out of
   fold, recording i in fold i mod 5) contain is replaced by a column one cell away that at
@@ -18,7 +27,7 @@ profile, print:
 No label reaches the library's denoiser; this is a measurement with the labels and the clean
 twins, to show what evidence the chains hold (``docs/spec-notes.md``, "Denoising"). Usage:
 ``python benchmarks/denoise_bounds.py --clean sim/a/none --noisy sim/a/low [--rare 0.1]
-[--frequent 0.7]``.
+[--frequent 0.7] [--cv 5]``.
 """
 
 from __future__ import annotations
@@ -31,8 +40,10 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.chain import Chain, dedupe_columns
+from esec.learn.classify import ChainClassifier
 from esec.learn.noise import frames_from_chain
 from esec.learn.samples import Sample, samples_from_paths
+from esec.learn.splits import monte_carlo_splits
 from esec.params import default_params
 from esec.recording.datasets import dataset_paths
 from esec.symbols import Symbol
@@ -42,7 +53,7 @@ _FOLDS = 5
 _ORDER = (
     "false events", "cell-frames as extracted", "of those, inside true columns",
     "cell-frames, false events rejected",
-    "cell-frames, false events -> nearest clean column",
+    "cell-frames, false events -> nearest clean column", "clean events missed",
     "cell-frames, class-conditional vocabulary", "vocabulary: false events fixed",
     "vocabulary: true events changed",
     "vocabulary: false events changed to other false events",
@@ -53,12 +64,29 @@ def _columns(m: npt.NDArray[np.int8]) -> set[bytes]:
     return {m[:, j].tobytes() for j in range(m.shape[1])}
 
 
-def _wrong(noisy: Sample, out: npt.NDArray[np.int8], clean: Sample) -> int:
+def _replaced(noisy: Sample, out: npt.NDArray[np.int8]) -> Chain:
     keep = dedupe_columns(out)
     ch = noisy.chain
-    fixed = Chain(out[:, keep], tuple(ch.frames[k] for k in keep),
-                  tuple(ch.accepted_frames[k] for k in keep), ch.roles, ch.name,
-                  static_rows=ch.static_rows)
+    return Chain(out[:, keep], tuple(ch.frames[k] for k in keep),
+                 tuple(ch.accepted_frames[k] for k in keep), ch.roles, ch.name,
+                 static_rows=ch.static_rows)
+
+
+def _accuracy(train: list[Chain], test: list[Chain], labels: list[str],
+              splits: list[tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]],
+              sec: bool) -> float:
+    """Share (%) of test chains whose nearest training chain has their label."""
+    right = total = 0
+    for tr, te in splits:
+        model = ChainClassifier(sec=sec).fit([train[i] for i in tr], [labels[i] for i in tr])
+        got = model.predict([test[i] for i in te])
+        right += sum(str(g) == labels[i] for g, i in zip(got, te, strict=True))
+        total += len(te)
+    return 100.0 * right / max(total, 1)
+
+
+def _wrong(noisy: Sample, out: npt.NDArray[np.int8], clean: Sample) -> int:
+    fixed = _replaced(noisy, out)
     n = min(noisy.n_frames, clean.n_frames)
     return int(np.count_nonzero(frames_from_chain(fixed, n) != frames_from_chain(clean.chain, n)))
 
@@ -69,6 +97,7 @@ def main() -> None:
     ap.add_argument("--noisy", required=True)
     ap.add_argument("--rare", type=float, default=0.1)
     ap.add_argument("--frequent", type=float, default=0.7)
+    ap.add_argument("--cv", type=int, default=5)
     a = ap.parse_args()
     p = default_params()
     croot, nroot = Path(a.clean), Path(a.noisy)
@@ -78,6 +107,7 @@ def main() -> None:
     clean = samples_from_paths([cp[k] for k in common], croot, p, workers=1)
     noisy = samples_from_paths([npaths[k] for k in common], nroot, p, workers=1)
     tot: Counter[str] = Counter()
+    oracle: list[Chain] = []
     for i, (c, x) in enumerate(zip(clean, noisy, strict=True)):
         cm, xm = c.chain.matrix, x.chain.matrix
         truth = _columns(cm)
@@ -97,6 +127,9 @@ def main() -> None:
             near[:, j] = cm[:, int(np.argmin(np.count_nonzero(cm != xm[:, j:j + 1], axis=0)))]
         tot["cell-frames, false events rejected"] += _wrong(x, prev, c)
         tot["cell-frames, false events -> nearest clean column"] += _wrong(x, near, c)
+        oracle.append(_replaced(x, near))
+        seen_noisy = _columns(xm)
+        tot["clean events missed"] += sum(1 for b in truth if b not in seen_noisy)
         # class-conditional vocabulary (knows the class; out of fold)
         same = [o.chain.matrix for k, o in enumerate(noisy)
                 if k % _FOLDS != i % _FOLDS and o.label == x.label]
@@ -128,6 +161,20 @@ def main() -> None:
           f"rare <= {a.rare:g}, frequent >= {a.frequent:g}")
     for k in _ORDER:
         print(f"  {k}: {tot[k]}")
+    if a.cv > 0:
+        labels = [x.label for x in noisy]
+        splits = [(np.asarray(tr), np.asarray(te))
+                  for tr, te in monte_carlo_splits(labels, a.cv, 2 / 3, 0)]
+        obs = [x.chain for x in noisy]
+        twins = [c.chain for c in clean]
+        rows = (("as extracted", obs, obs), ("clean twins", twins, twins),
+                ("oracle, train and test", oracle, oracle),
+                ("oracle, test chains only", obs, oracle),
+                ("clean test chain, training as extracted", obs, twins))
+        print(f"  accuracy, --cv {a.cv} (ESEC / SEC, %):")
+        for name, train, test in rows:
+            e, s_ = (_accuracy(train, test, labels, splits, sec) for sec in (False, True))
+            print(f"    {name}: {e:.1f} / {s_:.1f}")
 
 
 if __name__ == "__main__":

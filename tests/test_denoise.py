@@ -437,3 +437,37 @@ def test_a_tie_the_denoising_makes_is_broken_by_the_observed_chains(sec: bool) -
     # without denoising there is nothing to break: the observed chains decide alone
     plain = ChainMethod(sec=sec, params=params).fit(train)
     assert plain.predict([lay_test, push_test]).tolist() == ["lay", "push"]
+
+
+@pytest.mark.parametrize("weight", [0.0, 1.0, 3.0])
+def test_whole_chain_classification_averages_both_readings(weight: float) -> None:
+    # With a denoiser, a recording's class scores are the best per class of the denoised
+    # chain's similarities to the denoised training chains and the observed chain's to the
+    # observed ones, averaged with denoise_observed_weight (0: the denoised chain alone).
+    from esec.learn.chain_method import ChainMethod
+    from esec.learn.samples import Sample
+
+    def sample(chain: Chain, label: str, i: int) -> Sample:
+        return Sample(f"{label}{i}", label, chain, 0, 149, 150, 30.0)
+
+    clean, _ = _dropout_chain(9)
+    train = [sample(_dropout_chain(n)[1], "lay", n) for n in (9, 12)]
+    train += [sample(_dropout_chain(n, start=2)[1], "push", n) for n in (6, 8)]
+    train += [sample(clean, "push", 0)]
+    params = Params(denoise_margin=1e9, denoise_vocabulary_ratio=0.0,
+                    denoise_dropout_units=2.0, denoise_observed_weight=weight)
+    model = ChainMethod(denoise="greedy", params=params).fit(train)
+    codes = model.classifier_.label_codes_
+    tests = (sample(_dropout_chain(10)[1], "lay", 10), sample(_dropout_chain(7, 2)[1], "push", 7))
+    for test in tests:
+        den = model.classifier_.similarities(model._offline(test))
+        obs = model.observed_classifier_.similarities(test.chain)
+        mixed = (den + weight * obs) / (1.0 + weight)
+        found = model.classification(test)
+        for k, c in enumerate(model.classes_):
+            assert found.scores[str(c)] == pytest.approx(float(mixed[codes == k].max()))
+        assert found.similarity == max(found.scores.values())
+        assert found.label == max(found.scores, key=lambda c: found.scores[c]) or \
+            list(found.scores.values()).count(found.similarity) > 1
+    with pytest.raises(ParameterError, match="denoise_observed_weight"):
+        Params(denoise_observed_weight=-1.0)

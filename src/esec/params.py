@@ -166,6 +166,11 @@ class Params:
     #: of duration (``denoise_event_seconds``) while present before and after is a tracker
     #: drop-out: its pairs keep the relations of before (0 = off; spec-notes "Denoising").
     denoise_dropout_units: float = 2.0
+    #: Grammar denoising, whole-chain classification: weight of the observed chain's
+    #: similarities beside the denoised chain's (1: both readings count alike; 0: the
+    #: denoised chain alone, thesis §4.6, ties still broken by the observed chains;
+    #: spec-notes "Denoising", "Both readings").
+    denoise_observed_weight: float = 1.0
     #: Grammar learned from data: weight, in transitions per symbol, of the library's
     #: probabilities as the prior of each rule (thesis Appendix A; spec-notes "Denoising").
     grammar_prior_weight: float = 5.0
@@ -367,6 +372,10 @@ class Params:
             raise ParameterError(
                 f"parameter denoise_dropout_units: expected a number >= 0, "
                 f"got {self.denoise_dropout_units}")
+        if not (self.denoise_observed_weight >= 0 and math.isfinite(self.denoise_observed_weight)):
+            raise ParameterError(
+                f"parameter denoise_observed_weight: expected a number >= 0, "
+                f"got {self.denoise_observed_weight}")
         if not self.denoise_vocabulary_ratio >= 0:
             raise ParameterError(
                 f"parameter denoise_vocabulary_ratio: expected a number >= 0, "

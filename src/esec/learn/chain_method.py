@@ -63,9 +63,11 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
 
     Training chains are denoised offline. A test chain is denoised offline for whole-chain
     classification and causally (column by column) for prediction, so that prediction never
-    sees the future. Where the denoised chains tie between classes (the best similarity
-    of two classes is the same), the observed chains break the tie (spec-notes "Denoising",
-    "Ties after denoising"): denoising never decides what it made indistinguishable.
+    sees the future. A whole recording is classified on both readings, the denoised and
+    the observed chain, their similarities averaged (``Params.denoise_observed_weight``;
+    spec-notes "Denoising", "Both readings"); where the classes still tie, the observed
+    chains break the tie ("Ties after denoising"): denoising never decides what it made
+    indistinguishable.
 
     ``rule`` and ``target_precision`` choose the prediction rule
     (:class:`~esec.learn.predict.OnlinePredictor`): the calibrated belief (default) or the
@@ -76,8 +78,8 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     :class:`ChainClassifier`), ``classes_``; with a denoiser, ``grammar_``: the grammar
     learned from the training chains with the library's as prior
     (:func:`esec.grammar.learned_grammar`), and ``observed_classifier_``: a
-    :class:`ChainClassifier` of the training chains as observed (not denoised), which
-    breaks ties. The grammar uses no label, and never a test chain.
+    :class:`ChainClassifier` of the training chains as observed (not denoised), the
+    observed reading. The grammar uses no label, and never a test chain.
     """
 
     def __init__(
@@ -145,31 +147,30 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         return self
 
     def classification(self, sample: Sample) -> Classification:
-        """Label, best similarity and per-class scores of the whole (denoised) chain."""
+        """Label, best similarity and per-class scores of the whole chain: without
+        denoising, of the observed chain; with it, of both readings, the similarities of
+        the denoised chain to the denoised training chains and of the observed chain to the
+        observed ones averaged with ``Params.denoise_observed_weight`` (spec-notes
+        "Denoising", "Both readings"); ties broken by the observed chains."""
         check_is_fitted(self)
-        found = self.classifier_.classify(self._offline(sample))
         if self.denoise == "none":
-            return found
-        top = found.similarity
-        tied = [found.label, *(c for c, v in found.scores.items()
-                               if v == top and c != found.label)]
-        if len(tied) < 2:
-            return found
-        # The observed chains decide among the tied classes: their best similarity, then
-        # their mean (the classifier's own order), then the denoised order.
-        obs = self.observed_classifier_
-        classes = [str(c) for c in obs.classes_]
-        _, best, mean = scores_from_similarities(
-            obs.similarities(sample.chain), obs.label_codes_, classes)
-        key = {c: (best[i], mean[i]) for i, c in enumerate(classes)}
-        label = max(tied, key=lambda c: key[c])  # first of equal keys: the denoised order
-        if label == found.label:
-            return found
-        sims = self.classifier_.similarities(self._offline(sample))
+            return self.classifier_.classify(sample.chain)
+        w = self._params().denoise_observed_weight
+        classes = [str(c) for c in self.classifier_.classes_]
         codes = self.classifier_.label_codes_
-        in_class = np.flatnonzero(codes == classes.index(label))
+        observed = self.observed_classifier_.similarities(sample.chain)
+        sims = (self.classifier_.similarities(self._offline(sample)) + w * observed) / (1.0 + w)
+        b, best, _ = scores_from_similarities(sims, codes, classes)
+        tied = [b, *(k for k in range(len(classes)) if best[k] == best[b] and k != b)]
+        if len(tied) > 1:
+            # The observed chains decide among the tied classes: their best similarity,
+            # then their mean; of equal keys the first (the combined order).
+            _, o_best, o_mean = scores_from_similarities(observed, codes, classes)
+            b = max(tied, key=lambda k: (o_best[k], o_mean[k]))
+        in_class = np.flatnonzero(codes == b)
         nearest = int(in_class[np.argmax(sims[in_class])])
-        return Classification(label, found.similarity, found.scores, nearest)
+        return Classification(classes[b], float(best[b]),
+                              {c: float(v) for c, v in zip(classes, best, strict=True)}, nearest)
 
     def predict(self, X: Sequence[Sample]) -> Labels:
         """The whole-recording label of every sample."""
