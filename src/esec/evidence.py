@@ -218,6 +218,8 @@ class _Tol:
     hold: Floats
     comove: Floats
     trend: Floats
+    reversal: Floats
+    reversal_keep: Floats
     evidence: Bools
 
     def rows(self, sl: slice) -> _Tol:
@@ -249,6 +251,8 @@ def _tolerances(sigma: Floats, evidence: Bools, p: Params) -> _Tol:
         comove=(p.contact_tolerance + p.contact_release + p.reach_comotion + ks
                 if p.reach_comotion > 0 else ks * 0.0 - np.inf),
         trend=p.trend_distance + ks,
+        reversal=p.trend_reversal + ks,
+        reversal_keep=p.trend_reversal / p.distance_release + ks,
         evidence=evidence,
     )
 
@@ -272,6 +276,16 @@ def _trend(cur: Floats, lo: Floats, hi: Floats, tol: _Tol) -> tuple[Bools, Bools
     """Whether the distance has risen (fallen) by more than the trend distance since its
     extreme of the trend window."""
     return cur - lo > tol.trend, hi - cur > tol.trend
+
+
+def _one_way(delta: Floats, lo: Floats, hi: Floats, tol: _Tol) -> tuple[Bools, Bools]:
+    """Whether the distance went one way over the dynamic window, to start a trend and to
+    keep one: its range there (``hi - lo``) exceeds its net change ``delta`` by at most
+    the reversal tolerance, and to keep it by at most that over ``distance_release`` (the
+    hysteresis of the rest of Getting close / Moving apart). A shake or a saw stroke goes
+    back and forth within the window and is no trend."""
+    back = (hi - lo) - np.abs(delta)
+    return back <= tol.reversal, back <= tol.reversal_keep
 
 
 def _moves_events(norm: Floats, tol: _Tol, visible: Bools, stop: Floats | None = None
@@ -599,6 +613,10 @@ def robust_relations(
     back_gap, back_dist = np.zeros((0, n_pairs)), np.zeros((0, n_pairs))
     back_off = np.zeros((3, 0, n_pairs))
     trend_w = p.trend_frames(fps) if p.dynamic_rule == "trend" else 0
+    reversal = bool(trend_w) and p.trend_reversal > 0
+    # Rows of each pair's distance kept from block to block: the trend window's, and the
+    # dynamic window's (its reference frame included) for the back-and-forth test.
+    seen_w = max(trend_w, k + 1) if reversal else trend_w
     back_seen = np.zeros((0, n_pairs))
     step = max(1, _BLOCK // max(1, n_pairs))
     for first in range(0, n_frames, step):
@@ -653,16 +671,23 @@ def robust_relations(
         # Beyond the neighbour radius and every contact threshold a pair is Q and keeps
         # no Getting close / Moving apart state (the stream skips such pairs).
         cand = both & (within | (gap <= reach[sl]))
+        gc_off, ma_off = ~(delta <= -bt.dist_off) | ~cand, ~(delta >= bt.dist_off) | ~cand
         if trend_w:
             ext_seen = np.concatenate((back_seen, np.where(cand, cur, np.nan)))
             lo, hi = _extremes(ext_seen, trend_w, cur.shape[0])
-            back_seen = ext_seen[max(0, ext_seen.shape[0] - (trend_w - 1)):]
+            back_seen = ext_seen[max(0, ext_seen.shape[0] - (seen_w - 1)):]
             rise, fall = _trend(cur, lo, hi, bt)
             gc_on, ma_on = (delta < -bt.dist_on) & fall & cand, (delta > bt.dist_on) & rise & cand
+            if reversal:
+                start, keep = _one_way(delta, *_extremes(ext_seen, k + 1, cur.shape[0]), bt)
+                gc_on &= start
+                ma_on &= start
+                gc_off |= ~keep
+                ma_off |= ~keep
         else:
             gc_on, ma_on = (delta < -bt.dist_on) & cand, (delta > bt.dist_on) & cand
-        gc = latch(gc_on, ~(delta <= -bt.dist_off) | ~cand, gc[-1])
-        ma = latch(ma_on, ~(delta >= bt.dist_off) | ~cand, ma[-1])
+        gc = latch(gc_on, gc_off, gc[-1])
+        ma = latch(ma_on, ma_off, ma[-1])
         state = _Held(state.near[-1], state.held[-1], state.token[-1])
         dynamic = _codes(touch, gc, ma, mi, mj, neighbours)
         packed[sl] = _packed_codes(touch, static, dynamic, ~both, destroyed[sl])
@@ -882,7 +907,11 @@ class RobustTracker:
         # The trend rule's last frames of each pair's distance (NaN where the pair was no
         # candidate), as the batch path's ``seen``.
         self._trend_w = p.trend_frames(fps) if p.dynamic_rule == "trend" else 0
-        self._seen_ring = np.full((self._trend_w, n_pairs), np.nan)
+        self._reversal = bool(self._trend_w) and p.trend_reversal > 0
+        # Rows kept: the trend window's and, for the back-and-forth test, the dynamic
+        # window's with its reference frame (as the batch path's ``seen_w``).
+        self._seen_w = max(self._trend_w, self.window + 1) if self._reversal else self._trend_w
+        self._seen_ring = np.full((self._seen_w, n_pairs), np.nan)
         # Codes of a pair beyond every threshold: N, O, Q.
         self._far_codes = np.full(n_pairs, _N_PACKED + np.int16(
             int(Symbol.O) * _PACK + int(Symbol.Q)), dtype=np.int16)
@@ -1112,7 +1141,7 @@ class RobustTracker:
         # Calm for longer than the minimum duration and the trend window: the same pairs
         # computed in every frame, every object seen, none destroyed. Then every other pair
         # has held N, O, Q long enough, and only the computed pairs' entries can change.
-        quiet = (not full and f - self._calm_since > max(self._dwell_frames, self._trend_w)
+        quiet = (not full and f - self._calm_since > max(self._dwell_frames, self._seen_w)
                  and self._last_presence is self._no_pairs)
         # Per object its box, centre and window displacement side by side: one gather per
         # end of the pairs, one difference for the centre offset and the displacements'.
@@ -1171,7 +1200,7 @@ class RobustTracker:
         gc_on, ma_on = (delta < -tol.dist_on) & cand, (delta > tol.dist_on) & cand
         if self._trend_w:
             cur = gap if gap_distance else dist
-            row_t = f % self._trend_w
+            row_t = f % self._seen_w
             if full:
                 self._seen_ring[row_t] = np.where(cand, cur, np.nan)
             else:
@@ -1184,14 +1213,31 @@ class RobustTracker:
             if need.size:
                 cols = need if full else cs.take(need)
                 seen = self._seen_ring.take(cols, axis=1)
+                if self._seen_w != self._trend_w:
+                    seen = seen[(f - np.arange(self._trend_w)) % self._seen_w]
                 rise, fall = _trend(cur.take(need), np.fmin.reduce(seen, axis=0),
                                     np.fmax.reduce(seen, axis=0), tol)
                 gc_on[need] &= fall
                 ma_on[need] &= rise
         gc_before = self._gc if full else self._gc.take(cs)
         ma_before = self._ma if full else self._ma.take(cs)
-        gc = gc_on | (gc_before & (delta <= -tol.dist_off) & cand)
-        ma = ma_on | (ma_before & (delta >= tol.dist_off) & cand)
+        gc_keep = gc_before & (delta <= -tol.dist_off) & cand
+        ma_keep = ma_before & (delta >= tol.dist_off) & cand
+        if self._reversal:
+            # The back-and-forth test where a trend starts or goes on (few pairs).
+            need = (gc_on | ma_on | gc_keep | ma_keep).nonzero()[0]
+            if need.size:
+                cols = need if full else cs.take(need)
+                rows = (f - np.arange(self.window + 1)) % self._seen_w
+                seen = self._seen_ring[rows[:, None], cols[None, :]]
+                start, keep = _one_way(delta.take(need), np.fmin.reduce(seen, axis=0),
+                                       np.fmax.reduce(seen, axis=0), tol)
+                gc_on[need] &= start
+                ma_on[need] &= start
+                gc_keep[need] &= keep
+                ma_keep[need] &= keep
+        gc = gc_on | gc_keep
+        ma = ma_on | ma_keep
         if exact_geometry:
             raw = np.where(raw_v[:, None], boxes, np.nan)[None]
             cseq = None if cubes is None else cubes[None]

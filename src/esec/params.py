@@ -266,6 +266,12 @@ class Params:
     trend_window: float = 2.0
     #: The change over the dynamic window (metres) that says the distance is still changing.
     trend_rate: float = 0.005
+    #: How far (metres) the distance may go back and forth within the dynamic window and
+    #: still be a trend, under the trend rule: the window's range of the distance less its
+    #: net change. A shake or a saw stroke, the distance going up and down within the
+    #: window, is Stable (the printed shake holds S while the hand shakes in the air);
+    #: 0 turns the test off. Spec-notes "Back-and-forth distance".
+    trend_reversal: float = 0.0
 
     def __post_init__(self) -> None:
         for name, choices in _CHOICES.items():
@@ -290,7 +296,7 @@ class Params:
                     f"parameter {name}: expected a positive number, got {getattr(self, name)}"
                 )
         for name in ("contact_tolerance", "movement_threshold", "inside_margin", "event_window",
-                     "prediction_margin", "dynamic_settling"):
+                     "prediction_margin", "dynamic_settling", "trend_reversal"):
             if getattr(self, name) < 0:
                 raise ParameterError(
                     f"parameter {name}: expected a number >= 0, got {getattr(self, name)}"
@@ -477,6 +483,7 @@ ROBUST: Params = Params(
     episode_merge_gap=1.5,
     movement_measure="range",
     stop_window=0.3,
+    trend_reversal=0.01,
 )
 
 #: The profile every command uses unless ``--profile`` names another: ``robust`` (on exact
