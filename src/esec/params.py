@@ -166,6 +166,11 @@ class Params:
     #: of duration (``denoise_event_seconds``) while present before and after is a tracker
     #: drop-out: its pairs keep the relations of before (0 = off; spec-notes "Denoising").
     denoise_dropout_units: float = 2.0
+    #: Grammar denoising, whole-chain classification: weight of the observed chain's
+    #: similarities beside the denoised chain's (1: both readings count alike; 0: the
+    #: denoised chain alone, thesis §4.6, ties still broken by the observed chains;
+    #: spec-notes "Denoising", "Both readings").
+    denoise_observed_weight: float = 1.0
     #: Grammar learned from data: weight, in transitions per symbol, of the library's
     #: probabilities as the prior of each rule (thesis Appendix A; spec-notes "Denoising").
     grammar_prior_weight: float = 5.0
@@ -266,6 +271,12 @@ class Params:
     trend_window: float = 2.0
     #: The change over the dynamic window (metres) that says the distance is still changing.
     trend_rate: float = 0.005
+    #: How far (metres) the distance may go back and forth within the dynamic window and
+    #: still be a trend, under the trend rule: the window's range of the distance less its
+    #: net change. A shake or a saw stroke, the distance going up and down within the
+    #: window, is Stable (the printed shake holds S while the hand shakes in the air);
+    #: 0 turns the test off. Spec-notes "Back-and-forth distance".
+    trend_reversal: float = 0.0
 
     def __post_init__(self) -> None:
         for name, choices in _CHOICES.items():
@@ -290,7 +301,7 @@ class Params:
                     f"parameter {name}: expected a positive number, got {getattr(self, name)}"
                 )
         for name in ("contact_tolerance", "movement_threshold", "inside_margin", "event_window",
-                     "prediction_margin", "dynamic_settling"):
+                     "prediction_margin", "dynamic_settling", "trend_reversal"):
             if getattr(self, name) < 0:
                 raise ParameterError(
                     f"parameter {name}: expected a number >= 0, got {getattr(self, name)}"
@@ -367,6 +378,10 @@ class Params:
             raise ParameterError(
                 f"parameter denoise_dropout_units: expected a number >= 0, "
                 f"got {self.denoise_dropout_units}")
+        if not (self.denoise_observed_weight >= 0 and math.isfinite(self.denoise_observed_weight)):
+            raise ParameterError(
+                f"parameter denoise_observed_weight: expected a number >= 0, "
+                f"got {self.denoise_observed_weight}")
         if not self.denoise_vocabulary_ratio >= 0:
             raise ParameterError(
                 f"parameter denoise_vocabulary_ratio: expected a number >= 0, "
@@ -477,6 +492,7 @@ ROBUST: Params = Params(
     episode_merge_gap=1.5,
     movement_measure="range",
     stop_window=0.3,
+    trend_reversal=0.01,
 )
 
 #: The profile every command uses unless ``--profile`` names another: ``robust`` (on exact
