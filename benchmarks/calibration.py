@@ -37,6 +37,8 @@ Every measurement is on recordings the fitted parameters never saw:
   and, as the price, the known held-out ones. Temperature and threshold are refitted per
   quantile on the same cross-validated trajectories.
 - ``summary EVALUATE.json...``: one markdown row per ``esec evaluate --json`` file.
+- ``report A B [C D]``: all of the above (evaluate through the CLI) written as
+  docs/experiments/calibrated-prediction.md, with the verdict on each target.
 
     python benchmarks/calibration.py held-out DIR [--belief 0.95]
     python benchmarks/calibration.py open-set DIR [--leave CLASS] [--floor own,left-out,none]
@@ -45,6 +47,7 @@ Every measurement is on recordings the fitted parameters never saw:
     python benchmarks/calibration.py separation A B
     python benchmarks/calibration.py tradeoff A B [--quantiles none,0,0.05,0.1,0.25]
     python benchmarks/calibration.py summary EVALUATE.json...
+    python benchmarks/calibration.py report A B [C D] [--out FILE.md]
 
 Recordings are extracted with ``--profile`` (default: the CLI's default profile) and
 compared with ``--alignment`` (default dtw, as the CLI). Library code prints nothing; this
@@ -54,7 +57,15 @@ script prints its figures (markdown tables).
 from __future__ import annotations
 
 import argparse
-from collections.abc import Sequence
+import contextlib
+import datetime as _dt
+import io
+import json
+import os
+import subprocess
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -96,7 +107,9 @@ def _event_power(model: OnlinePredictor, s: Sample) -> float:
 
 
 def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: float,
-             alignment: str) -> None:
+             alignment: str) -> tuple[int, int, float]:
+    """Prints the tables; returns the decisions at belief >= ``belief``, how many are
+    right, and the fitted threshold."""
     tr, te = monte_carlo_splits([s.label for s in samples], 1, fraction, seed)[0]
     train, test = [samples[i] for i in tr], [samples[i] for i in te]
     model = _fit(train, alignment)
@@ -143,10 +156,13 @@ def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: floa
           f"{np.mean(powers) if powers else 0:.1f}% |")
     print(f"| thesis' rule: predicted correctly | {100 * t_right / n:.1f}%, mean P_F "
           f"{t_power / max(1, t_right):.1f}% |")
+    return hi, hi_right, float(model.threshold_)
 
 
 def open_set(samples: Sequence[Sample], leave: str | None, fraction: float, seed: int,
-             alignment: str, floors: Sequence[str]) -> None:
+             alignment: str, floors: Sequence[str]) -> dict[str, tuple[float, float]]:
+    """Prints the tables; returns per floor the share (percent) of left-out recordings
+    answered unknown and of known held-out ones."""
     classes = sorted({s.label for s in samples})
     out = [leave] if leave else classes
     totals = []
@@ -178,10 +194,15 @@ def open_set(samples: Sequence[Sample], leave: str | None, fraction: float, seed
     for floor, total, tu, kn, ku in totals:
         print(f"| {floor} | {tu} of {total} ({100 * tu / max(1, total):.1f}%) | "
               f"{ku} of {kn} ({100 * ku / max(1, kn):.1f}%) |")
+    return {floor: (100 * tu / max(1, total), 100 * ku / max(1, kn))
+            for floor, total, tu, kn, ku in totals}
 
 
 def cross(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alignment: str,
-          floors: Sequence[str]) -> None:
+          floors: Sequence[str]) -> dict[tuple[str, str], tuple[float, float, float, float]]:
+    """Prints the table; returns per (direction "A → B", floor): accuracy, predicted
+    correctly, mean P_F and the share answered unknown (shares in percent)."""
+    figures: dict[tuple[str, str], tuple[float, float, float, float]] = {}
     print("| train → test | floor | accuracy | predicted correctly | of accuracy | P_F mean "
           "| P_F mean, event frame | unknown | decided before the end |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
@@ -198,11 +219,14 @@ def cross(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alig
             unknown = sum(label == UNKNOWN for label, _, _ in answers) / n
             early = sum(rule == "belief" for _, _, rule in answers) / n
             pc = len(right) / n
+            figures[(f"{src} → {dst}", floor)] = (
+                100 * acc, 100 * pc, float(np.mean(right)) if right else 0.0, 100 * unknown)
             print(f"| {src} → {dst} | {floor} | {100 * acc:.1f}% | {100 * pc:.1f}% | "
                   f"{100 * pc / acc if acc else 0:.0f}% | "
                   f"{np.mean(right) if right else 0:.1f}% | "
                   f"{np.mean(at_event) if at_event else 0:.1f}% | {100 * unknown:.1f}% | "
                   f"{100 * early:.1f}% |")
+    return figures
 
 
 def _outcomes(model: OnlinePredictor, s: Sample, taus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -240,7 +264,12 @@ def _bounds(model: OnlinePredictor, s: Sample) -> tuple[float | None, float | No
 
 
 def frontier(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alignment: str,
-             floors: Sequence[str], share: float = 0.9) -> None:
+             floors: Sequence[str], share: float = 0.9
+             ) -> dict[tuple[str, str], tuple[float | None, float]]:
+    """Prints the table; returns per (direction, floor) the best P_F at >= ``share`` of
+    the accuracy over every threshold (None: none reaches it) and the "right from there
+    on" bound."""
+    figures: dict[tuple[str, str], tuple[float | None, float]] = {}
     print("| train → test | floor | accuracy | fitted threshold: predicted correctly / P_F "
           f"| best P_F at ≥ {100 * share:.0f} % of the accuracy (threshold) "
           "| bound: right from there on | bound: first right |")
@@ -268,9 +297,12 @@ def frontier(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], a
             stable, first = zip(*(_bounds(model, s) for s in test), strict=True)
             st = [x for x in stable if x is not None]
             fr = [x for x in first if x is not None]
+            figures[(f"{src} → {dst}", floor)] = (
+                float(pf[ok].max()) if ok.any() else None, float(np.mean(st)) if st else 0.0)
             print(f"| {src} → {dst} | {floor} | {100 * acc:.1f}% | {100 * pc[fit]:.1f}% / "
                   f"{pf[fit]:.1f}% | {best} | {np.mean(st) if st else 0:.1f}% "
                   f"({len(st)} of {n}) | {np.mean(fr) if fr else 0:.1f}% ({len(fr)} of {n}) |")
+    return figures
 
 
 def separation(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str],
@@ -395,10 +427,292 @@ def summary(paths: Sequence[str]) -> None:
               f"{100 * early:.1f}% |")
 
 
+def _captured(fn: Callable[..., Any], *args: Any) -> tuple[str, Any]:
+    """What ``fn`` prints (a markdown table) and what it returns."""
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        out = fn(*args)
+    return buf.getvalue().rstrip(), out
+
+
+def _evaluate_json(args: Sequence[str]) -> dict[str, Any]:
+    run = subprocess.run([sys.executable, "-m", "esec", "evaluate", *args, "--workers", "1",
+                          "--json"], capture_output=True, text=True, check=True)
+    doc: dict[str, Any] = json.loads(run.stdout)
+    return doc
+
+
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.1f}%"
+
+
+def report(dirs: Sequence[str], out: str, alignment: str, fraction: float, seed: int) -> None:
+    """Every figure of docs/experiments/calibrated-prediction.md, written there."""
+    names = ("A", "B", "C", "D")[: len(dirs)]
+    data = {n: samples_from_dataset(d, PROFILES[DEFAULT_PROFILE], workers=1)
+            for n, d in zip(names, dirs, strict=True)}
+    a_dir, b_dir = dirs[0], dirs[1]
+    plots = os.path.dirname(out) or "."
+    runs = {
+        ("A → B", "calibrated", "dtw"): ["--train", a_dir, "--test", b_dir, "--plot",
+                                         os.path.join(plots, "calibrated-curve-a-to-b.png")],
+        ("A → B", "thesis", "dtw"): ["--train", a_dir, "--test", b_dir, "--rule", "thesis"],
+        ("A → B", "calibrated", "position"): ["--train", a_dir, "--test", b_dir,
+                                              "--alignment", "position"],
+        ("B → A", "calibrated", "dtw"): ["--train", b_dir, "--test", a_dir, "--plot",
+                                         os.path.join(plots, "calibrated-curve-b-to-a.png")],
+        ("B → A", "thesis", "dtw"): ["--train", b_dir, "--test", a_dir, "--rule", "thesis"],
+        ("B → A", "calibrated", "position"): ["--train", b_dir, "--test", a_dir,
+                                              "--alignment", "position"],
+        ("A, 3 × 2/3 split", "calibrated", "dtw"): [a_dir, "--cv", "3"],
+        ("A, 3 × 2/3 split", "thesis", "dtw"): [a_dir, "--cv", "3", "--rule", "thesis"],
+        ("A, 3 × 2/3 split", "calibrated", "position"): [a_dir, "--cv", "3",
+                                                         "--alignment", "position"],
+    }
+    docs = {k: _evaluate_json(v) for k, v in runs.items()}
+    summary_rows = []
+    for (direction, rule, align), doc in docs.items():
+        recs = doc["recordings"]
+        n = max(1, len(recs))
+        unknown = sum(r["predicted"] == UNKNOWN for r in recs) / n
+        withdrawn = sum(r["decided_by"] == "withdrawn" for r in recs) / n
+        early = sum(r["decided_by"] not in ("end", "floor") for r in recs) / n
+        acc, pc = doc["accuracy"], doc["predicted_correctly"]
+        summary_rows.append(
+            f"| {direction} | {rule} | {align} | {_pct(acc)} | {_pct(pc)} | "
+            f"{100 * pc / acc if acc else 0:.0f}% | {_pct(doc['prediction_power_mean'])} | "
+            f"{_pct(unknown)} | {_pct(withdrawn)} | {_pct(early)} |")
+    thresholds = {k[0]: docs[k]["operating_point"]["belief_thresholds"]
+                  for k in docs if k[1] == "calibrated" and k[2] == "dtw"}
+    curve_dirs = [k for k in docs if k[1] == "calibrated" and k[2] == "dtw"]
+    shown = (0.3, 0.5, 0.7, 0.8, 0.9, 0.95, 0.99, 0.999)
+    curve_rows = []
+    for tau in shown:
+        cells = []
+        for k in curve_dirs:
+            point = next(p for p in docs[k]["curve"] if abs(p["belief_threshold"] - tau) < 1e-9)
+            cells.append(f"{_pct(point['predicted_correctly'])} / "
+                         f"{_pct(point['prediction_power_mean'])}")
+        curve_rows.append(f"| {tau:g} | " + " | ".join(cells) + " |")
+
+    a, b = data["A"], data["B"]
+    floors = ["own", "left-out", "none"]
+    cross_md, cross_fig = _captured(cross, a, b, ("A", "B"), alignment, floors)
+    open_md, open_fig = _captured(open_set, a, None, fraction, seed, alignment, floors)
+    open_b_md, open_b_fig = _captured(open_set, b, None, fraction, seed, alignment, floors)
+    open_b_md = open_b_md.split("\n\n")[-1]  # the overall table only
+    trade = [_captured(tradeoff, a, b, ("A", "B"), alignment,
+                       [None, 0.0, 0.05, 0.1, 0.25], fraction, seed)[0]]
+    front_md, front_fig = _captured(frontier, a, b, ("A", "B"), alignment, ["own", "none"])
+    if "C" in data:
+        trade.append(_captured(tradeoff, data["C"], data["D"], ("C", "D"), alignment,
+                               [None, 0.0, 0.05, 0.1, 0.25], fraction, seed)[0])
+        more, fig2 = _captured(frontier, data["C"], data["D"], ("C", "D"), alignment,
+                               ["own", "none"])
+        front_md += "\n" + "\n".join(more.splitlines()[2:])
+        front_fig.update(fig2)
+    sep_ab = _captured(separation, a, b, ("A", "B"), alignment)[0]
+    sep_ba = _captured(separation, b, a, ("B", "A"), alignment)[0]
+    held = {n: _captured(held_out, data[n], fraction, seed, 0.95, alignment)
+            for n in ("A", "B")}
+
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                            text=True, check=False).stdout.strip() or "unknown"
+    when = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
+    simulate = [
+        "esec simulate --out A --per-class 8 --seed 1 --noise low --style a",
+        "esec simulate --out B --per-class 8 --seed 2 --noise low --style b",
+    ]
+    if "C" in data:
+        simulate += [
+            "esec simulate --out C --per-class 8 --seed 3 --noise low --style a   # a second pair",
+            "esec simulate --out D --per-class 8 --seed 4 --noise low --style b",
+        ]
+
+    pair_names = " ".join(names)
+    shown_runs = "\n".join(
+        "esec evaluate " + " ".join({a_dir: "A", b_dir: "B"}.get(x, x) for x in v)
+        for v in runs.values())
+    and_cd = "    # and C D" if "C" in data else ""
+    summary_head = (
+        "| train → test | rule | alignment | accuracy | predicted correctly | of accuracy "
+        "| P_F mean | unknown | of it withdrawn | decided before the end |\n"
+        + "| --- " * 10 + "|")
+    fitted = "; ".join(f"{k} " + " / ".join(f"{t:.3f}" for t in v)
+                       for k, v in thresholds.items())
+
+    def verdict(ok: bool) -> str:
+        return "met" if ok else "not met"
+
+    cal_parts = [f"{n}: {held[n][1][1]} of {held[n][1][0]} right" for n in ("A", "B")]
+    cal_ok = all(h[1][0] and h[1][1] / h[1][0] >= 0.9 for h in held.values())
+    across = []
+    across_ok = True
+    for direction in ("A → B", "B → A"):
+        acc, pc, pf, unk = cross_fig[(direction, "own")]
+        share = pc / acc if acc else 0.0
+        across_ok &= share >= 0.9 and pf >= 40.0
+        across.append(f"{direction} predicted correctly {pc:.1f} % of {acc:.1f} % accuracy "
+                      f"({100 * share:.0f} % of it), mean P_F {pf:.1f} %, unknown {unk:.1f} %")
+    bound = "; ".join(
+        f"{k[0]} floor {k[1]}: best {('none' if v[0] is None else f'{v[0]:.1f} %')}, "
+        f"bound {v[1]:.1f} %" for k, v in front_fig.items())
+    ind = docs[("A, 3 × 2/3 split", "calibrated", "dtw")]
+    ind_thesis = docs[("A, 3 × 2/3 split", "thesis", "dtw")]
+    open_ok = open_fig["own"][0] >= 80.0 and open_b_fig["own"][0] >= 80.0
+
+    text = f"""# Calibrated early prediction
+
+Generated by `python benchmarks/calibration.py report {pair_names} --out {out}`
+at main {commit} ({when}). The calibrated rule (`esec predict`/`evaluate --rule calibrated`,
+the default; `docs/spec-notes.md`, "Calibrated prediction" and "Withdrawn decisions")
+against the thesis' rule (`--rule thesis`, §4.10), with the chains compared by aligned
+columns (`--alignment dtw`, the default; spec-notes "Aligned similarity") or by position
+(`--alignment position`, the thesis' eq. 3-5). All shares are fractions of the test
+recordings; P_F (eq. 7) is the mean over the right answers, an answer given only at the
+end counting P_F = 0 (as the thesis counts a recognition at the very end; spec-notes,
+"P_F of the calibrated rule").
+
+## Data
+
+Simulated by `esec simulate` (ten actions of thesis ch. 5, tracker `vr`, noise low),
+extracted with the default profile **{DEFAULT_PROFILE}**:
+
+```sh
+{chr(10).join(simulate)}
+```
+
+Styles a and b draw disjoint ranges of speeds, paths, pauses and sizes. 80 recordings each;
+small on purpose (the machine is shared), so a share moves by 1.25 points per recording
+(3.3 points in a held-out part of 30).
+
+## Commands
+
+The report runs these (evaluate with `--workers 1 --json`; the tables below are their
+output):
+
+```sh
+{shown_runs}
+python benchmarks/calibration.py cross A B --floor own,left-out,none
+python benchmarks/calibration.py open-set A --floor own,left-out,none     # and B
+python benchmarks/calibration.py tradeoff A B{and_cd}
+python benchmarks/calibration.py frontier A B --floor own,none{and_cd}
+python benchmarks/calibration.py separation A B                   # and B A
+python benchmarks/calibration.py held-out A                       # and B
+```
+
+## Across styles and in-distribution
+
+{summary_head}
+{chr(10).join(summary_rows)}
+
+Fitted thresholds (dtw, calibrated): {fitted}.
+
+The earliness/accuracy curve (predicted correctly / mean P_F at each belief threshold,
+`evaluate`'s `curve`, dtw, floor own; the star in the plots marks the fitted threshold):
+
+| threshold | {' | '.join(k[0] for k in curve_dirs)} |
+| --- | {' | '.join('---' for _ in curve_dirs)} |
+{chr(10).join(curve_rows)}
+
+![A to B](calibrated-curve-a-to-b.png) ![B to A](calibrated-curve-b-to-a.png)
+
+## The similarity floor: across styles against the open set
+
+Across styles per floor (`cross A B`, dtw; "own": each class' floor is the 5 % quantile of
+its held-out recordings' similarity to it, the default; "left-out": fitted to separate
+those from the other training classes' recordings scored without their class; "none":
+never "unknown"; "event frame": the same decisions counted at the frame at which the
+deciding column started instead of the frame it became known):
+
+{cross_md}
+
+Open set (`open-set A`: each class left out of training in turn, trained on a 2/3 split
+of the other nine, tested on all 8 recordings of the left-out class; last column: the
+known held-out recordings answered "unknown", the price). Per left-out class, floor own,
+then every floor:
+
+{open_md}
+
+The same on B (`open-set B`):
+
+{open_b_md}
+
+Both sides per floor quantile (`tradeoff`; "none" = no floor; across styles: predicted
+correctly (its share of the accuracy) / P_F / answered unknown; open set: the left-out
+recordings answered unknown (the known held-out ones); temperature and threshold refitted
+per quantile):
+
+{(chr(10) * 2).join(trade)}
+
+## How early a decision can be at all (`frontier`)
+
+Per direction: the fitted operating point; the best mean P_F over *every* belief
+threshold at which predicted correctly stays at or above 90 % of the accuracy (the
+threshold chosen on the test data itself: an upper bound for any fitted threshold); and
+two per-recording bounds for any rule that names the class most similar to the prefix:
+the mean P_F if it decided at the first column from which that class is right to the
+end, and at the first column where it is right at all (in how many recordings such a
+column exists):
+
+{front_md}
+
+## Similarity at the end of the observation (`separation`)
+
+Per class k, the similarity over the whole observation to k of its own held-out
+recordings (cross-validation inside the training style), of the other style's recordings
+of k, and of the left-out recordings whose nearest trained class is k (each training
+class scored against a model of the others); the two last columns count, against k's
+default floor, the other style's recordings it would reject and the left-out ones it
+would let through. An early decision stands for the first kind even below the floor
+(only another class below its floor withdraws it), so these columns are no longer the
+price in answers.
+
+{sep_ab}
+
+{sep_ba}
+
+## Held-out calibration (`held-out`, a stratified 2/3 split, seed {seed}, dtw, floor own)
+
+A:
+
+{held['A'][0]}
+
+B:
+
+{held['B'][0]}
+
+## What it shows
+
+- **Calibration: {verdict(cal_ok)}.** Of the held-out decisions taken at a belief of at
+  least 0.95: {'; '.join(cal_parts)} (target ≥ 90 %). The fitted temperature, threshold
+  and floors see the training recordings only (`tests/test_calibrate.py`: every chain the
+  fit touches inside `evaluate` is a training recording; `left_out_scores` never scores a
+  recording against its own class).
+- **Across styles (noise low): {verdict(across_ok)}** (target: predicted correctly ≥ 90 % of
+  the accuracy with mean P_F ≥ 40 %, floor own): {'; '.join(across)}. How early any
+  threshold could be (`frontier`, best P_F at ≥ 90 % of the accuracy over every threshold,
+  chosen on the test data; bound: deciding at the first column from which the most
+  similar class stays right): {bound}.
+- **In-distribution:** accuracy {_pct(ind['accuracy'])} on A (3 × 2/3 splits, dtw; the
+  whole-chain classification, which the prediction rule does not change); the calibrated
+  rule predicts {_pct(ind['predicted_correctly'])} correctly at P_F
+  {_pct(ind['prediction_power_mean'])}, the thesis' rule {_pct(ind_thesis['predicted_correctly'])}
+  at P_F {_pct(ind_thesis['prediction_power_mean'])}.
+- **Open set: {verdict(open_ok)}** (target ≥ 80 % of a left-out class' recordings answered
+  "unknown"): A {open_fig['own'][0]:.1f} % (known held-out recordings answered "unknown":
+  {open_fig['own'][1]:.1f} %), B {open_b_fig['own'][0]:.1f} % ({open_b_fig['own'][1]:.1f} %),
+  floor own, early decisions withdrawn at the end when the whole chain's most similar
+  class is another one below its floor (spec-notes "Withdrawn decisions").
+"""
+    with open(out, "w", encoding="utf-8") as f:
+        f.write(text)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("mode", choices=["held-out", "open-set", "cross", "frontier",
-                                         "separation", "tradeoff", "summary"])
+                                         "separation", "tradeoff", "summary", "report"])
     parser.add_argument("dataset", nargs="+",
                         help="DIR; A B (cross); or evaluate JSON files (summary)")
     parser.add_argument("--belief", type=float, default=0.95)
@@ -412,7 +726,14 @@ def main() -> None:
                         help="tradeoff: comma-separated floor quantiles, 'none' = no floor")
     parser.add_argument("--floor", default="own",
                         help="comma-separated floors (open-set, cross): own, left-out, none")
+    parser.add_argument("--out", default="docs/experiments/calibrated-prediction.md",
+                        help="report: the markdown file to write (plots beside it)")
     args = parser.parse_args()
+    if args.mode == "report":
+        if len(args.dataset) not in (2, 4):
+            parser.error("report: expected A B or A B C D (style a, style b, twice)")
+        report(args.dataset, args.out, args.alignment, args.train_fraction, args.seed)
+        return
     if args.mode == "summary":
         summary(args.dataset)
         return
