@@ -84,10 +84,14 @@ from esec.learn.samples import Sample, samples_from_dataset
 from esec.learn.splits import monte_carlo_splits
 from esec.params import DEFAULT_PROFILE, PROFILES
 
+#: ``OnlinePredictor.withdraw_margin`` of every fit (``--withdraw-margin``).
+WITHDRAW_MARGIN = [5.0]
+
 
 def _fit(train: Sequence[Sample], alignment: str, floor: str = "own",
          rule: str = "calibrated") -> OnlinePredictor:
-    return OnlinePredictor(rule=rule, alignment=alignment, floor=floor).fit(
+    return OnlinePredictor(rule=rule, alignment=alignment, floor=floor,
+                           withdraw_margin=WITHDRAW_MARGIN[0]).fit(
         [s.chain for s in train], [s.label for s in train])
 
 
@@ -234,7 +238,8 @@ def _outcomes(model: OnlinePredictor, s: Sample, taus: np.ndarray) -> tuple[np.n
     scores = prefix_scores(model.classifier_, s.chain)
     beliefs = belief_from_scores(scores, model.temperature_)
     floors = np.asarray(model.calibration_.floors if model.calibration_ else [], dtype=float)
-    row, label = outcomes_over_thresholds(beliefs, scores, floors, taus)
+    margin = model.calibration_.withdraw_margin if model.calibration_ else float("inf")
+    row, label = outcomes_over_thresholds(beliefs, scores, floors, taus, margin=margin)
     classes = [str(c) for c in model.classes_]
     right = np.array([lab >= 0 and classes[lab] == s.label for lab in label])
     frames = s.chain.accepted_frames
@@ -358,7 +363,7 @@ class _Fitted:
     def answers(self, test: Sequence[Sample], quantile: float | None) -> list[tuple[str, float]]:
         cal = calibration_from_trajectories(
             self.trajs, len(self.classes), 0.95, 0.0 if quantile is None else quantile,
-            "none" if quantile is None else "own")
+            "none" if quantile is None else "own", withdraw_margin=WITHDRAW_MARGIN[0])
         out = []
         for s in test:
             p = prediction_from_chain(self.model, s.chain, s.first, s.last, None, cal)
@@ -726,9 +731,12 @@ def main() -> None:
                         help="tradeoff: comma-separated floor quantiles, 'none' = no floor")
     parser.add_argument("--floor", default="own",
                         help="comma-separated floors (open-set, cross): own, left-out, none")
+    parser.add_argument("--withdraw-margin", type=float, default=5.0,
+                        help="OnlinePredictor.withdraw_margin (inf: only the other-class test)")
     parser.add_argument("--out", default="docs/experiments/calibrated-prediction.md",
                         help="report: the markdown file to write (plots beside it)")
     args = parser.parse_args()
+    WITHDRAW_MARGIN[0] = args.withdraw_margin
     if args.mode == "report":
         if len(args.dataset) not in (2, 4):
             parser.error("report: expected A B or A B C D (style a, style b, twice)")

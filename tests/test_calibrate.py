@@ -95,7 +95,8 @@ def test_the_vectorised_replay_is_the_column_rule() -> None:
         probs = belief_from_scores(scores, float(rng.uniform(0.05, 2)))
         floors = rng.uniform(60, 100, c)
         taus = [0.3, 0.5, 0.9, 0.99]
-        rows, labels = outcomes_over_thresholds(probs, scores, floors, taus)
+        margin = float(rng.choice([np.inf, 0.0, 5.0, 20.0]))
+        rows, labels = outcomes_over_thresholds(probs, scores, floors, taus, margin=margin)
         for tau, row, label in zip(taus, rows, labels, strict=True):
             want: tuple[int, int | None] | None = next(
                 ((r, a) for r in range(k)
@@ -105,7 +106,7 @@ def test_the_vectorised_replay_is_the_column_rule() -> None:
                 want = (k, answer_of_row(probs[-1], scores[-1], floors, tau, last=True))
             as_taken = want
             assert want[1] is not None
-            if want[0] < k and withdrawn_at_end(want[1], scores[-1], floors):
+            if want[0] < k and withdrawn_at_end(want[1], scores[-1], floors, margin):
                 want = (want[0], -1)
             assert (int(row), int(label)) == want
             rows0, labels0 = outcomes_over_thresholds(probs, scores, floors, [tau],
@@ -121,6 +122,10 @@ def test_a_decision_is_withdrawn_only_for_another_class_below_its_floor() -> Non
     assert not withdrawn_at_end(0, np.array([94.0, 90.0, 93.0]), floors)
     # Another class is best but similar enough: a trained action; the decision stands.
     assert not withdrawn_at_end(2, np.array([96.0, 90.0, 93.0]), floors)
+    # ...unless the decided class ends more than the margin below its own floor.
+    assert withdrawn_at_end(2, np.array([96.0, 90.0, 89.0]), floors, margin=5.0)
+    assert not withdrawn_at_end(2, np.array([96.0, 90.0, 91.0]), floors, margin=5.0)
+    assert withdrawn_at_end(0, np.array([94.0, 90.0, 93.0]), floors, margin=0.5)
 
 
 # After two columns of [C0, C4, C1, C2] class c leads (c1 starts C0, C4); the whole chain
@@ -242,6 +247,9 @@ def test_rule_and_target_are_checked_at_fit() -> None:
         OnlinePredictor(rule="bayes").fit(TRAIN, LABELS)
     with pytest.raises(ParameterError, match="target precision"):
         OnlinePredictor(target_precision=95).fit(TRAIN, LABELS)
+    with pytest.raises(ParameterError, match="withdraw margin: expected a number >= 0"):
+        OnlinePredictor(withdraw_margin=-1.0).fit(TRAIN, LABELS)
+    assert OnlinePredictor(n_splits=3).fit(TRAIN, LABELS).calibration_.withdraw_margin == 5.0
     fitted = OnlinePredictor(n_splits=3, target_precision=0.9).fit(TRAIN, LABELS)
     assert 1 / 3 <= fitted.threshold_ <= 1 and set(fitted.floors_) == set(CLASSES)
     assert fitted.cv_precision_ is None or fitted.cv_precision_ >= 0.9

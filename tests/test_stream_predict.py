@@ -49,13 +49,18 @@ def test_streaming_equals_offline_and_decides_at_the_decision_frame(
         assert final.decision_frame == offline.decision_frame
         assert final.decision_column == offline.decision_column
         assert final.prediction_power == pytest.approx(offline.prediction_power)
+        assert final.withdrawn == offline.withdrawn
         if offline.rule not in ("end", "floor"):  # decided while frames came
             # The decision appeared while frame F was pushed — not before, and it was
-            # taken from frames up to F only.
+            # taken from frames up to F only (one withdrawn at the end too).
+            taken = offline.withdrawn
+            label, frame_of, column = (
+                (taken.label, taken.frame, taken.column) if taken is not None
+                else (offline.label, offline.decision_frame, offline.decision_column))
             assert first_decided is not None
             frame, decision = first_decided
-            assert frame == offline.decision_frame
-            assert (decision.label, decision.column) == (offline.label, offline.decision_column)
+            assert frame == frame_of
+            assert (decision.label, decision.column) == (label, column)
 
 
 class _Recorder:

@@ -27,9 +27,10 @@ its similarity is at or above its floor; else "not yet". At the end of the obser
 undecided recording gets its best class if that is at or above its floor, else "unknown".
 An early decision is withdrawn at the end (:func:`withdrawn_at_end`; the answer becomes
 "unknown") when the whole chain's most similar class is another one and that class is
-below its floor: the observation went on to an action none of the trained ones explains,
+below its floor (the observation went on to an action none of the trained ones explains,
 so the early class, chosen on a prefix it shared with them, was a guess about an unknown
-action (``docs/spec-notes.md``, "Withdrawn decisions").
+action), or when the decided class ends more than ``withdraw_margin`` points below its
+own floor (``docs/spec-notes.md``, "Withdrawn decisions").
 """
 
 from __future__ import annotations
@@ -114,8 +115,9 @@ def decision_index(belief: Floats, threshold: float) -> int | None:
 @dataclass(frozen=True)
 class Calibration:
     """The fitted belief and decision: temperature, threshold, per-class floors (percent
-    similarity, in class order) and the held-out precision the threshold reached (None:
-    the target was not reached, and the threshold is 1).
+    similarity, in class order), the held-out precision the threshold reached (None:
+    the target was not reached, and the threshold is 1) and the withdrawal margin
+    (:func:`withdrawn_at_end`, percent similarity; inf: only the other-class test).
 
     Units: ``threshold`` is a **fraction** (the top class probability, 0-1, that decides);
     ``cv_precision`` a fraction (0-1); ``floors`` similarities in **percent** (0-100);
@@ -125,6 +127,7 @@ class Calibration:
     threshold: float
     floors: tuple[float, ...]
     cv_precision: float | None
+    withdraw_margin: float = float("inf")
 
 
 def answer_of_row(
@@ -141,25 +144,29 @@ def answer_of_row(
     return None
 
 
-def withdrawn_at_end(decided: int, last_scores: Floats, floors: Floats) -> bool:
+def withdrawn_at_end(decided: int, last_scores: Floats, floors: Floats,
+                     margin: float = float("inf")) -> bool:
     """Whether an early decision for class ``decided`` is withdrawn at the end of the
     observation (module docstring): the whole chain's most similar class (``last_scores``,
     the prefix similarities after the last column) is another class and it is below its
-    floor. A decision the whole chain still supports, or one contradicted by another
-    trained class that is similar enough, stands."""
+    floor, or the decided class ends more than ``margin`` points (percent similarity)
+    below its own floor. A decision the whole chain still supports within the margin, or
+    one contradicted by another trained class that is similar enough, stands."""
     best = int(np.argmax(last_scores))
-    return best != decided and bool(last_scores[best] < floors[best])
+    if best != decided and bool(last_scores[best] < floors[best]):
+        return True
+    return bool(last_scores[decided] < floors[decided] - margin)
 
 
 def outcomes_over_thresholds(
     probs: Floats, scores: Floats, floors: Floats, thresholds: Sequence[float] | Floats,
-    withdraw: bool = True,
+    withdraw: bool = True, margin: float = float("inf"),
 ) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
     """For each threshold, the row at which the rule decides (``len(probs)``: not before
     the end) and the answer there (a class index, -1 "unknown"), all at once; the same
     answers as :func:`answer_of_row` column by column, an early decision withdrawn at the
-    end (:func:`withdrawn_at_end`) answering -1 unless ``withdraw`` is False (the answer
-    when it was taken)."""
+    end (:func:`withdrawn_at_end` with ``margin``) answering -1 unless ``withdraw`` is
+    False (the answer when it was taken)."""
     n = probs.shape[0]
     taus = np.asarray(thresholds, dtype=np.float64)
     if n == 0:
@@ -172,10 +179,14 @@ def outcomes_over_thresholds(
     row = np.searchsorted(reach, taus, side="left").astype(np.intp)
     at_end = int(top[-1]) if known[-1] else -1
     label = np.where(row < n, top[np.minimum(row, n - 1)], at_end).astype(np.intp)
-    if withdraw and not known[-1]:
-        # The whole chain's best class is below its floor: every early decision for
-        # another class is withdrawn (withdrawn_at_end).
-        label = np.where((row < n) & (label != top[-1]), -1, label).astype(np.intp)
+    if withdraw:
+        early = row < n
+        # The whole chain's best class below its floor withdraws every early decision for
+        # another class; the decided class far below its own floor withdraws it too.
+        other = early & (label != top[-1]) & (not known[-1])
+        decided = np.maximum(label, 0)
+        far = early & (scores[-1, decided] < floors[decided] - margin)
+        label = np.where(other | far, -1, label).astype(np.intp)
     return row, label
 
 
@@ -337,6 +348,7 @@ def _floors_left_out(
 def calibration_from_trajectories(
     trajs: Sequence[Trajectory], n_classes: int, target_precision: float, floor_quantile: float,
     floor: str = "own", novel: Sequence[tuple[int, Floats]] = (),
+    withdraw_margin: float = float("inf"),
 ) -> Calibration:
     """Temperature, floors and threshold from held-out trajectories (module docstring);
     ``floor`` ("own", "left-out" with the :func:`left_out_scores` ``novel``, "none")
@@ -373,7 +385,8 @@ def calibration_from_trajectories(
         threshold, reached = float(tops[i]), float(precision[i])
     else:
         threshold, reached = 1.0, None
-    return Calibration(temperature, threshold, tuple(float(f) for f in floors), reached)
+    return Calibration(temperature, threshold, tuple(float(f) for f in floors), reached,
+                       float(withdraw_margin))
 
 
 @dataclass(frozen=True)

@@ -157,7 +157,8 @@ def outcomes_of_prediction(p: Prediction, true_label: str,
     classes = list(p.beliefs[0].scores)
     scores = np.array([[b.scores[c] for c in classes] for b in p.beliefs])
     probs = np.array([[(b.probabilities or {})[c] for c in classes] for b in p.beliefs])
-    rows, labels = outcomes_over_thresholds(probs, scores, np.asarray(cal.floors), thresholds)
+    rows, labels = outcomes_over_thresholds(probs, scores, np.asarray(cal.floors), thresholds,
+                                            margin=cal.withdraw_margin)
     out = []
     n = len(p.beliefs)
     for row, lab in zip(rows, labels, strict=True):

@@ -209,7 +209,12 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     instead to separate its held-out recordings from the other classes' recordings scored
     against a model without their class (unknown actions simulated inside the training
     data, :func:`esec.learn.calibrate.left_out_scores`), ``floor="none"`` never answers
-    "unknown". It needs at least 2 training chains per class (else a
+    "unknown". An early decision is withdrawn at the end ("unknown", rule "withdrawn")
+    when the whole chain's most similar class is another one below its floor, or when the
+    decided class ends more than ``withdraw_margin`` points (percent similarity; default
+    5, ``float("inf")``: never by this test) below its own floor
+    (:func:`esec.learn.calibrate.withdrawn_at_end`). It needs at least 2 training chains
+    per class (else a
     :class:`~esec.errors.DatasetError` that names the thesis' rule). ``rule="thesis"`` is
     the thesis' rule, unfitted.
 
@@ -224,8 +229,10 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         self, sec: bool = False, params: Params | None = None, rule: str = "calibrated",
         target_precision: float = 0.95, n_splits: int = 5, floor_quantile: float = 0.05,
         random_state: int = 0, alignment: str = "dtw", floor: str = "own",
+        withdraw_margin: float = 5.0,
     ) -> None:
         self.floor = floor
+        self.withdraw_margin = withdraw_margin
         self.sec = sec
         self.alignment = alignment
         self.params = params
@@ -244,6 +251,10 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         q = self.floor_quantile
         if not isinstance(q, int | float) or not 0.0 <= float(q) < 1.0:
             raise ParameterError(f"floor quantile: expected a number in [0, 1), got {q!r}")
+        w = self.withdraw_margin
+        if not isinstance(w, int | float) or not float(w) >= 0.0:
+            raise ParameterError(f"withdraw margin: expected a number >= 0 (percent "
+                                 f"similarity; inf: never by it), got {w!r}")
         if self.floor not in FLOORS:
             raise ParameterError(f"floor: expected one of {', '.join(FLOORS)}, got {self.floor!r}")
         if not isinstance(self.n_splits, int) or self.n_splits < 2:
@@ -265,7 +276,7 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
                                      str(self.alignment)) if self.floor == "left-out" else ())
             cal = calibration_from_trajectories(
                 trajs, len(classes), float(self.target_precision), float(self.floor_quantile),
-                str(self.floor), novel,
+                str(self.floor), novel, float(self.withdraw_margin),
             )
             self.calibration_ = cal
             self.temperature_ = cal.temperature
@@ -463,7 +474,9 @@ class PredictionStream:
                 and self.beliefs):
             last = self.beliefs[-1]
             scores = np.array([last.scores[c] for c in self.classes])
-            if withdrawn_at_end(self.classes.index(d.label), scores, self._floors):
+            assert self.calibration is not None
+            if withdrawn_at_end(self.classes.index(d.label), scores, self._floors,
+                                self.calibration.withdraw_margin):
                 self.withdrawn = d
                 self.decision = Decision(UNKNOWN, self.n_columns, int(frame), "withdrawn")
                 if self.on_decision is not None:
