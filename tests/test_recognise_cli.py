@@ -250,9 +250,16 @@ def test_predict_rule_and_the_library_alone(dataset: Path, queries: Path,
     assert doc["target_precision"] == 0.8 and 1 / 3 <= doc["belief_threshold"] <= 1
     # Before the decision column the answer is "not yet"; from it on, the decided label.
     col = doc["decision_column"]
-    assert [t["answer"] for t in doc["trajectory"]] == (
-        ["not yet"] * (col - 1) + [doc["label"]] * (len(doc["trajectory"]) - col + 1)
-        if doc["rule"] == "belief" else ["not yet"] * len(doc["trajectory"]))
+    answers = [t["answer"] for t in doc["trajectory"]]
+    if doc["rule"] == "withdrawn":  # decided early, withdrawn at the end: "unknown"
+        assert doc["label"] == "unknown" and doc["withdrawn"] in answers
+        col, label = answers.index(doc["withdrawn"]) + 1, doc["withdrawn"]
+    else:
+        assert doc["withdrawn"] is None
+        label = doc["label"]
+    assert answers == (
+        ["not yet"] * (col - 1) + [label] * (len(answers) - col + 1)
+        if doc["rule"] in ("belief", "withdrawn") else ["not yet"] * len(answers))
     code, _, err = _run(["predict", "--train", str(dataset), query, "--workers", "1",
                          "--target-precision", "1.5"], capsys)
     assert code == 2 and "target precision" in err
