@@ -150,6 +150,44 @@ def test_comotion_contact_on_a_noisy_box_tracker() -> None:
     assert not held[t < 2].any()
 
 
+def test_a_blade_in_what_it_cuts_touches_it_on_a_noisy_box_tracker() -> None:
+    """Camera-like boxes (3 mm jitter): the knife a hand saws into a resting block, its box
+    entered into the block's from above, touches the block although neither the support
+    test (the overlap along the up axis is not the smallest) nor co-motion says so; a
+    block resting beside it, their inflated boxes overlapping, does not."""
+    rng = np.random.default_rng(11)
+    fps, n = 30.0, 240
+    t = np.arange(n) / fps
+    block = np.tile([0.0, 0.0, 0.04], (n, 1))  # 8 cm high, on the table
+    beside = np.tile([0.085, 0.0, 0.04], (n, 1))  # 1.5 cm into the block's box, same bottom
+    # The knife comes down from 10 cm above the block (0-2 s), then saws 2.5 cm into it
+    # along x at 2 Hz (2-6 s), then is drawn back up (6-8 s).
+    depth = 0.08 + 0.02 - 0.025  # the blade's centre
+    knife = np.tile([0.0, 0.0, 0.0], (n, 1))
+    knife[:, 2] = np.interp(t, [0, 2, 6, 8], [depth + 0.1, depth, depth, depth + 0.1])
+    sawing = (t >= 2) & (t < 6)
+    knife[sawing, 0] += 0.015 * np.sin(2 * np.pi * 2.0 * (t[sawing] - 2))
+    hand = knife + np.array([0.0, 0.0, 0.04])
+    table = np.tile([-1, -1, -0.02, 1, 1, 0.0], (n, 1))
+    boxes = np.stack([_box(hand, 0.04), table, _box(knife, 0.04), _box(block, 0.08),
+                      _box(beside, 0.08)], axis=1)
+    blade = np.array([0.05, 0.01, 0.02])  # half sizes: 10 cm long, 2 cm thick, 4 cm high
+    boxes[:, 2] = np.concatenate([knife - blade, knife + blade], axis=-1)
+    boxes[:, [0, 2, 3, 4]] += rng.normal(0, 0.003, (n, 4, 6))
+    rec = recording_from_boxes(["hand", "table", "knife", "block", "beside"], boxes, fps=fps,
+                               roles={"hand": "hand", "ground": "table"})
+    rel = relations_from_recording(rec, ROBUST)
+    assert rel.noise is not None and not rel.noise.exact
+    lut = pair_lookup(5)
+    cutting = rel.touch[(t >= 2.5) & (t < 5.5), lut[2, 3]] == Symbol.T
+    assert cutting.mean() > 0.9
+    assert not np.any(rel.touch[:, lut[3, 4]] == Symbol.T)
+    assert not np.any(rel.touch[t < 1.0, lut[2, 3]] == Symbol.T)  # still 10 cm above
+    tracker = RelationTracker(rec.objects, rec.fps, rec.up, ROBUST)
+    rows = [tracker.push(rec.boxes[f], rec.visible[f]) for f in range(n)]
+    assert np.array_equal(np.array([r.touch for r in rows]), rel.touch)
+
+
 def test_robust_is_the_default_profile_and_thesis_stays() -> None:
     assert PROFILES["robust"] is ROBUST and ROBUST.robust
     assert not PROFILES["thesis"].robust and PROFILES["thesis"] == Params()

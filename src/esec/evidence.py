@@ -161,6 +161,18 @@ def _support(ov: Floats) -> Bools:
     return out
 
 
+def _rests_in(a: Floats, b: Floats, ov: Floats, margin: Floats) -> Bools:
+    """Box planes ``a``, ``b`` (``(6, ...)``, ``ov`` their overlap): one has entered the
+    other from above, its bottom inside the other's height by more than ``margin`` and
+    its top above the other's top, over overlapping footprints (a blade in what it cuts,
+    a spoon in a bowl). Two boxes resting side by side share their bottoms and are not."""
+    foot = (ov[0] > 0) & (ov[1] > 0)
+    a_in = (a[2] - b[2] > margin) & (a[2] < b[5]) & (a[5] > b[5])
+    b_in = (b[2] - a[2] > margin) & (b[2] < a[5]) & (b[5] > a[5])
+    out: Bools = foot & (a_in | b_in)
+    return out
+
+
 def _gap(ov: Floats) -> Floats:
     """:func:`esec.geometry.box_gap` from the overlap: per axis the separation is
     ``max(lo) - min(hi)`` where positive, the larger of box_gap's two cross differences
@@ -657,7 +669,9 @@ def robust_relations(
                            p.comotion_ratio)
         rel = _norm(off - ext_off[(slice(None), *at_r)], planes=True)
         touch, state = _contact(
-            _Frames, state, bt, enter, keep, gap, _support(ov), dist, ext_dist[at_r],
+            _Frames, state, bt, enter, keep, gap,
+            _support(ov) | (_rests_in(now_i, now_j, ov, bt.enter) & ~may_arrive),
+            dist, ext_dist[at_r],
             rel, together, still[sl, i] | still[sl, j], both, may_arrive, free,
             support_at_rest[sl],
         )
@@ -1258,7 +1272,9 @@ class RobustTracker:
             _Step,
             before if full else _Held(before.near.take(cs), before.held.take(cs),
                                       before.token.take(cs)),
-            tol, enter, keep, gap, _support(ov), dist, dist_r, rel, together,
+            tol, enter, keep, gap,
+            _support(ov) | (_rests_in(now_i, now_j, ov, tol.enter) & ~may_arrive),
+            dist, dist_r, rel, together,
             still_o.take(ic) | still_o.take(jc), both,
             may_arrive, None if p.reach_comotion <= 0 else _free_step(ic, jc, self.n),
             self._no_pairs[: ic.size] if unknown else support_at_rest,

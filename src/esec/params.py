@@ -275,7 +275,8 @@ class Params:
     #: still be a trend, under the trend rule: the window's range of the distance less its
     #: net change. A shake or a saw stroke, the distance going up and down within the
     #: window, is Stable (the printed shake holds S while the hand shakes in the air);
-    #: 0 turns the test off. Spec-notes "Back-and-forth distance".
+    #: 0 turns the test off (every profile: a chop's strike is read as a shake too).
+    #: Spec-notes "Back-and-forth distance".
     trend_reversal: float = 0.0
 
     def __post_init__(self) -> None:
@@ -492,7 +493,6 @@ ROBUST: Params = Params(
     episode_merge_gap=1.5,
     movement_measure="range",
     stop_window=0.3,
-    trend_reversal=0.01,
 )
 
 #: The profile every command uses unless ``--profile`` names another: ``robust`` (on exact
