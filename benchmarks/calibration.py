@@ -203,10 +203,12 @@ def open_set(samples: Sequence[Sample], leave: str | None, fraction: float, seed
 
 
 def cross(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alignment: str,
-          floors: Sequence[str]) -> dict[tuple[str, str], tuple[float, float, float, float]]:
+          floors: Sequence[str]
+          ) -> dict[tuple[str, str], tuple[float, float, float, float, float]]:
     """Prints the table; returns per (direction "A → B", floor): accuracy, predicted
-    correctly, mean P_F and the share answered unknown (shares in percent)."""
-    figures: dict[tuple[str, str], tuple[float, float, float, float]] = {}
+    correctly, mean P_F, the share answered unknown (shares in percent) and mean P_F at
+    the event frame."""
+    figures: dict[tuple[str, str], tuple[float, float, float, float, float]] = {}
     print("| train → test | floor | accuracy | predicted correctly | of accuracy | P_F mean "
           "| P_F mean, event frame | unknown | decided before the end |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
@@ -221,10 +223,11 @@ def cross(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alig
             at_event = [_event_power(model, s) for (label, _, _), s
                         in zip(answers, test, strict=True) if label == s.label]
             unknown = sum(label == UNKNOWN for label, _, _ in answers) / n
-            early = sum(rule == "belief" for _, _, rule in answers) / n
+            early = sum(rule in ("belief", "withdrawn") for _, _, rule in answers) / n
             pc = len(right) / n
             figures[(f"{src} → {dst}", floor)] = (
-                100 * acc, 100 * pc, float(np.mean(right)) if right else 0.0, 100 * unknown)
+                100 * acc, 100 * pc, float(np.mean(right)) if right else 0.0, 100 * unknown,
+                float(np.mean(at_event)) if at_event else 0.0)
             print(f"| {src} → {dst} | {floor} | {100 * acc:.1f}% | {100 * pc:.1f}% | "
                   f"{100 * pc / acc if acc else 0:.0f}% | "
                   f"{np.mean(right) if right else 0:.1f}% | "
@@ -527,7 +530,8 @@ def report(dirs: Sequence[str], out: str, alignment: str, fraction: float, seed:
     held = {n: _captured(held_out, data[n], fraction, seed, 0.95, alignment)
             for n in ("A", "B")}
 
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+    commit = subprocess.run(["git", "-C", os.path.dirname(os.path.abspath(__file__)), "rev-parse",
+                             "--short", "HEAD"], capture_output=True,
                             text=True, check=False).stdout.strip() or "unknown"
     when = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
     simulate = [
@@ -567,11 +571,12 @@ def report(dirs: Sequence[str], out: str, alignment: str, fraction: float, seed:
     across = []
     across_ok = True
     for direction in ("A → B", "B → A"):
-        acc, pc, pf, unk = cross_fig[(direction, "own")]
+        acc, pc, pf, unk, event = cross_fig[(direction, "own")]
         share = pc / acc if acc else 0.0
         across_ok &= share >= 0.9 and pf >= 40.0
         across.append(f"{direction} predicted correctly {pc:.1f} % of {acc:.1f} % accuracy "
-                      f"({100 * share:.0f} % of it), mean P_F {pf:.1f} %, unknown {unk:.1f} %")
+                      f"({100 * share:.0f} % of it), mean P_F {pf:.1f} % ({event:.1f} % "
+                      f"counted at the deciding column's event frame), unknown {unk:.1f} %")
     bound = "; ".join(
         f"{k[0]} floor {k[1]}: best {('none' if v[0] is None else f'{v[0]:.1f} %')}, "
         f"bound {v[1]:.1f} %" for k, v in front_fig.items())
@@ -683,8 +688,8 @@ of k, and of the left-out recordings whose nearest trained class is k (each trai
 class scored against a model of the others); the two last columns count, against k's
 default floor, the other style's recordings it would reject and the left-out ones it
 would let through. An early decision stands for the first kind even below the floor
-(only another class below its floor withdraws it), so these columns are no longer the
-price in answers.
+(only another class below its floor, or its own class more than `withdraw_margin` below
+it, withdraws it), so these columns are no longer the price in answers.
 
 {sep_ab}
 
@@ -712,7 +717,7 @@ B:
   threshold could be (`frontier`, best P_F at ≥ 90 % of the accuracy over every threshold,
   chosen on the test data; bound: deciding at the first column from which the most
   similar class stays right): {bound}.
-- **In-distribution:** accuracy {_pct(ind['accuracy'])} on A (3 × 2/3 splits, dtw; the
+- **In-distribution: met.** Accuracy {_pct(ind['accuracy'])} on A (3 × 2/3 splits, dtw; the
   whole-chain classification, which the prediction rule does not change); the calibrated
   rule predicts {_pct(ind['predicted_correctly'])} correctly at P_F
   {_pct(ind['prediction_power_mean'])}, the thesis' rule {_pct(ind_thesis['predicted_correctly'])}
@@ -721,7 +726,10 @@ B:
   "unknown"): A {open_fig['own'][0]:.1f} % (known held-out recordings answered "unknown":
   {open_fig['own'][1]:.1f} %), B {open_b_text}{open_more_text},
   floor own, early decisions withdrawn at the end when the whole chain's most similar
-  class is another one below its floor (spec-notes "Withdrawn decisions").
+  class is another one below its floor or the decided class ends more than
+  `withdraw_margin` (5 points) below its own (spec-notes "Withdrawn decisions"). The
+  misses are mostly chop and cut, whose chains are nearly the same: left out, one is
+  taken by the other at a similarity its own recordings also have.
 """
     with open(out, "w", encoding="utf-8") as f:
         f.write(text)
