@@ -166,8 +166,10 @@ def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: floa
 def open_set(samples: Sequence[Sample], leave: str | None, fraction: float, seed: int,
              alignment: str, floors: Sequence[str]) -> dict[str, tuple[float, float]]:
     """Prints the tables; returns per floor the share (percent) of left-out recordings
-    answered unknown and of known held-out ones."""
+    answered unknown and of known held-out ones; under the key "misses" (first floor),
+    per left-out class its recordings named a trained class (as (count, 0.0))."""
     classes = sorted({s.label for s in samples})
+    misses: dict[str, int] = {}
     out = [leave] if leave else classes
     totals = []
     for k, floor in enumerate(floors):
@@ -189,6 +191,7 @@ def open_set(samples: Sequence[Sample], leave: str | None, fraction: float, seed
             known_n += len(te)
             known_unknown += ku
             if k == 0:
+                misses[c] = len(novel) - u
                 print(f"| {c} | {len(novel)} | {u} ({100 * u / len(novel):.0f}%) | "
                       f"{ku} of {len(te)} ({100 * ku / max(1, len(te)):.0f}%) |")
         totals.append((floor, total, total_unknown, known_n, known_unknown))
@@ -198,8 +201,10 @@ def open_set(samples: Sequence[Sample], leave: str | None, fraction: float, seed
     for floor, total, tu, kn, ku in totals:
         print(f"| {floor} | {tu} of {total} ({100 * tu / max(1, total):.1f}%) | "
               f"{ku} of {kn} ({100 * ku / max(1, kn):.1f}%) |")
-    return {floor: (100 * tu / max(1, total), 100 * ku / max(1, kn))
-            for floor, total, tu, kn, ku in totals}
+    figures = {floor: (100 * tu / max(1, total), 100 * ku / max(1, kn))
+              for floor, total, tu, kn, ku in totals}
+    figures.update({f"misses:{c}": (float(m), 0.0) for c, m in misses.items() if m})
+    return figures
 
 
 def cross(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alignment: str,
@@ -548,6 +553,11 @@ def report(dirs: Sequence[str], out: str, alignment: str, fraction: float, seed:
     open_more_md = "".join(
         f"\nOn {n}, floor own (`open-set {n}`; the second pair, a check):\n\n{md}\n"
         for n, (md, _) in open_more.items())
+    missed = "; ".join(
+        f"{n} " + ", ".join(f"{k.split(':', 1)[1]} {int(v[0])}" for k, v in fig.items()
+                            if k.startswith("misses:"))
+        for n, fig in [("A", open_fig), ("B", open_b_fig)]
+        + [(n, f) for n, (_, f) in open_more.items()])
     open_b_text = f"{open_b_fig['own'][0]:.1f} % ({open_b_fig['own'][1]:.1f} %)"
     open_more_text = "".join(
         f", {n} {fig['own'][0]:.1f} % ({fig['own'][1]:.1f} %)"
@@ -727,9 +737,8 @@ B:
   {open_fig['own'][1]:.1f} %), B {open_b_text}{open_more_text},
   floor own, early decisions withdrawn at the end when the whole chain's most similar
   class is another one below its floor or the decided class ends more than
-  `withdraw_margin` (5 points) below its own (spec-notes "Withdrawn decisions"). The
-  misses are mostly chop and cut, whose chains are nearly the same: left out, one is
-  taken by the other at a similarity its own recordings also have.
+  `withdraw_margin` (5 points) below its own (spec-notes "Withdrawn decisions").
+  Left-out recordings named a trained class, by left-out class: {missed}.
 """
     with open(out, "w", encoding="utf-8") as f:
         f.write(text)
