@@ -173,6 +173,16 @@ def _rests_in(a: Floats, b: Floats, ov: Floats, margin: Floats) -> Bools:
     return out
 
 
+def _supports(a: Floats, b: Floats, ov: Floats, tol: _Tol, may_arrive: Bools) -> Bools:
+    """Support as contact from evidence reads it (``_contact``): one box rests on the
+    other or, for pairs without a hand, has entered it from above. The second test is
+    made only where contact comes from evidence, the only place support counts."""
+    out = _support(ov)
+    if np.any(tol.evidence):
+        out |= _rests_in(a, b, ov, tol.enter) & ~may_arrive
+    return out
+
+
 def _gap(ov: Floats) -> Floats:
     """:func:`esec.geometry.box_gap` from the overlap: per axis the separation is
     ``max(lo) - min(hi)`` where positive, the larger of box_gap's two cross differences
@@ -669,11 +679,9 @@ def robust_relations(
                            p.comotion_ratio)
         rel = _norm(off - ext_off[(slice(None), *at_r)], planes=True)
         touch, state = _contact(
-            _Frames, state, bt, enter, keep, gap,
-            _support(ov) | (_rests_in(now_i, now_j, ov, bt.enter) & ~may_arrive),
-            dist, ext_dist[at_r],
-            rel, together, still[sl, i] | still[sl, j], both, may_arrive, free,
-            support_at_rest[sl],
+            _Frames, state, bt, enter, keep, gap, _supports(now_i, now_j, ov, bt, may_arrive),
+            dist, ext_dist[at_r], rel, together, still[sl, i] | still[sl, j], both,
+            may_arrive, free, support_at_rest[sl],
         )
         within = dist <= p.neighbour_radius
         neighbours = within | touch
@@ -693,11 +701,12 @@ def robust_relations(
             rise, fall = _trend(cur, lo, hi, bt)
             gc_on, ma_on = (delta < -bt.dist_on) & fall & cand, (delta > bt.dist_on) & rise & cand
             if reversal:
-                start, keep = _one_way(delta, *_extremes(ext_seen, k + 1, cur.shape[0]), bt)
-                gc_on &= start
-                ma_on &= start
-                gc_off |= ~keep
-                ma_off |= ~keep
+                lo_k, hi_k = _extremes(ext_seen, k + 1, cur.shape[0])
+                may_start, may_go_on = _one_way(delta, lo_k, hi_k, bt)
+                gc_on &= may_start
+                ma_on &= may_start
+                gc_off |= ~may_go_on
+                ma_off |= ~may_go_on
         else:
             gc_on, ma_on = (delta < -bt.dist_on) & cand, (delta > bt.dist_on) & cand
         gc = latch(gc_on, gc_off, gc[-1])
@@ -1244,12 +1253,12 @@ class RobustTracker:
                 cols = need if full else cs.take(need)
                 rows = (f - np.arange(self.window + 1)) % self._seen_w
                 seen = self._seen_ring[rows[:, None], cols[None, :]]
-                start, keep = _one_way(delta.take(need), np.fmin.reduce(seen, axis=0),
-                                       np.fmax.reduce(seen, axis=0), tol)
-                gc_on[need] &= start
-                ma_on[need] &= start
-                gc_keep[need] &= keep
-                ma_keep[need] &= keep
+                may_start, may_go_on = _one_way(delta.take(need), np.fmin.reduce(seen, axis=0),
+                                                np.fmax.reduce(seen, axis=0), tol)
+                gc_on[need] &= may_start
+                ma_on[need] &= may_start
+                gc_keep[need] &= may_go_on
+                ma_keep[need] &= may_go_on
         gc = gc_on | gc_keep
         ma = ma_on | ma_keep
         if exact_geometry:
@@ -1272,8 +1281,7 @@ class RobustTracker:
             _Step,
             before if full else _Held(before.near.take(cs), before.held.take(cs),
                                       before.token.take(cs)),
-            tol, enter, keep, gap,
-            _support(ov) | (_rests_in(now_i, now_j, ov, tol.enter) & ~may_arrive),
+            tol, enter, keep, gap, _supports(now_i, now_j, ov, tol, may_arrive),
             dist, dist_r, rel, together,
             still_o.take(ic) | still_o.take(jc), both,
             may_arrive, None if p.reach_comotion <= 0 else _free_step(ic, jc, self.n),

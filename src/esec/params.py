@@ -301,12 +301,6 @@ class Params:
                 raise ParameterError(
                     f"parameter {name}: expected a positive number, got {getattr(self, name)}"
                 )
-        for name in ("contact_tolerance", "movement_threshold", "inside_margin", "event_window",
-                     "prediction_margin", "dynamic_settling", "trend_reversal"):
-            if getattr(self, name) < 0:
-                raise ParameterError(
-                    f"parameter {name}: expected a number >= 0, got {getattr(self, name)}"
-                )
         if not 0 < self.cluster_cut_distance <= 1:
             raise ParameterError(
                 f"parameter cluster_cut_distance: expected a distance in (0, 1], "
@@ -338,11 +332,15 @@ class Params:
                 f"parameter ground_top_percentile: expected a percentage in [0, 100], "
                 f"got {self.ground_top_percentile}"
             )
-        for name in ("contact_release", "smoothing_time", "min_duration", "noise_scale",
+        for name in ("contact_tolerance", "movement_threshold", "inside_margin", "event_window",
+                     "prediction_margin", "dynamic_settling", "trend_reversal",
+                     "contact_release", "smoothing_time", "min_duration", "noise_scale",
                      "distance_noise_scale", "evidence_noise",
                      "noise_floor", "comotion_ratio", "approach_gap", "rest_window",
                      "departure_distance", "hold_slack", "reach_comotion", "stop_window",
-                     "range_noise"):
+                     "range_noise", "denoise_margin", "denoise_dropout_units",
+                     "denoise_observed_weight", "denoise_vocabulary_ratio",
+                     "grammar_prior_weight"):
             if getattr(self, name) < 0:
                 raise ParameterError(
                     f"parameter {name}: expected a number >= 0, got {getattr(self, name)}"
@@ -370,28 +368,6 @@ class Params:
             raise ParameterError(
                 f"parameter denoise_event_weight: expected a positive number, "
                 f"got {self.denoise_event_weight}"
-            )
-        if not (self.denoise_margin >= 0 and math.isfinite(self.denoise_margin)):
-            raise ParameterError(
-                f"parameter denoise_margin: expected a number >= 0, got {self.denoise_margin}"
-            )
-        if not (self.denoise_dropout_units >= 0 and math.isfinite(self.denoise_dropout_units)):
-            raise ParameterError(
-                f"parameter denoise_dropout_units: expected a number >= 0, "
-                f"got {self.denoise_dropout_units}")
-        if not (self.denoise_observed_weight >= 0 and math.isfinite(self.denoise_observed_weight)):
-            raise ParameterError(
-                f"parameter denoise_observed_weight: expected a number >= 0, "
-                f"got {self.denoise_observed_weight}")
-        if not self.denoise_vocabulary_ratio >= 0:
-            raise ParameterError(
-                f"parameter denoise_vocabulary_ratio: expected a number >= 0, "
-                f"got {self.denoise_vocabulary_ratio}"
-            )
-        if self.grammar_prior_weight < 0:
-            raise ParameterError(
-                f"parameter grammar_prior_weight: expected a number >= 0, "
-                f"got {self.grammar_prior_weight}"
             )
         if self.hmm_dp_epsilon < 0:
             raise ParameterError(

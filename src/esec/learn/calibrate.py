@@ -152,10 +152,16 @@ def withdrawn_at_end(decided: int, last_scores: Floats, floors: Floats,
     floor, or the decided class ends more than ``margin`` points (percent similarity)
     below its own floor. A decision the whole chain still supports within the margin, or
     one contradicted by another trained class that is similar enough, stands."""
+    return bool(_withdrawn(np.array([decided]), last_scores, floors, margin)[0])
+
+
+def _withdrawn(decided: npt.NDArray[np.intp], last_scores: Floats, floors: Floats,
+               margin: float) -> npt.NDArray[np.bool_]:
+    """:func:`withdrawn_at_end` for each class index of ``decided``."""
     best = int(np.argmax(last_scores))
-    if best != decided and bool(last_scores[best] < floors[best]):
-        return True
-    return bool(last_scores[decided] < floors[decided] - margin)
+    other = (decided != best) & bool(last_scores[best] < floors[best])
+    out: npt.NDArray[np.bool_] = other | (last_scores[decided] < floors[decided] - margin)
+    return out
 
 
 def outcomes_over_thresholds(
@@ -180,13 +186,8 @@ def outcomes_over_thresholds(
     at_end = int(top[-1]) if known[-1] else -1
     label = np.where(row < n, top[np.minimum(row, n - 1)], at_end).astype(np.intp)
     if withdraw:
-        early = row < n
-        # The whole chain's best class below its floor withdraws every early decision for
-        # another class; the decided class far below its own floor withdraws it too.
-        other = early & (label != top[-1]) & (not known[-1])
-        decided = np.maximum(label, 0)
-        far = early & (scores[-1, decided] < floors[decided] - margin)
-        label = np.where(other | far, -1, label).astype(np.intp)
+        early = (row < n) & _withdrawn(np.maximum(label, 0), scores[-1], floors, margin)
+        label = np.where(early, -1, label).astype(np.intp)
     return row, label
 
 
