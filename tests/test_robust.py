@@ -509,3 +509,24 @@ def test_a_hold_survives_a_tracker_dropout() -> None:
     tracker = RelationTracker(rec.objects, rec.fps, rec.up, ROBUST)
     rows = [tracker.push(boxes[f], vis[f]) for f in range(rec.n_frames)]
     assert np.array_equal(np.array([r.touch for r in rows]), batch.touch)
+
+
+def test_a_box_within_the_contact_tolerance_of_a_top_lies_on_it_not_in_it() -> None:
+    """The robust Inside needs the inner box more than the contact tolerance below the
+    outer's top (spec-notes "Inside within the contact tolerance"): a hand that presses
+    2 mm into a block's top (a VR hand's squeeze) lies on it, Top; a blade 1 cm down in
+    the block is Inside. The thesis' strict rule reads both Inside."""
+    n = 20
+    block = np.array([0.0, 0.0, 0.0, 0.20, 0.10, 0.08])
+    hand = np.array([0.05, 0.02, 0.078, 0.13, 0.08, 0.15])
+    knife = np.array([0.15, 0.04, 0.07, 0.16, 0.06, 0.18])
+    boxes = np.broadcast_to(np.stack([hand, block, knife]), (n, 3, 6)).copy()
+    rec = recording_from_boxes(["hand", "block", "knife"], boxes, fps=30.0)
+    lut = pair_lookup(3)
+    robust = relations_from_recording(rec, ROBUST).static
+    thesis = relations_from_recording(rec, Params()).static
+    assert np.all(robust[:, lut[0, 1]] == Symbol.To)
+    assert np.all(thesis[:, lut[0, 1]] == Symbol.In)
+    # The pair's first object is the block: it surrounds the knife.
+    assert np.all(robust[:, lut[1, 2]] == Symbol.Sa)
+    assert np.all(thesis[:, lut[1, 2]] == Symbol.Sa)

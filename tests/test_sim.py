@@ -349,6 +349,34 @@ def test_the_knife_touches_the_table_once_in_chop_never_in_cut(action: str) -> N
             assert runs == (3 if action == "chop" else 2), (style, k, runs)
 
 
+def test_the_cut_blade_moves_from_its_first_touch_to_the_split_the_chop_blade_rests() -> None:
+    """Fig. 5.20: the cut's blade starts moving on the target's surface and is Fixed-moving
+    together with it until the target is divided; Fig. 5.19: the chop's blade rests on the
+    target before it strikes. So over the cut's whole contact before the split the blade
+    never stays within 1 mm for 0.3 s, while the chop's does, before its strike."""
+    for style in ("a", "b"):
+        for k in range(3):
+            for action in ("cut", "chop"):
+                s = scene_for(action, seed=3, index=k, style=style)
+                knife, target = s.index(Cast.TOOL), s.index(Cast.TARGET)
+                b = s.boxes()
+                split = int(np.flatnonzero(~s.visible[:, target])[0])
+                touching = np.flatnonzero(gap(b[:split, knife], b[:split, target]) <= 1e-9)
+                first = int(touching[0])
+                centre = 0.5 * (b[first:split, knife, :3] + b[first:split, knife, 3:])
+                n = max(2, round(0.3 * s.fps))
+                still = [
+                    float(np.max(np.linalg.norm(centre[i:i + n] - centre[i], axis=1))) <= 1e-3
+                    for i in range(centre.shape[0] - n)
+                ]
+                if action == "cut":
+                    assert not any(still), (style, k)
+                    # Moving at the first touch: it came down stroking.
+                    assert float(np.linalg.norm(centre[1] - centre[0])) * s.fps > 0.01
+                else:
+                    assert still[0], (style, k)
+
+
 def test_push_slides_the_block_along_the_table() -> None:
     s = scene_for("push", seed=5)
     tool = s.index(Cast.TOOL)

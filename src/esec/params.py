@@ -442,7 +442,8 @@ MAVRE: Params = Params(event_window=0.25, dynamic_distance="gap", min_hold_frame
 #: The thesis' rules made robust to motion and tracker noise, the default profile of every
 #: command (``--profile thesis`` is the literal printed rules), chosen on the README's 2 fps
 #: hand-written recording, esec's simulator (clean and noisy) and real ZED camera takes at once
-#: (spec-notes "Robust relations"): hysteresis of contact (+1 cm to let go), of "moves" and of
+#: (spec-notes "Robust relations"): Inside only deeper than the contact tolerance (5 mm),
+#: hysteresis of contact (+1 cm to let go), of "moves" and of
 #: GC/MA/S (release at half the threshold); a 0.1 s minimum duration of every pair's triple;
 #: the box-gap distance for GC/MA/S and a 0.25 s event window (as MAVRE) whose dynamic rows
 #: settle over 0.6 s (the thesis' forward window, made causal); Around read as the lateral
@@ -451,6 +452,7 @@ MAVRE: Params = Params(event_window=0.25, dynamic_distance="gap", min_hold_frame
 #: evidence (support, co-motion, or a hand that arrived and stays; held through a 12 cm slack
 #: until it departs). Exact recordings keep the exact tests.
 ROBUST: Params = Params(
+    inside_margin=0.005,
     event_window=0.25,
     dynamic_settling=0.6,
     dynamic_distance="gap",

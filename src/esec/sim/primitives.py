@@ -34,6 +34,7 @@ __all__ = [
     "loops",
     "pause",
     "retreat",
+    "saw",
     "strike_through",
     "tip_over",
 ]
@@ -338,6 +339,49 @@ def loops(
         return out
 
     b.tl.move(path, max(_MIN_T, cycles / freq))
+
+
+def _legs(heights: Sequence[tuple[float, float]]) -> tuple[PathFn, float]:
+    """The depth below the start over time (a path of one coordinate) through ``heights``:
+    pairs (metres below the start, seconds to get there), each leg a minimum-jerk move, a
+    leg to the same depth a stay; and the total time. One move through the legs, so that
+    what runs alongside (strokes) does not stop where a leg ends."""
+    ends = np.cumsum([max(_MIN_T, float(d)) for _, d in heights])
+    total = float(ends[-1])
+    depths = np.array([0.0] + [float(h) for h, _ in heights])
+    starts = np.concatenate(([0.0], ends[:-1])) / total
+    stops = ends / total
+
+    def depth(tau: FloatArray) -> FloatArray:
+        t = np.clip(np.asarray(tau, dtype=np.float64), 0.0, 1.0)
+        z = np.zeros_like(t)
+        for k in range(len(stops)):
+            share = minimum_jerk(np.clip((t - starts[k]) / (stops[k] - starts[k]), 0.0, 1.0))
+            z = z + share * (depths[k + 1] - depths[k])
+        return z
+
+    return depth, total
+
+
+def saw(b: Build, stroke: FloatArray, freq: float, heights: Sequence[tuple[float, float]]
+        ) -> None:
+    """Sawing strokes ``stroke`` (a vector: the blade's half stroke) at about ``freq``
+    strokes per second while the hand's height goes through ``heights``: pairs (metres
+    below where it started, seconds to get there), each leg a minimum-jerk move and a leg
+    to the same depth a stay. The strokes go on through every leg, the turns included, as
+    a hand saws, rather than stopping at each end as separate moves would; the frequency
+    is adjusted to whole strokes so that the blade ends where its strokes began. The
+    stroke dips 4 mm at its middle (never rises): the blade stays in its cut."""
+    p0 = b.tl.pos[b.hand].copy()
+    depth, total = _legs(heights)
+    cycles = max(1.0, round(total * freq))
+
+    def path(tau: FloatArray) -> FloatArray:
+        out: FloatArray = p0 - UP * depth(tau)[:, None] + loop_offsets(
+            tau, cycles, stroke, -UP * 0.002)
+        return out
+
+    b.tl.move(path, total)
 
 
 def strike_through(b: Build, depth: float, share: float) -> None:

@@ -134,8 +134,11 @@ def cut(b: Build) -> None:
     xy = _over_target(b, knife, target, cut_axis)
     # The blade lands sawing: the first touch is already a stroke along the target's
     # surface (Fig. 5.20: object 1 starts moving on the surface of object 2), unlike the
-    # chop, whose knife rests on the target before it strikes.
-    p.carry_to(b, knife, b.rest_on(knife, xy, on=target))
+    # chop, whose knife rests on the target before it strikes. So the carry ends a little
+    # above the top and the strokes begin there: every carry comes to rest where it ends,
+    # and one that ended on the top would set the blade down at rest.
+    hover = b.u((0.01, 0.03))
+    p.carry_to(b, knife, b.rest_on(knife, xy, on=target) + UP * hover)
     blade = side(1 - cut_axis, 1.0)
     # The blade saws along its length within the target's footprint.
     along = 1 - cut_axis
@@ -146,21 +149,16 @@ def cut(b: Build) -> None:
     if amp < 0.003:
         raise Retry
     freq = b.u(b.style.loop_freq) * 0.6
-    t = b.u((1.2, 2.5))
-    on_top = b.tl.pos[b.hand].copy()
-    p.loops(
-        b,
-        blade * amp,
-        # The stroke's dip is downward only: the blade never rises back off the top.
-        -UP * 0.002,
-        cycles=max(1.0, round(t * freq)),
-        freq=freq,
-        drift=-UP * depth,
-    )
-    b.tl.hold(b.u((0.05, 0.3)))
-    # Drawn straight back up out of the cut, the blade's edge ends on the target's top.
-    p.fine_move(b, on_top)
-    p.pause(b)
+    # Fig. 5.20, Fixed-moving together throughout: the blade comes down stroking onto the
+    # top and on into the target in one descent (a descent that stopped on the top would
+    # halt the blade there: the chop's rest), is drawn back up to the top and saws there
+    # until the target falls apart under it (on the top its strokes dip a few millimetres,
+    # p.saw: the blade scores the surface).
+    p.saw(b, blade * amp, freq, [
+        (hover + depth, b.u((1.0, 2.0))),
+        (hover, b.u((0.4, 0.8))),
+        (hover, b.u((0.3, 0.6))),
+    ])
     _split(b, knife, target, cut_axis)
     b.tl.hold(b.u((0.05, 0.3)))
     _put_aside(b, knife, target)
