@@ -74,9 +74,11 @@ from esec.learn.calibrate import (
     belief_from_scores,
     calibration_from_trajectories,
     cv_trajectories,
+    end_scores,
     left_out_scores,
     outcomes_over_thresholds,
     prefix_scores,
+    rival_belief,
 )
 from esec.learn.classify import ChainClassifier
 from esec.learn.predict import OnlinePredictor, prediction_from_chain, prediction_power
@@ -86,12 +88,14 @@ from esec.params import DEFAULT_PROFILE, PROFILES
 
 #: ``OnlinePredictor.withdraw_margin`` of every fit (``--withdraw-margin``).
 WITHDRAW_MARGIN = [5.0]
+#: ``OnlinePredictor.decision`` of every fit (``--decision``).
+DECISION = ["rival"]
 
 
 def _fit(train: Sequence[Sample], alignment: str, floor: str = "own",
          rule: str = "calibrated") -> OnlinePredictor:
     return OnlinePredictor(rule=rule, alignment=alignment, floor=floor,
-                           withdraw_margin=WITHDRAW_MARGIN[0]).fit(
+                           withdraw_margin=WITHDRAW_MARGIN[0], decision=DECISION[0]).fit(
         [s.chain for s in train], [s.label for s in train])
 
 
@@ -123,7 +127,7 @@ def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: floa
           f"{model.cv_precision_}), floors "
           + ", ".join(f"{c} {f:.1f}%" for c, f in model.floors_.items()))
     thesis = _fit(train, alignment, rule="thesis")
-    hi = hi_right = early = early_right = unknown = 0
+    hi = hi_right = early = early_right = unknown = rival = rival_right = 0
     t_right, t_power = 0, 0.0
     powers = []
     for s in test:
@@ -144,6 +148,13 @@ def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: floa
                 hi += 1
                 hi_right += top == s.label
                 break
+        # The same for the rival belief (what the default rule decides on).
+        for b in pr.beliefs:
+            probs = b.probabilities or {}
+            if probs and float(rival_belief(np.array(list(probs.values())))) >= belief:
+                rival += 1
+                rival_right += max(probs, key=lambda c: probs[c]) == s.label
+                break
         label, power, _ = _early(thesis, s)
         t_right += label == s.label
         t_power += power if label == s.label else 0.0
@@ -153,6 +164,8 @@ def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: floa
     print("| --- | --- |")
     print(f"| decisions at belief >= {belief} | {hi} of {n} recordings |")
     print(f"| ... of them right | {hi_right} ({100 * hi_right / max(1, hi):.1f}%) |")
+    print(f"| decisions at rival belief >= {belief} | {rival} of {n} recordings |")
+    print(f"| ... of them right | {rival_right} ({100 * rival_right / max(1, rival):.1f}%) |")
     print(f"| decided early by the fitted threshold | {early}, right {early_right} "
           f"({100 * early_right / max(1, early):.1f}%) |")
     print(f"| answered unknown | {unknown} |")
@@ -247,7 +260,10 @@ def _outcomes(model: OnlinePredictor, s: Sample, taus: np.ndarray) -> tuple[np.n
     beliefs = belief_from_scores(scores, model.temperature_)
     floors = np.asarray(model.calibration_.floors if model.calibration_ else [], dtype=float)
     margin = model.calibration_.withdraw_margin if model.calibration_ else float("inf")
-    row, label = outcomes_over_thresholds(beliefs, scores, floors, taus, margin=margin)
+    decision = model.calibration_.decision if model.calibration_ else "rival"
+    row, label = outcomes_over_thresholds(beliefs, scores, floors, taus, margin=margin,
+                                          end=end_scores(model.classifier_, s.chain),
+                                          decision=decision)
     classes = [str(c) for c in model.classes_]
     right = np.array([lab >= 0 and classes[lab] == s.label for lab in label])
     frames = s.chain.accepted_frames
@@ -323,15 +339,15 @@ def separation(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str],
     chains, labels = [s.chain for s in a], [s.label for s in a]
     classes = sorted(set(labels))
     trajs = cv_trajectories(chains, labels, classes, False, 5, 0, alignment)
-    own = {k: [float(t.scores[-1, k]) for t in trajs if t.true == k and t.scores.size]
+    own = {k: [float(t.end_row[k]) for t in trajs if t.true == k and t.scores.size]
            for k in range(len(classes))}
     model = ChainClassifier(alignment=alignment).fit(chains, labels)
-    other = {k: [float(prefix_scores(model, s.chain)[-1, k]) for s in b
+    other = {k: [float(end_scores(model, s.chain)[k]) for s in b
                  if s.label == c and s.chain.n_columns] for k, c in enumerate(classes)}
     novel = left_out_scores(chains, labels, classes, False, alignment)
     taken = {k: [float(row[k]) for _, row in novel if int(np.argmax(row)) == k]
              for k in range(len(classes))}
-    print(f"Similarity (percent, prefix similarity over the whole observation) to class k, "
+    print(f"Similarity (percent, whole-chain similarity, both ends aligned) to class k, "
           f"trained on {names[0]}; floor = the {quantile:g} quantile of the own held-out "
           f"ones (the default floor):\n")
     print(f"| class k | own held out: min / median | {names[1]} (other style): min / median "
@@ -371,7 +387,8 @@ class _Fitted:
     def answers(self, test: Sequence[Sample], quantile: float | None) -> list[tuple[str, float]]:
         cal = calibration_from_trajectories(
             self.trajs, len(self.classes), 0.95, 0.0 if quantile is None else quantile,
-            "none" if quantile is None else "own", withdraw_margin=WITHDRAW_MARGIN[0])
+            "none" if quantile is None else "own", withdraw_margin=WITHDRAW_MARGIN[0],
+            decision=DECISION[0])
         out = []
         for s in test:
             p = prediction_from_chain(self.model, s.chain, s.first, s.last, None, cal)
@@ -763,10 +780,13 @@ def main() -> None:
                         help="comma-separated floors (open-set, cross): own, left-out, none")
     parser.add_argument("--withdraw-margin", type=float, default=5.0,
                         help="OnlinePredictor.withdraw_margin (inf: only the other-class test)")
+    parser.add_argument("--decision", default="rival", choices=["rival", "top"],
+                        help="OnlinePredictor.decision: the rival belief or the top belief")
     parser.add_argument("--out", default="docs/experiments/calibrated-prediction.md",
                         help="report: the markdown file to write (plots beside it)")
     args = parser.parse_args()
     WITHDRAW_MARGIN[0] = args.withdraw_margin
+    DECISION[0] = args.decision
     if args.mode == "report":
         if len(args.dataset) not in (2, 4):
             parser.error("report: expected A B or A B C D (style a, style b, twice)")

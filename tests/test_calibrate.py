@@ -13,13 +13,16 @@ from esec.learn.calibrate import (
     CURVE_THRESHOLDS,
     Calibration,
     Trajectory,
+    answer_at_end,
     answer_of_row,
     belief_from_scores,
     calibration_from_trajectories,
     cv_trajectories,
     decision_index,
+    end_scores,
     outcomes_over_thresholds,
     prefix_scores,
+    rival_belief,
     withdrawn_at_end,
 )
 from esec.learn.classify import ChainClassifier
@@ -89,29 +92,45 @@ def test_a_class_with_one_recording_cannot_be_calibrated() -> None:
 
 def test_the_vectorised_replay_is_the_column_rule() -> None:
     rng = np.random.default_rng(0)
-    for _ in range(200):
+    for _ in range(300):
         k, c = int(rng.integers(1, 8)), int(rng.integers(2, 5))
         scores = rng.uniform(60, 100, (k, c))
+        end = rng.uniform(60, 100, c)  # the whole chain's similarity: not the last row
         probs = belief_from_scores(scores, float(rng.uniform(0.05, 2)))
         floors = rng.uniform(60, 100, c)
-        taus = [0.3, 0.5, 0.9, 0.99]
+        taus = [0.3, 0.5, 0.6, 0.9, 0.99]
         margin = float(rng.choice([np.inf, 0.0, 5.0, 20.0]))
-        rows, labels = outcomes_over_thresholds(probs, scores, floors, taus, margin=margin)
+        decision = str(rng.choice(["rival", "top"]))
+        rows, labels = outcomes_over_thresholds(probs, scores, floors, taus, margin=margin,
+                                                end=end, decision=decision)
         for tau, row, label in zip(taus, rows, labels, strict=True):
-            want: tuple[int, int | None] | None = next(
+            want: tuple[int, int] | None = next(
                 ((r, a) for r in range(k)
-                 if (a := answer_of_row(probs[r], scores[r], floors, tau)) is not None),
+                 if (a := answer_of_row(probs[r], scores[r], floors, tau, decision))
+                 is not None),
                 None)
-            if want is None:  # undecided: the last column's answer
-                want = (k, answer_of_row(probs[-1], scores[-1], floors, tau, last=True))
+            if want is None:  # undecided: the whole chain's answer
+                want = (k, answer_at_end(end, floors))
             as_taken = want
-            assert want[1] is not None
-            if want[0] < k and withdrawn_at_end(want[1], scores[-1], floors, margin):
+            if want[0] < k and withdrawn_at_end(want[1], end, floors, margin):
                 want = (want[0], -1)
             assert (int(row), int(label)) == want
             rows0, labels0 = outcomes_over_thresholds(probs, scores, floors, [tau],
-                                                      withdraw=False)
+                                                      withdraw=False, end=end,
+                                                      decision=decision)
             assert (int(rows0[0]), int(labels0[0])) == as_taken
+
+
+def test_the_rival_belief_ignores_how_many_classes_trail_equally() -> None:
+    # One column has just left a prefix that eight classes share: the top class leads
+    # each of them by the same margin. Its probability shrinks with their number, its
+    # belief against the closest rival does not.
+    few = belief_from_scores(np.array([[100.0, 98.0]]), 0.1, start=4)
+    many = belief_from_scores(np.array([[100.0] + [98.0] * 8]), 0.1, start=4)
+    assert many.max() < few.max()
+    assert np.allclose(rival_belief(many), rival_belief(few))
+    assert rival_belief(np.array([0.4, 0.4, 0.2])) == 0.5  # a tie: no lead at all
+    assert np.allclose(rival_belief(np.array([[0.6, 0.3, 0.1]])), [2 / 3])
 
 
 def test_a_decision_is_withdrawn_only_for_another_class_below_its_floor() -> None:
@@ -173,6 +192,7 @@ def test_evaluate_never_shows_a_test_recording_to_the_calibration(
     seen: set[int] = set()
     fitted = ChainClassifier.fit
     scored = cal.prefix_scores
+    ended = cal.end_scores
 
     def fit(self: ChainClassifier, X: Any, y: Any) -> ChainClassifier:
         seen.update(id(c) for c in X)
@@ -181,6 +201,10 @@ def test_evaluate_never_shows_a_test_recording_to_the_calibration(
     def score(model: ChainClassifier, chain: Any) -> Any:
         seen.add(id(chain))
         return scored(model, chain)
+
+    def end(model: ChainClassifier, chain: Any) -> Any:
+        seen.add(id(chain))
+        return ended(model, chain)
 
     samples = [Sample(f"{c.name}.json", lab, c, 0, 40, 41, 10.0)
                for c, lab in zip(TRAIN, LABELS, strict=True)]
@@ -192,6 +216,7 @@ def test_evaluate_never_shows_a_test_recording_to_the_calibration(
     splits = [(np.arange(9), np.arange(9, 12))]
     monkeypatch.setattr(ChainClassifier, "fit", fit)
     monkeypatch.setattr(cal, "prefix_scores", score)
+    monkeypatch.setattr(cal, "end_scores", end)
     ev = evaluate(samples, method_factory("esec"), splits)
     train_ids = {id(s.chain) for s in samples[:9]}
     test_ids = {id(s.chain) for s in samples[9:]}
@@ -316,3 +341,42 @@ def test_the_threshold_counts_decisions_withdrawn_later_as_taken() -> None:
     probs = belief_from_scores(t3.scores, cal.temperature)
     assert withdrawn_at_end(0, t3.scores[-1], np.asarray(cal.floors))
     assert probs[1, 0] < cal.threshold  # the wrong early decision is not taken
+
+
+@pytest.mark.parametrize("alignment", ["dtw", "position"])
+def test_the_end_is_judged_on_the_whole_chain(alignment: str) -> None:
+    # The stream's end scores are the classifier's whole-chain scores...
+    model = ChainClassifier(alignment=alignment).fit(TRAIN, LABELS)
+    cal = Calibration(temperature=0.05, threshold=1.0, floors=(0.0, 0.0, 0.0),
+                      cv_precision=None)
+    for cols in ([C0, C5, C3, C4], [C0, C1], [C0, C4, C1, C2, C5]):
+        query = chain_of(cols, frames=range(len(cols)))
+        stream = PredictionStream(model, calibration=cal)
+        for k in range(query.n_columns):
+            stream.push(query.matrix[:, k], k)
+        whole = model.classify(query).scores
+        assert np.allclose(stream.end_scores(), [whole[c] for c in CLASSES])
+        assert np.allclose(end_scores(model, query), [whole[c] for c in CLASSES])
+    # ...so a finished observation that is only the start of a trained action is not that
+    # action: [C0, C1] is the first two columns of a1 (a prefix similarity of 100 %) but
+    # as a whole chain it is less like a than a's floor of 99 %: "unknown".
+    short = chain_of([C0, C1], frames=[0, 5])
+    model = ChainClassifier(alignment="dtw").fit(TRAIN, LABELS)
+    floors = (99.0, 99.0, 99.0)
+    stream = PredictionStream(model, calibration=Calibration(0.05, 1.0, floors, None))
+    for k in range(short.n_columns):
+        last = stream.push(short.matrix[:, k], short.accepted_frames[k])
+    assert last.scores["a"] == 100.0 and stream.end_scores()[0] < 99.0
+    p = prediction_from_stream(stream, 0, 5)
+    assert (p.label, p.rule) == ("unknown", "floor")
+    assert p.end_scores is not None and p.end_scores["a"] < 99.0
+
+
+def test_the_decision_rule_is_a_parameter() -> None:
+    rival = OnlinePredictor(n_splits=3).fit(TRAIN, LABELS)
+    top = OnlinePredictor(n_splits=3, decision="top").fit(TRAIN, LABELS)
+    assert rival.calibration_.decision == "rival" and top.calibration_.decision == "top"
+    # Both are fitted to the same held-out precision, on different beliefs.
+    assert rival.threshold_ > 0.5 and 1 / 3 <= top.threshold_ <= 1
+    with pytest.raises(ParameterError, match="decision: expected one of rival, top"):
+        OnlinePredictor(decision="margin").fit(TRAIN, LABELS)

@@ -106,7 +106,7 @@ def test_classify_against_the_library_only(dataset: Path,
 
 def test_predict_json_shape(dataset: Path, queries: Path,
                             capsys: pytest.CaptureFixture[str]) -> None:
-    # A push, 99.5 % like its training chains: the calibrated rule decides a trained class
+    # A push, 99.5 % like its training chains: the calibrated rule names a trained class
     # (a take down of this seed is 94.7 % like its own and is answered "unknown" by the
     # similarity floor fitted on three chains per class: spec-notes "The trade-off is in
     # the data").
@@ -119,8 +119,13 @@ def test_predict_json_shape(dataset: Path, queries: Path,
                 "stable_from_frame"):
         assert key in doc
     # On the physical simulator an early decision from 3 chains per class can be wrong (its
-    # accuracy is measured by `esec evaluate`); the command must still decide on a trained class.
-    assert doc["label"] in ACTIONS
+    # accuracy is measured by `esec evaluate`); the command must still decide on a trained
+    # class, and when the whole chain contradicts it the answer is "unknown" with the
+    # early decision kept (here take_down after 2 columns of this push, withdrawn).
+    if doc["label"] == "unknown":
+        assert doc["rule"] == "withdrawn" and doc["withdrawn"] in ACTIONS
+    else:
+        assert doc["label"] in ACTIONS and doc["withdrawn"] is None
     assert 0 <= doc["prediction_power"] <= 1
     assert doc["first_frame"] <= doc["decision_frame"] <= doc["last_frame"]
 

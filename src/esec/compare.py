@@ -45,6 +45,7 @@ __all__ = [
     "ChainStack",
     "PrefixAligner",
     "aligned_similarity_to_many",
+    "cells_similarity_to_many",
     "check_alignment",
     "column_d_from_cells",
     "compared_matrix",
@@ -369,6 +370,21 @@ def _aligned(query: Cells, stack: ChainStack) -> Floats:
     for c in range(query.shape[1]):
         aligner.push(query[:, c])
     return aligner.whole
+
+
+def cells_similarity_to_many(query: Cells, stack: ChainStack,
+                             alignment: str = DEFAULT_ALIGNMENT) -> Floats:
+    """Similarity in percent of one compared matrix ``(rows, n)`` (the columns a stream
+    has seen, as :func:`compared_matrix` gives them) to every chain of ``stack``, whole
+    chains against whole chains under ``alignment``: what :func:`similarity_to_many` or
+    :func:`aligned_similarity_to_many` give for the chain of those columns."""
+    q = np.asarray(query, dtype=np.int8)
+    if q.ndim != 2 or q.shape[0] != stack.cells.shape[0] or q.shape[1] == 0:
+        raise ChainError(f"expected a ({stack.cells.shape[0]}, n >= 1) matrix of codes, "
+                         f"got {q.shape}")
+    if check_alignment(alignment) == "dtw":
+        return _aligned(q, stack)
+    return _similarities(q, stack.cells, stack.lengths)
 
 
 def similarity(a: Chain, b: Chain, sec: bool = False,

@@ -13,24 +13,30 @@ other folds, which gives held-out belief trajectories. From them
 - the temperature T minimises the mean log loss (each recording weighs the same, whatever
   its number of columns);
 - per class c, the similarity floor is a low quantile (``floor_quantile``) of the
-  similarity of held-out recordings of c to c over their whole observation (the prefix
-  similarity at their last column). A class below its floor is never named: a recording
-  whose best class is below that class' floor at its end is "unknown" (an action the model
-  was not trained on);
-- the decision threshold τ is the smallest top belief from which on (every higher
-  threshold too) "decide at the first column whose top belief reaches τ" names the right
-  class in at least ``target_precision`` of the held-out recordings that decide
-  (``docs/spec-notes.md``, "Calibrated prediction").
+  similarity of held-out recordings of c to c over their whole observation (the
+  whole-chain similarity, both ends aligned: :func:`end_scores`). A class below its floor
+  is never named: a recording whose best class is below that class' floor at its end is
+  "unknown" (an action the model was not trained on);
+- the decision threshold τ is the smallest *rival belief* (:func:`rival_belief`: the top
+  class' probability against its closest rival's, ``p1 / (p1 + p2)``) from which on
+  (every higher threshold too) "decide at the first column whose rival belief reaches τ"
+  names the right class in at least ``target_precision`` of the held-out recordings that
+  decide (``docs/spec-notes.md``, "Calibrated prediction" and "The rival belief").
+  ``decision="top"`` decides on the top probability ``p1`` itself instead.
 
-The rule per column (:func:`answer_of_row`): the top class when its belief reaches τ and
-its similarity is at or above its floor; else "not yet". At the end of the observation an
-undecided recording gets its best class if that is at or above its floor, else "unknown".
-An early decision is withdrawn at the end (:func:`withdrawn_at_end`; the answer becomes
-"unknown") when the whole chain's most similar class is another one and that class is
-below its floor (the observation went on to an action none of the trained ones explains,
-so the early class, chosen on a prefix it shared with them, was a guess about an unknown
-action), or when the decided class ends more than ``withdraw_margin`` points below its
-own floor (``docs/spec-notes.md``, "Withdrawn decisions").
+The rule per column (:func:`answer_of_row`): the top class when it leads (no tie), its
+rival belief reaches τ and its prefix similarity is at or above its floor; else "not yet".
+At the end of the observation (:func:`answer_at_end`) an undecided recording gets the
+class most similar to the whole chain if that is at or above its floor, else "unknown".
+An early decision is
+withdrawn at the end (:func:`withdrawn_at_end`; the answer becomes "unknown") when the
+whole chain's most similar class is another one and that class is below its floor (the
+observation went on to an action none of the trained ones explains, so the early class,
+chosen on a prefix it shared with them, was a guess about an unknown action), or when the
+decided class ends more than ``withdraw_margin`` points below its own floor
+(``docs/spec-notes.md``, "Withdrawn decisions"). "At the end" compares the whole chains,
+both ends aligned: a finished recording that matches only the first part of a trained
+chain (a put_on_top that a chop starts like) is not similar to that chain as a whole.
 """
 
 from __future__ import annotations
@@ -50,21 +56,25 @@ from esec.learn.classify import ChainClassifier
 
 __all__ = [
     "CURVE_THRESHOLDS",
+    "DECISIONS",
     "FLOORS",
     "NOT_YET",
     "UNKNOWN",
     "Calibration",
     "CurvePoint",
     "Trajectory",
+    "answer_at_end",
     "answer_of_row",
     "belief_from_scores",
     "calibration_from_trajectories",
     "curve_from_outcomes",
     "cv_trajectories",
     "decision_index",
+    "end_scores",
     "left_out_scores",
     "outcomes_over_thresholds",
     "prefix_scores",
+    "rival_belief",
     "withdrawn_at_end",
 ]
 
@@ -72,6 +82,10 @@ Floats = npt.NDArray[np.float64]
 
 #: How the similarity floors are fitted (:func:`calibration_from_trajectories`).
 FLOORS: tuple[str, ...] = ("own", "left-out", "none")
+#: What the decision threshold is compared with (:func:`answer_of_row`): the top class'
+#: probability against its closest rival's (:func:`rival_belief`, the default) or the top
+#: probability itself.
+DECISIONS: tuple[str, ...] = ("rival", "top")
 #: The answer for a recording of an action the model was not trained on.
 UNKNOWN = "unknown"
 #: The answer before the belief has reached the threshold.
@@ -85,13 +99,21 @@ CURVE_THRESHOLDS: tuple[float, ...] = (
 @dataclass(frozen=True, eq=False)
 class Trajectory:
     """One held-out recording: per-class prefix similarities after each column
-    ``scores (k, C)`` and the frames at which the columns became known."""
+    ``scores (k, C)``, the frames at which the columns became known and the per-class
+    similarity of the whole chain ``end (C,)`` (:func:`end_scores`; None: the last
+    prefix row stands for it)."""
 
     true: int  # class index
     scores: Floats
     frames: tuple[int, ...]
     first: int
     last: int
+    end: Floats | None = None
+
+    @property
+    def end_row(self) -> Floats:
+        """The per-class similarity over the whole observation."""
+        return self.end if self.end is not None else self.scores[-1]
 
 
 def belief_from_scores(scores: Floats, temperature: float, start: int = 1) -> Floats:
@@ -104,6 +126,28 @@ def belief_from_scores(scores: Floats, temperature: float, start: int = 1) -> Fl
     z -= z.max(axis=1, keepdims=True)
     e = np.exp(z)
     return np.asarray(e / e.sum(axis=1, keepdims=True), dtype=np.float64)
+
+
+def rival_belief(probabilities: Floats) -> Floats:
+    """The top class' probability against its closest rival's, ``p1 / (p1 + p2)``, per
+    row of ``probabilities (k, C)`` (or of one row ``(C,)``): in [0.5, 1], 0.5 when two
+    classes tie. Unlike ``p1`` it does not shrink when many classes trail the top one by
+    the same amount (a prefix several actions share, which one column has just left):
+    ``docs/spec-notes.md``, "The rival belief"."""
+    p = np.asarray(probabilities, dtype=np.float64)
+    if p.shape[-1] < 2:
+        return np.ones(p.shape[:-1])
+    two = -np.partition(-p, 1, axis=-1)[..., :2]
+    total = two.sum(axis=-1)
+    return np.asarray(np.where(total > 0, two[..., 0] / np.where(total > 0, total, 1.0), 1.0),
+                      dtype=np.float64)
+
+
+def _decided_on(probabilities: Floats, decision: str) -> Floats:
+    """What the threshold is compared with, per row (:data:`DECISIONS`)."""
+    if decision == "top":
+        return np.asarray(np.max(probabilities, axis=-1), dtype=np.float64)
+    return rival_belief(probabilities)
 
 
 def decision_index(belief: Floats, threshold: float) -> int | None:
@@ -119,38 +163,50 @@ class Calibration:
     the target was not reached, and the threshold is 1) and the withdrawal margin
     (:func:`withdrawn_at_end`, percent similarity; inf: only the other-class test).
 
-    Units: ``threshold`` is a **fraction** (the top class probability, 0-1, that decides);
-    ``cv_precision`` a fraction (0-1); ``floors`` similarities in **percent** (0-100);
-    ``temperature`` scales percent similarities before the softmax."""
+    ``decision`` says what the threshold is compared with (:data:`DECISIONS`).
+
+    Units: ``threshold`` is a **fraction** (the rival belief or the top class
+    probability, 0-1, that decides); ``cv_precision`` a fraction (0-1); ``floors``
+    similarities in **percent** (0-100); ``temperature`` scales percent similarities
+    before the softmax."""
 
     temperature: float
     threshold: float
     floors: tuple[float, ...]
     cv_precision: float | None
     withdraw_margin: float = float("inf")
+    decision: str = "rival"
 
 
 def answer_of_row(
-    probabilities: Floats, scores: Floats, floors: Floats, threshold: float, last: bool = False
+    probabilities: Floats, scores: Floats, floors: Floats, threshold: float,
+    decision: str = "rival",
 ) -> int | None:
-    """The rule at one column (module docstring): a class index, -1 for "unknown", None
-    for "not yet". ``last``: the observation has ended, so "not yet" is no answer."""
+    """The rule at one column (module docstring): the top class' index, or None for
+    "not yet". A class that does not lead (tied with another) is never decided."""
     top = int(np.argmax(probabilities))
-    known = scores[top] >= floors[top]
-    if known and probabilities[top] >= threshold:
+    leads = float(rival_belief(probabilities)) > 0.5
+    if (leads and scores[top] >= floors[top]
+            and float(_decided_on(probabilities, decision)) >= threshold):
         return top
-    if last:
-        return top if known else -1
     return None
+
+
+def answer_at_end(end: Floats, floors: Floats) -> int:
+    """The answer of a recording undecided when its observation ends (module docstring):
+    the class most similar to the whole chain (``end``, per class, percent) if it is at
+    or above its floor, else -1 ("unknown")."""
+    best = int(np.argmax(end))
+    return best if end[best] >= floors[best] else -1
 
 
 def withdrawn_at_end(decided: int, last_scores: Floats, floors: Floats,
                      margin: float = float("inf")) -> bool:
     """Whether an early decision for class ``decided`` is withdrawn at the end of the
     observation (module docstring): the whole chain's most similar class (``last_scores``,
-    the prefix similarities after the last column) is another class and it is below its
-    floor, or the decided class ends more than ``margin`` points (percent similarity)
-    below its own floor. A decision the whole chain still supports within the margin, or
+    per class the similarity of the whole chain, :func:`end_scores`) is another class and
+    it is below its floor, or the decided class ends more than ``margin`` points (percent
+    similarity) below its own floor. A decision the whole chain still supports within the margin, or
     one contradicted by another trained class that is similar enough, stands."""
     return bool(_withdrawn(np.array([decided]), last_scores, floors, margin)[0])
 
@@ -166,27 +222,30 @@ def _withdrawn(decided: npt.NDArray[np.intp], last_scores: Floats, floors: Float
 
 def outcomes_over_thresholds(
     probs: Floats, scores: Floats, floors: Floats, thresholds: Sequence[float] | Floats,
-    withdraw: bool = True, margin: float = float("inf"),
+    withdraw: bool = True, margin: float = float("inf"), end: Floats | None = None,
+    decision: str = "rival",
 ) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
     """For each threshold, the row at which the rule decides (``len(probs)``: not before
     the end) and the answer there (a class index, -1 "unknown"), all at once; the same
-    answers as :func:`answer_of_row` column by column, an early decision withdrawn at the
-    end (:func:`withdrawn_at_end` with ``margin``) answering -1 unless ``withdraw`` is
-    False (the answer when it was taken)."""
+    answers as :func:`answer_of_row` column by column and :func:`answer_at_end` (on
+    ``end``, the whole chain's per-class similarity; None: the last prefix row), an early
+    decision withdrawn at the end (:func:`withdrawn_at_end` with ``margin``) answering -1
+    unless ``withdraw`` is False (the answer when it was taken)."""
     n = probs.shape[0]
     taus = np.asarray(thresholds, dtype=np.float64)
     if n == 0:
         return np.zeros(taus.size, dtype=np.intp), np.full(taus.size, -1, dtype=np.intp)
+    whole = scores[-1] if end is None else np.asarray(end, dtype=np.float64)
     rows = np.arange(n)
     top = np.argmax(probs, axis=1)
-    known = scores[rows, top] >= floors[top]
-    eligible = np.where(known, probs[rows, top], -1.0)
+    known = (scores[rows, top] >= floors[top]) & (rival_belief(probs) > 0.5)
+    eligible = np.where(known, _decided_on(probs, decision), -1.0)
     reach = np.maximum.accumulate(eligible)  # non-decreasing: first row reaching each τ
     row = np.searchsorted(reach, taus, side="left").astype(np.intp)
-    at_end = int(top[-1]) if known[-1] else -1
+    at_end = answer_at_end(whole, floors)
     label = np.where(row < n, top[np.minimum(row, n - 1)], at_end).astype(np.intp)
     if withdraw:
-        early = (row < n) & _withdrawn(np.maximum(label, 0), scores[-1], floors, margin)
+        early = (row < n) & _withdrawn(np.maximum(label, 0), whole, floors, margin)
         label = np.where(early, -1, label).astype(np.intp)
     return row, label
 
@@ -214,6 +273,16 @@ def prefix_scores(model: ChainClassifier, chain: Chain) -> Floats:
     ]) if n else np.zeros((0, stack.size))
     sims = (1.0 - np.cumsum(d, axis=0) / (N_PAIRS * np.arange(1, n + 1)[:, None])) * 100.0
     return _per_class(sims, model)
+
+
+def end_scores(model: ChainClassifier, chain: Chain) -> Floats:
+    """Per-class best similarity ``(C,)`` of the whole chain (both ends aligned; the
+    classifier's scores, :meth:`ChainClassifier.classify`): what a finished observation
+    is judged by at its end (module docstring)."""
+    if not chain.n_columns:
+        return np.full(len(model.classes_), -np.inf)
+    out: Floats = _per_class(model.similarities(chain)[None, :], model)[0]
+    return out
 
 
 def _per_class(sims: Floats, model: ChainClassifier) -> Floats:
@@ -258,10 +327,12 @@ def cv_trajectories(
             chain = chains[i]
             rows = np.full((chain.n_columns, len(classes)), -np.inf)
             rows[:, cols] = prefix_scores(model, chain)
+            end = np.full(len(classes), -np.inf)
+            end[cols] = end_scores(model, chain)
             out.append(Trajectory(
                 index[str(y[i])], rows, tuple(chain.accepted_frames),
                 chain.frames[0] if chain.n_columns else 0,
-                chain.accepted_frames[-1] if chain.n_columns else 0,
+                chain.accepted_frames[-1] if chain.n_columns else 0, end,
             ))
     return out
 
@@ -284,8 +355,8 @@ def _fit_temperature(trajs: Sequence[Trajectory]) -> float:
 
 def _own(trajs: Sequence[Trajectory], c: int) -> list[float]:
     """The similarity to class c of its held-out recordings over their whole observation."""
-    return [float(t.scores[-1, c]) for t in trajs
-            if t.true == c and t.scores.size and np.isfinite(t.scores[-1, c])]
+    return [float(t.end_row[c]) for t in trajs
+            if t.true == c and t.scores.size and np.isfinite(t.end_row[c])]
 
 
 def _floors(trajs: Sequence[Trajectory], n_classes: int, quantile: float) -> Floats:
@@ -302,7 +373,7 @@ def left_out_scores(
     alignment: str = "position",
 ) -> list[tuple[int, Floats]]:
     """Every training chain as an action the model was not trained on: its per-class
-    similarity over its whole observation (the last prefix row) against a model of the
+    similarity over its whole observation (:func:`end_scores`) against a model of the
     other classes' training chains only (its own class scores -inf). Simulates unknown
     actions without any test recording."""
     y = np.array(labels, dtype=np.str_)
@@ -320,7 +391,7 @@ def left_out_scores(
             if not chains[i].n_columns:
                 continue
             row = np.full(len(classes), -np.inf)
-            row[cols] = prefix_scores(model, chains[i])[-1]
+            row[cols] = end_scores(model, chains[i])
             out.append((index[c], row))
     return out
 
@@ -349,11 +420,12 @@ def _floors_left_out(
 def calibration_from_trajectories(
     trajs: Sequence[Trajectory], n_classes: int, target_precision: float, floor_quantile: float,
     floor: str = "own", novel: Sequence[tuple[int, Floats]] = (),
-    withdraw_margin: float = float("inf"),
+    withdraw_margin: float = float("inf"), decision: str = "rival",
 ) -> Calibration:
     """Temperature, floors and threshold from held-out trajectories (module docstring);
     ``floor`` ("own", "left-out" with the :func:`left_out_scores` ``novel``, "none")
-    chooses how the floors are fitted."""
+    chooses how the floors are fitted, ``decision`` (:data:`DECISIONS`) what the
+    threshold is compared with."""
     temperature = _fit_temperature(trajs)
     if floor == "none":
         floors = np.zeros(n_classes)  # similarities are in [0, 100]: never "unknown"
@@ -362,15 +434,17 @@ def calibration_from_trajectories(
     else:
         floors = _floors(trajs, n_classes, floor_quantile)
     beliefs = [belief_from_scores(t.scores, temperature) for t in trajs]
-    # Candidate thresholds: every top belief seen (and above chance), increasing.
-    tops = np.unique(np.concatenate([b.max(axis=1) for b in beliefs if b.size] or [[]]))
-    tops = tops[tops >= 1.0 / n_classes]
+    # Candidate thresholds: every decided-on belief seen (and above chance), increasing.
+    seen = [_decided_on(b, decision) for b in beliefs if b.size]
+    tops = np.unique(np.concatenate(seen)) if seen else np.zeros(0)
+    tops = tops[tops > 0.5] if decision == "rival" else tops[tops >= 1.0 / n_classes]
     right = np.zeros(tops.size)
     decided = np.zeros(tops.size)
     for t, b in zip(trajs, beliefs, strict=True):
         # The precision is that of the decisions when they are taken (a robot acts on
         # them), so a decision withdrawn later still counts.
-        row, label = outcomes_over_thresholds(b, t.scores, floors, tops, withdraw=False)
+        row, label = outcomes_over_thresholds(b, t.scores, floors, tops, withdraw=False,
+                                              end=t.end, decision=decision)
         named = (row < b.shape[0]) & (label >= 0)  # a class named before the end
         decided += named
         right += named & (label == t.true)
@@ -387,7 +461,7 @@ def calibration_from_trajectories(
     else:
         threshold, reached = 1.0, None
     return Calibration(temperature, threshold, tuple(float(f) for f in floors), reached,
-                       float(withdraw_margin))
+                       float(withdraw_margin), decision)
 
 
 @dataclass(frozen=True)

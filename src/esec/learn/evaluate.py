@@ -157,8 +157,11 @@ def outcomes_of_prediction(p: Prediction, true_label: str,
     classes = list(p.beliefs[0].scores)
     scores = np.array([[b.scores[c] for c in classes] for b in p.beliefs])
     probs = np.array([[(b.probabilities or {})[c] for c in classes] for b in p.beliefs])
+    end = (None if p.end_scores is None
+           else np.array([p.end_scores[c] for c in classes], dtype=np.float64))
     rows, labels = outcomes_over_thresholds(probs, scores, np.asarray(cal.floors), thresholds,
-                                            margin=cal.withdraw_margin)
+                                            margin=cal.withdraw_margin, end=end,
+                                            decision=cal.decision)
     out = []
     n = len(p.beliefs)
     for row, lab in zip(rows, labels, strict=True):

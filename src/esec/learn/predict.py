@@ -13,11 +13,12 @@ The decision frame F gives the frame-based prediction power P_F = (1 − (F − 
 
 That is the thesis' rule (``rule="thesis"``). The default, ``rule="calibrated"``
 (:mod:`esec.learn.calibrate`), turns the prefix similarities into a class belief after every
-column and decides once the top belief reaches a threshold fitted by cross-validation on
-the training data to reach ``target_precision``; until then the answer is "not yet", and
-when no trained class is similar enough it is "unknown" (at the end of the observation an
-early decision is withdrawn, "unknown", when the whole chain's most similar class is
-another one below its similarity floor).
+column and decides once the top class' belief against its closest rival's reaches a
+threshold fitted by cross-validation on the training data to reach ``target_precision``;
+until then the answer is "not yet", and when no trained class is similar enough it is
+"unknown" (at the end of the observation, judged on the whole chain, an early decision is
+withdrawn, "unknown", when the whole chain's most similar class is another one below its
+similarity floor).
 
 :class:`OnlinePredictor` is the estimator (fit on chains and labels); each observed action
 is followed by a :class:`PredictionStream` from :meth:`OnlinePredictor.stream`.
@@ -35,13 +36,21 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 
 from esec.chain import N_PAIRS, Chain, sec_from_chain
-from esec.compare import PrefixAligner, check_alignment, column_d_from_cells, compared_matrix
+from esec.compare import (
+    PrefixAligner,
+    cells_similarity_to_many,
+    check_alignment,
+    column_d_from_cells,
+    compared_matrix,
+)
 from esec.errors import ChainError, ParameterError
 from esec.learn.calibrate import (
+    DECISIONS,
     FLOORS,
     NOT_YET,
     UNKNOWN,
     Calibration,
+    answer_at_end,
     answer_of_row,
     belief_from_scores,
     calibration_from_trajectories,
@@ -159,6 +168,9 @@ class Prediction:
       calibrated rule's fitted parameters (None under the thesis' rule).
     - ``withdrawn``: the early decision that the end of the observation withdrew (the
       one a stream's ``on_decision`` reported first); None when none was.
+    - ``end_scores``: under the calibrated rule, per class the similarity of the whole
+      chain (percent, both ends aligned) that the end of the observation is judged by;
+      None under the thesis' rule.
     """
 
     label: str
@@ -175,6 +187,7 @@ class Prediction:
     last_frame: int = 0
     calibration: Calibration | None = None  # the calibrated rule's fitted parameters
     withdrawn: Decision | None = None  # the early decision withdrawn at the end, if any
+    end_scores: dict[str, float] | None = None  # whole-chain similarity per class
 
 
 def prediction_power(frame: int, first: int, last: int) -> float:
@@ -203,9 +216,12 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     ``rule="calibrated"`` (default) fits, by stratified ``n_splits``-fold cross-validation
     on the training chains only, the belief's temperature, the decision threshold reaching
     ``target_precision`` on the held-out folds, and per class a similarity floor (the
-    ``floor_quantile`` of its held-out recordings' similarity to it over their whole
-    observation: below it, a class is never named, and a recording whose best class is
-    below its floor at the end is "unknown"); ``floor="left-out"`` fits each class' floor
+    ``floor_quantile`` of its held-out recordings' whole-chain similarity to it: below
+    it, a class is never named, and a recording whose best class over the whole chain is
+    below its floor at the end is "unknown"); ``decision`` says what the threshold is
+    compared with: ``rival`` (default) the top class' belief against its closest
+    rival's, ``p1 / (p1 + p2)``, ``top`` the top belief ``p1``
+    (:func:`esec.learn.calibrate.rival_belief`); ``floor="left-out"`` fits each class' floor
     instead to separate its held-out recordings from the other classes' recordings scored
     against a model without their class (unknown actions simulated inside the training
     data, :func:`esec.learn.calibrate.left_out_scores`), ``floor="none"`` never answers
@@ -229,8 +245,9 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         self, sec: bool = False, params: Params | None = None, rule: str = "calibrated",
         target_precision: float = 0.95, n_splits: int = 5, floor_quantile: float = 0.05,
         random_state: int = 0, alignment: str = "dtw", floor: str = "own",
-        withdraw_margin: float = 5.0,
+        withdraw_margin: float = 5.0, decision: str = "rival",
     ) -> None:
+        self.decision = decision
         self.floor = floor
         self.withdraw_margin = withdraw_margin
         self.sec = sec
@@ -255,6 +272,9 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         if not isinstance(w, int | float) or not float(w) >= 0.0:
             raise ParameterError(f"withdraw margin: expected a number >= 0 (percent "
                                  f"similarity; inf: never by it), got {w!r}")
+        if self.decision not in DECISIONS:
+            raise ParameterError(f"decision: expected one of {', '.join(DECISIONS)}, "
+                                 f"got {self.decision!r}")
         if self.floor not in FLOORS:
             raise ParameterError(f"floor: expected one of {', '.join(FLOORS)}, got {self.floor!r}")
         if not isinstance(self.n_splits, int) or self.n_splits < 2:
@@ -276,7 +296,7 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
                                      str(self.alignment)) if self.floor == "left-out" else ())
             cal = calibration_from_trajectories(
                 trajs, len(classes), float(self.target_precision), float(self.floor_quantile),
-                str(self.floor), novel, float(self.withdraw_margin),
+                str(self.floor), novel, float(self.withdraw_margin), str(self.decision),
             )
             self.calibration_ = cal
             self.temperature_ = cal.temperature
@@ -363,6 +383,8 @@ class PredictionStream:
                          if getattr(self.model, "alignment", "position") == "dtw" else None)
         self.decision: Decision | None = None
         self.withdrawn: Decision | None = None  # the early decision finish() withdrew
+        # Per class the whole chain's similarity, set by finish() (calibrated rule).
+        self.final_scores: dict[str, float] | None = None
         self.beliefs: list[Belief] = []
 
     @property
@@ -443,7 +465,8 @@ class PredictionStream:
                 self.decision = self._thesis_rule(k, int(frame), cand, label, per_class)
             else:
                 assert probs is not None and self._floors is not None
-                a = answer_of_row(probs, per_class, self._floors, cal.threshold)
+                a = answer_of_row(probs, per_class, self._floors, cal.threshold,
+                                  cal.decision)
                 if a is not None:
                     self.decision = Decision(self.classes[a], k, int(frame), "belief")
             if self.decision is not None and self.on_decision is not None:
@@ -463,19 +486,38 @@ class PredictionStream:
         self.beliefs.append(belief)
         return belief
 
+    def end_scores(self) -> npt.NDArray[np.float64]:
+        """Per class (in class order) the best similarity of the whole observed chain to
+        its training chains, both ends aligned (percent): what the end of the observation
+        is judged by under the calibrated rule."""
+        if not self._columns:
+            raise ChainError("predictor: no column was observed")
+        if self._aligner is not None:
+            sims = self._aligner.whole
+        else:
+            sims = cells_similarity_to_many(np.stack(self._columns, axis=1), self.stack,
+                                            "position")
+        _, per_class, _ = scores_from_similarities(sims, self.model.label_codes_,
+                                                   self.classes)
+        return np.asarray(per_class, dtype=np.float64)
+
     def finish(self, frame: int) -> Decision:
-        """End of the observation: if still undecided, the best class of the whole chain
-        decides at ``frame`` (rule "end"); under the calibrated rule an early decision is
-        withdrawn ("unknown", rule "withdrawn"; the early one stays in :attr:`withdrawn`)
-        when the whole chain's most similar class is another one, below its floor
-        (:func:`esec.learn.calibrate.withdrawn_at_end`). ``on_decision`` is called then."""
+        """End of the observation: if still undecided, the best class decides at
+        ``frame`` (rule "end"; under the calibrated rule the class most similar to the
+        whole chain, "unknown" below its floor, rule "floor"); under the calibrated rule
+        an early decision is withdrawn ("unknown", rule "withdrawn"; the early one stays
+        in :attr:`withdrawn`) when the whole chain's most similar class is another one,
+        below its floor (:func:`esec.learn.calibrate.withdrawn_at_end`).
+        ``on_decision`` is called then."""
         d = self.decision
+        end = (self.end_scores() if self.calibration is not None and self._columns
+               else None)
+        self.final_scores = (None if end is None else
+                             {c: float(v) for c, v in zip(self.classes, end, strict=True)})
         if (d is not None and d.rule == "belief" and self._floors is not None
-                and self.beliefs):
-            last = self.beliefs[-1]
-            scores = np.array([last.scores[c] for c in self.classes])
+                and end is not None):
             assert self.calibration is not None
-            if withdrawn_at_end(self.classes.index(d.label), scores, self._floors,
+            if withdrawn_at_end(self.classes.index(d.label), end, self._floors,
                                 self.calibration.withdraw_margin):
                 self.withdrawn = d
                 self.decision = Decision(UNKNOWN, self.n_columns, int(frame), "withdrawn")
@@ -486,12 +528,9 @@ class PredictionStream:
                 raise ChainError("predictor: no column was observed")
             last = self.beliefs[-1]
             label, rule = last.label, "end"
-            if self.calibration is not None and last.probabilities is not None:
+            if end is not None:
                 assert self._floors is not None
-                probs = np.array([last.probabilities[c] for c in self.classes])
-                scores = np.array([last.scores[c] for c in self.classes])
-                a = answer_of_row(probs, scores, self._floors, 2.0, last=True)
-                assert a is not None
+                a = answer_at_end(end, self._floors)
                 if a < 0:
                     label, rule = UNKNOWN, "floor"
                 else:
@@ -546,4 +585,5 @@ def prediction_from_stream(stream: PredictionStream, first: int, last: int) -> P
         last_frame=int(last),
         calibration=stream.calibration,
         withdrawn=stream.withdrawn,
+        end_scores=stream.final_scores,
     )
