@@ -41,6 +41,7 @@ __all__ = [
     "EpisodeResult",
     "analyse_episodes",
     "contact_from_recording",
+    "dated_contact",
     "episode_recording",
     "episodes_from_contact",
     "episodes_from_take",
@@ -105,29 +106,32 @@ def _contact_and_comotion(
     h = rec.index(hand)
     n = rec.n_objects
     comoving: Bools | None = None
+    off = [h, *(rec.index(i) for i in ignore)]
+    if rec.ground_index is not None:
+        off.append(rec.ground_index)
     if p.robust:
-        touch, comoving = _robust_contact(rec, h, p)
+        touch, comoving = _robust_contact(rec, h, p, off)
     else:
         pairs = np.stack([np.full(n, h), np.arange(n)], axis=1)
         boxes = np.where(rec.visible[..., None], np.asarray(rec.boxes, dtype=np.float64), np.nan)
         touch = touch_from_geometry(boxes, pairs, p.contact_tolerance, rec.cubes, rec.points)
-    off = [h, *(rec.index(i) for i in ignore)]
-    if rec.ground_index is not None:
-        off.append(rec.ground_index)
     touch[:, off] = False
     if comoving is not None:
         comoving[:, off] = False
     return touch, comoving
 
 
-def _robust_contact(rec: Recording, h: int, p: Params) -> tuple[Bools, Bools | None]:
+def _robust_contact(rec: Recording, h: int, p: Params, off: Sequence[int]
+                    ) -> tuple[Bools, Bools | None]:
     """The hand's row of the robust touch relation (``esec.evidence``): on noisy box
     trackers a touch needs support or co-motion, so a hand resting beside a bowl is idle.
-    With it, on recordings whose contact needs evidence, the hand's MT frames."""
+    With it, on recordings whose contact needs evidence, the hand's MT frames; there the
+    contacts are dated by their evidence (:func:`dated_contact`; ``off``: the hand, the
+    Ground and the ignored ids, whose contacts do not keep the hand busy)."""
     from esec.relations import relations_from_recording
     from esec.roles import pair_lookup
 
-    rel = relations_from_recording(rec, p)
+    rel = relations_from_recording(rec, p, evidence=True)
     lut = pair_lookup(rec.n_objects)
     out = np.zeros((rec.n_frames, rec.n_objects), dtype=np.bool_)
     mt = np.zeros((rec.n_frames, rec.n_objects), dtype=np.bool_)
@@ -135,18 +139,95 @@ def _robust_contact(rec: Recording, h: int, p: Params) -> tuple[Bools, Bools | N
         if k != h:
             out[:, k] = rel.touch[:, lut[h, k]] == Symbol.T
             mt[:, k] = rel.dynamic[:, lut[h, k]] == Symbol.MT
-    # The minimum duration delays the decision, not the event: an accepted change began
-    # duration - 1 frames before it was accepted (the episode is cut after the fact).
-    lag = min(p.duration_frames(rec.fps) - 1, max(0, rec.n_frames - 1))
-    if lag > 0:
-        out = np.concatenate((out[lag:], np.repeat(out[-1:], lag, axis=0)))
-        mt = np.concatenate((mt[lag:], np.repeat(mt[-1:], lag, axis=0)))
     est = rel.noise
     evidence = (
         est is not None and not est.exact and rec.cubes is None and rec.points is None
         and p.comotion_ratio > 0 and est.size > p.evidence_noise
     )
+    # The minimum duration delays the decision, not the event: an accepted change began
+    # duration - 1 frames before it was accepted (the episode is cut after the fact).
+    lag = min(p.duration_frames(rec.fps) - 1, max(0, rec.n_frames - 1))
+    if evidence and rel.evidence is not None:
+        dated = np.zeros_like(out)
+        counted = np.ones(rec.n_objects, dtype=np.bool_)
+        counted[list(off)] = False
+        n_touched = out[:, counted].sum(axis=1)
+        # Frames that follow a contact by less than the merge gap: the same episode.
+        merge = max(1, round(p.episode_merge_gap * rec.fps))
+        frames = np.arange(rec.n_frames)
+        last = np.maximum.accumulate(np.where(n_touched > 0, frames, -1))
+        resumed = np.zeros(rec.n_frames, dtype=np.bool_)
+        resumed[1:] = (last[:-1] >= 0) & (frames[1:] - last[:-1] <= merge)
+        for k in range(rec.n_objects):
+            if k != h:
+                busy = n_touched - (out[:, k] & counted[k]) > 0
+                dated[:, k] = dated_contact(
+                    out[:, k], rel.evidence[:, lut[h, k]], lag, busy, resumed)
+        out = dated
+    elif lag > 0:
+        out = np.concatenate((out[lag:], np.repeat(out[-1:], lag, axis=0)))
+    if lag > 0:
+        mt = np.concatenate((mt[lag:], np.repeat(mt[-1:], lag, axis=0)))
     return out, (mt if evidence else None)
+
+
+def dated_contact(accepted: Bools, evidence: npt.NDArray[np.int8], lag: int,
+                  busy: Bools | None = None, resumed: Bools | None = None) -> Bools:
+    """One pair's contact ``(F,)`` dated by its evidence (``esec.evidence.EVIDENCE_*`` bits
+    per frame): each accepted run of ``accepted`` (the touch row after the minimum duration,
+    ``lag`` = duration - 1 frames) begins where the hand began to act on the object:
+
+    * where its touch began before the minimum duration (at least ``lag`` frames back: the
+      whole triple must hold, so a touch can be accepted later than that);
+    * a hand that came to rest at the object, then moved relative to it while one of the
+      two rested (a slide: it did not hold it) and came to rest again before the two first
+      moved together acts from the last such rest on (the grasp; the rest before was a
+      hand resting beside the object) — unless the hand is at work: ``busy`` (it touches
+      another object) in that span, or ``resumed`` where the run begins (it touched an
+      object less than the merge gap before: the same episode). A hand at work is not
+      reaching for this object from idle.
+
+    Runs end ``lag`` frames before their accepted end (the release keeps the minimum
+    duration's dating). Offline: the episodes are cut after the fact; relations and chains
+    are not changed."""
+    from esec.evidence import (
+        EVIDENCE_NEAR,
+        EVIDENCE_REST,
+        EVIDENCE_SLIDE,
+        EVIDENCE_TOGETHER,
+        EVIDENCE_TOUCH,
+    )
+
+    acc = np.asarray(accepted, dtype=np.bool_)
+    ev = np.asarray(evidence)
+    n = acc.size
+    touch, near = (ev & EVIDENCE_TOUCH) != 0, (ev & EVIDENCE_NEAR) != 0
+    slide = (ev & EVIDENCE_SLIDE) != 0
+    together = ((ev & EVIDENCE_TOGETHER) != 0) & near
+    settled = near & ((ev & EVIDENCE_REST) != 0)
+    out = np.zeros(n, dtype=np.bool_)
+    free = 0  # the first frame no earlier run holds
+    for a, b in _runs(acc):
+        end = n - 1 if b == n - 1 else b - lag
+        o = max(free, a - lag)
+        gaps = np.flatnonzero(~touch[free:a + 1])
+        if touch[a]:
+            o = max(free, min(o, free + int(gaps[-1]) + 1 if gaps.size else free))
+        moved = np.flatnonzero(together[o:b + 1])
+        first_moved = o + int(moved[0]) if moved.size else -1
+        at_work = (resumed is not None and bool(resumed[o])) or (
+            busy is not None and bool(busy[o:first_moved + 1].any()))
+        if moved.size and not at_work:
+            rests = o + np.flatnonzero(settled[o:first_moved + 1])
+            for g in o + np.flatnonzero(slide[o:first_moved + 1])[::-1]:
+                later = rests[rests > g]
+                if later.size:
+                    o = int(later[0])
+                    break
+        if o <= end:
+            out[o:end + 1] = True
+        free = max(free, end + 1)
+    return out
 
 
 def _runs(mask: Bools) -> list[tuple[int, int]]:

@@ -41,6 +41,11 @@ from esec.symbols import Symbol
 from esec.tracker_noise import NoiseEstimate, NoiseMeter, noise_per_frame
 
 __all__ = [
+    "EVIDENCE_NEAR",
+    "EVIDENCE_REST",
+    "EVIDENCE_SLIDE",
+    "EVIDENCE_TOGETHER",
+    "EVIDENCE_TOUCH",
     "RobustTracker",
     "bridge_gaps",
     "dwell",
@@ -521,14 +526,29 @@ def _may_arrive(objects: Sequence[_Obj], pairs: Ints) -> Bools:
     return out
 
 
+#: Bits of :attr:`RobustRelations.evidence`, per pair and frame, before the minimum
+#: duration: within the contact tolerance (with hysteresis), at rest relative to each other
+#: over the rest window, moved relative to each other by more than the departure distance
+#: over it while one of the two rested (a slide: no hold), moving together (co-motion
+#: over the dynamic window), touching.
+EVIDENCE_NEAR: Final = 1
+EVIDENCE_REST: Final = 2
+EVIDENCE_SLIDE: Final = 4
+EVIDENCE_TOGETHER: Final = 8
+EVIDENCE_TOUCH: Final = 16
+
+
 @dataclass(frozen=True, eq=False)
 class RobustRelations:
-    """Codes ``(F, P)`` of the robust rules and the tracker noise they measured."""
+    """Codes ``(F, P)`` of the robust rules and the tracker noise they measured; with
+    ``evidence=True``, the contact evidence of every pair-frame (``EVIDENCE_*`` bits, int8),
+    which tells when a contact's evidence began (the episodes date contacts by it)."""
 
     touch: Codes
     static: Codes
     dynamic: Codes
     noise: NoiseEstimate
+    evidence: Codes | None = None
 
 
 def robust_relations(
@@ -543,6 +563,8 @@ def robust_relations(
     params: Params,
     cubes: Floats | None = None,
     points: Mapping[int, Sequence[Floats | None]] | None = None,
+    *,
+    evidence: bool = False,
 ) -> RobustRelations:
     """The robust relations of a whole recording (module docstring for the rules).
 
@@ -618,6 +640,7 @@ def robust_relations(
     moving_c = latch(*_moves_events(norm_w, tol, vis)) if fine else moving
     still = norm_r <= tol.move_on
     packed = np.empty((n_frames, n_pairs), dtype=np.int16)
+    flags = np.zeros((n_frames, n_pairs), dtype=_I8) if evidence else None
     may_arrive = _may_arrive(objects, pairs)
     # Before the noise is measured every pair needs evidence (it may be a camera), but a
     # hand's rest is not asked for yet: at 2 fps the frame that shows the hand arriving
@@ -683,6 +706,12 @@ def robust_relations(
             dist, ext_dist[at_r], rel, together, still[sl, i] | still[sl, j], both,
             may_arrive, free, support_at_rest[sl],
         )
+        if flags is not None:
+            rest = (rel <= bt.move_on) & both
+            slide = (rel > bt.depart) & (still[sl, i] | still[sl, j]) & both
+            flags[sl] = (state.near * EVIDENCE_NEAR + rest * EVIDENCE_REST
+                         + slide * EVIDENCE_SLIDE + together * EVIDENCE_TOGETHER
+                         + touch * EVIDENCE_TOUCH)
         within = dist <= p.neighbour_radius
         neighbours = within | touch
         static = static_from_planes(now_i, now_j, touch, p, bt.inside, overlap=ov,
@@ -718,7 +747,7 @@ def robust_relations(
     changes = np.zeros(presence.shape, dtype=np.bool_)
     changes[1:] = presence[1:] != presence[:-1]
     t, s, d = _unpack(dwell(packed, p.duration_frames(fps), changes))
-    return RobustRelations(t, s, d, est)
+    return RobustRelations(t, s, d, est, flags)
 
 
 def _reference(ref: Ints, s_ij: Ints, base: int, cols: Ints

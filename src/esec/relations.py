@@ -525,6 +525,9 @@ class Relations:
     dynamic: Codes
     #: The tracker noise measured by the robust rules (``None`` under the thesis' rules).
     noise: NoiseEstimate | None = None
+    #: The robust rules' contact evidence per pair-frame when asked for
+    #: (:attr:`esec.evidence.RobustRelations.evidence`), else ``None``.
+    evidence: Codes | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -581,19 +584,22 @@ def _block_relations(
     )
 
 
-def relations_from_recording(rec: RecordingLike, params: Params = DEFAULT_PARAMS) -> Relations:
+def relations_from_recording(
+    rec: RecordingLike, params: Params = DEFAULT_PARAMS, *, evidence: bool = False
+) -> Relations:
     """Touch, static and dynamic relations of all pairs in all frames (thesis §4.5).
 
     Vectorised over frames and pairs (in blocks of frames to bound memory). Contact uses the
     most detailed geometry of the recording (boxes, oriented cubes, point clouds); static
-    and dynamic relations use the boxes in the canonical frame of ``rec.up``.
+    and dynamic relations use the boxes in the canonical frame of ``rec.up``. With
+    ``evidence`` the robust rules also return their contact evidence (``Relations.evidence``).
     """
     visible = np.asarray(rec.visible, dtype=bool)
     boxes = np.where(visible[..., None], np.asarray(rec.boxes, dtype=np.float64), np.nan)
     n_frames, n = visible.shape
     pairs = pair_indices(n)
     if params.robust:
-        return _robust_from_recording(rec, boxes, visible, pairs, params)
+        return _robust_from_recording(rec, boxes, visible, pairs, params, evidence)
     canon = canonical_boxes(boxes, rec.up)
     centres = centres_from_boxes(canon)
     window = params.window_frames(rec.fps)
@@ -631,7 +637,8 @@ def relations_from_recording(rec: RecordingLike, params: Params = DEFAULT_PARAMS
 
 
 def _robust_from_recording(
-    rec: RecordingLike, boxes: Floats, visible: Bools, pairs: Ints, params: Params
+    rec: RecordingLike, boxes: Floats, visible: Bools, pairs: Ints, params: Params,
+    evidence: bool = False,
 ) -> Relations:
     """:func:`esec.evidence.robust_relations` of a recording (``params.robust``)."""
     i, j = pairs[:, 0], pairs[:, 1]
@@ -641,9 +648,9 @@ def _robust_from_recording(
         rec.objects, boxes, visible, rec.fps, rec.up, pairs,
         run_starts_from_visibility(visible),
         (~(visible[:, i] & visible[:, j]), destroyed[:, i] | destroyed[:, j]),
-        params, cubes, rec.points,
+        params, cubes, rec.points, evidence=evidence,
     )
-    return Relations(pairs, out.touch, out.static, out.dynamic, out.noise)
+    return Relations(pairs, out.touch, out.static, out.dynamic, out.noise, out.evidence)
 
 
 class RelationTracker:

@@ -8,8 +8,11 @@ Usage: ``python -m esec.report.real_kit TAKES_ROOT GROUND_TRUTH_ROOT [--out FILE
   non-idle segments) against the detected episode of that hand overlapping it most; the
   intersection over union of their frame spans (detected: first touch to release).
 * **Contact onset / release**: for every ground-truth ``approach`` followed by ``lift``, the
-  first frame of the hand's touch of that object near it (seconds from the boundary); for
-  every ``place`` followed by ``retreat``, the last frame of that touch.
+  first frame of the hand's touch of that object nearest to it (seconds from the boundary;
+  the episodes' contact, dated by its evidence); for every ``place`` followed by
+  ``retreat``, the last frame of that touch. Every onset further than 0.3 s from its
+  boundary is listed with how far the hand's and the object's centres moved between the
+  two (an onset early while both rest is one no box signal can move).
 * **Recognition**: stir and pour episodes classified leave-one-take-out (each take by a
   model trained on the ground-truth episodes of all other takes).
 """
@@ -18,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import math
 import re
 import sys
 from collections.abc import Sequence
@@ -38,6 +42,7 @@ from esec.readers.kit import (
     truth_episodes,
 )
 from esec.readers.take import Take
+from esec.recording import Recording
 
 __all__ = ["main", "real_kit_report"]
 
@@ -77,6 +82,7 @@ def real_kit_report(root: str | Path, gt_root: str | Path, params: Params, profi
     ious: dict[str, list[float]] = {}
     onsets: list[float] = []
     releases: list[float] = []
+    misses: list[tuple[str, str, str, float, float, float]] = []
     for take, truth in takes:
         rec = take.recording
         fps = rec.fps
@@ -102,11 +108,44 @@ def real_kit_report(root: str | Path, gt_root: str | Path, params: Params, profi
                 off = np.flatnonzero(col[:-1] & ~col[1:])
                 if a.action == "approach" and b.action == "lift":
                     onsets.append(_nearest(numbers, on, b.start, fps))
+                    if abs(onsets[-1]) > _OK:
+                        misses.append((_take_name(take), side, oid, onsets[-1],
+                                       *_moved(rec, hid, oid, numbers, b.start, onsets[-1])))
                 if a.action == "place" and b.action == "retreat":
                     releases.append(_nearest(numbers, off, b.start, fps))
     results = results_from_takes(takes, params=params)
     return _markdown(root, gt_root, profile, len(takes), notes, ious, onsets, releases,
-                     results)
+                     results, misses)
+
+
+#: The onset target's tolerance (seconds).
+_OK = 0.3
+
+
+def _take_name(take: Take) -> str:
+    """The take's data-set name, e.g. ``subject_2/take_0`` (its folder's and the subject's
+    names, not this machine's path)."""
+    parts = Path(str(take.source)).parts
+    subject = [q for q in parts if q.startswith("subject_")]
+    return "/".join([*subject[-1:], parts[-1]]) if parts else str(take.source)
+
+
+def _moved(rec: Recording, hand: str, obj: str, numbers: np.ndarray, boundary: int,
+           offset: float) -> tuple[float, float]:
+    """Metres the hand's and the object's box centres moved at most, between the onset
+    ``offset`` seconds from ``boundary`` and the boundary (from their centres at the first
+    of the two; frames where one is not seen are left out)."""
+    f0 = int(np.searchsorted(numbers, boundary))
+    f1 = int(np.searchsorted(numbers, boundary + round(offset * rec.fps)))
+    lo, hi = sorted((min(f0, rec.n_frames - 1), min(f1, rec.n_frames - 1)))
+    out = []
+    for oid in (hand, obj):
+        k = rec.index(oid)
+        box = np.asarray(rec.boxes[lo:hi + 1, k], dtype=np.float64)
+        seen = np.asarray(rec.visible[lo:hi + 1, k], dtype=np.bool_)
+        c = (box[seen, :3] + box[seen, 3:]) / 2
+        out.append(float(np.max(np.linalg.norm(c - c[0], axis=1))) if len(c) else math.nan)
+    return out[0], out[1]
 
 
 def _nearest(numbers: np.ndarray, frames: np.ndarray, boundary: int, fps: float) -> float:
@@ -131,7 +170,8 @@ def _share(xs: Sequence[float], ok: float) -> str:
 
 def _markdown(root: str | Path, gt_root: str | Path, profile: str, n_takes: int,
               notes: dict[str, int], ious: dict[str, list[float]], onsets: list[float],
-              releases: list[float], results: Sequence[object]) -> str:
+              releases: list[float], results: Sequence[object],
+              misses: Sequence[tuple[str, str, str, float, float, float]]) -> str:
     lines = [
         "# Real takes in the KIT bimanual layout",
         "",
@@ -162,6 +202,12 @@ def _markdown(root: str | Path, gt_root: str | Path, profile: str, n_takes: int,
         f"{_share(releases, 0.3)} | {_share(releases, 0.5)} | "
         f"{np.median(fin_off) if fin_off else float('nan'):+.2f} |",
     ]
+    lines += ["", f"Onsets further than {_OK} s from the boundary, with how far the box "
+              "centres moved between onset and boundary:", "",
+              "| take | hand | object | onset − boundary (s) | hand moved (cm) "
+              "| object moved (cm) |", "|---|---|---|---|---|---|"]
+    lines += [f"| {t} | {h} | {o} | {d:+.2f} | {100 * mh:.1f} | {100 * mo:.1f} |"
+              for t, h, o, d, mh, mo in misses] or ["| - | - | - | - | - | - |"]
     lines += ["", "## Recognition, leave-one-take-out", "",
               "| true class | detected episodes | named right |", "|---|---|---|"]
     by: dict[str, list[bool]] = {}

@@ -1,0 +1,140 @@
+"""Episodes date a camera contact by its evidence: where the touch began before the minimum
+duration, and from the grasp when the hand first rested beside the object and slid along
+it (spec-notes "Real data", "Dating a contact by its evidence")."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from esec.episodes import dated_contact, episodes_from_take
+from esec.evidence import (
+    EVIDENCE_NEAR,
+    EVIDENCE_REST,
+    EVIDENCE_SLIDE,
+    EVIDENCE_TOGETHER,
+    EVIDENCE_TOUCH,
+)
+from esec.params import default_params
+from esec.readers.take import Take
+from esec.recording import recording_from_boxes
+from esec.relations import relations_from_recording
+
+FPS = 30.0
+LAG = 2
+
+
+def _camera_take(slide: bool, seed: int) -> Take:
+    """Camera-like boxes (3 mm jitter): a hand comes from afar and rests beside a cup from
+    1 s (boxes 1 mm apart); with ``slide`` it moves 6 cm along the cup at 2.5-2.8 s (the
+    cup stays) and rests again; it lifts the cup 3.8-5.3 s and leaves at 6 s."""
+    t = np.arange(0, 7.0, 1 / FPS)
+    rng = np.random.default_rng(seed)
+    cup = np.tile([0.0, 0.0, 0.05], (t.size, 1))
+    cup[:, 2] += np.clip(np.minimum(t - 3.8, 5.3 - t), 0, 0.5) * 0.2
+    hand = cup + np.array([0.0, 0.099, 0.0])
+    hand[:, 0] += np.clip(1.0 - t, 0, None) * 0.3 + np.clip(t - 6.0, 0, None) * 0.3
+    if slide:
+        hand[:, 0] += np.clip(np.minimum(t - 2.5, 0.3), 0, None) * 0.2
+    table = np.tile([-1, -1, -0.02, 1, 1, 0.0], (t.size, 1))
+    half = 0.05
+    boxes = np.stack([np.concatenate([hand - half, hand + half], axis=1), table,
+                      np.concatenate([cup - half, cup + half], axis=1)], axis=1)
+    boxes[:, [0, 2]] += rng.normal(0, 0.003, (t.size, 2, 6))
+    rec = recording_from_boxes(["right_hand", "table", "cup"], boxes, fps=FPS,
+                               roles={"ground": "table"})
+    return Take(rec, np.arange(t.size, dtype=np.int64), hands={"right": "right_hand"})
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_hand_that_slid_along_the_object_acts_from_its_last_rest(seed: int) -> None:
+    """Resting beside the cup is not the grasp once the hand slides along it while the cup
+    stays: the episode begins where it comes to rest again (2.8-3.3 s), not at 1 s; the
+    same take without the slide begins where the hand first rests (before 1.7 s)."""
+    (slid,) = episodes_from_take(_camera_take(slide=True, seed=seed))
+    assert 2.8 * FPS <= slid.touch <= 3.3 * FPS
+    (rested,) = episodes_from_take(_camera_take(slide=False, seed=seed))
+    assert 0.9 * FPS <= rested.touch <= 1.7 * FPS
+    # The release is dated as before: both end where the hand leaves (6-6.5 s).
+    assert 6.0 * FPS <= slid.release <= 6.5 * FPS
+    assert 6.0 * FPS <= rested.release <= 6.5 * FPS
+
+
+def test_the_evidence_is_an_extra_output_and_changes_no_relation() -> None:
+    rec = _camera_take(slide=True, seed=0).recording
+    p = default_params()
+    plain = relations_from_recording(rec, p)
+    asked = relations_from_recording(rec, p, evidence=True)
+    assert plain.evidence is None and asked.evidence is not None
+    assert asked.evidence.shape == plain.touch.shape
+    for a, b in ((plain.touch, asked.touch), (plain.static, asked.static),
+                 (plain.dynamic, asked.dynamic)):
+        assert np.array_equal(a, b)
+    # Some frame of the hand-cup pair shows each kind of evidence (pair 1 = (0, 2)).
+    ev = asked.evidence[:, 1]
+    for bit in (EVIDENCE_NEAR, EVIDENCE_REST, EVIDENCE_SLIDE, EVIDENCE_TOGETHER,
+                EVIDENCE_TOUCH):
+        assert np.any(ev & bit)
+
+
+NEAR_REST = EVIDENCE_NEAR | EVIDENCE_REST | EVIDENCE_TOUCH
+
+
+def _evidence(n: int = 100) -> np.ndarray:
+    return np.zeros(n, dtype=np.int8)
+
+
+def test_a_touch_accepted_late_is_dated_where_it_began() -> None:
+    """The minimum duration of the whole triple can accept a touch later than its
+    duration: the run starts where the touch itself began, and ends ``LAG`` early."""
+    acc = np.zeros(100, dtype=bool)
+    acc[20:41] = True
+    ev = _evidence()
+    ev[14:39] = EVIDENCE_NEAR | EVIDENCE_TOUCH
+    out = dated_contact(acc, ev, LAG)
+    assert np.flatnonzero(out).tolist() == list(range(14, 39))
+    # Without evidence of an earlier touch: the minimum duration's own dating.
+    out = dated_contact(acc, _evidence(), LAG)
+    assert np.flatnonzero(out).tolist() == list(range(18, 39))
+
+
+def _slid() -> tuple[np.ndarray, np.ndarray]:
+    """At rest beside the object from 10, a slide at 30-34, at rest again from 40, moving
+    together from 60; accepted 12-80."""
+    acc = np.zeros(100, dtype=bool)
+    acc[12:81] = True
+    ev = _evidence()
+    ev[10:79] = NEAR_REST
+    ev[30:35] = EVIDENCE_NEAR | EVIDENCE_SLIDE | EVIDENCE_TOUCH
+    ev[35:40] = EVIDENCE_NEAR | EVIDENCE_TOUCH
+    ev[60:79] |= EVIDENCE_TOGETHER
+    return acc, ev
+
+
+def test_the_last_rest_after_a_slide_before_co_motion_is_the_grasp() -> None:
+    acc, ev = _slid()
+    assert np.flatnonzero(dated_contact(acc, ev, LAG))[0] == 40
+    # A slide after the two moved together is not a re-grasp.
+    late = ev.copy()
+    late[30:40] = NEAR_REST
+    late[62:65] = EVIDENCE_NEAR | EVIDENCE_SLIDE | EVIDENCE_TOUCH | EVIDENCE_TOGETHER
+    assert np.flatnonzero(dated_contact(acc, late, LAG))[0] == 10
+    # Never moved together: nothing tells a grasp, the touch keeps its start.
+    still = ev & ~np.int8(EVIDENCE_TOGETHER)
+    assert np.flatnonzero(dated_contact(acc, still, LAG))[0] == 10
+
+
+def test_a_hand_at_work_is_not_re_dated() -> None:
+    """A hand that touches another object meanwhile, or touched one less than the merge
+    gap before, is already at work: the contact keeps its first rest."""
+    acc, ev = _slid()
+    busy = np.zeros(100, dtype=bool)
+    busy[45:50] = True
+    assert np.flatnonzero(dated_contact(acc, ev, LAG, busy))[0] == 10
+    resumed = np.zeros(100, dtype=bool)
+    resumed[10] = True
+    assert np.flatnonzero(dated_contact(acc, ev, LAG, None, resumed))[0] == 10
+    # Busy only after the two moved together: re-dated.
+    busy[:] = False
+    busy[70:75] = True
+    assert np.flatnonzero(dated_contact(acc, ev, LAG, busy))[0] == 40
