@@ -32,6 +32,7 @@ import numpy as np
 from esec.episodes import contact_from_recording, episodes_from_take, results_from_takes
 from esec.errors import EsecError
 from esec.fileio import atomic_write_text
+from esec.geometry import canonical_boxes
 from esec.params import DEFAULT_PROFILE, PROFILES, Params
 from esec.readers.kit import (
     TruthSegment,
@@ -83,6 +84,8 @@ def real_kit_report(root: str | Path, gt_root: str | Path, params: Params, profi
     onsets: list[float] = []
     releases: list[float] = []
     misses: list[tuple[str, str, str, float, float, float]] = []
+    rises: list[float] = []
+    parts: list[float] = []
     for take, truth in takes:
         rec = take.recording
         fps = rec.fps
@@ -108,14 +111,16 @@ def real_kit_report(root: str | Path, gt_root: str | Path, params: Params, profi
                 off = np.flatnonzero(col[:-1] & ~col[1:])
                 if a.action == "approach" and b.action == "lift":
                     onsets.append(_nearest(numbers, on, b.start, fps))
+                    rises.append(_rise(rec, oid, numbers, a.start, b.start, b.end))
                     if abs(onsets[-1]) > _OK:
                         misses.append((_take_name(take), side, oid, onsets[-1],
                                        *_moved(rec, hid, oid, numbers, b.start, onsets[-1])))
                 if a.action == "place" and b.action == "retreat":
                     releases.append(_nearest(numbers, off, b.start, fps))
+                    parts.append(_parted(rec, hid, oid, numbers, a.start, b.start, b.end))
     results = results_from_takes(takes, params=params)
     return _markdown(root, gt_root, profile, len(takes), notes, ious, onsets, releases,
-                     results, misses)
+                     results, misses, rises, parts)
 
 
 #: The onset target's tolerance (seconds).
@@ -128,6 +133,44 @@ def _take_name(take: Take) -> str:
     parts = Path(str(take.source)).parts
     subject = [q for q in parts if q.startswith("subject_")]
     return "/".join([*subject[-1:], parts[-1]]) if parts else str(take.source)
+
+
+#: How far above its height at the approach's start the bottom of an object's box must
+#: rise to count as lifted (metres; camera boxes jitter by millimetres).
+_LIFTED = 0.02
+
+
+def _rise(rec: Recording, obj: str, numbers: np.ndarray, approach: int, lift: int,
+          end: int) -> float:
+    """Seconds from the approach→lift boundary ``lift`` to the first frame, after the
+    approach's start and before the end of the lift segment ``end``, at which the bottom
+    of the object's box is ``_LIFTED`` above its height at the approach's start (NaN when
+    it never is): where the object itself starts to go up."""
+    k = rec.index(obj)
+    f0, f1 = (int(np.searchsorted(numbers, x)) for x in (approach, end))
+    bottom = canonical_boxes(np.asarray(rec.boxes[f0:f1, k], dtype=np.float64), rec.up)[:, 2]
+    seen = np.asarray(rec.visible[f0:f1, k], dtype=np.bool_)
+    if not seen.any():
+        return math.nan
+    up = np.flatnonzero(seen & (bottom > bottom[np.argmax(seen)] + _LIFTED))
+    return float((numbers[f0 + up[0]] - lift) / rec.fps) if up.size else math.nan
+
+
+def _parted(rec: Recording, hand: str, obj: str, numbers: np.ndarray, place: int,
+            retreat: int, end: int) -> float:
+    """Seconds from the place→retreat boundary ``retreat`` to the frame after the last one,
+    from the place's start to the retreat's end ``end``, in which the hand's and the
+    object's boxes overlap (NaN when they never do): where the boxes part."""
+    h, k = rec.index(hand), rec.index(obj)
+    f0, f1 = (int(np.searchsorted(numbers, x)) for x in (place, end))
+    box = np.asarray(rec.boxes[f0:f1], dtype=np.float64)
+    seen = np.asarray(rec.visible[f0:f1], dtype=np.bool_)
+    lo = np.maximum(box[:, h, :3], box[:, k, :3])
+    hi = np.minimum(box[:, h, 3:], box[:, k, 3:])
+    over = np.flatnonzero(np.all(lo <= hi, axis=1) & seen[:, h] & seen[:, k])
+    if not over.size or f0 + over[-1] + 1 >= len(numbers):
+        return math.nan
+    return float((numbers[f0 + over[-1] + 1] - retreat) / rec.fps)
 
 
 def _moved(rec: Recording, hand: str, obj: str, numbers: np.ndarray, boundary: int,
@@ -171,7 +214,8 @@ def _share(xs: Sequence[float], ok: float) -> str:
 def _markdown(root: str | Path, gt_root: str | Path, profile: str, n_takes: int,
               notes: dict[str, int], ious: dict[str, list[float]], onsets: list[float],
               releases: list[float], results: Sequence[object],
-              misses: Sequence[tuple[str, str, str, float, float, float]]) -> str:
+              misses: Sequence[tuple[str, str, str, float, float, float]],
+              rises: Sequence[float], parts: Sequence[float]) -> str:
     lines = [
         "# Real takes in the KIT bimanual layout",
         "",
@@ -202,6 +246,21 @@ def _markdown(root: str | Path, gt_root: str | Path, profile: str, n_takes: int,
         f"{_share(releases, 0.3)} | {_share(releases, 0.5)} | "
         f"{np.median(fin_off) if fin_off else float('nan'):+.2f} |",
     ]
+    up = [x for x in rises if np.isfinite(x)]
+    if up:
+        lines += ["", f"Where the ground truth's lift begins: the bottom of the object's box "
+                  f"first rises {100 * _LIFTED:.0f} cm above its height at the approach's start "
+                  f"{np.median(up):+.2f} s after the approach→lift boundary (median of "
+                  f"{len(up)}; {min(up):+.2f} to {max(up):+.2f} s; {sum(x > _OK for x in up)} "
+                  f"more than {_OK} s after it)" + (
+                      ": in every case the object rises only after the boundary, so the lift "
+                      "segment begins with the grasp, before the object moves."
+                      if min(up) > 0 else ".")]
+    apart = [x for x in parts if np.isfinite(x)]
+    if apart:
+        lines += ["", "Where the boxes part: the hand's and the object's boxes stop overlapping "
+                  f"{np.median(apart):+.2f} s after the place→retreat boundary "
+                  f"(median of {len(apart)}; {min(apart):+.2f} to {max(apart):+.2f} s)."]
     lines += ["", f"Onsets further than {_OK} s from the boundary, with how far the box "
               "centres moved between onset and boundary:", "",
               "| take | hand | object | onset − boundary (s) | hand moved (cm) "
