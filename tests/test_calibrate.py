@@ -254,8 +254,10 @@ def test_held_out_decisions_at_a_belief_of_095_are_right() -> None:
             for a in actions for i in range(2)]
     model = ChainMethod().fit(train)
     decided = right = 0
+    rival_decided = rival_right = 0  # the same at a rival belief of 0.95 (what decides)
     for s in test:
-        for b in model.predict_early(s).beliefs:
+        beliefs = model.predict_early(s).beliefs
+        for b in beliefs:
             probs = b.probabilities
             assert probs is not None
             top = max(probs, key=lambda c: probs[c])
@@ -263,8 +265,16 @@ def test_held_out_decisions_at_a_belief_of_095_are_right() -> None:
                 decided += 1
                 right += top == s.label
                 break
-    assert decided >= 3
+        for b in beliefs:
+            probs = b.probabilities
+            assert probs is not None
+            if rival_belief(np.array(list(probs.values()))) >= 0.95:
+                rival_decided += 1
+                rival_right += max(probs, key=lambda c: probs[c]) == s.label
+                break
+    assert decided >= 3 and rival_decided >= 3
     assert right / decided >= 0.9
+    assert rival_right / rival_decided >= 0.9
 
 
 def test_rule_and_target_are_checked_at_fit() -> None:
