@@ -74,9 +74,11 @@ from esec.learn.calibrate import (
     belief_from_scores,
     calibration_from_trajectories,
     cv_trajectories,
+    end_scores,
     left_out_scores,
     outcomes_over_thresholds,
     prefix_scores,
+    rival_belief,
 )
 from esec.learn.classify import ChainClassifier
 from esec.learn.predict import OnlinePredictor, prediction_from_chain, prediction_power
@@ -86,12 +88,14 @@ from esec.params import DEFAULT_PROFILE, PROFILES
 
 #: ``OnlinePredictor.withdraw_margin`` of every fit (``--withdraw-margin``).
 WITHDRAW_MARGIN = [5.0]
+#: ``OnlinePredictor.decision`` of every fit (``--decision``).
+DECISION = ["rival"]
 
 
 def _fit(train: Sequence[Sample], alignment: str, floor: str = "own",
          rule: str = "calibrated") -> OnlinePredictor:
     return OnlinePredictor(rule=rule, alignment=alignment, floor=floor,
-                           withdraw_margin=WITHDRAW_MARGIN[0]).fit(
+                           withdraw_margin=WITHDRAW_MARGIN[0], decision=DECISION[0]).fit(
         [s.chain for s in train], [s.label for s in train])
 
 
@@ -111,9 +115,10 @@ def _event_power(model: OnlinePredictor, s: Sample) -> float:
 
 
 def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: float,
-             alignment: str) -> tuple[int, int, float]:
+             alignment: str) -> tuple[int, int, float, int, int]:
     """Prints the tables; returns the decisions at belief >= ``belief``, how many are
-    right, and the fitted threshold."""
+    right, the fitted threshold, and the decisions at rival belief >= ``belief`` and how
+    many of them are right."""
     tr, te = monte_carlo_splits([s.label for s in samples], 1, fraction, seed)[0]
     train, test = [samples[i] for i in tr], [samples[i] for i in te]
     model = _fit(train, alignment)
@@ -123,7 +128,7 @@ def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: floa
           f"{model.cv_precision_}), floors "
           + ", ".join(f"{c} {f:.1f}%" for c, f in model.floors_.items()))
     thesis = _fit(train, alignment, rule="thesis")
-    hi = hi_right = early = early_right = unknown = 0
+    hi = hi_right = early = early_right = unknown = rival = rival_right = 0
     t_right, t_power = 0, 0.0
     powers = []
     for s in test:
@@ -144,6 +149,13 @@ def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: floa
                 hi += 1
                 hi_right += top == s.label
                 break
+        # The same for the rival belief (what the default rule decides on).
+        for b in pr.beliefs:
+            probs = b.probabilities or {}
+            if probs and float(rival_belief(np.array(list(probs.values())))) >= belief:
+                rival += 1
+                rival_right += max(probs, key=lambda c: probs[c]) == s.label
+                break
         label, power, _ = _early(thesis, s)
         t_right += label == s.label
         t_power += power if label == s.label else 0.0
@@ -153,6 +165,8 @@ def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: floa
     print("| --- | --- |")
     print(f"| decisions at belief >= {belief} | {hi} of {n} recordings |")
     print(f"| ... of them right | {hi_right} ({100 * hi_right / max(1, hi):.1f}%) |")
+    print(f"| decisions at rival belief >= {belief} | {rival} of {n} recordings |")
+    print(f"| ... of them right | {rival_right} ({100 * rival_right / max(1, rival):.1f}%) |")
     print(f"| decided early by the fitted threshold | {early}, right {early_right} "
           f"({100 * early_right / max(1, early):.1f}%) |")
     print(f"| answered unknown | {unknown} |")
@@ -160,7 +174,7 @@ def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: floa
           f"{np.mean(powers) if powers else 0:.1f}% |")
     print(f"| thesis' rule: predicted correctly | {100 * t_right / n:.1f}%, mean P_F "
           f"{t_power / max(1, t_right):.1f}% |")
-    return hi, hi_right, float(model.threshold_)
+    return hi, hi_right, float(model.threshold_), rival, rival_right
 
 
 def open_set(samples: Sequence[Sample], leave: str | None, fraction: float, seed: int,
@@ -247,7 +261,10 @@ def _outcomes(model: OnlinePredictor, s: Sample, taus: np.ndarray) -> tuple[np.n
     beliefs = belief_from_scores(scores, model.temperature_)
     floors = np.asarray(model.calibration_.floors if model.calibration_ else [], dtype=float)
     margin = model.calibration_.withdraw_margin if model.calibration_ else float("inf")
-    row, label = outcomes_over_thresholds(beliefs, scores, floors, taus, margin=margin)
+    decision = model.calibration_.decision if model.calibration_ else "rival"
+    row, label = outcomes_over_thresholds(beliefs, scores, floors, taus, margin=margin,
+                                          end=end_scores(model.classifier_, s.chain),
+                                          decision=decision)
     classes = [str(c) for c in model.classes_]
     right = np.array([lab >= 0 and classes[lab] == s.label for lab in label])
     frames = s.chain.accepted_frames
@@ -323,15 +340,15 @@ def separation(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str],
     chains, labels = [s.chain for s in a], [s.label for s in a]
     classes = sorted(set(labels))
     trajs = cv_trajectories(chains, labels, classes, False, 5, 0, alignment)
-    own = {k: [float(t.scores[-1, k]) for t in trajs if t.true == k and t.scores.size]
+    own = {k: [float(t.end_row[k]) for t in trajs if t.true == k and t.scores.size]
            for k in range(len(classes))}
     model = ChainClassifier(alignment=alignment).fit(chains, labels)
-    other = {k: [float(prefix_scores(model, s.chain)[-1, k]) for s in b
+    other = {k: [float(end_scores(model, s.chain)[k]) for s in b
                  if s.label == c and s.chain.n_columns] for k, c in enumerate(classes)}
     novel = left_out_scores(chains, labels, classes, False, alignment)
     taken = {k: [float(row[k]) for _, row in novel if int(np.argmax(row)) == k]
              for k in range(len(classes))}
-    print(f"Similarity (percent, prefix similarity over the whole observation) to class k, "
+    print(f"Similarity (percent, whole-chain similarity, both ends aligned) to class k, "
           f"trained on {names[0]}; floor = the {quantile:g} quantile of the own held-out "
           f"ones (the default floor):\n")
     print(f"| class k | own held out: min / median | {names[1]} (other style): min / median "
@@ -371,7 +388,8 @@ class _Fitted:
     def answers(self, test: Sequence[Sample], quantile: float | None) -> list[tuple[str, float]]:
         cal = calibration_from_trajectories(
             self.trajs, len(self.classes), 0.95, 0.0 if quantile is None else quantile,
-            "none" if quantile is None else "own", withdraw_margin=WITHDRAW_MARGIN[0])
+            "none" if quantile is None else "own", withdraw_margin=WITHDRAW_MARGIN[0],
+            decision=DECISION[0])
         out = []
         for s in test:
             p = prediction_from_chain(self.model, s.chain, s.first, s.last, None, cal)
@@ -523,6 +541,18 @@ def report(dirs: Sequence[str], out: str, alignment: str, fraction: float, seed:
     trade = [_captured(tradeoff, a, b, ("A", "B"), alignment,
                        [None, 0.0, 0.05, 0.1, 0.25], fraction, seed)[0]]
     front_md, front_fig = _captured(frontier, a, b, ("A", "B"), alignment, ["own", "none"])
+    # The former decision (the top belief) beside the default (the rival belief).
+    decisions = []
+    for pair in ((a, b, ("A", "B")), (data.get("C"), data.get("D"), ("C", "D"))):
+        if pair[0] is None or pair[1] is None:
+            continue
+        rows_md = []
+        for dec in ("top", "rival"):
+            DECISION[0] = dec
+            md = _captured(cross, pair[0], pair[1], pair[2], alignment, ["own"])[0]
+            rows_md += [f"| {dec} " + line for line in md.splitlines()[2:]]
+        DECISION[0] = "rival"
+        decisions.append("\n".join(rows_md))
     if "C" in data:
         trade.append(_captured(tradeoff, data["C"], data["D"], ("C", "D"), alignment,
                                [None, 0.0, 0.05, 0.1, 0.25], fraction, seed)[0])
@@ -566,6 +596,10 @@ def report(dirs: Sequence[str], out: str, alignment: str, fraction: float, seed:
         "esec evaluate " + " ".join({a_dir: "A", b_dir: "B"}.get(x, x) for x in v)
         for v in runs.values())
     and_cd = "    # and C D" if "C" in data else ""
+    decision_head = (
+        "| decision | train → test | floor | accuracy | predicted correctly | of accuracy "
+        "| P_F mean | P_F mean, event frame | unknown | decided before the end |\n"
+        + "| --- " * 10 + "|")
     summary_head = (
         "| train → test | rule | alignment | accuracy | predicted correctly | of accuracy "
         "| P_F mean | unknown | of it withdrawn | decided before the end |\n"
@@ -576,8 +610,11 @@ def report(dirs: Sequence[str], out: str, alignment: str, fraction: float, seed:
     def verdict(ok: bool) -> str:
         return "met" if ok else "not met"
 
-    cal_parts = [f"{n}: {held[n][1][1]} of {held[n][1][0]} right" for n in ("A", "B")]
-    cal_ok = all(h[1][0] and h[1][1] / h[1][0] >= 0.9 for h in held.values())
+    cal_parts = [f"{n}: {held[n][1][1]} of {held[n][1][0]} right at a belief ≥ 0.95, "
+                 f"{held[n][1][4]} of {held[n][1][3]} at a rival belief ≥ 0.95"
+                 for n in ("A", "B")]
+    cal_ok = all(h[1][0] and h[1][1] / h[1][0] >= 0.9 and h[1][3]
+                 and h[1][4] / h[1][3] >= 0.9 for h in held.values())
     across = []
     across_ok = True
     for direction in ("A → B", "B → A"):
@@ -598,7 +635,8 @@ def report(dirs: Sequence[str], out: str, alignment: str, fraction: float, seed:
 
 Generated by `python benchmarks/calibration.py report {pair_names} --out {out}`
 at commit {commit} ({when}). The calibrated rule (`esec predict`/`evaluate --rule calibrated`,
-the default; `docs/spec-notes.md`, "Calibrated prediction" and "Withdrawn decisions")
+the default; `docs/spec-notes.md`, "Calibrated prediction", "The rival belief", "Judged
+on the whole chain at the end" and "Withdrawn decisions")
 against the thesis' rule (`--rule thesis`, §4.10), with the chains compared by aligned
 columns (`--alignment dtw`, the default; spec-notes "Aligned similarity") or by position
 (`--alignment position`, the thesis' eq. 3-5). All shares are fractions of the test
@@ -627,6 +665,7 @@ output):
 ```sh
 {shown_runs}
 python benchmarks/calibration.py cross A B --floor own,left-out,none
+python benchmarks/calibration.py cross A B --decision top                # and C D
 python benchmarks/calibration.py open-set A --floor own,left-out,none     # and B
 python benchmarks/calibration.py tradeoff A B{and_cd}
 python benchmarks/calibration.py frontier A B --floor own,none{and_cd}
@@ -653,7 +692,7 @@ The earliness/accuracy curve (predicted correctly / mean P_F at each belief thre
 ## The similarity floor: across styles against the open set
 
 Across styles per floor (`cross A B`, dtw; "own": each class' floor is the 5 % quantile of
-its held-out recordings' similarity to it, the default; "left-out": fitted to separate
+its held-out recordings' whole-chain similarity to it, the default; "left-out": fitted to separate
 those from the other training classes' recordings scored without their class; "none":
 never "unknown"; "event frame": the same decisions counted at the frame at which the
 deciding column started instead of the frame it became known):
@@ -677,6 +716,16 @@ recordings answered unknown (the known held-out ones); temperature and threshold
 per quantile):
 
 {(chr(10) * 2).join(trade)}
+
+## The rival belief against the top belief (`cross A B --decision top|rival`)
+
+The default rule decides when the top class' belief against its closest rival's,
+`p1 / (p1 + p2)`, reaches the fitted threshold; the former rule (`decision="top"`) when
+the top belief `p1` does (spec-notes "The rival belief"). Floor own, both fitted the
+same way:
+
+{decision_head}
+{chr(10).join(decisions)}
 
 ## How early a decision can be at all (`frontier`)
 
@@ -718,7 +767,8 @@ B:
 ## What it shows
 
 - **Calibration: {verdict(cal_ok)}.** Of the held-out decisions taken at a belief of at
-  least 0.95: {'; '.join(cal_parts)} (target ≥ 90 %). The fitted temperature, threshold
+  least 0.95 (the top belief, and the rival belief the rule decides on):
+  {'; '.join(cal_parts)} (target ≥ 90 %). The fitted temperature, threshold
   and floors see the training recordings only (`tests/test_calibrate.py`: every chain the
   fit touches inside `evaluate` is a training recording; `left_out_scores` never scores a
   recording against its own class).
@@ -735,7 +785,8 @@ B:
 - **Open set: {verdict(open_ok)}** (target ≥ 80 % of a left-out class' recordings answered
   "unknown"): A {open_fig['own'][0]:.1f} % (known held-out recordings answered "unknown":
   {open_fig['own'][1]:.1f} %), B {open_b_text}{open_more_text},
-  floor own, early decisions withdrawn at the end when the whole chain's most similar
+  floor own (judged on the whole-chain similarity at the end: spec-notes "Judged on the
+  whole chain at the end"), early decisions withdrawn at the end when the whole chain's most similar
   class is another one below its floor or the decided class ends more than
   `withdraw_margin` (5 points) below its own (spec-notes "Withdrawn decisions").
   Left-out recordings named a trained class, by left-out class: {missed}.
@@ -763,10 +814,13 @@ def main() -> None:
                         help="comma-separated floors (open-set, cross): own, left-out, none")
     parser.add_argument("--withdraw-margin", type=float, default=5.0,
                         help="OnlinePredictor.withdraw_margin (inf: only the other-class test)")
+    parser.add_argument("--decision", default="rival", choices=["rival", "top"],
+                        help="OnlinePredictor.decision: the rival belief or the top belief")
     parser.add_argument("--out", default="docs/experiments/calibrated-prediction.md",
                         help="report: the markdown file to write (plots beside it)")
     args = parser.parse_args()
     WITHDRAW_MARGIN[0] = args.withdraw_margin
+    DECISION[0] = args.decision
     if args.mode == "report":
         if len(args.dataset) not in (2, 4):
             parser.error("report: expected A B or A B C D (style a, style b, twice)")
