@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from camera_takes import cup_take
 from esec.episodes import dated_contact, episodes_from_take
 from esec.evidence import (
     EVIDENCE_NEAR,
@@ -17,7 +18,6 @@ from esec.evidence import (
 )
 from esec.params import default_params
 from esec.readers.take import Take
-from esec.recording import recording_from_boxes
 from esec.relations import relations_from_recording
 
 FPS = 30.0
@@ -36,14 +36,7 @@ def _camera_take(slide: bool, seed: int) -> Take:
     hand[:, 0] += np.clip(1.0 - t, 0, None) * 0.3 + np.clip(t - 6.0, 0, None) * 0.3
     if slide:
         hand[:, 0] += np.clip(np.minimum(t - 2.5, 0.3), 0, None) * 0.2
-    table = np.tile([-1, -1, -0.02, 1, 1, 0.0], (t.size, 1))
-    half = 0.05
-    boxes = np.stack([np.concatenate([hand - half, hand + half], axis=1), table,
-                      np.concatenate([cup - half, cup + half], axis=1)], axis=1)
-    boxes[:, [0, 2]] += rng.normal(0, 0.003, (t.size, 2, 6))
-    rec = recording_from_boxes(["right_hand", "table", "cup"], boxes, fps=FPS,
-                               roles={"ground": "table"})
-    return Take(rec, np.arange(t.size, dtype=np.int64), hands={"right": "right_hand"})
+    return cup_take(hand, cup, FPS, rng)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

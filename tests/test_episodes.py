@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from camera_takes import cup_take
 from esec.episodes import (
     LIBRARY_TO_KIT,
     analyse_episodes,
@@ -27,7 +28,6 @@ from esec.library import load_library
 from esec.params import Params
 from esec.readers.kit import TruthSegment, read_kit_ground_truth, read_kit_take
 from esec.readers.take import Take
-from esec.recording import recording_from_boxes
 from test_kit_synth import entries, write_take, write_truth
 
 Truth = dict[str, tuple[TruthSegment, ...]]
@@ -116,14 +116,7 @@ def _camera_take(lift: bool) -> Take:
         cup[:, 2] += np.clip(np.minimum(t - 2.5, 4.5 - t), 0, 0.5) * 0.2
     hand = cup + np.array([0.08, 0.0, 0.0])
     hand[:, 0] += np.clip(1.0 - t, 0, None) * 0.3 + np.clip(t - 5.0, 0, None) * 0.3
-    table = np.tile([-1, -1, -0.02, 1, 1, 0.0], (t.size, 1))
-    half = 0.05
-    boxes = np.stack([np.concatenate([hand - half, hand + half], axis=1), table,
-                      np.concatenate([cup - half, cup + half], axis=1)], axis=1)
-    boxes[:, [0, 2]] += rng.normal(0, 0.003, (t.size, 2, 6))
-    rec = recording_from_boxes(["right_hand", "table", "cup"], boxes, fps=fps,
-                               roles={"ground": "table"})
-    return Take(rec, np.arange(t.size, dtype=np.int64), hands={"right": "right_hand"})
+    return cup_take(hand, cup, fps, rng)
 
 
 def test_a_camera_hand_holding_still_is_idle_one_that_lifts_acts() -> None:

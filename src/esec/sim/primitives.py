@@ -327,15 +327,13 @@ def loops(
     v: FloatArray,
     cycles: float,
     freq: float,
-    drift: npt.ArrayLike | None = None,
 ) -> None:
     """Loops of the hand (and what it holds) on the ellipse with axes ``u``, ``v`` at
-    ``freq`` loops per second, drifting by ``drift`` meanwhile (sawing down, stirring)."""
+    ``freq`` loops per second (shaking, stirring; sawing is :func:`saw`)."""
     p0 = b.tl.pos[b.hand].copy()
-    dd = np.zeros(3) if drift is None else np.asarray(drift, dtype=np.float64)
 
     def path(tau: FloatArray) -> FloatArray:
-        out: FloatArray = p0 + dd * minimum_jerk(tau)[:, None] + loop_offsets(tau, cycles, u, v)
+        out: FloatArray = p0 + loop_offsets(tau, cycles, u, v)
         return out
 
     b.tl.move(path, max(_MIN_T, cycles / freq))
