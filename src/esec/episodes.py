@@ -164,11 +164,17 @@ def _robust_contact(rec: Recording, h: int, p: Params, off: Sequence[int]
                 dated[:, k] = dated_contact(
                     out[:, k], rel.evidence[:, lut[h, k]], lag, busy, resumed)
         out = dated
-    elif lag > 0:
-        out = np.concatenate((out[lag:], np.repeat(out[-1:], lag, axis=0)))
-    if lag > 0:
-        mt = np.concatenate((mt[lag:], np.repeat(mt[-1:], lag, axis=0)))
-    return out, (mt if evidence else None)
+    else:
+        out = _earlier(out, lag)
+    return out, (_earlier(mt, lag) if evidence else None)
+
+
+def _earlier(rows: Bools, lag: int) -> Bools:
+    """``rows (F, n)`` moved ``lag`` frames earlier, the last row repeated at the end."""
+    if lag <= 0:
+        return rows
+    out: Bools = np.concatenate((rows[lag:], np.repeat(rows[-1:], lag, axis=0)))
+    return out
 
 
 def dated_contact(accepted: Bools, evidence: npt.NDArray[np.int8], lag: int,

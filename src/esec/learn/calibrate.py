@@ -143,11 +143,12 @@ def rival_belief(probabilities: Floats) -> Floats:
                       dtype=np.float64)
 
 
-def _decided_on(probabilities: Floats, decision: str) -> Floats:
-    """What the threshold is compared with, per row (:data:`DECISIONS`)."""
+def _decided_on(probabilities: Floats, decision: str, rival: Floats) -> Floats:
+    """What the threshold is compared with, per row (:data:`DECISIONS`); ``rival`` is
+    :func:`rival_belief` of ``probabilities``."""
     if decision == "top":
         return np.asarray(np.max(probabilities, axis=-1), dtype=np.float64)
-    return rival_belief(probabilities)
+    return rival
 
 
 def decision_index(belief: Floats, threshold: float) -> int | None:
@@ -185,9 +186,9 @@ def answer_of_row(
     """The rule at one column (module docstring): the top class' index, or None for
     "not yet". A class that does not lead (tied with another) is never decided."""
     top = int(np.argmax(probabilities))
-    leads = float(rival_belief(probabilities)) > 0.5
-    if (leads and scores[top] >= floors[top]
-            and float(_decided_on(probabilities, decision)) >= threshold):
+    rival = rival_belief(probabilities)
+    if (float(rival) > 0.5 and scores[top] >= floors[top]
+            and float(_decided_on(probabilities, decision, rival)) >= threshold):
         return top
     return None
 
@@ -238,8 +239,9 @@ def outcomes_over_thresholds(
     whole = scores[-1] if end is None else np.asarray(end, dtype=np.float64)
     rows = np.arange(n)
     top = np.argmax(probs, axis=1)
-    known = (scores[rows, top] >= floors[top]) & (rival_belief(probs) > 0.5)
-    eligible = np.where(known, _decided_on(probs, decision), -1.0)
+    rival = rival_belief(probs)
+    known = (scores[rows, top] >= floors[top]) & (rival > 0.5)
+    eligible = np.where(known, _decided_on(probs, decision, rival), -1.0)
     reach = np.maximum.accumulate(eligible)  # non-decreasing: first row reaching each τ
     row = np.searchsorted(reach, taus, side="left").astype(np.intp)
     at_end = answer_at_end(whole, floors)
@@ -435,7 +437,7 @@ def calibration_from_trajectories(
         floors = _floors(trajs, n_classes, floor_quantile)
     beliefs = [belief_from_scores(t.scores, temperature) for t in trajs]
     # Candidate thresholds: every decided-on belief seen (and above chance), increasing.
-    seen = [_decided_on(b, decision) for b in beliefs if b.size]
+    seen = [_decided_on(b, decision, rival_belief(b)) for b in beliefs if b.size]
     tops = np.unique(np.concatenate(seen)) if seen else np.zeros(0)
     tops = tops[tops > 0.5] if decision == "rival" else tops[tops >= 1.0 / n_classes]
     right = np.zeros(tops.size)

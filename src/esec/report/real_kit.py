@@ -32,7 +32,7 @@ import numpy as np
 from esec.episodes import contact_from_recording, episodes_from_take, results_from_takes
 from esec.errors import EsecError
 from esec.fileio import atomic_write_text
-from esec.geometry import canonical_boxes
+from esec.geometry import box_gap, canonical_boxes
 from esec.params import DEFAULT_PROFILE, PROFILES, Params
 from esec.readers.kit import (
     TruthSegment,
@@ -44,6 +44,7 @@ from esec.readers.kit import (
 )
 from esec.readers.take import Take
 from esec.recording import Recording
+from esec.relations import centres_from_boxes
 
 __all__ = ["main", "real_kit_report"]
 
@@ -165,9 +166,7 @@ def _parted(rec: Recording, hand: str, obj: str, numbers: np.ndarray, place: int
     f0, f1 = (int(np.searchsorted(numbers, x)) for x in (place, end))
     box = np.asarray(rec.boxes[f0:f1], dtype=np.float64)
     seen = np.asarray(rec.visible[f0:f1], dtype=np.bool_)
-    lo = np.maximum(box[:, h, :3], box[:, k, :3])
-    hi = np.minimum(box[:, h, 3:], box[:, k, 3:])
-    over = np.flatnonzero(np.all(lo <= hi, axis=1) & seen[:, h] & seen[:, k])
+    over = np.flatnonzero((box_gap(box[:, h], box[:, k]) <= 0.0) & seen[:, h] & seen[:, k])
     if not over.size or f0 + over[-1] + 1 >= len(numbers):
         return math.nan
     return float((numbers[f0 + over[-1] + 1] - retreat) / rec.fps)
@@ -186,7 +185,7 @@ def _moved(rec: Recording, hand: str, obj: str, numbers: np.ndarray, boundary: i
         k = rec.index(oid)
         box = np.asarray(rec.boxes[lo:hi + 1, k], dtype=np.float64)
         seen = np.asarray(rec.visible[lo:hi + 1, k], dtype=np.bool_)
-        c = (box[seen, :3] + box[seen, 3:]) / 2
+        c = centres_from_boxes(box[seen])
         out.append(float(np.max(np.linalg.norm(c - c[0], axis=1))) if len(c) else math.nan)
     return out[0], out[1]
 
