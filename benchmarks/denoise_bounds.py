@@ -27,12 +27,14 @@ profile, print:
 No label reaches the library's denoiser; this is a measurement with the labels and the clean
 twins, to show what evidence the chains hold (``docs/spec-notes.md``, "Denoising"). Usage:
 ``python benchmarks/denoise_bounds.py --clean sim/a/none --noisy sim/a/low [--rare 0.1]
-[--frequent 0.7] [--cv 5]``.
+[--frequent 0.7] [--cv 5] [--json]``; ``--json`` prints the same figures as one JSON object
+(counts under ``counts``, accuracies under ``accuracy`` as ``[esec, sec]`` in %).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 from collections import Counter
 from pathlib import Path
 
@@ -91,16 +93,11 @@ def _wrong(noisy: Sample, out: npt.NDArray[np.int8], clean: Sample) -> int:
     return int(np.count_nonzero(frames_from_chain(fixed, n) != frames_from_chain(clean.chain, n)))
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--clean", required=True)
-    ap.add_argument("--noisy", required=True)
-    ap.add_argument("--rare", type=float, default=0.1)
-    ap.add_argument("--frequent", type=float, default=0.7)
-    ap.add_argument("--cv", type=int, default=5)
-    a = ap.parse_args()
+def bounds(clean_root: Path, noisy_root: Path, rare: float = 0.1, frequent: float = 0.7,
+           cv: int = 5) -> dict[str, object]:
+    """The figures of the module docstring for one pair of data sets."""
     p = default_params()
-    croot, nroot = Path(a.clean), Path(a.noisy)
+    croot, nroot = clean_root, noisy_root
     cp = {q.relative_to(croot): q for q in dataset_paths(croot)}
     npaths = {q.relative_to(nroot): q for q in dataset_paths(nroot)}
     common = sorted(set(cp) & set(npaths))
@@ -143,9 +140,9 @@ def main() -> None:
         out = xm.copy()
         for j in range(xm.shape[1]):
             col = xm[:, j:j + 1]
-            if seen.get(col.tobytes(), 0) / len(same) > a.rare:
+            if seen.get(col.tobytes(), 0) / len(same) > rare:
                 continue
-            ok = ((np.count_nonzero(vocab != col, axis=0) == 1) & (share >= a.frequent)
+            ok = ((np.count_nonzero(vocab != col, axis=0) == 1) & (share >= frequent)
                   & ~np.any((vocab == _U) & (col != _U), axis=0))
             if not ok.any():
                 continue
@@ -157,25 +154,47 @@ def main() -> None:
             else:
                 tot["vocabulary: false events changed to other false events"] += 1
         tot["cell-frames, class-conditional vocabulary"] += _wrong(x, out, c)
-    print(f"{len(common)} recording pairs, {a.noisy} against {a.clean}; vocabulary: "
-          f"rare <= {a.rare:g}, frequent >= {a.frequent:g}")
-    for k in _ORDER:
-        print(f"  {k}: {tot[k]}")
-    if a.cv > 0:
+    accuracy: dict[str, list[float]] = {}
+    if cv > 0:
         labels = [x.label for x in noisy]
         splits = [(np.asarray(tr), np.asarray(te))
-                  for tr, te in monte_carlo_splits(labels, a.cv, 2 / 3, 0)]
+                  for tr, te in monte_carlo_splits(labels, cv, 2 / 3, 0)]
         obs = [x.chain for x in noisy]
         twins = [c.chain for c in clean]
         rows = (("as extracted", obs, obs), ("clean twins", twins, twins),
                 ("oracle, train and test", oracle, oracle),
                 ("oracle, test chains only", obs, oracle),
                 ("clean test chain, training as extracted", obs, twins))
-        print(f"  accuracy, --cv {a.cv} (ESEC / SEC, %):")
         for name, train, test in rows:
-            e, s_ = (_accuracy(train, test, labels, splits, sec) for sec in (False, True))
-            print(f"    {name}: {e:.1f} / {s_:.1f}")
+            accuracy[name] = [_accuracy(train, test, labels, splits, sec)
+                              for sec in (False, True)]
+    return {"recordings": len(common), "rare": rare, "frequent": frequent, "cv": cv,
+            "counts": {k: tot[k] for k in _ORDER}, "accuracy": accuracy}
 
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--clean", required=True)
+    ap.add_argument("--noisy", required=True)
+    ap.add_argument("--rare", type=float, default=0.1)
+    ap.add_argument("--frequent", type=float, default=0.7)
+    ap.add_argument("--cv", type=int, default=5)
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    a = ap.parse_args()
+    doc = bounds(Path(a.clean), Path(a.noisy), a.rare, a.frequent, a.cv)
+    if a.json:
+        print(json.dumps(doc, indent=1))
+        return
+    print(f"{doc['recordings']} recording pairs, {a.noisy} against {a.clean}; vocabulary: "
+          f"rare <= {a.rare:g}, frequent >= {a.frequent:g}")
+    counts: dict[str, int] = doc["counts"]  # type: ignore[assignment]
+    for k in _ORDER:
+        print(f"  {k}: {counts[k]}")
+    acc: dict[str, list[float]] = doc["accuracy"]  # type: ignore[assignment]
+    if acc:
+        print(f"  accuracy, --cv {a.cv} (ESEC / SEC, %):")
+        for name, (e, s_) in acc.items():
+            print(f"    {name}: {e:.1f} / {s_:.1f}")
 
 if __name__ == "__main__":
     main()
