@@ -305,19 +305,26 @@ def _verdicts(m: dict[str, Any], seeds: Sequence[int]) -> list[str]:
 
 
 def _room(m: dict[str, Any], seeds: Sequence[int]) -> list[str]:
-    """What the bounds say about raising the ESEC at noise high."""
+    """What the bounds say about raising accuracy at noise high, per method."""
     out = []
-    for seed in seeds:
-        for s in _STYLES:
-            b = m["bounds"][f"{seed}/{s}/high"]
-            acc = b["accuracy"]
-            ex, twin, orc = (acc[k][0] for k in ("as extracted", "clean twins",
-                                                 "oracle, train and test"))
-            out.append(f"- seed {seed}, style {s}, noise high: ESEC as extracted {ex:.1f} %, "
-                       f"clean twins {twin:.1f} %, oracle (every false event → its nearest "
-                       f"clean column, train and test) {orc:.1f} %; "
-                       f"{b['counts']['clean events missed']} clean events the noisy chains "
-                       f"never show.")
+    for k, meth in enumerate(("ESEC", "SEC")):
+        none_room, parts = 0, []
+        for seed in seeds:
+            for s in _STYLES:
+                b = m["bounds"][f"{seed}/{s}/high"]
+                acc = b["accuracy"]
+                ex, twin, orc = (acc[r][k] for r in ("as extracted", "clean twins",
+                                                     "oracle, train and test"))
+                none_room += twin <= ex
+                parts.append(f"seed {seed} {s}: {ex:.1f} as extracted, {twin:.1f} clean "
+                             f"twins ({twin - ex:+.1f}), {orc:.1f} oracle")
+        out.append(f"- {meth} at noise high: the clean twins classify no better than the "
+                   f"noisy chains in {none_room} of {len(parts)} sets — " + "; ".join(parts)
+                   + ".")
+    missed = ", ".join(
+        f"seed {seed} {s} {m['bounds'][f'{seed}/{s}/high']['counts']['clean events missed']}"
+        for seed in seeds for s in _STYLES)
+    out.append(f"- Clean events the noisy chains never show at noise high: {missed}.")
     return out
 
 
@@ -416,7 +423,9 @@ def page(m: dict[str, Any], data: Path, seeds: Sequence[int], per_class: int,
     lines += _frames_table(m, seeds)
     lines += ["", "### What this shows", ""]
     lines += _verdicts(m, seeds)
-    lines += ["", "Room for raising the ESEC at noise high:", ""]
+    lines += ["", "Room for raising accuracy at noise high (ESEC / SEC, `--cv 5`, the same "
+              "splits; a denoiser that made every chain its clean twin would score the clean "
+              "twins' figure):", ""]
     lines += _room(m, seeds)
     lines += [
         "",
