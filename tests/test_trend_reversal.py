@@ -20,8 +20,9 @@ Floats = npt.NDArray[np.float64]
 
 #: The robust profile with the back-and-forth test (spec-notes "Back-and-forth distance").
 REVERSAL = ROBUST.with_(trend_reversal=0.01)
-#: The robust profile as it is: without the test.
-NO_REVERSAL = ROBUST
+#: The robust profile without the test and without the shaking test of the default
+#: (tests/test_shaking.py), which also reads this shake as Stable.
+NO_REVERSAL = ROBUST.with_(trend_oscillation=0.0)
 
 
 def _box(c: Floats, size: float) -> Floats:

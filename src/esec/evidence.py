@@ -247,6 +247,7 @@ class _Tol:
     trend: Floats
     reversal: Floats
     reversal_keep: Floats
+    oscillation: Floats
     evidence: Bools
 
     def rows(self, sl: slice) -> _Tol:
@@ -280,6 +281,7 @@ def _tolerances(sigma: Floats, evidence: Bools, p: Params) -> _Tol:
         trend=p.trend_distance + ks,
         reversal=p.trend_reversal + ks,
         reversal_keep=p.trend_reversal / p.distance_release + ks,
+        oscillation=p.trend_oscillation + p.oscillation_noise * ks,
         evidence=evidence,
     )
 
@@ -313,6 +315,52 @@ def _one_way(delta: Floats, lo: Floats, hi: Floats, tol: _Tol) -> tuple[Bools, B
     back and forth within the window and is no trend."""
     back = (hi - lo) - np.abs(delta)
     return back <= tol.reversal, back <= tol.reversal_keep
+
+
+def _shaking(seen: Floats, step: int, samples: int, rows: int, tol: _Tol) -> Bools:
+    """Whether the distance is shaking, for the last ``rows`` rows of ``seen`` (NaN where
+    the pair was no candidate): the samples ``step`` frames apart reaching ``samples``
+    steps back, followed as a zigzag whose legs must exceed the oscillation tolerance (a
+    smaller wiggle, jitter among them, turns nothing), turned at least twice, and its
+    leg of now is no longer than the longest before it plus the tolerance. One turn is a
+    strike and back, or a lift and a set-down; a shake turns again and again, each leg
+    as long as the last; a hand that hesitates and then reaches on leaves the zigzag's
+    legs behind. Samples a fixed time apart, so the test is the same at any frame rate."""
+    n = seen.shape[0]
+    idx = np.arange(n - rows, n)
+    h = np.broadcast_to(tol.oscillation, (rows, seen.shape[1]))
+
+    def at(j: int) -> Floats:
+        k = idx - j * step
+        out: Floats = np.where((k >= 0)[:, None], seen[np.maximum(k, 0)], np.nan)
+        return out
+
+    lo = hi = at(samples)
+    ext = np.full_like(lo, np.nan)  # the extreme of the leg of now
+    leg_from = np.full_like(lo, np.nan)  # where the leg of now began
+    longest = np.zeros_like(lo)
+    way = np.zeros(lo.shape, dtype=np.int8)  # 0 not yet, +1 rising, -1 falling
+    turns = np.zeros(lo.shape, dtype=np.int8)
+    for j in range(samples - 1, -1, -1):
+        x = at(j)
+        seen_x = ~np.isnan(x)
+        lo = np.where(np.isnan(lo), x, np.fmin(lo, x))
+        hi = np.where(np.isnan(hi), x, np.fmax(hi, x))
+        start_up = seen_x & (way == 0) & (x - lo > h)
+        start_down = seen_x & (way == 0) & (hi - x > h) & ~start_up
+        turn_down = seen_x & (way == 1) & (ext - x > h)
+        turn_up = seen_x & (way == -1) & (x - ext > h)
+        turned = turn_down | turn_up
+        further = seen_x & (((way == 1) & (x > ext)) | ((way == -1) & (x < ext)))
+        longest = np.where(turned, np.fmax(longest, np.abs(ext - leg_from)), longest)
+        leg_from = np.where(start_up, lo, np.where(start_down, hi,
+                            np.where(turned, ext, leg_from)))
+        turns += turned.astype(np.int8)
+        way = np.where(start_up | turn_up, np.int8(1),
+                       np.where(start_down | turn_down, np.int8(-1), way))
+        ext = np.where(start_up | start_down | turned | further, x, ext)
+    out: Bools = (turns >= 2) & (np.abs(ext - leg_from) <= longest + h)
+    return out
 
 
 def _moves_events(norm: Floats, tol: _Tol, visible: Bools, stop: Floats | None = None
@@ -662,6 +710,10 @@ def robust_relations(
     # Rows of each pair's distance kept from block to block: the trend window's, and the
     # dynamic window's (its reference frame included) for the back-and-forth test.
     seen_w = max(trend_w, k + 1) if reversal else trend_w
+    osc = bool(trend_w) and p.trend_oscillation > 0
+    osc_step, osc_n = p.oscillation_samples(fps)
+    if osc:
+        seen_w = max(seen_w, osc_step * osc_n + 1)
     back_seen = np.zeros((0, n_pairs))
     step = max(1, _BLOCK // max(1, n_pairs))
     for first in range(0, n_frames, step):
@@ -736,6 +788,12 @@ def robust_relations(
                 ma_on &= may_start
                 gc_off |= ~may_go_on
                 ma_off |= ~may_go_on
+            if osc:
+                shaking = _shaking(ext_seen, osc_step, osc_n, cur.shape[0], bt)
+                gc_on &= ~shaking
+                ma_on &= ~shaking
+                gc_off |= shaking
+                ma_off |= shaking
         else:
             gc_on, ma_on = (delta < -bt.dist_on) & cand, (delta > bt.dist_on) & cand
         gc = latch(gc_on, gc_off, gc[-1])
@@ -963,6 +1021,11 @@ class RobustTracker:
         # Rows kept: the trend window's and, for the back-and-forth test, the dynamic
         # window's with its reference frame (as the batch path's ``seen_w``).
         self._seen_w = max(self._trend_w, self.window + 1) if self._reversal else self._trend_w
+        # And the shaking test's (as the batch path's ``osc_w``).
+        self._osc = bool(self._trend_w) and p.trend_oscillation > 0
+        self._osc_step, self._osc_n = p.oscillation_samples(fps)
+        if self._osc:
+            self._seen_w = max(self._seen_w, self._osc_step * self._osc_n + 1)
         self._seen_ring = np.full((self._seen_w, n_pairs), np.nan)
         # Codes of a pair beyond every threshold: N, O, Q.
         self._far_codes = np.full(n_pairs, _N_PACKED + np.int16(
@@ -1288,6 +1351,21 @@ class RobustTracker:
                 ma_on[need] &= may_start
                 gc_keep[need] &= may_go_on
                 ma_keep[need] &= may_go_on
+        if self._osc:
+            need = (gc_on | ma_on | gc_keep | ma_keep).nonzero()[0]
+            if need.size:
+                cols = need if full else cs.take(need)
+                back = np.arange(self._osc_n * self._osc_step, -1, -1)
+                # Frames before the first are no candidates (NaN), as in the batch path.
+                rows = np.where(f - back >= 0, (f - back) % self._seen_w, -1)
+                seen = np.where((rows >= 0)[:, None],
+                                self._seen_ring[np.maximum(rows, 0)[:, None], cols[None, :]],
+                                np.nan)
+                shaking = _shaking(seen, self._osc_step, self._osc_n, 1, tol)[0]
+                gc_on[need] &= ~shaking
+                ma_on[need] &= ~shaking
+                gc_keep[need] &= ~shaking
+                ma_keep[need] &= ~shaking
         gc = gc_on | gc_keep
         ma = ma_on | ma_keep
         if exact_geometry:

@@ -278,6 +278,17 @@ class Params:
     #: 0 turns the test off (every profile: a chop's strike is read as a shake too).
     #: Spec-notes "Back-and-forth distance".
     trend_reversal: float = 0.0
+    #: Shaking (metres; 0 turns the test off, as in the thesis' rules): under the trend
+    #: rule a distance that turns at least twice within ``oscillation_window`` seconds,
+    #: each leg of its zigzag longer than this plus ``oscillation_noise`` times the noise
+    #: term, is no trend: Stable. One turn (a chop's strike and back, a lift and a
+    #: set-down) stays Getting close / Moving apart. Spec-notes "Shaking".
+    trend_oscillation: float = 0.0
+    oscillation_window: float = 1.0
+    oscillation_noise: float = 1.0
+    #: Seconds between the samples of the shaking test (a fixed time step keeps the
+    #: test the same at every frame rate).
+    oscillation_step: float = 0.05
 
     def __post_init__(self) -> None:
         for name, choices in _CHOICES.items():
@@ -295,7 +306,7 @@ class Params:
             if not math.isfinite(value):
                 raise ParameterError(f"parameter {f.name}: expected a finite number, got {value}")
         positive = ("neighbour_radius", "distance_threshold", "dynamic_window", "trend_distance",
-                    "trend_window", "trend_rate")
+                    "trend_window", "trend_rate", "oscillation_window", "oscillation_step")
         for name in positive:
             if getattr(self, name) <= 0:
                 raise ParameterError(
@@ -333,9 +344,9 @@ class Params:
                 f"got {self.ground_top_percentile}"
             )
         for name in ("contact_tolerance", "movement_threshold", "inside_margin", "event_window",
-                     "prediction_margin", "dynamic_settling", "trend_reversal",
-                     "contact_release", "smoothing_time", "min_duration", "noise_scale",
-                     "distance_noise_scale", "evidence_noise",
+                     "prediction_margin", "dynamic_settling", "trend_reversal", "trend_oscillation",
+                     "oscillation_noise", "contact_release", "smoothing_time", "min_duration",
+                     "noise_scale", "distance_noise_scale", "evidence_noise",
                      "noise_floor", "comotion_ratio", "approach_gap", "rest_window",
                      "departure_distance", "hold_slack", "reach_comotion", "stop_window",
                      "range_noise", "denoise_margin", "denoise_dropout_units",
@@ -412,6 +423,13 @@ class Params:
             return 0
         return max(1, min(round(self.stop_window * fps), self.window_frames(fps)))
 
+    def oscillation_samples(self, fps: float) -> tuple[int, int]:
+        """The shaking test's samples at ``fps``: frames between two (about
+        ``oscillation_step`` seconds, at least one) and how many steps back they reach
+        (the ``oscillation_window``, at least two)."""
+        step = max(1, round(self.oscillation_step * fps))
+        return step, max(2, round(self.oscillation_window * fps / step))
+
     def trend_frames(self, fps: float) -> int:
         """The trend window in frames at ``fps`` (at least 1)."""
         return max(1, round(self.trend_window * fps))
@@ -471,6 +489,7 @@ ROBUST: Params = Params(
     episode_merge_gap=1.5,
     movement_measure="range",
     stop_window=0.3,
+    trend_oscillation=0.01,
 )
 
 #: The profile every command uses unless ``--profile`` names another: ``robust`` (on exact

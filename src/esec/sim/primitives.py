@@ -33,6 +33,7 @@ __all__ = [
     "let_go",
     "loops",
     "pause",
+    "push_off",
     "retreat",
     "saw",
     "strike_through",
@@ -292,23 +293,51 @@ def let_go(b: Build, obj: int) -> None:
     b.tl.release(obj)
 
 
-def retreat(b: Build, last: int, upward: bool = False) -> None:
+#: Where along a push (share of its minimum-jerk time) the hand lets go: the block is
+#: still sliding, and friction stops it within a millimetre.
+_LET_GO = (0.75, 0.9)
+
+
+def push_off(b: Build, obj: int, direction: FloatArray, length: float) -> None:
+    """Push ``obj``, held against the hand's face, ``length`` along the horizontal unit
+    ``direction`` at the style's fine speed, letting go while it still slides (friction
+    stops it where the hand lets go), and pull back from it at once, at the speed of a
+    free move, by the style's back-off (and up to 4 cm up): thesis Fig. 5.26, the hand
+    untouches the block while pushing it, with no Halting together before. A hand that
+    stops with the block and then lets go pushes it "from x to y", a class of its own."""
+    p0 = b.tl.pos[b.hand].copy()
+    cut = b.u(_LET_GO)
+    path = _bezier([p0, p0 + direction * length / float(minimum_jerk(np.array([cut]))[0])])
+    total = max(_MIN_T, 1.875 * _length(path) / b.u(b.style.fine_speed))
+    b.tl.move(lambda u: path(np.asarray(u) * cut), cut * total)
+    b.tl.release(obj)
+    hand = b.tl.pos[b.hand].copy()
+    back = hand - direction * b.u(b.style.backoff) + UP * b.u((0.0, 0.04))
+    _timed(b, _bezier([hand, back]), b.u(b.style.peak_speed))
+
+
+def retreat(b: Build, last: int, upward: bool = False, backed_off: bool = False) -> None:
     """Back off from ``last`` (up, or away from it and up) by the style's back-off, then
     move back to rest beside the person, beyond arm's reach as at the start, on the side
     the hand backed off to (:func:`_rest_point`); with the style's probability the hand
-    then leaves the tracked area."""
+    then leaves the tracked area. ``backed_off``: the hand has already backed off
+    (:func:`push_off`) and moves to rest at once."""
     hand = b.tl.pos[b.hand]
     away = hand - b.tl.pos[last]
     away[2] = 0.0
     norm = float(np.linalg.norm(away))
     away = away / norm if norm > 1e-6 else side(0, 1.0)
-    off = b.u(b.style.backoff)
-    back = hand + UP * off if upward else hand + away * off + UP * b.u((0.0, 0.04))
+    # (The back-off is drawn before the rest point, whose draws follow it.)
+    back = None if backed_off else (
+        hand + UP * b.u(b.style.backoff) if upward
+        else hand + away * b.u(b.style.backoff) + UP * b.u((0.0, 0.04)))
     near = [
         i for i in range(len(b.objects)) if i not in (b.hand, b.table) and b.tl.is_shown(i)
     ]
     far = _rest_point(b, near, toward=away)
-    if b.chance(0.5):
+    if back is None:
+        free_move(b, far)
+    elif b.chance(0.5):
         fine_move(b, back)
         free_move(b, far)
     else:

@@ -45,12 +45,8 @@ def push(b: Build) -> None:
     tx, ty = b.tl.half(b.table)[:2]
     if abs(end[0]) > tx - 0.1 or abs(end[1]) > ty - 0.1:
         raise Retry
-    p.fine_move(b, b.tl.pos[b.hand] - side(axis, sign) * length)
-    # A push ends by letting go as the block comes to rest (no hold at the end: a hand
-    # that stops with the block and then lets go pushes it "from x to y", a class of its
-    # own in the thesis' library).
-    b.tl.release(tool)
-    p.retreat(b, tool)
+    p.push_off(b, tool, -side(axis, sign), length)
+    p.retreat(b, tool, backed_off=True)
 
 
 def shake(b: Build) -> None:
