@@ -385,6 +385,25 @@ def test_push_slides_the_block_along_the_table() -> None:
     assert float(np.linalg.norm(s.centres[-1, tool, :2] - s.centres[0, tool, :2])) >= 0.08
 
 
+def test_the_push_lets_go_while_the_block_slides_and_the_hand_pulls_back_at_once() -> None:
+    """Fig. 5.26: the hand untouches the block while pushing it (a hand that stops with the
+    block and then lets go pushes it "from x to y"). So in the last 0.1 s of the hold the
+    block still moves by more than a millimetre, and the hand is off it by 1.5 cm within
+    0.2 s of letting go."""
+    for style in ("a", "b"):
+        for k in range(4):
+            s = scene_for("push", seed=3, index=k, style=style)
+            tool = s.index(Cast.TOOL)
+            hold = [h for h in s.holds if h.obj == tool][-1]
+            b = s.boxes()
+            f_end = int(np.floor(hold.end * s.fps))
+            before = f_end - max(1, round(0.1 * s.fps))
+            moved = float(np.linalg.norm(s.centres[f_end, tool] - s.centres[before, tool]))
+            assert moved > 1e-3, (style, k, moved)
+            after = f_end + max(1, round(0.2 * s.fps))
+            assert float(gap(b[after, s.index(Cast.HAND)], b[after, tool])) > 0.015, (style, k)
+
+
 def test_a_grasping_hand_reaches_below_the_top_of_what_it_holds() -> None:
     """Fingers close around what they lift, from a side or from above (small cubes are
     taken from above when the hand can close around them): during the hold the hand's box

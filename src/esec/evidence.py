@@ -1021,7 +1021,7 @@ class RobustTracker:
         # Rows kept: the trend window's and, for the back-and-forth test, the dynamic
         # window's with its reference frame (as the batch path's ``seen_w``).
         self._seen_w = max(self._trend_w, self.window + 1) if self._reversal else self._trend_w
-        # And the shaking test's (as the batch path's ``osc_w``).
+        # And the shaking test's samples (as the batch path's).
         self._osc = bool(self._trend_w) and p.trend_oscillation > 0
         self._osc_step, self._osc_n = p.oscillation_samples(fps)
         if self._osc:
