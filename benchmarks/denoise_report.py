@@ -20,7 +20,7 @@ with a digest of the simulator's source (a changed simulator is refused: use ano
 the page, and prints where it wrote. Usage::
 
     python benchmarks/denoise_report.py --data /tmp/esec-denoise [--per-class 10]
-        [--seeds 0,1] [--out docs/experiments/grammar-denoising.md]
+        [--seeds 0,1] [--jobs 1] [--out docs/experiments/grammar-denoising.md]
 """
 
 from __future__ import annotations
@@ -32,6 +32,7 @@ import json
 import subprocess
 import sys
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -101,39 +102,56 @@ def _simulate(data: Path, seed: int, per_class: int) -> None:
 
 
 def _cached(data: Path, name: str, cmd: list[str], library: str) -> Any:
+    """The stored result of ``cmd`` when it was run on this library, else None."""
     path = data / "results" / f"{name}.json"
     if path.exists():
         doc = json.loads(path.read_text())
         if doc.get("library") == library and doc.get("command") == cmd:
             return doc["result"]
+    return None
+
+
+def _compute(data: Path, name: str, cmd: list[str], library: str) -> Any:
     print(f"running {' '.join(cmd[2:] if cmd[0] == sys.executable else cmd)}", file=sys.stderr)
     result = json.loads(_run(cmd, data))
+    path = data / "results" / f"{name}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({"library": library, "command": cmd, "result": result}))
     return result
 
 
-def _measure(data: Path, seeds: Sequence[int], library: str) -> dict[str, Any]:
+def _measure(data: Path, seeds: Sequence[int], library: str, jobs: int) -> dict[str, Any]:
     bounds_py = str(_ROOT / "benchmarks" / "denoise_bounds.py")
-    out: dict[str, Any] = {"noise": {}, "evaluate": {}, "bounds": {}}
+    todo: list[tuple[str, str, str, list[str]]] = []  # (kind, key, file name, command)
     for seed in seeds:
         for style in _STYLES:
             for noise in _NOISES:
                 key = f"{seed}/{style}/{noise}"
                 folder = f"sim{seed}/{style}/{noise}"
-                out["evaluate"][key] = _cached(data, f"evaluate-{seed}-{style}-{noise}", _esec(
+                todo.append(("evaluate", key, f"evaluate-{seed}-{style}-{noise}", _esec(
                     "evaluate", folder, "--cv", "5", "--method", ",".join(_METHODS),
                     "--denoise", "none," + ",".join(_DENOISERS), "--rule", "thesis",
-                    "--workers", "1", "--json"), library)
+                    "--workers", "1", "--json")))
                 if noise == "none":
                     continue
                 clean = f"sim{seed}/{style}/none"
-                out["noise"][key] = _cached(data, f"noise-{seed}-{style}-{noise}", _esec(
+                todo.append(("noise", key, f"noise-{seed}-{style}-{noise}", _esec(
                     "noise", "--clean", clean, "--noisy", folder, "--denoise",
-                    ",".join(_DENOISERS), "--workers", "1", "--json"), library)
-                out["bounds"][key] = _cached(data, f"bounds-{seed}-{style}-{noise}", [
-                    sys.executable, bounds_py, "--clean", clean, "--noisy", folder, "--json"],
-                    library)
+                    ",".join(_DENOISERS), "--workers", "1", "--json")))
+                todo.append(("bounds", key, f"bounds-{seed}-{style}-{noise}", [
+                    sys.executable, bounds_py, "--clean", clean, "--noisy", folder, "--json"]))
+    out: dict[str, Any] = {"noise": {}, "evaluate": {}, "bounds": {}}
+    missing = []
+    for kind, key, name, cmd in todo:
+        got = _cached(data, name, cmd, library)
+        if got is None:
+            missing.append((kind, key, name, cmd))
+        else:
+            out[kind][key] = got
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        done = pool.map(lambda t: _compute(data, t[2], t[3], library), missing)
+        for (kind, key, _, _), got in zip(missing, done, strict=True):
+            out[kind][key] = got
     return out
 
 
@@ -445,6 +463,7 @@ def main() -> None:
                     help="folder for the scenes and the results (created)")
     ap.add_argument("--per-class", type=int, default=10)
     ap.add_argument("--seeds", default="0,1")
+    ap.add_argument("--jobs", type=int, default=1, help="commands run at once (default 1)")
     ap.add_argument("--out", type=Path, default=_ROOT / "docs/experiments/grammar-denoising.md")
     a = ap.parse_args()
     seeds = [int(s) for s in a.seeds.split(",")]
@@ -452,7 +471,7 @@ def main() -> None:
     data.mkdir(parents=True, exist_ok=True)
     for seed in seeds:
         _simulate(data, seed, a.per_class)
-    m = _measure(data, seeds, _digest(_ROOT / "src" / "esec"))
+    m = _measure(data, seeds, _digest(_ROOT / "src" / "esec"), a.jobs)
     command = (f"python benchmarks/denoise_report.py --data {a.data} --per-class "
                f"{a.per_class} --seeds {a.seeds}")
     a.out.write_text(page(m, a.data, seeds, a.per_class, command))
