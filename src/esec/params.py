@@ -167,10 +167,10 @@ class Params:
     #: drop-out: its pairs keep the relations of before (0 = off; spec-notes "Denoising").
     denoise_dropout_units: float = 2.0
     #: Grammar denoising, whole-chain classification: weight of the observed chain's
-    #: similarities beside the denoised chain's (1: both readings count alike; 0: the
-    #: denoised chain alone, thesis §4.6, ties still broken by the observed chains;
-    #: spec-notes "Denoising", "Both readings").
-    denoise_observed_weight: float = 1.0
+    #: similarities beside the denoised chain's (2: the observed reading counts twice;
+    #: 1: both alike; 0: the denoised chain alone, thesis §4.6, ties still broken by the
+    #: observed chains; spec-notes "Denoising", "Both readings").
+    denoise_observed_weight: float = 2.0
     #: Grammar learned from data: weight, in transitions per symbol, of the library's
     #: probabilities as the prior of each rule (thesis Appendix A; spec-notes "Denoising").
     grammar_prior_weight: float = 5.0
