@@ -90,12 +90,17 @@ from esec.params import DEFAULT_PROFILE, PROFILES
 WITHDRAW_MARGIN = [5.0]
 #: ``OnlinePredictor.decision`` of every fit (``--decision``).
 DECISION = ["rival"]
+#: ``OnlinePredictor.belief_chains`` and ``floor_rank`` of every fit (``--belief-chains``,
+#: ``--floor-rank``).
+BELIEF_CHAINS = [1]
+FLOOR_RANK = [1]
 
 
 def _fit(train: Sequence[Sample], alignment: str, floor: str = "own",
          rule: str = "calibrated") -> OnlinePredictor:
     return OnlinePredictor(rule=rule, alignment=alignment, floor=floor,
-                           withdraw_margin=WITHDRAW_MARGIN[0], decision=DECISION[0]).fit(
+                           withdraw_margin=WITHDRAW_MARGIN[0], decision=DECISION[0],
+                           belief_chains=BELIEF_CHAINS[0], floor_rank=FLOOR_RANK[0]).fit(
         [s.chain for s in train], [s.label for s in train])
 
 
@@ -258,7 +263,9 @@ def cross(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alig
 def _outcomes(model: OnlinePredictor, s: Sample, taus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per threshold: whether the calibrated rule names the right class, and its P_F."""
     scores = prefix_scores(model.classifier_, s.chain)
-    beliefs = belief_from_scores(scores, model.temperature_)
+    chains = model.calibration_.belief_chains if model.calibration_ else 1
+    beliefs = belief_from_scores(prefix_scores(model.classifier_, s.chain, chains),
+                                 model.temperature_)
     floors = np.asarray(model.calibration_.floors if model.calibration_ else [], dtype=float)
     margin = model.calibration_.withdraw_margin if model.calibration_ else float("inf")
     decision = model.calibration_.decision if model.calibration_ else "rival"
@@ -335,11 +342,142 @@ def frontier(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], a
     return figures
 
 
+#: The summed leads of ``sweep`` (columns of full agreement, see there).
+SWEEP_LEADS: tuple[float, ...] = (0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.1, 0.12)
+
+
+def sweep(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alignment: str,
+          leads: Sequence[float] = SWEEP_LEADS, share: float = 0.9
+          ) -> dict[str, list[tuple[float, float, float, float, float]]]:
+    """Prints the tables; returns per direction, per lead (the fitted one first): the lead,
+    the training style's held-out precision (percent), the test's predicted correctly,
+    its share of the accuracy and mean P_F (percent).
+
+    The rival belief reaches τ when ``k·(s1 − s2)/100 ≥ T·logit(τ)``: the decision is
+    a threshold θ = T·logit(τ) on the summed lead of the top class over its closest rival
+    (in columns of full agreement), whatever the temperature. Per θ, both sides of the
+    fit: the precision of the decisions that the training style's own held-out
+    recordings take (what the fit sees, cross-validated as in ``fit``), and what the test
+    style gets."""
+    out: dict[str, list[tuple[float, float, float, float, float]]] = {}
+    for (train, test), (src, dst) in (((a, b), names), ((b, a), names[::-1])):
+        model = _fit(train, alignment)
+        cal = model.calibration_
+        assert cal is not None
+        chains, labels = [s.chain for s in train], [s.label for s in train]
+        classes = [str(c) for c in model.classes_]
+        trajs = cv_trajectories(chains, labels, classes, False, model.n_splits,
+                                model.random_state, alignment, BELIEF_CHAINS[0], FLOOR_RANK[0])
+        t_fit = cal.temperature
+        fitted = t_fit * float(np.log(cal.threshold / (1.0 - cal.threshold))) \
+            if cal.threshold < 1.0 else float("inf")
+        thetas = np.array([fitted, *leads])
+        taus = 1.0 / (1.0 + np.exp(-thetas / t_fit))
+        floors = np.asarray(cal.floors)
+        decided = np.zeros(taus.size)
+        right = np.zeros(taus.size)
+        for t in trajs:
+            beliefs = belief_from_scores(t.belief_rows, t_fit)
+            row, label = outcomes_over_thresholds(beliefs, t.scores, floors, taus,
+                                                  withdraw=False, end=t.end,
+                                                  decision=cal.decision)
+            named = (row < beliefs.shape[0]) & (label >= 0)
+            decided += named
+            right += named & (label == t.true)
+        n = len(test)
+        acc = sum(model.classifier_.classify(s.chain).label == s.label for s in test) / n
+        t_right = np.zeros(taus.size)
+        power = np.zeros(taus.size)
+        for s in test:
+            r, p = _outcomes(model, s, taus)
+            t_right += r
+            power += p
+        pc = 100 * t_right / n
+        pf = np.where(t_right > 0, power / np.maximum(t_right, 1), 0.0)
+        prec = 100 * right / np.maximum(decided, 1)
+        rows = [(float(th), float(pr), float(c), float(c / acc) if acc else 0.0, float(f))
+                for th, pr, c, f in zip(thetas, prec, pc, pf, strict=True)]
+        out[f"{src} → {dst}"] = rows
+        print(f"Trained on {src} (temperature {t_fit:.4f}, fitted τ {cal.threshold:.3f}), "
+              f"tested on {dst} (accuracy {100 * acc:.1f} %):\n")
+        print(f"| summed lead θ | τ | {src} held out: decisions right | {dst}: predicted "
+              "correctly (of accuracy) | P_F mean |")
+        print("| --- | --- | --- | --- | --- |")
+        for (th, pr, c, sh, f), tau, d, rt in zip(rows, taus, decided, right, strict=True):
+            mark = " (fitted)" if th == fitted else ""
+            ok = " ✓" if sh >= 100 * share and f >= 40.0 else ""
+            print(f"| {th:.3f}{mark} | {tau:.3f} | {int(rt)} of {int(d)} ({pr:.1f}%) | "
+                  f"{c:.1f}% ({sh:.0f}%) | {f:.1f}%{ok} |")
+        print()
+    return out
+
+
+#: The (belief_chains, floor_rank) pairs ``options`` compares.
+OPTIONS: tuple[tuple[int, int], ...] = ((1, 1), (2, 1), (1, 3), (2, 3))
+
+
+def _in_distribution(samples: Sequence[Sample], alignment: str, seed: int, n: int = 3,
+                     fraction: float = 2 / 3) -> tuple[float, float]:
+    """Predicted correctly and mean P_F (percent) over ``n`` stratified splits of one data
+    set (as ``esec evaluate DIR --cv n``)."""
+    right: list[float] = []
+    total = 0
+    for tr, te in monte_carlo_splits([s.label for s in samples], n, fraction, seed):
+        model = _fit([samples[i] for i in tr], alignment)
+        for i in te:
+            label, power, _ = _early(model, samples[i])
+            total += 1
+            if label == samples[i].label:
+                right.append(power)
+    return 100 * len(right) / max(1, total), float(np.mean(right)) if right else 0.0
+
+
+def options(data: dict[str, Sequence[Sample]], alignment: str, fraction: float, seed: int,
+            combos: Sequence[tuple[int, int]] = OPTIONS
+            ) -> dict[tuple[int, int], dict[str, tuple[float, ...]]]:
+    """Prints the table; returns per (belief_chains, floor_rank): per direction (predicted
+    correctly, its share of the accuracy, mean P_F), per data set the left-out recordings
+    answered unknown (and the known ones), and in-distribution on the first data set
+    (predicted correctly, mean P_F); all percent."""
+    names = list(data)
+    pairs = [(names[i], names[i + 1]) for i in range(0, len(names) - 1, 2)]
+    saved = BELIEF_CHAINS[0], FLOOR_RANK[0]
+    out: dict[tuple[int, int], dict[str, tuple[float, ...]]] = {}
+    dirs = [d for x, y in pairs for d in (f"{x} → {y}", f"{y} → {x}")]
+    print("| belief chains | floor rank | " + " | ".join(
+        f"{d}: predicted correctly (of accuracy) / P_F" for d in dirs)
+        + " | open set: left out answered unknown, " + " / ".join(names)
+        + f" | in-distribution {names[0]} (3 × 2/3): predicted correctly / P_F |")
+    print("| --- " * (3 + len(dirs) + 1) + "|")
+    try:
+        for chains, rank in combos:
+            BELIEF_CHAINS[0], FLOOR_RANK[0] = chains, rank
+            figs: dict[str, tuple[float, ...]] = {}
+            for x, y in pairs:
+                _, fig = _captured(cross, data[x], data[y], (x, y), alignment, ["own"])
+                for (direction, _), (acc, pc, pf, _, _) in fig.items():
+                    figs[direction] = (pc, 100 * pc / acc if acc else 0.0, pf)
+            for n in names:
+                _, fig = _captured(open_set, data[n], None, fraction, seed, alignment, ["own"])
+                figs[f"open {n}"] = fig["own"]
+            figs["in-distribution"] = _in_distribution(data[names[0]], alignment, seed)
+            out[(chains, rank)] = figs
+            print(f"| {chains} | {rank} | " + " | ".join(
+                f"{figs[d][0]:.1f}% ({figs[d][1]:.0f}%) / {figs[d][2]:.1f}%" for d in dirs)
+                + " | " + " / ".join(f"{figs[f'open {n}'][0]:.1f}%" for n in names)
+                + f" | {figs['in-distribution'][0]:.1f}% / {figs['in-distribution'][1]:.1f}% |",
+                flush=True)
+    finally:
+        BELIEF_CHAINS[0], FLOOR_RANK[0] = saved
+    return out
+
+
 def separation(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str],
                alignment: str, quantile: float = 0.05) -> None:
     chains, labels = [s.chain for s in a], [s.label for s in a]
     classes = sorted(set(labels))
-    trajs = cv_trajectories(chains, labels, classes, False, 5, 0, alignment)
+    trajs = cv_trajectories(chains, labels, classes, False, 5, 0, alignment,
+                            floor_rank=FLOOR_RANK[0])
     own = {k: [float(t.end_row[k]) for t in trajs if t.true == k and t.scores.size]
            for k in range(len(classes))}
     model = ChainClassifier(alignment=alignment).fit(chains, labels)
@@ -383,13 +521,14 @@ class _Fitted:
         chains, labels = [s.chain for s in train], [s.label for s in train]
         self.classes = sorted(set(labels))
         self.model = ChainClassifier(alignment=alignment).fit(chains, labels)
-        self.trajs = cv_trajectories(chains, labels, self.classes, False, 5, seed, alignment)
+        self.trajs = cv_trajectories(chains, labels, self.classes, False, 5, seed, alignment,
+                                     BELIEF_CHAINS[0], FLOOR_RANK[0])
 
     def answers(self, test: Sequence[Sample], quantile: float | None) -> list[tuple[str, float]]:
         cal = calibration_from_trajectories(
             self.trajs, len(self.classes), 0.95, 0.0 if quantile is None else quantile,
             "none" if quantile is None else "own", withdraw_margin=WITHDRAW_MARGIN[0],
-            decision=DECISION[0])
+            decision=DECISION[0], belief_chains=BELIEF_CHAINS[0])
         out = []
         for s in test:
             p = prediction_from_chain(self.model, s.chain, s.first, s.last, None, cal)
@@ -798,7 +937,8 @@ B:
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("mode", choices=["held-out", "open-set", "cross", "frontier",
-                                         "separation", "tradeoff", "summary", "report"])
+                                         "separation", "tradeoff", "sweep", "options",
+                                         "summary", "report"])
     parser.add_argument("dataset", nargs="+",
                         help="DIR; A B (cross); or evaluate JSON files (summary)")
     parser.add_argument("--belief", type=float, default=0.95)
@@ -816,11 +956,18 @@ def main() -> None:
                         help="OnlinePredictor.withdraw_margin (inf: only the other-class test)")
     parser.add_argument("--decision", default="rival", choices=["rival", "top"],
                         help="OnlinePredictor.decision: the rival belief or the top belief")
+    parser.add_argument("--belief-chains", type=int, default=1,
+                        help="OnlinePredictor.belief_chains: chains per class the belief pools")
+    parser.add_argument("--floor-rank", type=int, default=1,
+                        help="OnlinePredictor.floor_rank: the floors are fitted on the "
+                             "similarity to each class' N-th most similar chain")
     parser.add_argument("--out", default="docs/experiments/calibrated-prediction.md",
                         help="report: the markdown file to write (plots beside it)")
     args = parser.parse_args()
     WITHDRAW_MARGIN[0] = args.withdraw_margin
     DECISION[0] = args.decision
+    BELIEF_CHAINS[0] = args.belief_chains
+    FLOOR_RANK[0] = args.floor_rank
     if args.mode == "report":
         if len(args.dataset) not in (2, 4):
             parser.error("report: expected A B or A B C D (style a, style b, twice)")
@@ -829,9 +976,16 @@ def main() -> None:
     if args.mode == "summary":
         summary(args.dataset)
         return
+    if args.mode == "options":
+        if len(args.dataset) not in (2, 4):
+            parser.error("options: expected A B or A B C D (style a, style b, twice)")
+        data = {n: samples_from_dataset(d, PROFILES[args.profile], workers=args.workers)
+                for n, d in zip("ABCD", args.dataset, strict=False)}
+        options(data, args.alignment, args.train_fraction, args.seed)
+        return
     params = PROFILES[args.profile]
     floors = [f.strip() for f in args.floor.split(",") if f.strip()]
-    if args.mode in ("cross", "frontier", "separation", "tradeoff"):
+    if args.mode in ("cross", "frontier", "separation", "tradeoff", "sweep"):
         if len(args.dataset) != 2:
             parser.error(f"{args.mode}: expected two data set folders, A B")
         a, b = (samples_from_dataset(d, params, workers=args.workers) for d in args.dataset)
@@ -840,6 +994,8 @@ def main() -> None:
             cross(a, b, pair, args.alignment, floors)
         elif args.mode == "frontier":
             frontier(a, b, pair, args.alignment, floors)
+        elif args.mode == "sweep":
+            sweep(a, b, pair, args.alignment)
         elif args.mode == "tradeoff":
             qs = [None if q.strip() == "none" else float(q)
                   for q in args.quantiles.split(",") if q.strip()]

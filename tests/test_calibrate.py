@@ -21,7 +21,9 @@ from esec.learn.calibrate import (
     decision_index,
     end_scores,
     outcomes_over_thresholds,
+    pooled_per_class,
     prefix_scores,
+    ranked_per_class,
     rival_belief,
     withdrawn_at_end,
 )
@@ -198,13 +200,13 @@ def test_evaluate_never_shows_a_test_recording_to_the_calibration(
         seen.update(id(c) for c in X)
         return fitted(self, X, y)
 
-    def score(model: ChainClassifier, chain: Any) -> Any:
+    def score(model: ChainClassifier, chain: Any, *args: Any) -> Any:
         seen.add(id(chain))
-        return scored(model, chain)
+        return scored(model, chain, *args)
 
-    def end(model: ChainClassifier, chain: Any) -> Any:
+    def end(model: ChainClassifier, chain: Any, *args: Any) -> Any:
         seen.add(id(chain))
-        return ended(model, chain)
+        return ended(model, chain, *args)
 
     samples = [Sample(f"{c.name}.json", lab, c, 0, 40, 41, 10.0)
                for c, lab in zip(TRAIN, LABELS, strict=True)]
@@ -390,3 +392,50 @@ def test_the_decision_rule_is_a_parameter() -> None:
     assert rival.threshold_ > 0.5 and 1 / 3 <= top.threshold_ <= 1
     with pytest.raises(ParameterError, match="decision: expected one of rival, top"):
         OnlinePredictor(decision="margin").fit(TRAIN, LABELS)
+
+
+def test_pooled_and_ranked_scores_per_class() -> None:
+    # Two classes: class 0 has three chains, class 1 one.
+    sims = np.array([[90.0, 70.0, 80.0, 60.0], [50.0, 100.0, 40.0, 99.0]])
+    codes = np.array([0, 0, 0, 1])
+    assert np.allclose(pooled_per_class(sims, codes, 2, 1), [[90.0, 60.0], [100.0, 99.0]])
+    # The mean of the two best of class 0; class 1 has one chain only: that one.
+    assert np.allclose(pooled_per_class(sims, codes, 2, 2), [[85.0, 60.0], [75.0, 99.0]])
+    assert np.allclose(ranked_per_class(sims, codes, 2, 2), [[80.0, 60.0], [50.0, 99.0]])
+    assert np.allclose(ranked_per_class(sims, codes, 2, 9), [[70.0, 60.0], [40.0, 99.0]])
+    # A class absent from the chains scores -inf (probability 0 in the belief).
+    assert np.all(np.isneginf(pooled_per_class(sims, codes, 3, 2)[:, 2]))
+
+
+def test_the_stream_belief_pools_the_most_similar_chains_like_the_batch() -> None:
+    one = OnlinePredictor(n_splits=3, belief_chains=1).fit(TRAIN, LABELS)
+    two = OnlinePredictor(n_splits=3, belief_chains=2).fit(TRAIN, LABELS)
+    assert two.calibration_.belief_chains == 2 and one.calibration_.belief_chains == 1
+    query = chain_of([C0, C5, C3, C4], frames=[0, 5, 10, 15])
+    for model in (one, two):
+        p = model.predict_early(query)
+        chains = model.calibration_.belief_chains
+        want = belief_from_scores(prefix_scores(model.classifier_, query, chains),
+                                  model.temperature_)
+        got = np.array([[b.probabilities[c] for c in CLASSES] for b in p.beliefs])
+        assert np.allclose(got, want)
+        # The reported scores stay the best chain per class either way.
+        assert np.allclose([[b.scores[c] for c in CLASSES] for b in p.beliefs],
+                           prefix_scores(model.classifier_, query))
+    # C0 C5 is the prefix of a3 and b3 only: one chain each. Pooled with the second best
+    # of each class, the belief differs from the best-chain belief.
+    p1 = one.predict_early(query).beliefs[1].probabilities
+    p2 = two.predict_early(query).beliefs[1].probabilities
+    assert p1 is not None and p2 is not None
+    assert not np.allclose([p1[c] for c in CLASSES], [p2[c] for c in CLASSES])
+
+
+def test_ranked_floors_are_fitted_lower_and_checked() -> None:
+    best = OnlinePredictor(n_splits=3, floor_rank=1).fit(TRAIN, LABELS)
+    third = OnlinePredictor(n_splits=3, floor_rank=3).fit(TRAIN, LABELS)
+    # A held-out recording is at most as similar to its class' 3rd chain as to its best.
+    assert all(third.floors_[c] <= best.floors_[c] for c in CLASSES)
+    assert any(third.floors_[c] < best.floors_[c] for c in CLASSES)
+    for name in ("belief_chains", "floor_rank"):
+        with pytest.raises(ParameterError, match=name.replace("_", " ")):
+            OnlinePredictor(**{name: 0}).fit(TRAIN, LABELS)

@@ -6,6 +6,13 @@ evidence gathered so far: ``p_c ∝ exp(k · s_c / (100 · T))`` after k columns
 prefix similarity is a mean over columns, so ``k · s_c / 100`` is the summed per-column
 agreement: the belief sharpens as evidence accumulates, like a sum of log-likelihoods.
 
+The similarity s_c the belief is computed from is, with ``belief_chains`` > 1, the mean of
+class c's ``belief_chains`` most similar training chains (:func:`pooled_per_class`), not
+the best one alone: one training chain that shares the observed prefix by luck (an exact
+match to one chop of eight) does not make the belief sure on its own
+(``docs/spec-notes.md``, "Pooled belief and ranked floors"). The floors, the reported
+scores and the end of the observation use the best chain per class (thesis §4.9).
+
 Everything is fitted on the *training* data only, by stratified cross-validation
 (:func:`cv_trajectories`): each training recording is streamed against a model of the
 other folds, which gives held-out belief trajectories. From them
@@ -14,9 +21,10 @@ other folds, which gives held-out belief trajectories. From them
   its number of columns);
 - per class c, the similarity floor is a low quantile (``floor_quantile``) of the
   similarity of held-out recordings of c to c over their whole observation (the
-  whole-chain similarity, both ends aligned: :func:`end_scores`). A class below its floor
-  is never named: a recording whose best class is below that class' floor at its end is
-  "unknown" (an action the model was not trained on);
+  whole-chain similarity, both ends aligned: :func:`end_scores`; with ``floor_rank`` > 1
+  to c's ``floor_rank``-th most similar training chain, :func:`ranked_per_class`). A
+  class below its floor is never named: a recording whose best class is below that
+  class' floor at its end is "unknown" (an action the model was not trained on);
 - the decision threshold τ is the smallest *rival belief* (:func:`rival_belief`: the top
   class' probability against its closest rival's, ``p1 / (p1 + p2)``) from which on
   (every higher threshold too) "decide at the first column whose rival belief reaches τ"
@@ -73,7 +81,9 @@ __all__ = [
     "end_scores",
     "left_out_scores",
     "outcomes_over_thresholds",
+    "pooled_per_class",
     "prefix_scores",
+    "ranked_per_class",
     "rival_belief",
     "withdrawn_at_end",
 ]
@@ -109,11 +119,29 @@ class Trajectory:
     first: int
     last: int
     end: Floats | None = None
+    #: Per class the mean prefix similarity of its ``belief_chains`` most similar training
+    #: chains ``(k, C)`` (:func:`prefix_scores`), what the belief is computed from; None:
+    #: ``scores`` (one chain per class).
+    pooled: Floats | None = None
+    #: Per class the similarity of the whole chain to its ``floor_rank``-th most similar
+    #: training chain ``(C,)`` (:func:`end_scores`), what the floors are fitted on; None:
+    #: ``end_row`` (the most similar one).
+    end_ranked: Floats | None = None
 
     @property
     def end_row(self) -> Floats:
         """The per-class similarity over the whole observation."""
         return self.end if self.end is not None else self.scores[-1]
+
+    @property
+    def belief_rows(self) -> Floats:
+        """The per-class prefix similarities the belief is computed from."""
+        return self.pooled if self.pooled is not None else self.scores
+
+    @property
+    def floor_row(self) -> Floats:
+        """The per-class whole-chain similarity the floors are fitted on."""
+        return self.end_ranked if self.end_ranked is not None else self.end_row
 
 
 def belief_from_scores(scores: Floats, temperature: float, start: int = 1) -> Floats:
@@ -177,6 +205,9 @@ class Calibration:
     cv_precision: float | None
     withdraw_margin: float = float("inf")
     decision: str = "rival"
+    #: How many of a class' most similar training chains the belief pools
+    #: (:func:`pooled_per_class`).
+    belief_chains: int = 1
 
 
 def answer_of_row(
@@ -252,10 +283,12 @@ def outcomes_over_thresholds(
     return row, label
 
 
-def prefix_scores(model: ChainClassifier, chain: Chain) -> Floats:
+def prefix_scores(model: ChainClassifier, chain: Chain, chains: int = 1) -> Floats:
     """Per-class best prefix similarity ``(k, C)`` after each of the chain's k columns,
     the scores :class:`~esec.learn.predict.PredictionStream` reports, for all columns at
-    once (the same sums of eq. 4 over the first k columns, on the same rows)."""
+    once (the same sums of eq. 4 over the first k columns, on the same rows); with
+    ``chains`` > 1 per class the mean of its ``chains`` most similar training chains
+    (:func:`pooled_per_class`), what the belief is computed from."""
     stack = model.stack_
     if model.sec and not chain.sec:
         chain = sec_from_chain(chain)
@@ -268,43 +301,69 @@ def prefix_scores(model: ChainClassifier, chain: Chain) -> Floats:
             aligner.push(m[:, c])
             rows.append(aligner.prefix)
         sims = np.stack(rows) if rows else np.zeros((0, stack.size))
-        return _per_class(sims, model)
+        return pooled_per_class(sims, model.label_codes_, len(model.classes_), chains)
     d = np.stack([
         column_d_from_cells(m[:, c], stack.cells[:, min(c, stack.width - 1), :])
         for c in range(n)
     ]) if n else np.zeros((0, stack.size))
     sims = (1.0 - np.cumsum(d, axis=0) / (N_PAIRS * np.arange(1, n + 1)[:, None])) * 100.0
-    return _per_class(sims, model)
+    return pooled_per_class(sims, model.label_codes_, len(model.classes_), chains)
 
 
-def end_scores(model: ChainClassifier, chain: Chain) -> Floats:
+def end_scores(model: ChainClassifier, chain: Chain, rank: int = 1) -> Floats:
     """Per-class best similarity ``(C,)`` of the whole chain (both ends aligned; the
     classifier's scores, :meth:`ChainClassifier.classify`): what a finished observation
-    is judged by at its end (module docstring)."""
+    is judged by at its end (module docstring). With ``rank`` > 1 per class the
+    similarity to its ``rank``-th most similar training chain instead (the class' least
+    similar one when it has fewer), what the floors are fitted on."""
     if not chain.n_columns:
         return np.full(len(model.classes_), -np.inf)
-    out: Floats = _per_class(model.similarities(chain)[None, :], model)[0]
+    out: Floats = ranked_per_class(model.similarities(chain)[None, :], model.label_codes_,
+                                   len(model.classes_), rank)[0]
     return out
 
 
-def _per_class(sims: Floats, model: ChainClassifier) -> Floats:
-    """The best of each class' training chains, per row of ``sims (k, n_train)``."""
-    n = sims.shape[0]
-    out = np.full((n, len(model.classes_)), -np.inf)
-    for ci in range(len(model.classes_)):
-        members = model.label_codes_ == ci
-        if members.any():
-            out[:, ci] = sims[:, members].max(axis=1)
+def _sorted_members(sims: Floats, codes: npt.NDArray[np.intp], ci: int) -> Floats:
+    """The similarities ``(k, m)`` to class ``ci``'s m training chains, most similar first."""
+    return np.asarray(-np.sort(-sims[:, codes == ci], axis=1), dtype=np.float64)
+
+
+def pooled_per_class(sims: Floats, codes: npt.NDArray[np.intp], n_classes: int,
+                     chains: int = 1) -> Floats:
+    """Per class the mean of its ``chains`` most similar training chains (all of them when
+    it has fewer), per row of ``sims (k, n_train)``; ``codes`` are the training chains'
+    class indices. ``chains=1`` is the best per class (thesis §4.9, "the maximal
+    similarity score"): the scores the thesis' rule and the floors use."""
+    out = np.full((sims.shape[0], n_classes), -np.inf)
+    for ci in range(n_classes):
+        if np.any(codes == ci):
+            out[:, ci] = _sorted_members(sims, codes, ci)[:, :max(1, chains)].mean(axis=1)
+    return out
+
+
+def ranked_per_class(sims: Floats, codes: npt.NDArray[np.intp], n_classes: int,
+                     rank: int = 1) -> Floats:
+    """Per class the similarity to its ``rank``-th most similar training chain (its least
+    similar one when it has fewer), per row of ``sims (k, n_train)``."""
+    out = np.full((sims.shape[0], n_classes), -np.inf)
+    for ci in range(n_classes):
+        if np.any(codes == ci):
+            member = _sorted_members(sims, codes, ci)
+            out[:, ci] = member[:, min(max(1, rank), member.shape[1]) - 1]
     return out
 
 
 def cv_trajectories(
     chains: Sequence[Chain], labels: Sequence[str], classes: Sequence[str], sec: bool,
-    n_splits: int, random_state: int, alignment: str = "position",
+    n_splits: int, random_state: int, alignment: str = "position", belief_chains: int = 1,
+    floor_rank: int = 1,
 ) -> list[Trajectory]:
     """Held-out belief trajectories of every training chain by stratified ``n_splits``-fold
     cross-validation on the training chains alone (fewer folds when a class has fewer
-    recordings, at least 2 each)."""
+    recordings, at least 2 each). ``belief_chains`` > 1 also keeps the pooled prefix
+    similarities the belief is computed from (:attr:`Trajectory.pooled`), ``floor_rank``
+    > 1 the whole-chain similarity to each class' ``floor_rank``-th most similar chain
+    (:attr:`Trajectory.end_ranked`)."""
     y = np.array(labels, dtype=np.str_)
     # SEC columns are their own events (fewer, other frames): stream those.
     chains = [sec_from_chain(c) if sec and not c.sec else c for c in chains]
@@ -331,10 +390,17 @@ def cv_trajectories(
             rows[:, cols] = prefix_scores(model, chain)
             end = np.full(len(classes), -np.inf)
             end[cols] = end_scores(model, chain)
+            pooled = ranked = None
+            if belief_chains > 1:
+                pooled = np.full((chain.n_columns, len(classes)), -np.inf)
+                pooled[:, cols] = prefix_scores(model, chain, belief_chains)
+            if floor_rank > 1:
+                ranked = np.full(len(classes), -np.inf)
+                ranked[cols] = end_scores(model, chain, floor_rank)
             out.append(Trajectory(
                 index[str(y[i])], rows, tuple(chain.accepted_frames),
                 chain.frames[0] if chain.n_columns else 0,
-                chain.accepted_frames[-1] if chain.n_columns else 0, end,
+                chain.accepted_frames[-1] if chain.n_columns else 0, end, pooled, ranked,
             ))
     return out
 
@@ -342,7 +408,7 @@ def cv_trajectories(
 def _log_loss(trajs: Sequence[Trajectory], temperature: float) -> float:
     total = 0.0
     for t in trajs:
-        p = belief_from_scores(t.scores, temperature)[:, t.true]
+        p = belief_from_scores(t.belief_rows, temperature)[:, t.true]
         total += float(-np.mean(np.log(np.clip(p, 1e-12, 1.0))))
     return total / max(1, len(trajs))
 
@@ -357,8 +423,8 @@ def _fit_temperature(trajs: Sequence[Trajectory]) -> float:
 
 def _own(trajs: Sequence[Trajectory], c: int) -> list[float]:
     """The similarity to class c of its held-out recordings over their whole observation."""
-    return [float(t.end_row[c]) for t in trajs
-            if t.true == c and t.scores.size and np.isfinite(t.end_row[c])]
+    return [float(t.floor_row[c]) for t in trajs
+            if t.true == c and t.scores.size and np.isfinite(t.floor_row[c])]
 
 
 def _floors(trajs: Sequence[Trajectory], n_classes: int, quantile: float) -> Floats:
@@ -422,7 +488,7 @@ def _floors_left_out(
 def calibration_from_trajectories(
     trajs: Sequence[Trajectory], n_classes: int, target_precision: float, floor_quantile: float,
     floor: str = "own", novel: Sequence[tuple[int, Floats]] = (),
-    withdraw_margin: float = float("inf"), decision: str = "rival",
+    withdraw_margin: float = float("inf"), decision: str = "rival", belief_chains: int = 1,
 ) -> Calibration:
     """Temperature, floors and threshold from held-out trajectories (module docstring);
     ``floor`` ("own", "left-out" with the :func:`left_out_scores` ``novel``, "none")
@@ -435,7 +501,7 @@ def calibration_from_trajectories(
         floors = _floors_left_out(trajs, novel, n_classes, floor_quantile)
     else:
         floors = _floors(trajs, n_classes, floor_quantile)
-    beliefs = [belief_from_scores(t.scores, temperature) for t in trajs]
+    beliefs = [belief_from_scores(t.belief_rows, temperature) for t in trajs]
     # Candidate thresholds: every decided-on belief seen (and above chance), increasing.
     seen = [_decided_on(b, decision, rival_belief(b)) for b in beliefs if b.size]
     tops = np.unique(np.concatenate(seen)) if seen else np.zeros(0)
@@ -463,7 +529,7 @@ def calibration_from_trajectories(
     else:
         threshold, reached = 1.0, None
     return Calibration(temperature, threshold, tuple(float(f) for f in floors), reached,
-                       float(withdraw_margin), decision)
+                       float(withdraw_margin), decision, int(belief_chains))
 
 
 @dataclass(frozen=True)

@@ -56,6 +56,7 @@ from esec.learn.calibrate import (
     calibration_from_trajectories,
     cv_trajectories,
     left_out_scores,
+    pooled_per_class,
     withdrawn_at_end,
 )
 from esec.learn.classify import (
@@ -229,7 +230,16 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     when the whole chain's most similar class is another one below its floor, or when the
     decided class ends more than ``withdraw_margin`` points (percent similarity; default
     5, ``float("inf")``: never by this test) below its own floor
-    (:func:`esec.learn.calibrate.withdrawn_at_end`). It needs at least 2 training chains
+    (:func:`esec.learn.calibrate.withdrawn_at_end`). ``belief_chains`` > 1 computes the
+    belief per class from the mean prefix similarity of its ``belief_chains`` most similar
+    training chains, so that one training chain sharing a prefix by luck does not decide
+    on its own (:func:`esec.learn.calibrate.pooled_per_class`; default 1: the best chain,
+    thesis §4.9); the floors, the reported scores and the end of the observation use the
+    best chain. ``floor_rank`` > 1 fits the floors on the held-out recordings' similarity to
+    their class' ``floor_rank``-th most similar training chain instead of the most
+    similar one (lower floors: the other style of a trained action is kept more often,
+    an action the model was not trained on too; default 1, ``docs/spec-notes.md``,
+    "Pooled belief and ranked floors"). It needs at least 2 training chains
     per class (else a
     :class:`~esec.errors.DatasetError` that names the thesis' rule). ``rule="thesis"`` is
     the thesis' rule, unfitted.
@@ -245,8 +255,11 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         self, sec: bool = False, params: Params | None = None, rule: str = "calibrated",
         target_precision: float = 0.95, n_splits: int = 5, floor_quantile: float = 0.05,
         random_state: int = 0, alignment: str = "dtw", floor: str = "own",
-        withdraw_margin: float = 5.0, decision: str = "rival",
+        withdraw_margin: float = 5.0, decision: str = "rival", belief_chains: int = 1,
+        floor_rank: int = 1,
     ) -> None:
+        self.belief_chains = belief_chains
+        self.floor_rank = floor_rank
         self.decision = decision
         self.floor = floor
         self.withdraw_margin = withdraw_margin
@@ -277,6 +290,11 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
                                  f"got {self.decision!r}")
         if self.floor not in FLOORS:
             raise ParameterError(f"floor: expected one of {', '.join(FLOORS)}, got {self.floor!r}")
+        for name in ("belief_chains", "floor_rank"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise ParameterError(f"{name.replace('_', ' ')}: expected an integer >= 1 "
+                                     f"(training chains per class), got {v!r}")
         if not isinstance(self.n_splits, int) or self.n_splits < 2:
             raise ParameterError(f"n_splits: expected an integer >= 2, got {self.n_splits!r}")
 
@@ -291,12 +309,14 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
             labels = checked_labels(len(chains), y)
             trajs = cv_trajectories(chains, labels, classes, bool(self.sec),
                                     int(self.n_splits), int(self.random_state),
-                                    str(self.alignment))
+                                    str(self.alignment), int(self.belief_chains),
+                                    int(self.floor_rank))
             novel = (left_out_scores(chains, labels, classes, bool(self.sec),
                                      str(self.alignment)) if self.floor == "left-out" else ())
             cal = calibration_from_trajectories(
                 trajs, len(classes), float(self.target_precision), float(self.floor_quantile),
                 str(self.floor), novel, float(self.withdraw_margin), str(self.decision),
+                int(self.belief_chains),
             )
             self.calibration_ = cal
             self.temperature_ = cal.temperature
@@ -459,7 +479,10 @@ class PredictionStream:
         probs = None
         cal = self.calibration
         if cal is not None:
-            probs = belief_from_scores(per_class[None, :], cal.temperature, start=k)[0]
+            pooled = (per_class if cal.belief_chains <= 1 else pooled_per_class(
+                sims[None, :], self.model.label_codes_, len(self.classes),
+                cal.belief_chains)[0])
+            probs = belief_from_scores(pooled[None, :], cal.temperature, start=k)[0]
         if self.decision is None:
             if cal is None:
                 self.decision = self._thesis_rule(k, int(frame), cand, label, per_class)
