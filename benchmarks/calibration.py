@@ -699,6 +699,27 @@ def report(dirs: Sequence[str], out: str, alignment: str, fraction: float, seed:
                                ["own", "none"])
         front_md += "\n" + "\n".join(more.splitlines()[2:])
         front_fig.update(fig2)
+    sweep_md, sweep_fig = _captured(sweep, a, b, ("A", "B"), alignment)
+    if "C" in data:
+        more_md, more_fig = _captured(sweep, data["C"], data["D"], ("C", "D"), alignment)
+        sweep_md += "\n\n" + more_md
+        sweep_fig.update(more_fig)
+    options_md = _captured(options, data, alignment, fraction, seed)[0]
+    sweep_parts = []
+    for direction, rows in sweep_fig.items():
+        ok = [r for r in rows[1:] if r[3] >= 0.9 and r[4] >= 40.0]
+        if ok:
+            best = max(ok, key=lambda r: r[0])
+            sweep_parts.append(
+                f"{direction} needs a summed lead θ ≤ {best[0]:.2f} (P_F {best[4]:.1f} % at "
+                f"{100 * best[3]:.0f} % of the accuracy), where the training style's own "
+                f"held-out decisions are {best[1]:.1f} % right (fitted θ {rows[0][0]:.3f}, "
+                f"{rows[0][1]:.1f} %)")
+        else:
+            sweep_parts.append(f"{direction}: no θ of the sweep reaches both (fitted θ "
+                               f"{rows[0][0]:.3f}: {rows[0][2]:.1f} %, "
+                               f"{100 * rows[0][3]:.0f} % of the accuracy, P_F "
+                               f"{rows[0][4]:.1f} %)")
     sep_ab = _captured(separation, a, b, ("A", "B"), alignment)[0]
     sep_ba = _captured(separation, b, a, ("B", "A"), alignment)[0]
     held = {n: _captured(held_out, data[n], fraction, seed, 0.95, alignment)
@@ -808,6 +829,8 @@ python benchmarks/calibration.py cross A B --decision top                # and C
 python benchmarks/calibration.py open-set A --floor own,left-out,none     # and B
 python benchmarks/calibration.py tradeoff A B{and_cd}
 python benchmarks/calibration.py frontier A B --floor own,none{and_cd}
+python benchmarks/calibration.py sweep A B{and_cd}
+python benchmarks/calibration.py options {pair_names}
 python benchmarks/calibration.py separation A B                   # and B A
 python benchmarks/calibration.py held-out A                       # and B
 ```
@@ -878,6 +901,29 @@ column exists):
 
 {front_md}
 
+## The threshold against both styles (`sweep`)
+
+Under the rival belief the rule decides when `k·(s1 − s2)/100`, the top class' summed
+lead over its closest rival after k columns (in columns of full agreement), reaches
+θ = T·logit(τ): the temperature only rescales the threshold. Per θ, both sides: how
+many of the training style's own held-out decisions are right (what the fit sees: τ is
+the smallest from which on they stay ≥ 95 % right) and what the other style gets (floor
+own; ✓: predicted correctly ≥ 90 % of the accuracy with mean P_F ≥ 40 %):
+
+{sweep_md}
+
+## Pooled belief and ranked floors (`options`)
+
+`OnlinePredictor(belief_chains=N)`: the belief per class from the mean prefix similarity
+of its N most similar training chains (1, the default: the best one); `floor_rank=N`:
+each class' floor fitted on its held-out recordings' similarity to their class' N-th
+most similar training chain (1, the default: the most similar one), which lowers the
+floors as if the nearest examples of the class were missing (spec-notes "Pooled belief
+and ranked floors"). Across styles, open set (`open-set X`, floor own) and
+in-distribution (3 stratified 2/3 splits of A, seed {seed}, as `evaluate A --cv 3`):
+
+{options_md}
+
 ## Similarity at the end of the observation (`separation`)
 
 Per class k, the similarity over the whole observation to k of its own held-out
@@ -915,7 +961,10 @@ B:
   the accuracy with mean P_F ≥ 40 %, floor own): {'; '.join(across)}. How early any
   threshold could be (`frontier`, best P_F at ≥ 90 % of the accuracy over every threshold,
   chosen on the test data; bound: deciding at the first column from which the most
-  similar class stays right): {bound}.
+  similar class stays right): {bound}. Per summed-lead threshold θ (`sweep`):
+  {'; '.join(sweep_parts)}. A threshold fitted for 95 % precision inside one style
+  cannot choose the θ the other style needs, and no one θ serves both directions of a
+  pair.
 - **In-distribution: met.** Accuracy {_pct(ind['accuracy'])} on A (3 × 2/3 splits, dtw; the
   whole-chain classification, which the prediction rule does not change); the calibrated
   rule predicts {_pct(ind['predicted_correctly'])} correctly at P_F
