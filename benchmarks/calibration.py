@@ -350,8 +350,8 @@ def sweep(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alig
           leads: Sequence[float] = SWEEP_LEADS, share: float = 0.9
           ) -> dict[str, list[tuple[float, float, float, float, float]]]:
     """Prints the tables; returns per direction, per lead (the fitted one first): the lead,
-    the training style's held-out precision (percent), the test's predicted correctly,
-    its share of the accuracy and mean P_F (percent).
+    the training style's held-out precision, the test's predicted correctly, its share of
+    the accuracy and mean P_F (all percent).
 
     The rival belief reaches τ when ``k·(s1 − s2)/100 ≥ T·logit(τ)``: the decision is
     a threshold θ = T·logit(τ) on the summed lead of the top class over its closest rival
@@ -707,18 +707,18 @@ def report(dirs: Sequence[str], out: str, alignment: str, fraction: float, seed:
     options_md = _captured(options, data, alignment, fraction, seed)[0]
     sweep_parts = []
     for direction, rows in sweep_fig.items():
-        ok = [r for r in rows[1:] if r[3] >= 0.9 and r[4] >= 40.0]
+        ok = [r for r in rows[1:] if r[3] >= 90.0 and r[4] >= 40.0]
         if ok:
             best = max(ok, key=lambda r: r[0])
             sweep_parts.append(
                 f"{direction} needs a summed lead θ ≤ {best[0]:.2f} (P_F {best[4]:.1f} % at "
-                f"{100 * best[3]:.0f} % of the accuracy), where the training style's own "
+                f"{best[3]:.0f} % of the accuracy), where the training style's own "
                 f"held-out decisions are {best[1]:.1f} % right (fitted θ {rows[0][0]:.3f}, "
                 f"{rows[0][1]:.1f} %)")
         else:
             sweep_parts.append(f"{direction}: no θ of the sweep reaches both (fitted θ "
                                f"{rows[0][0]:.3f}: {rows[0][2]:.1f} %, "
-                               f"{100 * rows[0][3]:.0f} % of the accuracy, P_F "
+                               f"{rows[0][3]:.0f} % of the accuracy, P_F "
                                f"{rows[0][4]:.1f} %)")
     sep_ab = _captured(separation, a, b, ("A", "B"), alignment)[0]
     sep_ba = _captured(separation, b, a, ("B", "A"), alignment)[0]
