@@ -280,6 +280,20 @@ def _outcomes(model: OnlinePredictor, s: Sample, taus: np.ndarray) -> tuple[np.n
     return right, np.where(right, power, 0.0)
 
 
+def _test_outcomes(model: OnlinePredictor, test: Sequence[Sample], taus: np.ndarray
+                   ) -> tuple[float, np.ndarray, np.ndarray]:
+    """The whole-recording accuracy on ``test``, and per threshold how many recordings the
+    calibrated rule names right and the sum of their P_F."""
+    acc = sum(model.classifier_.classify(s.chain).label == s.label for s in test) / len(test)
+    right = np.zeros(taus.size)
+    power = np.zeros(taus.size)
+    for s in test:
+        r, p = _outcomes(model, s, taus)
+        right += r
+        power += p
+    return acc, right, power
+
+
 def _bounds(model: OnlinePredictor, s: Sample) -> tuple[float | None, float | None]:
     """P_F of deciding at the first column from which the (strictly) most similar class is
     the right one to the end, and at the first column where it is right; None: never."""
@@ -315,16 +329,10 @@ def frontier(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], a
         for floor in floors:
             model = _fit(train, alignment, floor)
             n = len(test)
-            acc = sum(model.classifier_.classify(s.chain).label == s.label for s in test) / n
             taus = np.unique(np.concatenate([
                 np.linspace(0.1, 1.0, 91), 1.0 - np.geomspace(1e-6, 0.1, 60),
                 [model.threshold_]]))
-            right = np.zeros(taus.size)
-            power = np.zeros(taus.size)
-            for s in test:
-                r, p = _outcomes(model, s, taus)
-                right += r
-                power += p
+            acc, right, power = _test_outcomes(model, test, taus)
             pc = right / n
             pf = np.where(right > 0, power / np.maximum(right, 1), 0.0)
             fit = int(np.flatnonzero(taus == model.threshold_)[0])
@@ -385,13 +393,7 @@ def sweep(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alig
             decided += named
             right += named & (label == t.true)
         n = len(test)
-        acc = sum(model.classifier_.classify(s.chain).label == s.label for s in test) / n
-        t_right = np.zeros(taus.size)
-        power = np.zeros(taus.size)
-        for s in test:
-            r, p = _outcomes(model, s, taus)
-            t_right += r
-            power += p
+        acc, t_right, power = _test_outcomes(model, test, taus)
         pc = 100 * t_right / n
         pf = np.where(t_right > 0, power / np.maximum(t_right, 1), 0.0)
         prec = 100 * right / np.maximum(decided, 1)

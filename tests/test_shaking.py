@@ -2,93 +2,44 @@
 turns again and again within ``oscillation_window`` is Stable (the printed shake,
 Fig. 5.27), one that turns once — a chop's strike and back, a lift and a set-down — stays
 Getting close / Moving apart; the same at 15/30/60/90 fps, with jitter, streaming as batch.
-Fixtures are synthetic, written here."""
+Fixtures are synthetic (tests/held_cube.py)."""
 
 from __future__ import annotations
 
 import numpy as np
-import numpy.typing as npt
 import pytest
 
 from esec.errors import ParameterError
 from esec.params import ROBUST, Params
-from esec.recording import Recording, recording_from_boxes
+from esec.recording import Recording
 from esec.relations import RelationTracker, relations_from_recording
-from esec.roles import pair_lookup
 from esec.symbols import Symbol
-
-Floats = npt.NDArray[np.float64]
+from held_cube import cube_table, held_cube, ramp, shake, times
 
 #: The robust default without the shaking test.
 WITHOUT = ROBUST.with_(trend_oscillation=0.0)
 
 
-def _box(c: Floats, size: float) -> Floats:
-    return np.concatenate([c - size / 2, c + size / 2], axis=-1)
-
-
-def _ramp(t: Floats, t0: float, t1: float) -> Floats:
-    s = np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
-    out: Floats = 10 * s**3 - 15 * s**4 + 6 * s**5  # minimum jerk
-    return out
-
-
-def _held_cube(fps: float, extra: Floats | None = None, noise: float = 0.0) -> Recording:
-    """A hand holding a cube lifts it 15 cm (0.5-1.5 s) and puts it back (4.5-5.5 s);
-    ``extra(t)`` is added to its height in between."""
-    t = np.arange(0, 6.5, 1 / fps)
-    height = 0.15 * (_ramp(t, 0.5, 1.5) - _ramp(t, 4.5, 5.5))
-    if extra is not None:
-        height = height + extra
-    cube = np.stack([np.zeros_like(t), np.zeros_like(t), 0.025 + height], axis=1)
-    hand = cube + np.array([0.0, 0.0, 0.045])
-    table = np.tile([-0.5, -0.5, -0.02, 0.5, 0.5, 0.0], (t.size, 1))
-    boxes = np.stack([_box(hand, 0.04), table, _box(cube, 0.05)], axis=1)
-    if noise:
-        rng = np.random.default_rng(5)
-        boxes[:, [0, 2]] += rng.normal(0, noise, (t.size, 2, 6))
-    return recording_from_boxes(["hand", "table", "cube"], boxes, fps=fps,
-                                roles={"hand": "hand", "ground": "table"})
-
-
-def _times(fps: float) -> Floats:
-    return np.arange(0, 6.5, 1 / fps)
-
-
-def _shake(fps: float, amplitude: float = 0.03, freq: float = 1.5, noise: float = 0.0
-           ) -> Recording:
-    """Shaken up and down by ``amplitude`` either way at ``freq`` Hz from 2 to 4 s."""
-    t = _times(fps)
-    up_down = np.where((t >= 2.0) & (t < 4.0),
-                       amplitude * np.sin(2 * np.pi * freq * (t - 2.0)), 0.0)
-    return _held_cube(fps, up_down, noise)
-
-
 def _strike(fps: float) -> Recording:
     """One strike in the air from 2.5 s: 8 cm down in 0.25 s and back up in 0.35 s (a
     chop's stroke: one turn)."""
-    t = _times(fps)
-    down = -0.08 * (_ramp(t, 2.5, 2.75) - _ramp(t, 2.75, 3.1))
-    return _held_cube(fps, down)
-
-
-def _cube_table(rec: Recording, params: Params) -> npt.NDArray[np.int8]:
-    rel = relations_from_recording(rec, params)
-    return np.asarray(rel.dynamic[:, pair_lookup(rec.n_objects)[2, 1]])
+    t = times(fps)
+    down = -0.08 * (ramp(t, 2.5, 2.75) - ramp(t, 2.75, 3.1))
+    return held_cube(fps, down)
 
 
 @pytest.mark.parametrize("fps", [15.0, 30.0, 60.0, 90.0])
 def test_a_shake_is_stable_between_the_lift_and_the_put_down(fps: float) -> None:
     """Fig. 5.27: MA as the block is lifted, S while it is shaken, GC as it is put back;
     without the test the shake reads GC / MA."""
-    rec = _shake(fps)
-    t = _times(fps)
-    codes = _cube_table(rec, ROBUST)
+    rec = shake(fps)
+    t = times(fps)
+    codes = cube_table(rec, ROBUST)
     # Recognised within one shaking window of its start (two turns are needed).
     assert np.mean(codes[(t >= 3.0) & (t < 4.0)] == Symbol.S) > 0.95
     assert np.mean(codes[(t >= 1.0) & (t < 1.4)] == Symbol.MA) > 0.9
     assert np.mean(codes[(t >= 4.9) & (t < 5.3)] == Symbol.GC) > 0.9
-    without = _cube_table(rec, WITHOUT)
+    without = cube_table(rec, WITHOUT)
     assert np.mean(np.isin(without[(t >= 2.7) & (t < 4.0)], (Symbol.GC, Symbol.MA))) > 0.3
 
 
@@ -97,9 +48,9 @@ def test_one_strike_and_back_stays_getting_close_then_moving_apart(fps: float) -
     """A single turn varies the distance by at most twice its range: no shake, so the
     strike reads GC on its way down and MA on its way back, as without the test."""
     rec = _strike(fps)
-    t = _times(fps)
-    codes = _cube_table(rec, ROBUST)
-    assert np.array_equal(codes, _cube_table(rec, WITHOUT))
+    t = times(fps)
+    codes = cube_table(rec, ROBUST)
+    assert np.array_equal(codes, cube_table(rec, WITHOUT))
     stroke = codes[(t >= 2.5) & (t < 3.4)]
     assert np.any(stroke == Symbol.GC) and np.any(stroke == Symbol.MA)
     assert np.flatnonzero(stroke == Symbol.GC)[0] < np.flatnonzero(stroke == Symbol.MA)[-1]
@@ -107,16 +58,16 @@ def test_one_strike_and_back_stays_getting_close_then_moving_apart(fps: float) -
 
 def test_a_slow_up_and_down_turning_once_per_window_is_a_trend() -> None:
     """0.4 Hz: a turn every 1.25 s, at most one within the 1 s window, so GC and MA."""
-    rec = _shake(30.0, freq=0.4)
-    codes = _cube_table(rec, ROBUST)[(_times(30.0) >= 2.0) & (_times(30.0) < 4.0)]
+    rec = shake(30.0, freq=0.4)
+    codes = cube_table(rec, ROBUST)[(times(30.0) >= 2.0) & (times(30.0) < 4.0)]
     assert np.any(codes == Symbol.GC) and np.any(codes == Symbol.MA)
 
 
-def test_jitter_keeps_the_lift_and_the_shake() -> None:
+def test_jitter_keeps_the_lift_and_theshake() -> None:
     """2 mm of box jitter: the lift is still MA, a shake 4 cm either way still S."""
-    rec = _shake(30.0, amplitude=0.04, noise=0.002)
-    t = _times(30.0)
-    codes = _cube_table(rec, ROBUST)
+    rec = shake(30.0, amplitude=0.04, noise=0.002)
+    t = times(30.0)
+    codes = cube_table(rec, ROBUST)
     assert np.mean(codes[(t >= 1.0) & (t < 1.4)] == Symbol.MA) > 0.9
     assert np.mean(codes[(t >= 3.0) & (t < 4.0)] == Symbol.S) > 0.9
 
@@ -128,7 +79,7 @@ def test_jitter_keeps_the_lift_and_the_shake() -> None:
 def test_streaming_equals_batch_with_the_shaking_test(noise: float, params: Params) -> None:
     """Also with a trend window shorter than the shaking window (the rows kept cover
     both) and with the back-and-forth test beside it."""
-    for rec in (_shake(30.0, noise=noise), _strike(30.0)):
+    for rec in (shake(30.0, noise=noise), _strike(30.0)):
         batch = relations_from_recording(rec, params)
         tracker = RelationTracker(rec.objects, rec.fps, rec.up, params)
         rows = [tracker.push(rec.boxes[f], rec.visible[f]) for f in range(rec.n_frames)]

@@ -1,22 +1,18 @@
 """Getting close / Moving apart under the trend rule when the distance goes back and forth
 (``Params.trend_reversal``, an option, off in every profile): a shake in the air is
 Stable, a lift and a put-down stay Moving apart and Getting close, at any frame rate,
-streaming as batch. Fixtures are synthetic, written here."""
+streaming as batch. Fixtures are synthetic (tests/held_cube.py)."""
 
 from __future__ import annotations
 
 import numpy as np
-import numpy.typing as npt
 import pytest
 
 from esec.errors import ParameterError
 from esec.params import ROBUST, Params
-from esec.recording import Recording, recording_from_boxes
 from esec.relations import RelationTracker, relations_from_recording
-from esec.roles import pair_lookup
 from esec.symbols import Symbol
-
-Floats = npt.NDArray[np.float64]
+from held_cube import cube_table, shake
 
 #: The robust profile with the back-and-forth test (spec-notes "Back-and-forth distance").
 REVERSAL = ROBUST.with_(trend_reversal=0.01)
@@ -25,76 +21,42 @@ REVERSAL = ROBUST.with_(trend_reversal=0.01)
 NO_REVERSAL = ROBUST.with_(trend_oscillation=0.0)
 
 
-def _box(c: Floats, size: float) -> Floats:
-    return np.concatenate([c - size / 2, c + size / 2], axis=-1)
-
-
-def _shake(fps: float, amplitude: float = 0.03, freq: float = 1.5, noise: float = 0.0
-           ) -> Recording:
-    """A hand holding a cube lifts it 15 cm (0.5-1.5 s), shakes it up and down by
-    ``amplitude`` either way at ``freq`` Hz (2-4 s), and puts it back (4.5-5.5 s)."""
-    t = np.arange(0, 6.5, 1 / fps)
-
-    def ramp(t0: float, t1: float) -> Floats:
-        s = np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
-        out: Floats = 10 * s**3 - 15 * s**4 + 6 * s**5  # minimum jerk
-        return out
-
-    height = 0.15 * (ramp(0.5, 1.5) - ramp(4.5, 5.5))
-    shaking = (t >= 2.0) & (t < 4.0)
-    height = height + np.where(shaking, amplitude * np.sin(2 * np.pi * freq * (t - 2.0)), 0.0)
-    cube = np.stack([np.zeros_like(t), np.zeros_like(t), 0.025 + height], axis=1)
-    hand = cube + np.array([0.0, 0.0, 0.045])
-    table = np.tile([-0.5, -0.5, -0.02, 0.5, 0.5, 0.0], (t.size, 1))
-    boxes = np.stack([_box(hand, 0.04), table, _box(cube, 0.05)], axis=1)
-    if noise:
-        rng = np.random.default_rng(5)
-        boxes[:, [0, 2]] += rng.normal(0, noise, (t.size, 2, 6))
-    return recording_from_boxes(["hand", "table", "cube"], boxes, fps=fps,
-                                roles={"hand": "hand", "ground": "table"})
-
-
-def _cube_table(rec: Recording, params: Params) -> npt.NDArray[np.int8]:
-    rel = relations_from_recording(rec, params)
-    return np.asarray(rel.dynamic[:, pair_lookup(rec.n_objects)[2, 1]])
-
-
 @pytest.mark.parametrize("fps", [15.0, 30.0, 60.0, 90.0])
 def test_a_shake_in_the_air_is_stable_and_lift_and_put_down_are_trends(fps: float) -> None:
     """The printed shake (Fig. 5.27): MA as the block is lifted, S while it is shaken,
     GC as it is put back. Without the test the shake is read as GC / MA."""
-    rec = _shake(fps)
+    rec = shake(fps)
     t = np.arange(rec.n_frames) / fps
-    codes = _cube_table(rec, REVERSAL)
+    codes = cube_table(rec, REVERSAL)
     assert np.mean(codes[(t >= 2.6) & (t < 4.0)] == Symbol.S) > 0.95
     assert np.mean(codes[(t >= 1.0) & (t < 1.4)] == Symbol.MA) > 0.9
     assert np.mean(codes[(t >= 4.9) & (t < 5.3)] == Symbol.GC) > 0.9
-    without = _cube_table(rec, NO_REVERSAL)
+    without = cube_table(rec, NO_REVERSAL)
     assert np.mean(np.isin(without[(t >= 2.6) & (t < 4.0)], (Symbol.GC, Symbol.MA))) > 0.3
 
 
 def test_a_slow_up_and_down_beyond_the_window_is_still_a_trend() -> None:
     """0.4 Hz, 3 cm either way: each half stroke lasts longer than the dynamic window and
     goes one way within it, so it is Getting close / Moving apart, not back-and-forth."""
-    rec = _shake(30.0, amplitude=0.03, freq=0.4)
+    rec = shake(30.0, amplitude=0.03, freq=0.4)
     t = np.arange(rec.n_frames) / 30.0
-    codes = _cube_table(rec, REVERSAL)[(t >= 2.0) & (t < 4.0)]
+    codes = cube_table(rec, REVERSAL)[(t >= 2.0) & (t < 4.0)]
     assert np.any(codes == Symbol.GC) and np.any(codes == Symbol.MA)
 
 
 def test_jitter_does_not_break_a_lift() -> None:
     """2 mm of box jitter: the lift is still Moving apart and a shake 4 cm either way is
     Stable (the tolerances take 3σ of the measured noise, about 8 mm here)."""
-    rec = _shake(30.0, amplitude=0.04, noise=0.002)
+    rec = shake(30.0, amplitude=0.04, noise=0.002)
     t = np.arange(rec.n_frames) / 30.0
-    codes = _cube_table(rec, REVERSAL)
+    codes = cube_table(rec, REVERSAL)
     assert np.mean(codes[(t >= 1.0) & (t < 1.4)] == Symbol.MA) > 0.9
     assert np.mean(codes[(t >= 2.6) & (t < 4.0)] == Symbol.S) > 0.9
 
 
 @pytest.mark.parametrize("noise", [0.0, 0.002])
 def test_streaming_equals_batch_with_the_reversal_test(noise: float) -> None:
-    rec = _shake(30.0, noise=noise)
+    rec = shake(30.0, noise=noise)
     batch = relations_from_recording(rec, REVERSAL)
     tracker = RelationTracker(rec.objects, rec.fps, rec.up, REVERSAL)
     rows = [tracker.push(rec.boxes[f], rec.visible[f]) for f in range(rec.n_frames)]
@@ -106,7 +68,7 @@ def test_a_trend_window_shorter_than_the_dynamic_window_keeps_stream_equal_to_ba
     """The rows kept for the test cover the dynamic window even when the trend window is
     shorter."""
     p = REVERSAL.with_(trend_window=0.2)
-    rec = _shake(30.0)
+    rec = shake(30.0)
     batch = relations_from_recording(rec, p)
     tracker = RelationTracker(rec.objects, rec.fps, rec.up, p)
     rows = [tracker.push(rec.boxes[f], rec.visible[f]) for f in range(rec.n_frames)]
