@@ -325,42 +325,68 @@ def _shaking(seen: Floats, step: int, samples: int, rows: int, tol: _Tol) -> Boo
     leg of now is no longer than the longest before it plus the tolerance. One turn is a
     strike and back, or a lift and a set-down; a shake turns again and again, each leg
     as long as the last; a hand that hesitates and then reaches on leaves the zigzag's
-    legs behind. Samples a fixed time apart, so the test is the same at any frame rate."""
-    n = seen.shape[0]
-    idx = np.arange(n - rows, n)
-    h = np.broadcast_to(tol.oscillation, (rows, seen.shape[1]))
+    legs behind. Samples a fixed time apart, so the test is the same at any frame rate.
 
-    def at(j: int) -> Floats:
-        k = idx - j * step
-        out: Floats = np.where((k >= 0)[:, None], seen[np.maximum(k, 0)], np.nan)
+    The zigzag is followed leg by leg (cumulative extremes from each turn on), not sample
+    by sample; a gap (NaN) holds the value before it, which turns nothing."""
+    n_pairs = seen.shape[1]
+    back = (np.arange(samples, -1, -1) * step)[:, None]  # oldest sample first
+    k = np.arange(seen.shape[0] - rows, seen.shape[0])[None, :] - back
+    x = np.where((k >= 0)[:, :, None], seen[np.maximum(k, 0)], np.nan)
+    x = x.reshape(samples + 1, rows * n_pairs)
+    h_all = np.broadcast_to(tol.oscillation, (rows, n_pairs)).reshape(-1)
+    out = np.zeros(rows * n_pairs, dtype=np.bool_)
+    # A leg needs the samples to spread by more than h: most pairs do not (at rest, far).
+    spread = np.fmax.reduce(x, axis=0) - np.fmin.reduce(x, axis=0)
+    some = np.flatnonzero(spread > h_all)
+    if some.size == 0:
+        return out.reshape(rows, n_pairs)
+    x, h = x[:, some], h_all[some]
+    n = samples + 1
+    idx = np.arange(n)[:, None]
+    pos = np.where(np.isnan(x), 0, idx)
+    np.maximum.accumulate(pos, axis=0, out=pos)
+    x = np.take_along_axis(x, pos, axis=0)
+    x = np.where(np.isnan(x), x[np.argmax(~np.isnan(x), axis=0), np.arange(x.shape[1])], x)
+    x = np.where(np.isnan(x), 0.0, x)  # a pair with no sample: flat, no turn
+    cols = np.arange(x.shape[1])
+
+    def first(cond: Bools) -> Ints:
+        out: Ints = np.where(cond.any(axis=0), np.argmax(cond, axis=0), n)
         return out
 
-    lo = hi = at(samples)
-    ext = np.full_like(lo, np.nan)  # the extreme of the leg of now
-    leg_from = np.full_like(lo, np.nan)  # where the leg of now began
-    longest = np.zeros_like(lo)
-    way = np.zeros(lo.shape, dtype=np.int8)  # 0 not yet, +1 rising, -1 falling
-    turns = np.zeros(lo.shape, dtype=np.int8)
-    for j in range(samples - 1, -1, -1):
-        x = at(j)
-        seen_x = ~np.isnan(x)
-        lo = np.where(np.isnan(lo), x, np.fmin(lo, x))
-        hi = np.where(np.isnan(hi), x, np.fmax(hi, x))
-        start_up = seen_x & (way == 0) & (x - lo > h)
-        start_down = seen_x & (way == 0) & (hi - x > h) & ~start_up
-        turn_down = seen_x & (way == 1) & (ext - x > h)
-        turn_up = seen_x & (way == -1) & (x - ext > h)
-        turned = turn_down | turn_up
-        further = seen_x & (((way == 1) & (x > ext)) | ((way == -1) & (x < ext)))
-        longest = np.where(turned, np.fmax(longest, np.abs(ext - leg_from)), longest)
-        leg_from = np.where(start_up, lo, np.where(start_down, hi,
-                            np.where(turned, ext, leg_from)))
-        turns += turned.astype(np.int8)
-        way = np.where(start_up | turn_up, np.int8(1),
-                       np.where(start_down | turn_down, np.int8(-1), way))
-        ext = np.where(start_up | start_down | turned | further, x, ext)
-    out: Bools = (turns >= 2) & (np.abs(ext - leg_from) <= longest + h)
-    return out
+    # The first leg: up once the value is more than h above the least so far, down once
+    # it is more than h below the greatest (up first when both come at one sample).
+    t_up = first(x - np.minimum.accumulate(x, axis=0) > h)
+    t_down = first(np.maximum.accumulate(x, axis=0) - x > h)
+    start = np.minimum(t_up, t_down)
+    live = start < n
+    way = np.where(t_up <= t_down, 1.0, -1.0)
+    at = np.minimum(start, n - 1)
+    leg_from = np.where(way > 0, np.minimum.accumulate(x, axis=0)[at, cols],
+                        np.maximum.accumulate(x, axis=0)[at, cols])
+    longest = np.zeros(x.shape[1])
+    turns = np.zeros(x.shape[1], dtype=np.int64)
+    now = np.zeros(x.shape[1])  # the leg of now
+    go = np.flatnonzero(live)  # the columns whose zigzag goes on: fewer with every leg
+    while go.size:
+        xs, st, w = x[:, go], start[go], way[go]
+        z = xs * w  # each leg goes up in z
+        run = np.maximum.accumulate(np.where(idx >= st, z, -np.inf), axis=0)
+        turn = first((run - z > h[go]) & (idx > st))
+        turned = turn < n
+        leg = run[np.minimum(turn, n) - 1, np.arange(go.size)] - leg_from[go] * w
+        now[go[~turned]] = leg[~turned]
+        done = go[turned]
+        longest[done] = np.maximum(longest[done], leg[turned])
+        turns[done] += 1
+        leg_from[done] = (leg[turned] + leg_from[done] * w[turned]) * w[turned]
+        start[done] = turn[turned]
+        way[done] = -w[turned]
+        go = done
+    out[some] = (turns >= 2) & (now <= longest + h)
+    shaking: Bools = out.reshape(rows, n_pairs)
+    return shaking
 
 
 def _moves_events(norm: Floats, tol: _Tol, visible: Bools, stop: Floats | None = None
