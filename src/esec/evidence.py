@@ -347,8 +347,8 @@ def _shaking(seen: Floats, step: int, samples: int, rows: int, tol: _Tol) -> Boo
     pos = np.where(np.isnan(x), 0, idx)
     np.maximum.accumulate(pos, axis=0, out=pos)
     x = np.take_along_axis(x, pos, axis=0)
+    # (Every column kept has a sample: its spread is a number.)
     x = np.where(np.isnan(x), x[np.argmax(~np.isnan(x), axis=0), np.arange(x.shape[1])], x)
-    x = np.where(np.isnan(x), 0.0, x)  # a pair with no sample: flat, no turn
     cols = np.arange(x.shape[1])
 
     def first(cond: Bools) -> Ints:
@@ -1381,13 +1381,14 @@ class RobustTracker:
             need = (gc_on | ma_on | gc_keep | ma_keep).nonzero()[0]
             if need.size:
                 cols = need if full else cs.take(need)
-                back = np.arange(self._osc_n * self._osc_step, -1, -1)
-                # Frames before the first are no candidates (NaN), as in the batch path.
+                # Only the samples' rows, oldest first; frames before the first are no
+                # candidates (NaN), as in the batch path.
+                back = np.arange(self._osc_n, -1, -1) * self._osc_step
                 rows = np.where(f - back >= 0, (f - back) % self._seen_w, -1)
                 seen = np.where((rows >= 0)[:, None],
                                 self._seen_ring[np.maximum(rows, 0)[:, None], cols[None, :]],
                                 np.nan)
-                shaking = _shaking(seen, self._osc_step, self._osc_n, 1, tol)[0]
+                shaking = _shaking(seen, 1, self._osc_n, 1, tol)[0]
                 gc_on[need] &= ~shaking
                 ma_on[need] &= ~shaking
                 gc_keep[need] &= ~shaking
