@@ -270,6 +270,18 @@ def test_cut_and_chop_secs_differ_because_chop_touches_the_ground() -> None:
     assert chop.n_columns == cut.n_columns + 2
 
 
+def test_scratch_is_cut_outside_its_strokes() -> None:
+    # Authored as "cut (Fig. 5.20) but the tool stays on the surface": outside the strokes
+    # (the tool on the target's surface and the split) it keeps the printed cut's cells, so
+    # that a cut is told from a scratch by the blade inside the target (In) and not by how
+    # the library wrote the put-down (docs/library-notes.md, "Authored variants").
+    cut, scratch = action("cut").chain.matrix, action("scratch").chain.matrix
+    assert np.array_equal(scratch[:, :4], cut[:, :4])
+    assert np.array_equal(scratch[:, 7:], cut[:, 8:])
+    assert "In" not in row("scratch", "ssr:1,2").split()
+    assert cell("cut", "ssr:1,2", 6) == "In"
+
+
 # ----------------------------------------------------------------------------- the format
 
 

@@ -377,6 +377,30 @@ def test_the_cut_blade_moves_from_its_first_touch_to_the_split_the_chop_blade_re
                     assert still[0], (style, k)
 
 
+def test_the_chop_blade_stalls_only_briefly_inside_the_target_in_every_style() -> None:
+    """Fig. 5.19: the chop's blade is Fixed-moving together with the target while it
+    penetrates it. A blade that wedges stalls for a moment, a matter of the blade and the
+    target rather than of the person's pace, so in both styles the blade never rests longer
+    than 0.35 s between the target's top and the table (style b's deliberate pauses last
+    0.4-0.9 s and read as a halt in the target, Halting together)."""
+    for style in ("a", "b"):
+        for k in range(3):
+            s = scene_for("chop", seed=3, index=k, style=style)
+            knife, target = s.index(Cast.TOOL), s.index(Cast.TARGET)
+            b = s.boxes()
+            split = int(np.flatnonzero(~s.visible[:, target])[0])
+            bottom, top = b[:split, knife, 2], b[:split, target, 5]
+            inside = (bottom < top - 1e-3) & (bottom > s.table_top + 1e-3)
+            assert inside.any(), (style, k)
+            still = np.r_[False, np.all(np.abs(np.diff(b[:split, knife], axis=0)) < 1e-9,
+                                        axis=1)] & inside
+            longest, run = 0, 0
+            for v in still:
+                run = run + 1 if v else 0
+                longest = max(longest, run)
+            assert longest / s.fps <= 0.35 + 1e-9, (style, k, longest / s.fps)
+
+
 def test_push_slides_the_block_along_the_table() -> None:
     s = scene_for("push", seed=5)
     tool = s.index(Cast.TOOL)

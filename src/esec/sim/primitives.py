@@ -413,12 +413,15 @@ def saw(b: Build, stroke: FloatArray, freq: float, heights: Sequence[tuple[float
 
 def strike_through(b: Build, depth: float, share: float) -> None:
     """A chopping stroke through ``depth`` from where the blade rests on top: a quick
-    strike ``share`` of the way in (the blade wedges), a pause, a slower press on through
+    strike ``share`` of the way in (the blade wedges), a stall, a slower press on through
     to the bottom, a pause, and a quick draw back up to where it started."""
     top = b.tl.pos[b.hand].copy()
     wedge = top - UP * depth * share
     _timed(b, _bezier([top, wedge]), b.u(b.style.peak_speed) * 0.6)
-    pause(b)
+    # The wedged blade stalls for as long as blade and target take, whoever holds the
+    # knife: not the style's deliberate pause (up to 0.9 s in style b, a halt in the
+    # target where Fig. 5.19 has the blade moving in, FMT).
+    b.tl.hold(b.u((0.15, 0.35)))
     fine_move(b, top - UP * depth)
     b.tl.hold(b.u((0.05, 0.3)))
     _timed(b, _bezier([top - UP * depth, top]), b.u(b.style.peak_speed) * 0.5)
