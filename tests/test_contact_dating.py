@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from camera_takes import cup_take
-from esec.episodes import dated_contact, episodes_from_take
+from esec.episodes import contact_from_recording, dated_contact, episodes_from_take
 from esec.evidence import (
     EVIDENCE_NEAR,
     EVIDENCE_REST,
@@ -131,3 +131,80 @@ def test_a_hand_at_work_is_not_re_dated() -> None:
     busy[:] = False
     busy[70:75] = True
     assert np.flatnonzero(dated_contact(acc, ev, LAG, busy))[0] == 40
+
+
+def _lifted_from_rest(seed: int) -> Take:
+    """Camera-like boxes (3 mm jitter): a hand 2 cm above a cup from the start (never
+    further: no arrival) comes down on it at 1-1.5 s (1 cm overlap from above, support)
+    and rests there; from 3 s it lifts the cup, accelerating at 0.6 m/s², while the cup's
+    box runs 4 cm ahead of it over the first 0.3 s (a camera segment changing its shape
+    as the object starts to move: the two no longer rest relative to each other, and
+    their common motion fills the dynamic window only later)."""
+    t = np.arange(0, 5.0, 1 / FPS)
+    rng = np.random.default_rng(seed)
+    lift = np.minimum(0.3 * np.clip(t - 3.0, 0, None) ** 2, 0.12)
+    cup = np.tile([0.0, 0.0, 0.05], (t.size, 1))
+    cup[:, 2] += lift + 0.04 * np.clip((t - 3.0) / 0.3, 0, 1)
+    hand = np.tile([0.0, 0.0, 0.17], (t.size, 1))
+    hand[:, 2] += lift - np.clip(t - 1.0, 0, 0.5) * 0.06
+    return cup_take(hand, cup, FPS, rng)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_hold_confirmed_by_co_motion_continues_the_rest_on_the_object(seed: int) -> None:
+    """The hand resting on the cup touches it (its support at rest); as the lift begins
+    the rest ends before the common motion is seen, and the hold that co-motion confirms
+    is the same contact: no gap between the rest on the cup and the lift (before the
+    rule the contact lapsed for 0.2-0.3 s at about 3.2 s and began again there)."""
+    take = _lifted_from_rest(seed)
+    rec = take.recording
+    contact = contact_from_recording(rec, "right_hand", (), default_params())
+    row = contact[:, rec.index("cup")]
+    onset = int(np.flatnonzero(row)[0])
+    assert 1.0 * FPS <= onset <= 1.6 * FPS
+    assert row[onset:].all()
+    (episode,) = episodes_from_take(take)
+    assert episode.touch == onset
+
+
+def _lapsed() -> tuple[np.ndarray, np.ndarray]:
+    """Near from 10 on; a touch at rest 20-27; near without a touch 28-37; moving together
+    and touching from 38 (accepted from 40 = 38 + ``LAG``)."""
+    acc = np.zeros(100, dtype=bool)
+    acc[40:81] = True
+    ev = _evidence()
+    ev[10:79] = EVIDENCE_NEAR
+    ev[20:28] = NEAR_REST
+    ev[38:79] |= EVIDENCE_TOGETHER | EVIDENCE_TOUCH
+    return acc, ev
+
+
+def _first(ev: np.ndarray, window: int = 15) -> int:
+    acc, _ = _lapsed()
+    return int(np.flatnonzero(dated_contact(acc, ev, LAG, comotion_window=window))[0])
+
+
+def test_a_co_motion_onset_continues_the_touch_before_a_short_lapse() -> None:
+    _, ev = _lapsed()
+    first = _first
+    assert first(ev) == 20
+    assert first(ev, 0) == 38  # off
+    assert first(ev, 9) == 38  # the lapse (10 frames) is longer than the window
+    parted = ev.copy()
+    parted[32] = 0  # the two were apart meanwhile
+    assert first(parted) == 38
+    brief = ev.copy()
+    brief[20:26] = EVIDENCE_NEAR  # the touch before lasted LAG frames only
+    assert first(brief) == 38
+    arrived = ev & ~np.int8(EVIDENCE_TOGETHER)
+    arrived[38:79] |= EVIDENCE_REST  # the run begins by a rest, not by co-motion
+    assert first(arrived) == 38
+
+
+def test_a_co_motion_onset_joins_the_accepted_touch_before_a_short_lapse() -> None:
+    acc, ev = _lapsed()
+    acc[22:30] = True  # the touch at rest was accepted: it ends at 27 (LAG early)
+    out = dated_contact(acc, ev, LAG, comotion_window=15)
+    assert np.flatnonzero(out).tolist() == list(range(20, 79))
+    out = dated_contact(acc, ev, LAG)
+    assert np.flatnonzero(out).tolist() == [*range(20, 28), *range(38, 79)]

@@ -162,7 +162,8 @@ def _robust_contact(rec: Recording, h: int, p: Params, off: Sequence[int]
             if k != h:
                 busy = n_touched - (out[:, k] & counted[k]) > 0
                 dated[:, k] = dated_contact(
-                    out[:, k], rel.evidence[:, lut[h, k]], lag, busy, resumed)
+                    out[:, k], rel.evidence[:, lut[h, k]], lag, busy, resumed,
+                    comotion_window=p.window_frames(rec.fps))
         out = dated
     else:
         out = _earlier(out, lag)
@@ -178,7 +179,8 @@ def _earlier(rows: Bools, lag: int) -> Bools:
 
 
 def dated_contact(accepted: Bools, evidence: npt.NDArray[np.int8], lag: int,
-                  busy: Bools | None = None, resumed: Bools | None = None) -> Bools:
+                  busy: Bools | None = None, resumed: Bools | None = None, *,
+                  comotion_window: int = 0) -> Bools:
     """One pair's contact ``(F,)`` dated by its evidence (``esec.evidence.EVIDENCE_*`` bits
     per frame): each accepted run of ``accepted`` (the touch row after the minimum duration,
     ``lag`` = duration - 1 frames) begins where the hand began to act on the object:
@@ -191,7 +193,15 @@ def dated_contact(accepted: Bools, evidence: npt.NDArray[np.int8], lag: int,
       hand resting beside the object) — unless the hand is at work: ``busy`` (it touches
       another object) in that span, or ``resumed`` where the run begins (it touched an
       object less than the merge gap before: the same episode). A hand at work is not
-      reaching for this object from idle.
+      reaching for this object from idle;
+    * a run that begins by co-motion (the two moving together, which the dynamic window of
+      ``comotion_window`` frames must show before it is seen) continues the touch the
+      evidence showed before it when the two stayed within the contact tolerance between
+      and that lapse is at most ``comotion_window`` frames: the rest that made the earlier
+      touch (a hand resting on the object, or arrived at it) ends as the two start to move,
+      before their common motion fills the window. The earlier touch must have lasted the
+      minimum duration (``lag`` + 1 frames), or be an accepted run (the two join).
+      ``comotion_window`` 0: off.
 
     Runs end ``lag`` frames before their accepted end (the release keeps the minimum
     duration's dating). Offline: the episodes are cut after the fact; relations and chains
@@ -219,6 +229,8 @@ def dated_contact(accepted: Bools, evidence: npt.NDArray[np.int8], lag: int,
         gaps = np.flatnonzero(~touch[free:a + 1])
         if touch[a]:
             o = max(free, min(o, free + int(gaps[-1]) + 1 if gaps.size else free))
+        if comotion_window > 0:
+            o = _continued(o, touch, near, together, out, free, lag, comotion_window)
         moved = np.flatnonzero(together[o:b + 1])
         first_moved = o + int(moved[0]) if moved.size else -1
         at_work = (resumed is not None and bool(resumed[o])) or (
@@ -234,6 +246,30 @@ def dated_contact(accepted: Bools, evidence: npt.NDArray[np.int8], lag: int,
             out[o:end + 1] = True
         free = max(free, end + 1)
     return out
+
+
+def _continued(o: int, touch: Bools, near: Bools, together: Bools, out: Bools, free: int,
+               lag: int, window: int) -> int:
+    """The onset of a contact that begins by co-motion at ``o``, moved back to the touch
+    it continues (:func:`dated_contact`): across a lapse of at most ``window`` frames in
+    which the pair is near without touching, to the first frame of the touch before it (at
+    least ``lag`` + 1 frames long, from ``free`` on), or to the frame after an earlier
+    output run ``out`` (the runs join). Repeated while the new onset is co-motion too."""
+    while together[o]:
+        j = o - 1
+        while j >= 0 and near[j] and not touch[j]:
+            j -= 1
+        if j < 0 or not touch[j] or o - j - 1 > window:
+            return o  # separated, never touched before, or a lapse too long
+        if j < free:
+            return j + 1 if out[j] else o
+        start = j
+        while start > free and touch[start - 1]:
+            start -= 1
+        if j - start + 1 < lag + 1:
+            return o
+        o = start
+    return o
 
 
 def _runs(mask: Bools) -> list[tuple[int, int]]:
