@@ -4,11 +4,21 @@ place, never a traceback (`esec validate`, run as a real process)."""
 from __future__ import annotations
 
 import json
+import pickle
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from esec.errors import (
+    ChainError,
+    DatasetError,
+    LimitError,
+    ParameterError,
+    RecordingError,
+    StudyError,
+)
 
 FIXTURES = Path(__file__).parent / "fixtures"
 GOOD = FIXTURES / "put_on_top.json"
@@ -84,3 +94,26 @@ def test_validate_without_files_is_a_usage_error() -> None:
 
 def test_unknown_option_is_one_line() -> None:
     assert_one_error_line(esec("validate", "--frobnicate", GOOD), "--frobnicate")
+
+
+def test_a_bad_file_in_a_training_folder_read_by_worker_processes_is_one_line(
+    tmp_path: Path,
+) -> None:
+    # A data set of more than a few recordings is read by worker processes; the error a
+    # worker raises must cross back intact (it used to end in a pickling traceback).
+    train = tmp_path / "train" / "put_on_top"
+    train.mkdir(parents=True)
+    for k in range(5):
+        (train / f"good_{k}.json").write_text(GOOD.read_text())
+    (train / "zz_nan.json").write_text((FIXTURES / "nan_box.json").read_text())
+    proc = esec("classify", GOOD, "--train", tmp_path / "train", "--workers", "2")
+    assert_one_error_line(proc, "zz_nan.json", "NaN")
+
+
+def test_errors_survive_pickling() -> None:
+    for err in (RecordingError("a.json", "frames[3].t", "expected a number"),
+                LimitError("b.json", "", "too deep"), StudyError("s.csv", 4, "bad row"),
+                ParameterError("x: bad"), ChainError("c: bad"), DatasetError("d: bad")):
+        back = pickle.loads(pickle.dumps(err))
+        assert type(back) is type(err) and str(back) == str(err)
+        assert vars(back) == vars(err)

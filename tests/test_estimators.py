@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -156,6 +157,18 @@ def test_splits_are_seeded_and_differ_between_repetitions() -> None:
         monte_carlo_splits([*y, "c"], 2)
     with pytest.raises(ParameterError):
         monte_carlo_splits(y, 0)
+
+
+def test_evaluate_on_one_class_warns_of_nothing() -> None:
+    # A data set of one class gives a 1 x 1 confusion matrix; scikit-learn's warning about
+    # it is for callers that pass no labels, and must not reach the user.
+    one = [s for s in _samples() if s.label == _samples()[0].label]
+    assert len(one) >= 2
+    splits = [(np.array([0]), np.array([1])), (np.array([1]), np.array([0]))]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ev = evaluate(one, method_factory("esec", rule="thesis"), splits)
+    assert ev.confusion.shape == (1, 1) and ev.confusion.sum() == 2
 
 
 def test_evaluate_reports_progress_and_prints_nothing(capsys: pytest.CaptureFixture[str]) -> None:

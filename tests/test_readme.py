@@ -179,3 +179,23 @@ def test_readme_live_prediction_decides_as_offline(kind: str,
         assert (belief.decision.label, belief.decision.column) == (
             offline.label, offline.decision_column)
     assert offline.label == rec.label
+
+
+def test_readme_live_prediction_reports_an_undecided_recording(
+        monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    # The example's `else` branch: a recording cut before the hand reaches anything ends
+    # undecided, and the line names the answer and the running best guess.
+    train = [esec.sample_from_recording(make(dx=dx))
+             for make in (cube_recording, cloud_recording) for dx in (0.02, 0.03)]
+    monkeypatch.setattr(esec, "samples_from_dataset", lambda folder: train)
+    full = cube_recording()
+    k = 5
+    rec = dataclasses.replace(full, times=full.times[:k], boxes=full.boxes[:k],
+                              visible=full.visible[:k],
+                              cubes=None if full.cubes is None else full.cubes[:k])
+    ns = run_block(readme_library_blocks()[1], rec, monkeypatch, rec=rec)
+    belief = ns["belief"]
+    assert belief.decision is None and belief.answer == "not yet"
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    assert line.startswith("no decision: not yet - best guess")
+    assert belief.label is None or belief.label in line

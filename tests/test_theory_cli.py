@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -179,7 +180,12 @@ def test_theory_reports_esecs_own_figures(capsys: pytest.CaptureFixture[str],
     assert ar_row[2] == str(counts[("Ar", "Ar")])
     assert ar_row[1] == f"{counts[('Ar', 'Ar')] / from_ar:.4f}"
     assert f"esec counts {from_ar} over {n} chains" in text
-    assert [p.name for p in tmp_path.iterdir()] == ["theory.md"]
+    # The page and the figure it shows, nothing else (a page linking a missing image was
+    # what `esec theory --out elsewhere/theory.md` used to leave).
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dendrogram.png", "theory.md"]
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
+    assert images and all((tmp_path / i).is_file() for i in images)
+    assert (tmp_path / "dendrogram.png").read_bytes().startswith(b"\x89PNG")
     code, out, _ = run(capsys, "theory", "--out", "-")
     assert out == text
 

@@ -14,7 +14,7 @@ objects relate in space and time. The pipeline, and the names of this namespace 
    every command, ``"position"`` the thesis' eq. 3-5); ``load_library`` the 35 ideal chains.
 4. Recognise and predict: ``chain_method("esec")`` (or ``"sec"``; ``HMMMethod``), fitted on
    ``samples_from_dataset(folder)``; ``.predict_early(sample)`` gives a ``Prediction``, and
-   ``FramePredictor`` decides live, frame by frame (``Belief``, ``Decision``).
+   ``FramePredictor`` decides live, frame by frame (``FrameBelief``, ``Decision``).
 5. Errors are ``EsecError`` subclasses: one message naming the file and the place.
 
 Example::
@@ -77,6 +77,7 @@ _HOME: dict[str, str] = {
     "sample_from_recording": "esec.learn.samples",
     "samples_from_dataset": "esec.learn.samples",
     "FramePredictor": "esec.learn.stream",
+    "FrameBelief": "esec.learn.stream",
     "Prediction": "esec.learn.predict",
     "Belief": "esec.learn.predict",
     "Decision": "esec.learn.predict",
@@ -105,6 +106,7 @@ __all__ = [
     "EsecError",
     "Extraction",
     "Frame",
+    "FrameBelief",
     "FramePredictor",
     "HMMClassifier",
     "HMMMethod",
@@ -159,7 +161,7 @@ if TYPE_CHECKING:  # what static checkers see; at run time the names load lazily
     from esec.learn.predict import Belief, Decision, Prediction
     from esec.learn.registry import chain_method
     from esec.learn.samples import Sample, sample_from_recording, samples_from_dataset
-    from esec.learn.stream import FramePredictor
+    from esec.learn.stream import FrameBelief, FramePredictor
     from esec.library import LibraryAction, library_chains, load_library
     from esec.params import PROFILES, Params, default_params
     from esec.recording import (

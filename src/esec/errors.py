@@ -78,6 +78,11 @@ class RecordingError(EsecError, ValueError):
         where = f"{file}: {short}: " if path else f"{file}: "
         super().__init__(f"{where}{message}")
 
+    def __reduce__(self) -> tuple[type[RecordingError], tuple[str, str, str]]:
+        # Rebuilt from its parts: an error raised in a worker process of a data set read
+        # must reach the parent intact (the default reduce passes only the joined text).
+        return type(self), (self.file, self.path, self.message)
+
 
 class LimitError(RecordingError):
     """An input exceeds one of the named :class:`~esec.limits.Limits` (size, depth, digits,
@@ -102,3 +107,6 @@ class StudyError(EsecError, ValueError):
         self.message = message
         where = f"{file}:{line}: " if line else f"{file}: "
         super().__init__(f"{where}{message}")
+
+    def __reduce__(self) -> tuple[type[StudyError], tuple[str, int, str]]:
+        return type(self), (self.file, self.line, self.message)

@@ -14,6 +14,7 @@ recordings are answered right, and how early, if the decision threshold were tha
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -216,9 +217,13 @@ def evaluate(
             results.append(_result(s.name, k, s.label, label, model.predict_early(s)))
             bar.advance()
         if tests:
-            confusion += confusion_matrix(
-                [s.label for s in tests], labels, labels=list(classes)
-            ).astype(np.int64)
+            with warnings.catch_warnings():
+                # One class: the 1 x 1 matrix has its right shape (labels are given), and
+                # the library's advice to pass labels would reach the user's terminal.
+                warnings.filterwarnings("ignore", "A single label was found", UserWarning)
+                confusion += confusion_matrix(
+                    [s.label for s in tests], labels, labels=list(classes)
+                ).astype(np.int64)
     return Evaluation(name, classes, confusion, tuple(results))
 
 

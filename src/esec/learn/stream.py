@@ -57,6 +57,12 @@ class FrameBelief:
         return self.decision.label if self.decision is not None else NOT_YET
 
     @property
+    def label(self) -> str | None:
+        """The running best guess: the class most similar to the chain so far (None before
+        the first column). Not a decision: see :attr:`answer`."""
+        return None if self.belief is None else self.belief.label
+
+    @property
     def probabilities(self) -> dict[str, float] | None:
         """The class belief now (None before the first column or under the thesis' rule)."""
         return None if self.belief is None else self.belief.probabilities

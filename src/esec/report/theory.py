@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Final
 
 import numpy as np
@@ -24,7 +25,12 @@ from esec.grammar import (
     table3_comparison,
     thesis_alphabet_from_chain,
 )
-from esec.learn.cluster import Clustering, clustering_from_chains, clustering_from_similarity
+from esec.learn.cluster import (
+    Clustering,
+    clustering_from_chains,
+    clustering_from_similarity,
+    plot_dendrograms,
+)
 from esec.learn.tree import PredictionTree, tree_from_chains
 from esec.library import LibraryAction
 from esec.symbols import parse_symbol
@@ -34,6 +40,8 @@ __all__ = ["theory_markdown", "write_theory"]
 
 #: What the thesis prints about its ideal library (cited in :mod:`esec.thesis`).
 THESIS: Final = LIBRARY
+#: The dendrogram figure the page shows, written beside it.
+DENDROGRAM: Final = "dendrogram.png"
 
 
 def _fmt_counts(counts: Mapping[int, int]) -> str:
@@ -196,10 +204,10 @@ def _cluster_section(esec: Clustering, sec: Clustering, kinds: Mapping[str, str]
         "Command: `esec cluster [--sec] [--plot FILE.png]`. Complete linkage on "
         "1 − Sim/100, cut at 0.5 (join below 0.5). Sim is normalised (d/√3, "
         "`docs/spec-notes.md`, \"Similarity normalisation\"); for SECs d/1 is the printed "
-        "formula itself. The dendrograms (like Fig. 6) are in `dendrogram.png`, written by "
-        "`esec cluster --plot docs/dendrogram.png`.",
+        "formula itself. The dendrograms (like Fig. 6) are in `dendrogram.png`, written "
+        "beside this page by `esec theory` (or alone by `esec cluster --plot FILE.png`).",
         "",
-        "![ESEC and SEC dendrograms](dendrogram.png)",
+        f"![ESEC and SEC dendrograms]({DENDROGRAM})",
         "",
         "| quantity | thesis | esec |",
         "| --- | --- | --- |",
@@ -323,7 +331,13 @@ def theory_markdown(actions: Sequence[LibraryAction],
 
 def write_theory(path: str | os.PathLike[str], actions: Sequence[LibraryAction],
                  source: str = "the packaged library") -> str:
-    """Write :func:`theory_markdown` to ``path`` atomically; returns the text."""
+    """Write :func:`theory_markdown` to ``path`` atomically, and the dendrograms it shows
+    to ``dendrogram.png`` beside it (the page links that file, so it is never left
+    pointing at nothing); returns the text."""
     text = theory_markdown(actions, source)
+    chains = [a.chain for a in actions]
+    figure = Path(path).parent / DENDROGRAM
+    plot_dendrograms([clustering_from_chains(chains), clustering_from_chains(chains, sec=True)],
+                     figure)
     atomic_write_text(path, text)
     return text
