@@ -129,7 +129,7 @@ def test_convert_take_extract_classify_predict(data: Path, tmp_path: Path,
     out = capsys.readouterr().out
     assert "hand: left_hand" in out and "inferred: support plane" in out
     assert main(["classify", str(take), "--from", "kit-bimanual", "--library"]) == 0
-    assert "% similar)" in capsys.readouterr().out
+    assert "% similar" in capsys.readouterr().out
     # One ideal chain per class cannot calibrate the belief: an error naming the way out.
     assert main(["predict", str(take), "--from", "kit-bimanual", "--library", "--json"]) == 2
     assert "--rule thesis" in capsys.readouterr().err

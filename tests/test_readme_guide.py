@@ -44,9 +44,9 @@ def test_the_first_hour_guide_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     for frame, sentence in ((1, "the hand touches red"), (2, "the hand lifts red off table"),
                             (4, "the hand puts red on blue"), (5, "the hand releases red")):
         assert (frame, sentence) in told, outputs["explain"]
-    assert outputs["classify --library"].startswith("my_put.json: put_on_top (84.9% similar)")
+    assert outputs["classify --library"].startswith("my_put.json: put_on_top (84.9% similar; next ")
     # The prose after the commands quotes these two answers.
-    assert outputs["classify my_data"].startswith("my_put.json: put_on_top (85.1% similar)")
+    assert outputs["classify my_data"].startswith("my_put.json: put_on_top (85.1% similar; next ")
     assert outputs["predict"].startswith("my_put.json: unknown at frame")
     assert outputs["validate"] == "my_put.json: ok (6 frames, 4 objects, 2 fps)\n"
     # ... and the thesis' rule's answer, which the prose quotes as the price of no precision.

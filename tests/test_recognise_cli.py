@@ -82,7 +82,8 @@ def test_the_printed_similarity_is_the_front_doors_default_similarity(
     code, out, _ = _run(["classify", str(query), "--train", str(dataset), "--workers", "1"],
                         capsys)
     assert code == 0
-    label, printed = re.fullmatch(r".*: (\w+) \((\d+\.\d)% similar\)\n", out).groups()
+    label, printed = re.fullmatch(r".*: (\w+) \((\d+\.\d)% similar; next \w+ \d+\.\d%\)\n",
+                                  out).groups()
     params = esec.default_params()
     chain = esec.chain_from_recording(esec.read_recording(query), params)
     best = max(esec.similarity(chain, esec.chain_from_recording(r, params))
@@ -102,6 +103,25 @@ def test_classify_against_the_library_only(dataset: Path,
     row = json.loads(out)[0]
     assert len(row["scores"]) == 35
     assert 0 <= row["similarity"] <= 1
+
+
+def test_classify_text_names_the_runner_up_and_warns_of_a_chain_without_events(
+        dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    query = sorted((dataset / "put_on_top").iterdir())[0]
+    code, out, err = _run(["classify", "--library", str(query)], capsys)
+    scores = json.loads(_run(["classify", "--library", str(query), "--json"], capsys)[1])[0]
+    ranked = sorted(scores["scores"].items(), key=lambda kv: -kv[1])
+    assert code == 0 and err == ""
+    assert out.strip().endswith(f"; next {ranked[1][0]} {100 * ranked[1][1]:.1f}%)")
+    # One frame: a chain of one column, the starting scene; the answer comes with a warning.
+    assert query.suffix == ".json"
+    one = tmp_path / "one.json"
+    doc = json.loads(query.read_text())
+    doc["frames"] = doc["frames"][:1]
+    one.write_text(json.dumps(doc))
+    code, out, err = _run(["classify", "--library", str(one)], capsys)
+    assert code == 0 and out.startswith(f"{one}: ")
+    assert "no event (the chain has one column)" in err and str(one) in err
 
 
 def test_predict_json_shape(dataset: Path, queries: Path,

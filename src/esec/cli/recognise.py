@@ -104,7 +104,12 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
             alignment=alignment)
         out: list[dict[str, Any]] = []
         for path in recordings:
-            result = model.classification(_query(path, params, source, strict))
+            query = _query(path, params, source, strict)
+            if query.chain.n_columns < 2:
+                # One column is the starting scene: the nearest class only shares a start.
+                warn(f"{path}: no event (the chain has one column): its answer is "
+                     "the class whose starting scene is most alike, not an action seen")
+            result = model.classification(query)
             out.append({
                 "file": path,
                 "label": result.label,
@@ -115,7 +120,11 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
         emit_json(out, fractions=True)
     else:
         for row in out:
-            print(f"{row['file']}: {row['label']} ({row['similarity']:.1f}% similar)")
+            # The runner-up says how close the call was.
+            rest = sorted(((v, k) for k, v in row["scores"].items() if k != row["label"]),
+                          reverse=True)
+            nxt = f"; next {rest[0][1]} {rest[0][0]:.1f}%" if rest else ""
+            print(f"{row['file']}: {row['label']} ({row['similarity']:.1f}% similar{nxt})")
     return 0
 
 
