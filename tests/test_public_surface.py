@@ -24,6 +24,7 @@ PUBLIC = [
     "EsecError",
     "Extraction",
     "Frame",
+    "FrameBelief",
     "FramePredictor",
     "HMMClassifier",
     "HMMMethod",
