@@ -37,6 +37,7 @@ import numpy.typing as npt
 
 from esec.geometry import CloudCache, canonical_boxes, touch_levels_from_geometry
 from esec.params import Params
+from esec.shaking import SlidingShaking, shaking
 from esec.symbols import Symbol
 from esec.tracker_noise import NoiseEstimate, NoiseMeter, noise_per_frame
 
@@ -317,76 +318,27 @@ def _one_way(delta: Floats, lo: Floats, hi: Floats, tol: _Tol) -> tuple[Bools, B
     return back <= tol.reversal, back <= tol.reversal_keep
 
 
-def _shaking(seen: Floats, step: int, samples: int, rows: int, tol: _Tol) -> Bools:
-    """Whether the distance is shaking, for the last ``rows`` rows of ``seen`` (NaN where
-    the pair was no candidate): the samples ``step`` frames apart reaching ``samples``
-    steps back, followed as a zigzag whose legs must exceed the oscillation tolerance (a
-    smaller wiggle, jitter among them, turns nothing), turned at least twice, and its
-    leg of now is no longer than the longest before it plus the tolerance. One turn is a
-    strike and back, or a lift and a set-down; a shake turns again and again, each leg
-    as long as the last; a hand that hesitates and then reaches on leaves the zigzag's
-    legs behind. Samples a fixed time apart, so the test is the same at any frame rate.
-
-    The zigzag is followed leg by leg (cumulative extremes from each turn on), not sample
-    by sample; a gap (NaN) holds the value before it, which turns nothing."""
+def _shaking(seen: Floats, step: int, samples: int, rows: int, tol: _Tol,
+             need: Bools | None = None) -> Bools:
+    """Whether the distance is shaking (:mod:`esec.shaking`), for the last ``rows`` rows of
+    ``seen`` (NaN where the pair was no candidate): its samples ``step`` frames apart
+    reaching ``samples`` steps back, oldest first. One turn is a strike and back, or a
+    lift and a set-down; a shake turns again and again, each leg as long as the last; a
+    hand that hesitates and then reaches on leaves the zigzag's legs behind. Samples a
+    fixed time apart, so the test is the same at any frame rate. ``need (rows, pairs)``:
+    where the answer is read (elsewhere False; default everywhere)."""
     n_pairs = seen.shape[1]
+    r, q = np.nonzero(np.ones((rows, n_pairs), dtype=np.bool_) if need is None else need)
     back = (np.arange(samples, -1, -1) * step)[:, None]  # oldest sample first
-    k = np.arange(seen.shape[0] - rows, seen.shape[0])[None, :] - back
-    x = np.where((k >= 0)[:, :, None], seen[np.maximum(k, 0)], np.nan)
-    x = x.reshape(samples + 1, rows * n_pairs)
-    h_all = np.broadcast_to(tol.oscillation, (rows, n_pairs)).reshape(-1)
-    out = np.zeros(rows * n_pairs, dtype=np.bool_)
+    k = (seen.shape[0] - rows + r)[None, :] - back
+    x = np.where(k >= 0, seen[np.maximum(k, 0), q], np.nan)
+    h = np.broadcast_to(tol.oscillation, (rows, n_pairs))[r, q]
+    out = np.zeros((rows, n_pairs), dtype=np.bool_)
     # A leg needs the samples to spread by more than h: most pairs do not (at rest, far).
     spread = np.fmax.reduce(x, axis=0) - np.fmin.reduce(x, axis=0)
-    some = np.flatnonzero(spread > h_all)
-    if some.size == 0:
-        return out.reshape(rows, n_pairs)
-    x, h = x[:, some], h_all[some]
-    n = samples + 1
-    idx = np.arange(n)[:, None]
-    pos = np.where(np.isnan(x), 0, idx)
-    np.maximum.accumulate(pos, axis=0, out=pos)
-    x = np.take_along_axis(x, pos, axis=0)
-    # (Every column kept has a sample: its spread is a number.)
-    x = np.where(np.isnan(x), x[np.argmax(~np.isnan(x), axis=0), np.arange(x.shape[1])], x)
-    cols = np.arange(x.shape[1])
-
-    def first(cond: Bools) -> Ints:
-        out: Ints = np.where(cond.any(axis=0), np.argmax(cond, axis=0), n)
-        return out
-
-    # The first leg: up once the value is more than h above the least so far, down once
-    # it is more than h below the greatest (up first when both come at one sample).
-    t_up = first(x - np.minimum.accumulate(x, axis=0) > h)
-    t_down = first(np.maximum.accumulate(x, axis=0) - x > h)
-    start = np.minimum(t_up, t_down)
-    live = start < n
-    way = np.where(t_up <= t_down, 1.0, -1.0)
-    at = np.minimum(start, n - 1)
-    leg_from = np.where(way > 0, np.minimum.accumulate(x, axis=0)[at, cols],
-                        np.maximum.accumulate(x, axis=0)[at, cols])
-    longest = np.zeros(x.shape[1])
-    turns = np.zeros(x.shape[1], dtype=np.int64)
-    now = np.zeros(x.shape[1])  # the leg of now
-    go = np.flatnonzero(live)  # the columns whose zigzag goes on: fewer with every leg
-    while go.size:
-        xs, st, w = x[:, go], start[go], way[go]
-        z = xs * w  # each leg goes up in z
-        run = np.maximum.accumulate(np.where(idx >= st, z, -np.inf), axis=0)
-        turn = first((run - z > h[go]) & (idx > st))
-        turned = turn < n
-        leg = run[np.minimum(turn, n) - 1, np.arange(go.size)] - leg_from[go] * w
-        now[go[~turned]] = leg[~turned]
-        done = go[turned]
-        longest[done] = np.maximum(longest[done], leg[turned])
-        turns[done] += 1
-        leg_from[done] = (leg[turned] + leg_from[done] * w[turned]) * w[turned]
-        start[done] = turn[turned]
-        way[done] = -w[turned]
-        go = done
-    out[some] = (turns >= 2) & (now <= longest + h)
-    shaking: Bools = out.reshape(rows, n_pairs)
-    return shaking
+    wide = np.flatnonzero(spread > h)
+    out[r[wide], q[wide]] = shaking(x[:, wide], h[wide])
+    return out
 
 
 def _moves_events(norm: Floats, tol: _Tol, visible: Bools, stop: Floats | None = None
@@ -815,7 +767,9 @@ def robust_relations(
                 gc_off |= ~may_go_on
                 ma_off |= ~may_go_on
             if osc:
-                shaking = _shaking(ext_seen, osc_step, osc_n, cur.shape[0], bt)
+                # Read only where it changes something: where a trend may start or go on.
+                need = gc_on | ma_on | ~gc_off | ~ma_off
+                shaking = _shaking(ext_seen, osc_step, osc_n, cur.shape[0], bt, need)
                 gc_on &= ~shaking
                 ma_on &= ~shaking
                 gc_off |= shaking
@@ -1050,9 +1004,16 @@ class RobustTracker:
         # And the shaking test's samples (as the batch path's).
         self._osc = bool(self._trend_w) and p.trend_oscillation > 0
         self._osc_step, self._osc_n = p.oscillation_samples(fps)
+        # The shaking test's zigzags, carried from frame to frame (the ring's rows are
+        # read only where the tolerance changed within the window: the noise window).
+        self._shaking = (SlidingShaking(self._osc_step, self._osc_n, n_pairs)
+                         if self._osc else None)
         if self._osc:
             self._seen_w = max(self._seen_w, self._osc_step * self._osc_n + 1)
         self._seen_ring = np.full((self._seen_w, n_pairs), np.nan)
+        # Per ring row (this frame's): the rows of the trend window, when the ring is longer.
+        self._trend_rows = None if self._seen_w == self._trend_w else [
+            ((r - np.arange(self._trend_w)) % self._seen_w)[:, None] for r in range(self._seen_w)]
         # Codes of a pair beyond every threshold: N, O, Q.
         self._far_codes = np.full(n_pairs, _N_PACKED + np.int16(
             int(Symbol.O) * _PACK + int(Symbol.Q)), dtype=np.int16)
@@ -1342,20 +1303,22 @@ class RobustTracker:
         if self._trend_w:
             cur = gap if gap_distance else dist
             row_t = f % self._seen_w
+            cur_seen = np.where(cand, cur, np.nan)
             if full:
-                self._seen_ring[row_t] = np.where(cand, cur, np.nan)
+                self._seen_ring[row_t] = cur_seen
             else:
                 if not quiet:  # (quiet: the other pairs' entries are NaN already)
                     self._seen_ring[row_t] = np.nan
-                self._seen_ring[row_t, c] = np.where(cand, cur, np.nan)
+                self._seen_ring[row_t, c] = cur_seen
+            if self._shaking is not None:
+                self._shaking.push(f, cur_seen, c, float(tol.oscillation))
             # The extremes matter only where the rate test already passes (few pairs, each
             # a candidate now: fmin / fmax skip the NaN of the other frames).
             need = (gc_on | ma_on).nonzero()[0]
             if need.size:
                 cols = need if full else cs.take(need)
-                seen = self._seen_ring.take(cols, axis=1)
-                if self._seen_w != self._trend_w:
-                    seen = seen[(f - np.arange(self._trend_w)) % self._seen_w]
+                seen = (self._seen_ring.take(cols, axis=1) if self._trend_rows is None else
+                        self._seen_ring[self._trend_rows[row_t], cols])
                 rise, fall = _trend(cur.take(need), np.fmin.reduce(seen, axis=0),
                                     np.fmax.reduce(seen, axis=0), tol)
                 gc_on[need] &= fall
@@ -1377,24 +1340,28 @@ class RobustTracker:
                 ma_on[need] &= may_start
                 gc_keep[need] &= may_go_on
                 ma_keep[need] &= may_go_on
-        if self._osc:
-            need = (gc_on | ma_on | gc_keep | ma_keep).nonzero()[0]
-            if need.size:
+        gc = gc_on | gc_keep
+        ma = ma_on | ma_keep
+        if self._shaking is not None:
+            # Shaking: no trend. The zigzags carried from frame to frame give every computed
+            # pair's answer (where no trend may start or go on, it changes nothing).
+            if self._shaking.ready():
+                steady = ~self._shaking.answer()
+            else:
+                # The tolerance changed within the window (the noise window): recomputed
+                # where a trend may start or go on, from the samples' rows, oldest first;
+                # frames before the first are no candidates (NaN), as in the batch path.
+                steady = np.ones(gc.size, dtype=np.bool_)
+                need = (gc | ma).nonzero()[0]
                 cols = need if full else cs.take(need)
-                # Only the samples' rows, oldest first; frames before the first are no
-                # candidates (NaN), as in the batch path.
                 back = np.arange(self._osc_n, -1, -1) * self._osc_step
                 rows = np.where(f - back >= 0, (f - back) % self._seen_w, -1)
                 seen = np.where((rows >= 0)[:, None],
                                 self._seen_ring[np.maximum(rows, 0)[:, None], cols[None, :]],
                                 np.nan)
-                shaking = _shaking(seen, 1, self._osc_n, 1, tol)[0]
-                gc_on[need] &= ~shaking
-                ma_on[need] &= ~shaking
-                gc_keep[need] &= ~shaking
-                ma_keep[need] &= ~shaking
-        gc = gc_on | gc_keep
-        ma = ma_on | ma_keep
+                steady[need] = ~_shaking(seen, 1, self._osc_n, 1, tol)[0]
+            gc &= steady
+            ma &= steady
         if exact_geometry:
             raw = np.where(raw_v[:, None], boxes, np.nan)[None]
             cseq = None if cubes is None else cubes[None]
