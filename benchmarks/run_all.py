@@ -248,6 +248,25 @@ CPU time is less affected by them than the wall clock, but not immune):
 | stream, 10 objects (median) | 0.513 / 0.521 / 0.518 ms | 0.338 / 0.338 / 0.336 |
 | stream, 10 active + 40 distractors (median) | 0.656 / 0.659 / 0.658 ms | 0.415 / 0.406 / 0.408 |
 
+## Shaking test before the carried zigzags
+
+`python benchmarks/bench_stream.py --objects 10` and `python benchmarks/bench_batch.py`
+(wall clock, as in the summary) with `PYTHONPATH=<export of 50e8d09>/src` (the shaking
+test recomputed over the whole window at every frame) and then on the code of this work,
+alternately, three times each, on this machine on 2026-12-18 08:44-08:46 UTC, load
+average 4.3-4.8 on 2 cores (other engineers' runs); relations and chains identical
+(sha1 of 800 simulated recordings), stream = batch:
+
+| scene | before (50e8d09) | after |
+|---|---|---|
+| stream, 10 objects (median) | 0.758 / 0.763 / 0.763 ms | 0.482 / 0.481 / 0.484 ms |
+| stream, 10 + 40 distractors (median) | 0.832 / 0.837 / 0.841 ms | 0.556 / 0.554 / 0.559 ms |
+| batch relations, one core | 1.85 / 1.87 / 1.84 M pair-frames/s | 2.53 / 2.49 / 2.49 M |
+
+Without the test (`Params.trend_oscillation=0`, same machine, 08:46 UTC, load 4.1, CPU
+clock) the stream takes 0.418 / 0.491 ms (10 objects / cluttered), before and after alike:
+the test now costs about 0.06 ms/frame instead of 0.35.
+
 ## How it is fast
 
 - Relations are vectorised over frames and pairs (batch) or pairs (stream); symbols are
@@ -270,6 +289,15 @@ CPU time is less affected by them than the wall clock, but not immune):
   the states, the minimum duration and the codes are written (the others would be written
   as they are). Codes and chains are bit-identical to the straightforward form (batch and
   stream, every profile).
+- Shaking test (`esec.shaking`, the robust profile's trend rule): one state machine per
+  zigzag (the greatest sample and the greatest negative since its leg began, the leg's
+  start, the longest leg, four flags), fed one sample at a time with a handful of numpy
+  calls over all zigzags at once. The batch feeds every window of every pair that needs
+  the answer (where a trend may start or go on) sample by sample; the stream keeps per
+  pair one zigzag per window start still to come and feeds each frame's sample to all of
+  them: the oldest is the frame's answer and restarts as the newest, so a frame costs one
+  sample instead of the window's sixteen (it recomputes the window from its rows only
+  while the noise estimate, and so the tolerance, changed within the window).
 - Canonical boxes by one cached gather and a product by +-1 instead of per-axis loops; the
   chain builder reuses the tracker's canonical boxes (and so does the robust tracker).
 - Point clouds (`geometry.CloudCache`): AABBs by per-coordinate 1-D min/max (numpy's
