@@ -15,7 +15,11 @@ one unit of duration with probability ``cell_error`` (``Params.denoise_cell_erro
 ``c`` after the accepted column ``a`` scores ``L(a -> c)`` counted relative to staying
 (each changed row adds ``log P(b | a) - log P(a | a)``, unchanged rows add nothing) and
 the chain goes on from ``c``; rejecting it scores ``d(a, c) · w_c · log(cell_error)`` and
-the chain goes on from ``a`` (a rejected column is no event, so no transition). A column is
+the chain goes on from ``a`` (a rejected column is no event, so no transition). Never
+rejected is a column whose rejection would bring a U where it has none (a pair already seen
+would become unknown again) or that other training recordings make (``keep_seen``,
+``Params.denoise_keep_seen``: an event of another recording is no blip of this one;
+:func:`_may_reject`). A column is
 rejected only when rejecting beats keeping by at least ``margin`` nats
 (``Params.denoise_margin``): the conservative rule, so that a real but rare event the
 grammar merely doubts is left alone. ``d`` is
@@ -338,15 +342,50 @@ def _reject_cost(d: npt.ArrayLike, w: float, cell_error: float) -> npt.NDArray[n
     return np.asarray(d, dtype=np.float64) * w * float(np.log(cell_error))
 
 
+def _may_reject(kept: npt.NDArray[np.intp], obs: npt.NDArray[np.intp], seen: bool) -> bool:
+    """Whether observed column ``obs`` may be rejected in favour of the kept column
+    ``kept``: not when that would bring a U where the observation has none (a pair whose
+    objects are known does not become unknown again; the kept column is from before they
+    were seen), nor when the column is an event other training recordings make
+    (``seen``, :func:`_seen_columns`): the decoder's evidence, the row grammar, cannot
+    tell a rare true event from a blip, and noise of one recording is not another's
+    event."""
+    return not seen and not bool(np.any((kept == _U) & (obs != _U)))
+
+
+def _seen_columns(m: npt.NDArray[np.intp], grammar: Grammar, min_seen: int,
+                  own: npt.NDArray[np.intp] | None = None) -> npt.NDArray[np.bool_]:
+    """(n,) whether each column of ``m`` is held by at least ``min_seen`` columns of the
+    grammar's training chains (0: none is), not counting the columns of ``own`` (the chain
+    itself, when it is one of the grammar's training chains)."""
+    n = m.shape[1]
+    if min_seen <= 0 or n == 0:
+        return np.zeros(n, dtype=bool)
+    vocab = grammar.columns_.astype(np.intp)
+    counts = grammar.column_counts_.astype(np.int64)
+    out = np.zeros(n, dtype=bool)
+    for c in range(n):
+        hit = np.flatnonzero(np.all(vocab == m[:, c:c + 1], axis=0))
+        k = int(counts[hit[0]]) if hit.size else 0
+        if own is not None:
+            k -= int(np.count_nonzero(np.all(own == m[:, c:c + 1], axis=0)))
+        out[c] = k >= min_seen
+    return out
+
+
 def _greedy(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], sc: _Scorer,
-            cell_error: float, look_ahead: bool = True, margin: float = 0.0
-            ) -> npt.NDArray[np.intp]:
-    """Index of the accepted column each observed column becomes (itself when kept)."""
+            cell_error: float, look_ahead: bool = True, margin: float = 0.0,
+            seen: npt.NDArray[np.bool_] | None = None) -> npt.NDArray[np.intp]:
+    """Index of the accepted column each observed column becomes (itself when kept);
+    a column :func:`_may_reject` forbids is kept."""
     n = m.shape[1]
     src = np.arange(n)
     last = 0
     for c in range(1, n):
         a, obs = m[:, last:last + 1], m[:, c:c + 1]
+        if not _may_reject(a[:, 0], obs[:, 0], seen[c] if seen is not None else False):
+            last = c
+            continue
         keep = float(sc.step(a, obs)[0])
         reject = float(_reject_cost(
             np.count_nonzero(a != obs), float(w[c]), cell_error))
@@ -361,8 +400,10 @@ def _greedy(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], sc: _Scorer,
 
 
 def _viterbi(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], sc: _Scorer,
-             cell_error: float, margin: float = 0.0) -> npt.NDArray[np.intp]:
-    """The most probable set of accepted columns: state = the last accepted column."""
+             cell_error: float, margin: float = 0.0,
+             seen: npt.NDArray[np.bool_] | None = None) -> npt.NDArray[np.intp]:
+    """The most probable set of accepted columns: state = the last accepted column; a
+    rejection :func:`_may_reject` forbids ends the state."""
     n = m.shape[1]
     best = np.full(n, -np.inf)
     best[0] = 0.0
@@ -375,6 +416,11 @@ def _viterbi(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], sc: _Scorer,
         back[c] = js[k]
         d = np.count_nonzero(m[:, js] != m[:, c:c + 1], axis=0)
         best[js] += _reject_cost(d, float(w[c]), cell_error) - margin
+        if seen is not None and seen[c]:
+            best[js] = -np.inf
+        else:
+            new_u = np.any((m[:, js] == _U) & (m[:, c:c + 1] != _U), axis=0)
+            best[js[new_u]] = -np.inf
         best[c] = cand[k]
         if lo > 0:
             best[lo - 1] = -np.inf
@@ -390,7 +436,8 @@ def denoise_chain(
     chain: Chain, grammar: Grammar, method: DenoiseMethod = "greedy",
     cell_error: float = 0.05, n_frames: int | None = None, event_weight: float = 4.0,
     margin: float = 0.0, fps: float | None = None, event_seconds: float = 0.5,
-    vocabulary_ratio: float = 0.0, dropout_units: float = 0.0,
+    vocabulary_ratio: float = 0.0, dropout_units: float = 0.0, keep_seen: int = 0,
+    in_grammar: bool = False,
 ) -> Denoised:
     """Detect and correct false events of an extracted ESEC (offline). ``method`` is
     ``none``, ``greedy`` or ``viterbi`` (module docstring); ``n_frames`` is the length of
@@ -398,7 +445,10 @@ def denoise_chain(
     a column must beat keeping it; ``vocabulary_ratio`` the log-ratio per unit of duration
     by which a column of the event vocabulary must outnumber the observed one to replace
     it (:func:`_vocabulary_fix`; 0: never); ``dropout_units`` the longest tracker
-    drop-out, in units of duration, that is undone (:func:`_repair_dropouts`; 0: none)."""
+    drop-out, in units of duration, that is undone (:func:`_repair_dropouts`; 0: none);
+    ``keep_seen``: the decoder keeps a column that at least this many columns of the
+    grammar's training chains hold (:func:`_may_reject`; 0: off), not counting the chain's
+    own columns when it is one of them (``in_grammar``)."""
     check_denoiser(method)
     _check_margin(margin)
     if not 0 < cell_error < 1:
@@ -418,8 +468,11 @@ def denoise_chain(
     observed = m
     m = _vocabulary_fix(_repair_pairs(_repair_dropouts(m, w, dropout_units)), w, grammar,
                         vocabulary_ratio)
-    src = (_greedy(m, w, sc, cell_error, margin=margin) if method == "greedy"
-           else _viterbi(m, w, sc, cell_error, margin))
+    if keep_seen < 0:
+        raise ParameterError(f"denoise keep seen: expected a count >= 0, got {keep_seen}")
+    seen = _seen_columns(m, grammar, keep_seen, observed if in_grammar else None)
+    src = (_greedy(m, w, sc, cell_error, margin=margin, seen=seen) if method == "greedy"
+           else _viterbi(m, w, sc, cell_error, margin, seen=seen))
     out = m[:, src]
     changed = np.argwhere(out != observed)
     corrections = tuple(
@@ -443,14 +496,19 @@ class CausalDenoiser:
     (or ``None`` when the column is rejected as noise or repeats the last one). Both
     methods decide each column against the last accepted one without looking ahead (a
     stream does not know the future, nor how long the column will last: it counts for
-    ``event_weight`` frames, as a column without duration does offline)."""
+    ``event_weight`` frames, as a column without duration does offline); a column the
+    decoder may not reject offline (:func:`_may_reject`, ``keep_seen``) is kept."""
 
     def __init__(self, grammar: Grammar, method: DenoiseMethod = "greedy",
                  cell_error: float = 0.05, event_weight: float = 4.0,
-                 margin: float = 0.0) -> None:
+                 margin: float = 0.0, keep_seen: int = 0) -> None:
         check_denoiser(method)
         _check_margin(margin)
+        if keep_seen < 0:
+            raise ParameterError(f"denoise keep seen: expected a count >= 0, got {keep_seen}")
         self.margin = float(margin)
+        self.keep_seen = int(keep_seen)
+        self.grammar = grammar
         if not 0 < cell_error < 1:
             raise ParameterError(
                 f"denoise cell error: expected a number in (0, 1), got {cell_error}")
@@ -470,8 +528,9 @@ class CausalDenoiser:
             return None
         if self.method != "none" and self._last is not None:
             both = np.stack((self._last, col), axis=1)
+            seen = _seen_columns(both, self.grammar, self.keep_seen)
             src = _greedy(both, np.full(2, self.event_weight), self.scorer, self.cell_error,
-                          look_ahead=False, margin=self.margin)
+                          look_ahead=False, margin=self.margin, seen=seen)
             if src[1] == 0:
                 return None
         self._last = col

@@ -166,6 +166,10 @@ class Params:
     #: of duration (``denoise_event_seconds``) while present before and after is a tracker
     #: drop-out: its pairs keep the relations of before (0 = off; spec-notes "Denoising").
     denoise_dropout_units: float = 2.0
+    #: Grammar denoising: the event-level decoder keeps a column that at least this many
+    #: columns of the other training chains hold: an event other recordings make is no
+    #: blip of this one (0 = off; spec-notes "Denoising", "What the decoder may reject").
+    denoise_keep_seen: int = 1
     #: Grammar denoising, whole-chain classification: weight of the observed chain's
     #: similarities beside the denoised chain's (2: the observed reading counts twice;
     #: 1: both alike; 0: the denoised chain alone, thesis §4.6, ties still broken by the
@@ -351,7 +355,7 @@ class Params:
                      "departure_distance", "hold_slack", "reach_comotion", "stop_window",
                      "range_noise", "denoise_margin", "denoise_dropout_units",
                      "denoise_observed_weight", "denoise_vocabulary_ratio",
-                     "grammar_prior_weight"):
+                     "denoise_keep_seen", "grammar_prior_weight"):
             if getattr(self, name) < 0:
                 raise ParameterError(
                     f"parameter {name}: expected a number >= 0, got {getattr(self, name)}"

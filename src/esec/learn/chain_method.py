@@ -102,7 +102,9 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     def _params(self) -> Params:
         return self.params if self.params is not None else default_params()
 
-    def _offline(self, sample: Sample) -> Chain:
+    def _offline(self, sample: Sample, training: bool = False) -> Chain:
+        """``sample``'s chain denoised offline; ``training``: it is one of the chains the
+        grammar was learned from (its own columns do not count as other recordings')."""
         if self.denoise == "none":
             return sample.chain
         p = self._params()
@@ -111,6 +113,7 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
             p.denoise_cell_error, sample.n_frames, p.denoise_event_weight, p.denoise_margin,
             fps=sample.fps, event_seconds=p.denoise_event_seconds,
             vocabulary_ratio=p.denoise_vocabulary_ratio, dropout_units=p.denoise_dropout_units,
+            keep_seen=p.denoise_keep_seen, in_grammar=training,
         ).chain
 
     def causal_denoiser(self) -> CausalDenoiser | None:
@@ -122,6 +125,7 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         return CausalDenoiser(
             self.grammar_, self.denoise,  # type: ignore[arg-type]
             p.denoise_cell_error, p.denoise_event_weight, p.denoise_margin,
+            keep_seen=p.denoise_keep_seen,
         )
 
     def fit(self, X: Sequence[Sample], y: Sequence[str] | None = None) -> ChainMethod:
@@ -140,7 +144,7 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
             sec=self.sec, params=self.params, rule=self.rule,
             target_precision=self.target_precision, alignment=self.alignment,
         ).fit(
-            [self._offline(s) for s in samples], labels
+            [self._offline(s, training=True) for s in samples], labels
         )
         self.classifier_: ChainClassifier = self.predictor_.classifier_
         self.classes_: Labels = self.predictor_.classes_

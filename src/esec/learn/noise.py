@@ -86,14 +86,15 @@ def noise_rates(
     noisy: Chain, clean: Chain, n_frames: int, grammar: Grammar, method: DenoiseMethod,
     cell_error: float = 0.05, event_weight: float = 4.0, margin: float = 0.0,
     fps: float | None = None, event_seconds: float = 0.5,
-    vocabulary_ratio: float = 0.0, dropout_units: float = 0.0,
+    vocabulary_ratio: float = 0.0, dropout_units: float = 0.0, keep_seen: int = 0,
 ) -> NoiseRates:
     """False events of ``noisy`` against ``clean`` and what ``method`` detects and corrects
     (``grammar``: learned without ``clean``, e.g. from the noisy chains and the library)."""
     true_columns = {clean.matrix[:, c].tobytes() for c in range(clean.n_columns)}
     den = denoise_chain(noisy, grammar, method, cell_error, n_frames, event_weight, margin,
                         fps=fps, event_seconds=event_seconds,
-                        vocabulary_ratio=vocabulary_ratio, dropout_units=dropout_units)
+                        vocabulary_ratio=vocabulary_ratio, dropout_units=dropout_units,
+                        keep_seen=keep_seen)
     fixed = noisy.matrix.copy()  # the corrected columns, aligned with the noisy ones
     for corr in den.corrections:
         fixed[corr.row, corr.column] = int(corr.after)
@@ -162,5 +163,5 @@ def rates_by_class(
             p.denoise_cell_error, p.denoise_event_weight, p.denoise_margin,
             fps=n.fps, event_seconds=p.denoise_event_seconds,
             vocabulary_ratio=p.denoise_vocabulary_ratio,
-            dropout_units=p.denoise_dropout_units))
+            dropout_units=p.denoise_dropout_units, keep_seen=p.denoise_keep_seen))
     return {k: total_rates(v) for k, v in sorted(out.items())}
