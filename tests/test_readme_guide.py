@@ -48,6 +48,11 @@ def test_the_first_hour_guide_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     # The prose after the commands quotes these two answers.
     assert outputs["classify my_data"].startswith("my_put.json: put_on_top (85.1% similar; next ")
     assert outputs["predict"].startswith("my_put.json: unknown at frame")
+    # "unknown" says how far off it was: the most alike class, at the similarity classify
+    # printed, and the floor it missed.
+    floor = re.search(r"most alike put_on_top, 85\.1% similar against its floor "
+                      r"(\d+\.\d)%\)", outputs["predict"])
+    assert floor is not None and float(floor.group(1)) > 85.1, outputs["predict"]
     assert outputs["validate"] == "my_put.json: ok (6 frames, 4 objects, 2 fps)\n"
     # ... and the thesis' rule's answer, which the prose quotes as the price of no precision.
     assert main(["predict", "my_put.json", "--train", "my_data", "--rule", "thesis"]) == 0

@@ -171,6 +171,7 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
             "action: add --train DIR, or use --rule thesis")
     params = tuning.params()
     docs = []
+    why: dict[str, str] = {}
     with terminal_progress():
         model = chain_model(sec, denoise, params, training_samples(
             train, library, library_dir, params, workers, strict, source.fmt),
@@ -179,6 +180,7 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
         for path in recordings:
             s = _query(path, params, source, strict)
             p = model.predict_early(s)
+            why[path] = _why_unknown(p, getattr(model.predictor_, "floors_", None))
             docs.append({
                 "file": path,
                 "label": p.label,
@@ -214,10 +216,20 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
                        d["rule"], f"by {d['rule']}")
         print(
             f"{d['file']}: {d['label']} at frame {d['decision_frame']} (event column "
-            f"{d['decision_column']}, {how}); prediction power "
+            f"{d['decision_column']}, {how}{why[d['file']]}); prediction power "
             f"{d['prediction_power']:.1f}%; stable from frame {d['stable_from_frame']}"
         )
     return 0
+
+
+def _why_unknown(p: Any, floors: dict[str, float] | None) -> str:
+    """For an "unknown" answer, the most alike trained class, its whole-chain similarity
+    and the floor it missed (both percent), so that a user sees how far off it was."""
+    if p.label != "unknown" or not p.end_scores or not floors:
+        return ""
+    best = max(p.end_scores, key=p.end_scores.get)
+    return (f": most alike {best}, {p.end_scores[best]:.1f}% similar against its floor "
+            f"{floors[best]:.1f}%")
 
 
 def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
