@@ -56,8 +56,10 @@ def test_the_first_hour_guide_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     assert outputs["validate"] == "my_put.json: ok (6 frames, 4 objects, 2 fps)\n"
     # ... and the thesis' rule's answer, which the prose quotes as the price of no precision.
     assert main(["predict", "my_put.json", "--train", "my_data", "--rule", "thesis"]) == 0
-    assert capsys.readouterr().out.startswith(
-        "my_put.json: take_down at frame 0 (event column 1, by similarity)")
+    thesis = capsys.readouterr().out
+    assert thesis.startswith("my_put.json: take_down at frame 0 (event column 1, by similarity)")
+    # The guess moved on after that early decision: no "stable from frame" is claimed.
+    assert thesis.rstrip().endswith("the running guess ended on put_on_top"), thesis
     assert "take_down at frame 0, wrong" in README.read_text(encoding="utf-8")
     # In Python, the front door's similarity is the figure the command printed, and the
     # thesis' measure by name the README's other figure ("75.9 % by ... eq. 5").

@@ -214,10 +214,14 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
                    "withdrawn": f"decided {d['withdrawn']} early, withdrawn at the end: "
                                 "the whole chain is like no trained action"}.get(
                        d["rule"], f"by {d['rule']}")
+        last = d["trajectory"][-1]["label"] if d["trajectory"] else None
+        # "Stable from" is only said of a guess that stayed on the answer to the end.
+        stable = (f"stable from frame {d['stable_from_frame']}" if last == d["label"]
+                  else f"the running guess ended on {last}" if last else "no event column")
         print(
             f"{d['file']}: {d['label']} at frame {d['decision_frame']} (event column "
             f"{d['decision_column']}, {how}{why[d['file']]}); prediction power "
-            f"{d['prediction_power']:.1f}%; stable from frame {d['stable_from_frame']}"
+            f"{d['prediction_power']:.1f}%; {stable}"
         )
     return 0
 
