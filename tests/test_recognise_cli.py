@@ -167,6 +167,20 @@ def test_evaluate_json_shape_and_methods(dataset: Path,
     assert doc["methods"]["esec"]["tests"] == 6
 
 
+def test_evaluate_warns_of_test_classes_never_trained(
+        dataset: Path, queries: Path, tmp_path: Path,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    train = tmp_path / "train"
+    shutil.copytree(dataset, train, ignore=shutil.ignore_patterns("take_down"))
+    code, _, err = _run(["evaluate", "--train", str(train), "--test", str(queries),
+                         "--rule", "thesis", "--workers", "1"], capsys)
+    assert code == 0
+    assert f"{queries}: test class(es) take_down not in the training data {train}" in err
+    code, _, err = _run(["evaluate", "--train", str(dataset), "--test", str(queries),
+                         "--rule", "thesis", "--workers", "1"], capsys)
+    assert code == 0 and "not in the training data" not in err
+
+
 def test_evaluate_with_train_and_test_folders_and_report(
     dataset: Path, queries: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -392,6 +392,12 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
                 check_dataset(test, strict)
             tr = load(train)
             te = load(test)
+            unseen = sorted({s.label for s in te} - {s.label for s in tr})
+            if unseen:
+                # They count in the accuracy like every test recording: say so, or the
+                # figure reads as if every class had been trained.
+                warn(f"{test}: test class(es) {', '.join(unseen)} not in the training data "
+                     f"{train}: they can only be named wrong or \"unknown\"")
             samples = tr + te
             splits = [(np.arange(len(tr)), np.arange(len(tr), len(samples)))]
             setup = {"train": train, "test": test}
