@@ -181,6 +181,16 @@ def test_a_truncated_file_is_called_truncated(tmp_path: Path,
         code, out, err = run(capsys, "validate", path)
         assert code == 2 and out == "" and err.count("\n") == 1
         assert err.startswith(f"esec: error: {path}: line ") and "truncated?" in err
+        # The sentence is whole (json's own "Unterminated string starting at" is not).
+        assert not err.rstrip().endswith(" at"), err
+        if name == "in_a_string.json":
+            assert err.rstrip().endswith("a string that begins here is never closed")
+    # A file that is no JSON at all (a CSV export, say) is told where other layouts go.
+    csv = tmp_path / "boxes.csv"
+    csv.write_text("frame,id,x0,y0,z0,x1,y1,z1\n0,hand,0,0,0,1,1,1\n")
+    code, _, err = run(capsys, "validate", csv)
+    assert code == 2 and err.count("\n") == 1
+    assert "invalid JSON" in err and "not a JSON document" in err and "--from" in err
     # An error in the middle of a file is not called a truncation.
     broken = tmp_path / "broken.json"
     broken.write_text(whole.replace('"fps"', '"fps" "', 1))

@@ -330,8 +330,13 @@ def load_json(raw: bytes, file: str, limits: Limits | None = None,
         # An error at the very end of the text means the document stops early: say so,
         # since "Expecting ',' delimiter" does not suggest a truncated file.
         ends = not text[exc.pos:].strip() or exc.msg.startswith("Unterminated string")
-        what = (f"the file ends before the JSON does (truncated?): {exc.msg}" if ends
-                else exc.msg)
+        # json's "Unterminated string starting at" leaves its place to the line and column.
+        msg = ("a string that begins here is never closed"
+               if exc.msg.startswith("Unterminated string") else exc.msg)
+        if exc.pos == 0 and not ends:
+            msg += (" (not a JSON document; recordings of other layouts are read with"
+                    " --from, as in `esec convert --from kit-bimanual`)")
+        what = f"the file ends before the JSON does (truncated?): {msg}" if ends else msg
         raise RecordingError(
             file, f"line {exc.lineno}, column {exc.colno}", f"invalid JSON: {what}"
         ) from None
