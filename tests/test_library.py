@@ -424,6 +424,22 @@ def test_cli_show(cli: object, capsys: pytest.CaptureFixture[str]) -> None:
     assert "tn 1,G" in out and "4) The hand starts pushing" in out
 
 
+def test_cli_show_esec_prints_a_file_that_reads_back(cli: object, tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    # A template for a user's own --library-dir action: the printed file reads back as the
+    # packaged action and passes `esec library check`.
+    assert esec.cli.main(["library", "show", "chop", "--esec"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("format: esec.library/1\n")
+    back = action_from_text(text, "chop.esec")
+    assert back.chain.equals(action("chop").chain) and back.events == action("chop").events
+    (tmp_path / "19_chop.esec").write_text(text)
+    assert esec.cli.main(["library", "check", str(tmp_path)]) == 0
+    capsys.readouterr()
+    assert esec.cli.main(["library", "show", "chop", "--esec", "--json"]) == 2
+    assert "not both" in capsys.readouterr().err
+
+
 def test_cli_errors(cli: object, capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     assert esec.cli.main(["library", "show", "slice"]) == 2
     err = capsys.readouterr().err

@@ -15,7 +15,7 @@ from esec.cli._common import (
     print_table,
 )
 from esec.errors import ChainError
-from esec.library import LibraryAction, action, read_action, read_library
+from esec.library import LibraryAction, action, action_to_text, read_action, read_library
 
 __all__ = ["action_to_json", "register"]
 
@@ -60,10 +60,15 @@ def list_actions(as_json: bool, library: LibrarySource) -> int:
 @library_group.command("show", short_help="print one action's chain and event sentences")
 @click.argument("name", metavar="NAME")
 @json_option("print the esec.chain/1 JSON (as 'esec extract') plus metadata")
+@click.option("--esec", "as_file", is_flag=True,
+              help="print the action's .esec file (format esec.library/1: a template for "
+                   "your own --library-dir actions)")
 @library_folder_option
-def show(name: str, as_json: bool, library: LibrarySource) -> int:
+def show(name: str, as_json: bool, as_file: bool, library: LibrarySource) -> int:
     """Print one action's ideal chain (see 'esec library list' for the names) and the
     thesis' sentence for each of its events."""
+    if as_json and as_file:
+        raise click.UsageError("give --json or --esec, not both")
     if library.folder is not None:
         lib = library.actions()
         if name not in lib:
@@ -76,6 +81,9 @@ def show(name: str, as_json: bool, library: LibrarySource) -> int:
         act = action(name)
     if as_json:
         emit_json(action_to_json(act), indent=1)
+        return 0
+    if as_file:
+        print(action_to_text(act), end="")
         return 0
     print(
         f"{act.number}. {act.title} ({act.name}) — {act.group}/{act.subgroup}, "
