@@ -240,3 +240,12 @@ def test_tracker_skips_unchanged_frames_but_stays_exact() -> None:
     tr = RoleTracker(["hand", "table", "a", "b"], [None] * 4, 0, 1)
     got = [tr.step(f, t[f], vis[f], np.ones(4)) for f in range(6)]
     assert got[3] == [("1", 2)] and all(not g for k, g in enumerate(got) if k != 3)
+
+
+def test_a_hand_alone_is_told_as_such_when_no_ground_can_be_inferred() -> None:
+    boxes = np.array([[0.0, 0, 0, 0.1, 0.1, 0.1], [1.0, 1, 1, 1.1, 1.1, 1.1]])
+    ground, how = ground_from_frame(boxes, np.array([True, False]), np.zeros(1, np.int8),
+                                    exclude=0)
+    assert ground is None and how == "no visible object besides the hand in the first frame"
+    ground, how = ground_from_frame(boxes, np.array([False, False]), np.zeros(1, np.int8))
+    assert ground is None and how == "no visible object in the first frame"

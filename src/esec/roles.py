@@ -149,7 +149,8 @@ def ground_from_frame(
         vis[exclude] = False
     candidates = np.flatnonzero(vis)
     if candidates.size == 0:
-        return None, "no visible object in the first frame"
+        return None, ("no visible object besides the hand in the first frame" if exclude
+                      is not None else "no visible object in the first frame")
     tm = _touch_matrix(touch, n)
     centre_z = 0.5 * (b[:, 2] + b[:, 5])
     # supported[g, o]: o touches g and rests above g's top face.
