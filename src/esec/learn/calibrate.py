@@ -374,7 +374,7 @@ def cv_trajectories(
             f"calibrated rule: class {few[0]!r} has {counts[few[0]]} training recording(s); "
             "its belief, threshold and floor are fitted by cross-validation on the training "
             "data and need at least 2 per class: train on more recordings, or use the "
-            "thesis' rule (--rule thesis; rule='thesis')"
+            'thesis\' rule (--rule thesis; in Python, rule="thesis")'
         )
     k = max(2, min(int(n_splits), min(counts.values())))
     folds = StratifiedKFold(n_splits=k, shuffle=True, random_state=random_state)
