@@ -284,11 +284,13 @@ the test now costs about 0.06 ms/frame instead of 0.35.
   centre and displacement (`take`, three times faster than fancy indexing); the static and
   dynamic decisions by one lookup in tables of their 128 and 64 answers, built by the
   decision functions themselves. Cluttered scenes: the centre bound is redone only for the
-  pairs of objects that moved, and once the same pairs have been computed for longer than
-  the minimum duration and the trend window with every object seen, only their entries of
-  the states, the minimum duration and the codes are written (the others would be written
-  as they are). Codes and chains are bit-identical to the straightforward form (batch and
-  stream, every profile).
+  pairs of objects that moved (when one object moved, the hand among resting objects,
+  from its partners' rows and the half diagonals kept per object), and once the same pairs
+  have been computed for longer than the minimum duration and the trend window with every
+  object seen, only their entries of the states, the minimum duration and the accepted
+  triples are written (the others would be written as they are), and the codes are
+  unpacked from the accepted triples in one lookup each. Codes and chains are
+  bit-identical to the straightforward form (batch and stream, every profile).
 - Shaking test (`esec.shaking`, the robust profile's trend rule): one state machine per
   zigzag (the greatest sample and the greatest negative since its leg began, the leg's
   start, the longest leg, four flags), fed one sample at a time with a handful of numpy

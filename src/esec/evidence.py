@@ -1024,15 +1024,19 @@ class RobustTracker:
         self._bound_boxes: Floats | None = None
         self._bound_reach = 0.0
         self._bound_hit = np.zeros(n_pairs, dtype=np.bool_)
+        self._half = np.zeros(n)  # per object, half its box diagonal (of _bound_boxes)
         self._pairs_of = [np.flatnonzero((self._i == o) | (self._j == o)) for o in range(n)]
+        # Per object, the other object of each of its pairs (the order of _pairs_of).
+        self._partners = [np.where(self._i.take(k) == o, self._j.take(k), self._i.take(k))
+                          for o, k in enumerate(self._pairs_of)]
         self._per_c: tuple[Ints, Ints, Ints, Bools, Bools] | None = None
         self._calm_since = 0
-        self._codes: tuple[Codes, Codes, Codes] | None = None
         self._dwell_frames = p.duration_frames(fps)
         self._last: npt.NDArray[np.int16] | None = None
         self._last_presence = np.zeros(n_pairs, dtype=np.bool_)
         self._run = np.zeros(n_pairs, dtype=np.int64)
-        self._out = np.zeros(n_pairs, dtype=np.int16)
+        # The accepted packed triples (intp: the index type of the lookups that unpack them).
+        self._out = np.zeros(n_pairs, dtype=np.intp)
         self._clouds = CloudCache()
         self._since = np.full(n, 1 << 30, dtype=np.int64)
         self._held_box = np.full((n, 6), np.nan)
@@ -1090,6 +1094,7 @@ class RobustTracker:
         i, j = self._i, self._j
         before = self._bound_boxes
         k: Ints | None = None
+        moved: Ints | None = None
         if before is not None and reach == self._bound_reach:
             moved = (smooth != before).any(axis=1).nonzero()[0]  # NaN rows count as moved
             if moved.size == 1:
@@ -1098,13 +1103,30 @@ class RobustTracker:
                 k = (np.concatenate([self._pairs_of[o] for o in moved.tolist()])
                      if moved.size else moved)
         self._bound_boxes, self._bound_reach = smooth, reach
-        ik, jk = (i, j) if k is None else (i.take(k), j.take(k))
-        # Centres further apart than the radius and than the two half diagonals plus
-        # the reach cannot be neighbours nor near (|c_i - c_j| <= h_i + gap + h_j).
-        half = 0.5 * _norm(smooth[:, 3:] - smooth[:, :3])
-        d = cen.take(ik, axis=0) - cen.take(jk, axis=0)
+        radius = self.p.neighbour_radius
+        if moved is not None and moved.size == 1:
+            # One object moved (a hand among resting objects): its half diagonal, the
+            # others' kept, and its pairs' bounds from its partners' rows (the same
+            # numbers: the centre offset's sign does not change its square).
+            o = int(moved[0])
+            lx, ly, lz, hx, hy, hz = smooth[o].tolist()
+            ex, ey, ez = hx - lx, hy - ly, hz - lz
+            half_o = 0.5 * math.sqrt(ex * ex + ey * ey + ez * ez)
+            self._half[o] = half_o
+            q = self._partners[o]
+            d = cen.take(q, axis=0) - cen[o]
+            bound = self._half.take(q)
+            bound += half_o
+        else:
+            ik, jk = (i, j) if k is None else (i.take(k), j.take(k))
+            # Centres further apart than the radius and than the two half diagonals plus
+            # the reach cannot be neighbours nor near (|c_i - c_j| <= h_i + gap + h_j).
+            half = self._half = 0.5 * _norm(smooth[:, 3:] - smooth[:, :3])
+            d = cen.take(ik, axis=0) - cen.take(jk, axis=0)
+            bound = half.take(ik) + half.take(jk)
+        bound += reach
+        np.maximum(bound, radius, out=bound)
         dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
-        bound = np.maximum(half.take(ik) + half.take(jk) + reach, self.p.neighbour_radius)
         bound *= 1 + 1e-9
         hit = (dx * dx + dy * dy + dz * dz) <= bound * bound
         if k is None:
@@ -1420,7 +1442,7 @@ class RobustTracker:
         presence = (~both_all | destroyed) if (any_destroyed or not v_all) else self._no_pairs
         if self._last is None or self._dwell_frames <= 1:
             self._run = np.ones(packed.shape, dtype=np.int64)
-            self._out = packed.copy()
+            self._out = packed.astype(np.intp)
         else:
             # run + 1 where the triple is the one of the frame before, else 1.
             run = self._run
@@ -1433,17 +1455,14 @@ class RobustTracker:
         self._last = packed
         self._last_presence = presence
         out = self._out
-        codes = _UNPACK[0].take(out), _UNPACK[1].take(out), _UNPACK[2].take(out)
-        if not full:  # kept for the quiet frames to come, which update their entries
-            self._codes = codes[0].copy(), codes[1].copy(), codes[2].copy()
-        return codes
+        return _UNPACK[0].take(out), _UNPACK[1].take(out), _UNPACK[2].take(out)
 
     def _quiet_codes(self, c: Ints, held: _Held, gc: Bools, ma: Bools,
                      packed: npt.NDArray[np.int16]) -> tuple[Codes, Codes, Codes]:
         """The end of :meth:`push` in a quiet frame: the computed pairs ``c`` update their
         entries of the states, the minimum duration and the codes in place (the others
         would be written as they are)."""
-        assert self._last is not None and self._codes is not None
+        assert self._last is not None
         state = self._state
         state.near[c] = held.near
         state.held[c] = held.held
@@ -1459,9 +1478,6 @@ class RobustTracker:
             out = np.where(run >= self._dwell_frames, packed, self._out.take(c))
             self._run[c] = run
         self._last[c] = packed
-        self._out[c] = out
-        t, s, d = self._codes
-        t[c] = _UNPACK[0].take(out)
-        s[c] = _UNPACK[1].take(out)
-        d[c] = _UNPACK[2].take(out)
-        return t.copy(), s.copy(), d.copy()
+        acc = self._out
+        acc[c] = out
+        return _UNPACK[0].take(acc), _UNPACK[1].take(acc), _UNPACK[2].take(acc)
