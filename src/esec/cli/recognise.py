@@ -171,6 +171,7 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
             "action: add --train DIR, or use --rule thesis")
     params = tuning.params()
     docs = []
+    why: dict[str, str] = {}
     with terminal_progress():
         model = chain_model(sec, denoise, params, training_samples(
             train, library, library_dir, params, workers, strict, source.fmt),
@@ -179,6 +180,7 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
         for path in recordings:
             s = _query(path, params, source, strict)
             p = model.predict_early(s)
+            why[path] = _why_unknown(p, getattr(model.predictor_, "floors_", None))
             docs.append({
                 "file": path,
                 "label": p.label,
@@ -212,12 +214,26 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
                    "withdrawn": f"decided {d['withdrawn']} early, withdrawn at the end: "
                                 "the whole chain is like no trained action"}.get(
                        d["rule"], f"by {d['rule']}")
+        last = d["trajectory"][-1]["label"] if d["trajectory"] else None
+        # "Stable from" is only said of a guess that stayed on the answer to the end.
+        stable = (f"stable from frame {d['stable_from_frame']}" if last == d["label"]
+                  else f"the running guess ended on {last}" if last else "no event column")
         print(
             f"{d['file']}: {d['label']} at frame {d['decision_frame']} (event column "
-            f"{d['decision_column']}, {how}); prediction power "
-            f"{d['prediction_power']:.1f}%; stable from frame {d['stable_from_frame']}"
+            f"{d['decision_column']}, {how}{why[d['file']]}); prediction power "
+            f"{d['prediction_power']:.1f}%; {stable}"
         )
     return 0
+
+
+def _why_unknown(p: Any, floors: dict[str, float] | None) -> str:
+    """For an "unknown" answer, the most alike trained class, its whole-chain similarity
+    and the floor it missed (both percent), so that a user sees how far off it was."""
+    if p.label != "unknown" or not p.end_scores or not floors:
+        return ""
+    best = max(p.end_scores, key=p.end_scores.get)
+    return (f": most alike {best}, {p.end_scores[best]:.1f}% similar against its floor "
+            f"{floors[best]:.1f}%")
 
 
 def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
@@ -376,6 +392,12 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
                 check_dataset(test, strict)
             tr = load(train)
             te = load(test)
+            unseen = sorted({s.label for s in te} - {s.label for s in tr})
+            if unseen:
+                # They count in the accuracy like every test recording: say so, or the
+                # figure reads as if every class had been trained.
+                warn(f"{test}: test class(es) {', '.join(unseen)} not in the training data "
+                     f"{train}: they can only be named wrong or \"unknown\"")
             samples = tr + te
             splits = [(np.arange(len(tr)), np.arange(len(tr), len(samples)))]
             setup = {"train": train, "test": test}
