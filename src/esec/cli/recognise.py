@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -38,6 +38,9 @@ from esec.cli._common import (
 )
 from esec.errors import DatasetError, ParameterError
 from esec.params import Params
+
+if TYPE_CHECKING:  # the CLI imports the learner only when a command runs
+    from esec.learn.predict import Prediction
 
 __all__ = ["register"]
 
@@ -226,14 +229,13 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
     return 0
 
 
-def _why_unknown(p: Any, floors: dict[str, float] | None) -> str:
+def _why_unknown(p: Prediction, floors: dict[str, float] | None) -> str:
     """For an "unknown" answer, the most alike trained class, its whole-chain similarity
     and the floor it missed (both percent), so that a user sees how far off it was."""
     if p.label != "unknown" or not p.end_scores or not floors:
         return ""
-    best = max(p.end_scores, key=p.end_scores.get)
-    return (f": most alike {best}, {p.end_scores[best]:.1f}% similar against its floor "
-            f"{floors[best]:.1f}%")
+    best, score = max(p.end_scores.items(), key=lambda kv: kv[1])
+    return f": most alike {best}, {score:.1f}% similar against its floor {floors[best]:.1f}%"
 
 
 def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
