@@ -338,19 +338,31 @@ def _check_margin(margin: float) -> None:
         raise ParameterError(f"denoise margin: expected a number >= 0, got {margin}")
 
 
+def _check_keep_seen(keep_seen: int) -> None:
+    if keep_seen < 0:
+        raise ParameterError(f"denoise keep seen: expected a count >= 0, got {keep_seen}")
+
+
 def _reject_cost(d: npt.ArrayLike, w: float, cell_error: float) -> npt.NDArray[np.float64]:
     return np.asarray(d, dtype=np.float64) * w * float(np.log(cell_error))
 
 
+def _brings_u(kept: npt.NDArray[np.intp], obs: npt.NDArray[np.intp]) -> npt.NDArray[np.bool_]:
+    """Per kept column ``kept (rows, k)``: whether rejecting the observed column ``obs
+    (rows, 1)`` in its favour would bring a U where the observation has none."""
+    out: npt.NDArray[np.bool_] = np.any((kept == _U) & (obs != _U), axis=0)
+    return out
+
+
 def _may_reject(kept: npt.NDArray[np.intp], obs: npt.NDArray[np.intp], seen: bool) -> bool:
-    """Whether observed column ``obs`` may be rejected in favour of the kept column
-    ``kept``: not when that would bring a U where the observation has none (a pair whose
-    objects are known does not become unknown again; the kept column is from before they
-    were seen), nor when the column is an event other training recordings make
-    (``seen``, :func:`_seen_columns`): the decoder's evidence, the row grammar, cannot
-    tell a rare true event from a blip, and noise of one recording is not another's
-    event."""
-    return not seen and not bool(np.any((kept == _U) & (obs != _U)))
+    """Whether observed column ``obs (rows, 1)`` may be rejected in favour of the kept
+    column ``kept (rows, 1)``: not when that would bring a U where the observation has
+    none (:func:`_brings_u`: a pair whose objects are known does not become unknown again;
+    the kept column is from before they were seen), nor when the column is an event other
+    training recordings make (``seen``, :func:`_seen_columns`): the decoder's evidence,
+    the row grammar, cannot tell a rare true event from a blip, and noise of one recording
+    is not another's event."""
+    return not seen and not bool(_brings_u(kept, obs)[0])
 
 
 def _seen_columns(m: npt.NDArray[np.intp], grammar: Grammar, min_seen: int,
@@ -383,7 +395,7 @@ def _greedy(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], sc: _Scorer,
     last = 0
     for c in range(1, n):
         a, obs = m[:, last:last + 1], m[:, c:c + 1]
-        if not _may_reject(a[:, 0], obs[:, 0], seen[c] if seen is not None else False):
+        if not _may_reject(a, obs, seen[c] if seen is not None else False):
             last = c
             continue
         keep = float(sc.step(a, obs)[0])
@@ -419,8 +431,7 @@ def _viterbi(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64], sc: _Scorer,
         if seen is not None and seen[c]:
             best[js] = -np.inf
         else:
-            new_u = np.any((m[:, js] == _U) & (m[:, c:c + 1] != _U), axis=0)
-            best[js[new_u]] = -np.inf
+            best[js[_brings_u(m[:, js], m[:, c:c + 1])]] = -np.inf
         best[c] = cand[k]
         if lo > 0:
             best[lo - 1] = -np.inf
@@ -468,8 +479,7 @@ def denoise_chain(
     observed = m
     m = _vocabulary_fix(_repair_pairs(_repair_dropouts(m, w, dropout_units)), w, grammar,
                         vocabulary_ratio)
-    if keep_seen < 0:
-        raise ParameterError(f"denoise keep seen: expected a count >= 0, got {keep_seen}")
+    _check_keep_seen(keep_seen)
     seen = _seen_columns(m, grammar, keep_seen, observed if in_grammar else None)
     src = (_greedy(m, w, sc, cell_error, margin=margin, seen=seen) if method == "greedy"
            else _viterbi(m, w, sc, cell_error, margin, seen=seen))
@@ -504,8 +514,7 @@ class CausalDenoiser:
                  margin: float = 0.0, keep_seen: int = 0) -> None:
         check_denoiser(method)
         _check_margin(margin)
-        if keep_seen < 0:
-            raise ParameterError(f"denoise keep seen: expected a count >= 0, got {keep_seen}")
+        _check_keep_seen(keep_seen)
         self.margin = float(margin)
         self.keep_seen = int(keep_seen)
         self.grammar = grammar
@@ -528,7 +537,8 @@ class CausalDenoiser:
             return None
         if self.method != "none" and self._last is not None:
             both = np.stack((self._last, col), axis=1)
-            seen = _seen_columns(both, self.grammar, self.keep_seen)
+            # Only the new column can be rejected: only it is looked up.
+            seen = np.r_[False, _seen_columns(col[:, None], self.grammar, self.keep_seen)]
             src = _greedy(both, np.full(2, self.event_weight), self.scorer, self.cell_error,
                           look_ahead=False, margin=self.margin, seen=seen)
             if src[1] == 0:
