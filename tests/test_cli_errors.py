@@ -82,7 +82,8 @@ def test_validate_many_files_reports_each(tmp_path: Path) -> None:
 
 
 def test_validate_directory_and_not_gzip(tmp_path: Path) -> None:
-    assert_one_error_line(esec("validate", tmp_path), str(tmp_path), "is a directory")
+    # A folder is a data set: an empty one has no recordings to check.
+    assert_one_error_line(esec("validate", tmp_path), str(tmp_path), "no recordings")
     fake = tmp_path / "r.json.gz"
     fake.write_text(GOOD.read_text())
     assert_one_error_line(esec("validate", fake), str(fake), "not a valid gzip file")

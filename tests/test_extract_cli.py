@@ -130,3 +130,43 @@ def test_undeclared_roles_are_inferred_and_reported(
     assert got["roles"]["hand"] == "hand" and got["roles"]["ground"] == "table"
     assert got["how"]["hand"].startswith("inferred") and got["how"]["ground"].startswith(
         "inferred")
+
+
+def test_esec_writes_a_library_file_of_the_extracted_chain(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    from esec.library import read_action, read_library
+
+    code, out, err = run(capsys, "extract", str(EXAMPLE), "--esec")
+    assert code == 0 and err == ""
+    lib = tmp_path / "mine"
+    lib.mkdir()
+    (lib / "put_on_top.esec").write_text(out)
+    act = read_action(lib / "put_on_top.esec")
+    want = extraction_from_recording(read_recording(EXAMPLE), Params()).chain
+    assert act.name == "put_on_top" and act.chain.equals(want)
+    assert act.number == 0 and act.group == "" and "put_on_top.json" in act.source
+    assert len(act.events) == want.n_columns and act.events[0] == "the scene at the start"
+    # A second action of one's own, named on the command line: both load, numbered after
+    # any numbered action, and classify against them.
+    code, out, _ = run(capsys, "extract", str(EXAMPLE), "--esec", "--name", "my_stack")
+    (lib / "my_stack.esec").write_text(out)
+    assert [(a.name, a.number) for a in read_library(lib).values()] == [
+        ("my_stack", 1), ("put_on_top", 2)]
+    code, out, _ = run(capsys, "classify", str(EXAMPLE), "--library-dir", str(lib))
+    assert code == 0 and "100.0% similar" in out
+
+
+def test_esec_refuses_what_it_cannot_write(capsys: pytest.CaptureFixture[str],
+                                           tmp_path: Path) -> None:
+    for extra in (["--json"], ["--sec"]):
+        code, out, err = run(capsys, "extract", str(EXAMPLE), "--esec", *extra)
+        assert code == 2 and out == "" and "--esec" in err and len(err.splitlines()) == 1
+    code, out, err = run(capsys, "extract", str(EXAMPLE), "--name", "x")
+    assert code == 2 and "--name" in err
+    code, out, err = run(capsys, "extract", str(EXAMPLE), "--esec", "--name", "Not Valid")
+    assert code == 2 and out == "" and "lower-case identifier" in err
+    # The JSON form saved as .esec is named for what it is.
+    code, out, _ = run(capsys, "extract", str(EXAMPLE), "--json")
+    (tmp_path / "x.esec").write_text(out)
+    code, _, err = run(capsys, "classify", str(EXAMPLE), "--library-dir", str(tmp_path))
+    assert code == 2 and "esec extract RECORDING --esec" in err and len(err) < 300

@@ -333,8 +333,10 @@ def test_parse_errors_name_file_and_line(startswith: str, new: str, message: str
 
 def test_parse_errors_without_a_line() -> None:
     text = _text()
-    with pytest.raises(ChainError, match=r"^my.esec: missing header 'title'"):
-        action_from_text(text.replace("title: Push/Pull\n", ""), "my.esec")
+    with pytest.raises(ChainError, match=r"^my.esec: missing header 'columns'"):
+        action_from_text(text.replace("columns: 6\n", ""), "my.esec")
+    with pytest.raises(ChainError, match=r"^my.esec:\d+: group given without subgroup"):
+        action_from_text(text.replace("subgroup: rearrange\n", ""), "my.esec")
     with pytest.raises(ChainError, match=r"^my.esec: missing section 'events'"):
         action_from_text(text.split("events")[0], "my.esec")
     body = text.split("\nevents\n")[0] + "\nevents\n1 a\n2 b\n"

@@ -317,7 +317,7 @@ def test_evaluate_curve_table_plot_and_fractions(
     plot = tmp_path / "curve.svg"
     code, out, _ = _run(["evaluate", "--train", str(dataset), "--test", str(queries),
                          "--plot", str(plot), "--workers", "1"], capsys)
-    assert code == 0 and "earliness/accuracy over belief thresholds" in out
+    assert code == 0 and "earliness/accuracy of esec over belief thresholds" in out
     assert "fitted" in out and plot.read_bytes().lstrip().startswith(b"<?xml")
     code, out, _ = _run(["evaluate", "--train", str(dataset), "--test", str(queries),
                          "--json", "--workers", "1"], capsys)
@@ -354,3 +354,11 @@ def test_the_commands_default_alignment_is_the_librarys() -> None:
                      if isinstance(p, click.Option) and p.name == "alignment"]
         assert option.default == DEFAULT_ALIGNMENT, command.name
     assert ChainClassifier().alignment == ChainMethod().alignment == DEFAULT_ALIGNMENT
+
+
+def test_curve_labels_of_nearby_points_do_not_overprint() -> None:
+    from esec.report.evaluation import _room
+
+    placed = [(40.0, 80.0)]
+    assert not _room(placed, 42.0, 81.0)  # another curve's label on the same spot
+    assert _room(placed, 50.0, 81.0) and _room(placed, 41.0, 90.0)

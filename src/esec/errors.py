@@ -14,6 +14,7 @@ __all__ = [
     "LimitError",
     "ParameterError",
     "RecordingError",
+    "SkippedFileWarning",
     "StudyError",
     "one_line",
     "shorten",
@@ -110,3 +111,9 @@ class StudyError(EsecError, ValueError):
 
     def __reduce__(self) -> tuple[type[StudyError], tuple[str, int, str]]:
         return type(self), (self.file, self.line, self.message)
+
+
+class SkippedFileWarning(UserWarning):
+    """A file of a data set folder was left out because it is plainly not a recording
+    (notes or another program's JSON beside the recordings); the message names it and
+    why. The CLI prints it as one ``esec: warning:`` line."""

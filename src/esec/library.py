@@ -27,14 +27,18 @@ Each action is one text file ``NN_name.esec`` (format ``esec.library/1``)::
     1  The hand is far away.
     2  ...                (one sentence per column)
 
-Files are parsed strictly: every error names the file and the line.
+Files are parsed strictly: every error names the file and the line. ``format``, ``name``
+and ``columns`` are required; an action of one's own may leave out ``number`` (numbered
+after the others), ``title`` (the name), ``group`` with ``subgroup`` (ungrouped) and
+``source``. ``esec extract RECORDING --esec`` writes such a file from a recording's chain
+(:func:`action_from_chain`).
 """
 
 from __future__ import annotations
 
 import re
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import StrEnum
 from functools import lru_cache
 from importlib import resources
@@ -45,7 +49,7 @@ import numpy as np
 
 from esec.chain import ASPECT_PREFIX, N_PAIRS, N_ROWS, PAIRS, Chain
 from esec.consistency import validate_chain
-from esec.errors import ChainError
+from esec.errors import ChainError, shorten
 from esec.symbols import Aspect, allowed, parse_symbol
 
 __all__ = [
@@ -55,6 +59,7 @@ __all__ = [
     "LibraryAction",
     "Subgroup",
     "action",
+    "action_from_chain",
     "action_from_text",
     "action_to_text",
     "library_chains",
@@ -74,6 +79,10 @@ _HEADER_KEYS: Final = (
     "source",
     "columns",
 )
+#: The headers every file must have; the others are optional (an action of your own
+#: needs no thesis number or group: ``number`` is then given by :func:`read_library`,
+#: ``title`` is the name, ``group``/``subgroup`` are "" and ``source`` is "").
+_REQUIRED_KEYS: Final = ("format", "name", "columns")
 _SECTIONS: Final = ("touch", "static", "dynamic", "events")
 _NAME_RE: Final = re.compile(r"[a-z][a-z0-9_]*\Z")
 _PAIR_LABELS: Final = tuple(f"{a},{b}" for a, b in PAIRS)
@@ -111,10 +120,10 @@ class LibraryAction:
     """One ideal action of the library."""
 
     name: str  #: lower-case identifier, e.g. ``put_on_top``
-    number: int  #: number in the thesis' list of 35 (Fig. 9 caption)
+    number: int  #: number in the thesis' list of 35 (Fig. 9 caption); 0: not numbered
     title: str  #: the thesis' name, e.g. "Put over (hide)"
-    group: str  #: a :class:`Group` value
-    subgroup: str  #: a :class:`Subgroup` value
+    group: str  #: a :class:`Group` value, "" for an ungrouped action of one's own
+    subgroup: str  #: a :class:`Subgroup` value, "" with group ""
     chain: Chain  #: the 30-row ideal ESEC, ``chain.name == name``
     events: tuple[str, ...]  #: one short sentence per column
     source: str  #: "thesis Fig. 5.23" or "authored: <how derived>"
@@ -152,12 +161,17 @@ def action_from_text(text: str, source: str = "<text>") -> LibraryAction:
         if section is None:
             key, sep, value = line.partition(":")
             key = key.strip()
+            if line.startswith(("{", "[")):
+                raise _fail(source, lineno, "this is JSON (the chain of 'esec extract "
+                            "--json'?), not a library file: write one with 'esec extract "
+                            "RECORDING --esec'")
             if not sep or key not in _HEADER_KEYS:
                 raise _fail(
                     source,
                     lineno,
                     f"expected a header 'key: value' with key one of "
-                    f"{', '.join(_HEADER_KEYS)}, or the section 'touch'; got {line!r}",
+                    f"{', '.join(_HEADER_KEYS)}, or the section 'touch'; got "
+                    f"{shorten(line, 60)!r}",
                 )
             if key in header:
                 raise _fail(source, lineno, f"header {key!r} given twice")
@@ -175,9 +189,13 @@ def action_from_text(text: str, source: str = "<text>") -> LibraryAction:
                 label, parts = label + parts[1], [label + parts[1], *parts[2:]]
             rows[section].append((label, parts[1:], lineno))
 
-    missing = [k for k in _HEADER_KEYS if k not in header]
+    missing = [k for k in _REQUIRED_KEYS if k not in header]
     if missing:
         raise _fail(source, None, f"missing header {missing[0]!r}")
+    if ("group" in header) != ("subgroup" in header):
+        given, absent = ("group", "subgroup") if "group" in header else ("subgroup", "group")
+        raise _fail(source, header[given][1], f"{given} given without {absent}; give both "
+                    "or neither (an ungrouped action)")
     if len(seen) < len(_SECTIONS):
         raise _fail(source, None, f"missing section {_SECTIONS[len(seen)]!r}")
     fmt, line_no = header["format"]
@@ -186,39 +204,17 @@ def action_from_text(text: str, source: str = "<text>") -> LibraryAction:
     name, line_no = header["name"]
     if not _NAME_RE.match(name):
         raise _fail(source, line_no, f"name: expected a lower-case identifier, got {name!r}")
-    number_text, line_no = header["number"]
-    if not number_text.isdigit() or int(number_text) < 1:
+    number_text, line_no = header.get("number", ("0", 0))
+    if "number" in header and (not number_text.isdigit() or int(number_text) < 1):
         raise _fail(source, line_no, f"number: expected a positive integer, got {number_text!r}")
     cols_text, cols_line = header["columns"]
     if not cols_text.isdigit() or int(cols_text) < 1:
         raise _fail(source, cols_line, f"columns: expected a positive integer, got {cols_text!r}")
     n_cols = int(cols_text)
-    group_text, line_no = header["group"]
-    try:
-        group = Group(group_text)
-    except ValueError:
-        raise _fail(
-            source,
-            line_no,
-            f"group: expected one of {', '.join(g.value for g in Group)}, got {group_text!r}",
-        ) from None
-    sub_text, line_no = header["subgroup"]
-    try:
-        subgroup = Subgroup(sub_text)
-    except ValueError:
-        raise _fail(
-            source,
-            line_no,
-            f"subgroup: expected one of {', '.join(s.value for s in Subgroup)}, got {sub_text!r}",
-        ) from None
-    if subgroup not in SUBGROUPS[group]:
-        raise _fail(
-            source,
-            line_no,
-            f"subgroup {sub_text!r} is not part of group "
-            f"{group.value!r} (expected "
-            f"{' or '.join(sorted(s.value for s in SUBGROUPS[group]))})",
-        )
+    if "group" not in header:
+        group_value = sub_value = ""
+    else:
+        group_value, sub_value = _grouping(header, source)
 
     matrix = np.zeros((N_ROWS, n_cols), dtype=np.int8)
     for aspect, section_name in zip(Aspect, _SECTIONS[:3], strict=True):
@@ -279,27 +275,78 @@ def action_from_text(text: str, source: str = "<text>") -> LibraryAction:
     return LibraryAction(
         name=name,
         number=int(number_text),
-        title=header["title"][0],
-        group=group.value,
-        subgroup=subgroup.value,
+        title=header.get("title", (name, 0))[0],
+        group=group_value,
+        subgroup=sub_value,
         chain=chain,
         events=tuple(e[1] for e in events),
-        source=header["source"][0],
+        source=header.get("source", ("", 0))[0],
     )
+
+
+def _grouping(header: Mapping[str, tuple[str, int]], source: str) -> tuple[str, str]:
+    """The checked ``group`` and ``subgroup`` headers (thesis §4.1, Fig. 2)."""
+    group_text, line_no = header["group"]
+    try:
+        group = Group(group_text)
+    except ValueError:
+        raise _fail(
+            source,
+            line_no,
+            f"group: expected one of {', '.join(g.value for g in Group)}, got {group_text!r}",
+        ) from None
+    sub_text, line_no = header["subgroup"]
+    try:
+        subgroup = Subgroup(sub_text)
+    except ValueError:
+        raise _fail(
+            source,
+            line_no,
+            f"subgroup: expected one of {', '.join(s.value for s in Subgroup)}, got {sub_text!r}",
+        ) from None
+    if subgroup not in SUBGROUPS[group]:
+        raise _fail(
+            source,
+            line_no,
+            f"subgroup {sub_text!r} is not part of group "
+            f"{group.value!r} (expected "
+            f"{' or '.join(sorted(s.value for s in SUBGROUPS[group]))})",
+        )
+    return group.value, subgroup.value
+
+
+def action_from_chain(chain: Chain, name: str, events: Iterable[str] | None = None,
+                      source: str = "") -> LibraryAction:
+    """An ungrouped, unnumbered library action holding ``chain`` (an ESEC; a SEC has no
+    static and dynamic rows to write), named ``name`` (a lower-case identifier), with one
+    sentence per column (``events``; default "column k") and ``source`` saying where the
+    chain came from."""
+    if chain.sec:
+        raise ChainError(f"{name}: a library action is an ESEC (30 rows); got a SEC")
+    if not _NAME_RE.match(name):
+        raise ChainError(f"name: expected a lower-case identifier such as 'pour', got {name!r}")
+    said = [" ".join(e.split()) for e in (events or ())]
+    if events is not None and len(said) != chain.n_columns:
+        raise ChainError(f"{name}: {len(said)} sentences for {chain.n_columns} columns")
+    if events is None:
+        said = [f"column {k + 1}" for k in range(chain.n_columns)]
+    validate_chain(chain, source=name)
+    return LibraryAction(name=name, number=0, title=name, group="", subgroup="",
+                         chain=Chain(chain.matrix, name=name), events=tuple(said),
+                         source=" ".join(source.split()))
 
 
 def action_to_text(act: LibraryAction) -> str:
     """The ``esec.library/1`` text of ``act`` (columns aligned); parses back to ``act``."""
-    lines = [
-        f"format: {FORMAT}",
-        f"name: {act.name}",
-        f"number: {act.number}",
-        f"title: {act.title}",
-        f"group: {act.group}",
-        f"subgroup: {act.subgroup}",
-        f"source: {act.source}",
-        f"columns: {act.chain.n_columns}",
-    ]
+    lines = [f"format: {FORMAT}", f"name: {act.name}"]
+    if act.number:
+        lines.append(f"number: {act.number}")
+    lines.append(f"title: {act.title}")
+    if act.group:
+        lines += [f"group: {act.group}", f"subgroup: {act.subgroup}"]
+    if act.source:
+        lines.append(f"source: {act.source}")
+    lines.append(f"columns: {act.chain.n_columns}")
     columns = [act.chain.column(c) for c in range(act.chain.n_columns)]
     width = max(3, *(len(s) for col in columns for s in col))
     for aspect, section_name in zip(Aspect, _SECTIONS[:3], strict=True):
@@ -348,7 +395,17 @@ def read_library(folder: str | Path) -> dict[str, LibraryAction]:
     files = sorted(p.glob("*.esec"))
     if not files:
         raise ChainError(f"{p}: no *.esec library files")
-    return _check_unique((read_action(f) for f in files), str(p))
+    actions = [read_action(f) for f in files]
+    # Actions of one's own need no thesis number: they follow the numbered ones, in
+    # file-name order.
+    after = max((a.number for a in actions), default=0)
+    numbered = []
+    for a in actions:
+        if not a.number:
+            after += 1
+            a = replace(a, number=after)
+        numbered.append(a)
+    return _check_unique(numbered, str(p))
 
 
 @lru_cache(maxsize=1)

@@ -31,13 +31,14 @@ from __future__ import annotations
 import importlib
 import os
 import sys
+import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import click
 
 from esec import __version__
-from esec.errors import EsecError
+from esec.errors import EsecError, SkippedFileWarning, one_line
 
 __all__ = ["COMMANDS", "COMMAND_MODULES", "build_cli", "main"]
 
@@ -146,8 +147,23 @@ def _one_line(text: str) -> str:
     return " ".join(part.strip() for part in text.splitlines() if part.strip())
 
 
+def _show_warning(message: Warning | str, category: type[Warning], filename: str,
+                  lineno: int, file: Any = None, line: str | None = None) -> None:
+    """The library's :class:`~esec.errors.SkippedFileWarning` as one ``esec: warning:``
+    line, like every other warning of the CLI."""
+    print(f"esec: warning: {one_line(str(message))}", file=sys.stderr, flush=True)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``esec`` with ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
+    with warnings.catch_warnings():
+        # A data set read twice (checked, then extracted) names its skipped files once.
+        warnings.filterwarnings("once", category=SkippedFileWarning)
+        warnings.showwarning = _show_warning
+        return _main(argv)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     cli = build_cli()
     stdout = sys.stdout

@@ -15,7 +15,7 @@ import json
 import math
 import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any, TypeVar
@@ -35,6 +35,7 @@ __all__ = [
     "as_fractions",
     "chain_model",
     "check_dataset",
+    "each_file",
     "emit_json",
     "fail_unless_applies",
     "given",
@@ -55,10 +56,12 @@ __all__ = [
     "training_samples",
     "tuning_options",
     "warn",
+    "with_errors",
     "workers_option",
 ]
 
 F = TypeVar("F", bound=Callable[..., Any])
+T = TypeVar("T")
 
 
 # ---------------------------------------------------------------- messages and output
@@ -67,6 +70,31 @@ F = TypeVar("F", bound=Callable[..., Any])
 def warn(message: str) -> None:
     """One warning line on stderr (never on stdout, which may be piped JSON)."""
     print(f"esec: warning: {one_line(message)}", file=sys.stderr, flush=True)
+
+
+def each_file(paths: Sequence[str], work: Callable[[str], T],
+              failed: dict[int, str]) -> Iterator[tuple[str, T]]:
+    """``(path, work(path))`` for every path whose work succeeds. A path whose work raises
+    an :class:`~esec.errors.EsecError` (a malformed file, no such file) is printed as its
+    one error line and its message stored in ``failed`` under its position; the other
+    paths go on, as in ``esec validate`` (the command then exits with status 2)."""
+    for i, path in enumerate(paths):
+        try:
+            result = work(path)
+        except EsecError as exc:
+            print(f"esec: error: {exc}", file=sys.stderr, flush=True)
+            failed[i] = str(exc)
+            continue
+        yield path, result
+
+
+def with_errors(docs: Sequence[dict[str, Any]], failed: Mapping[int, str],
+                paths: Sequence[str]) -> list[dict[str, Any]]:
+    """The per-file JSON objects of :func:`each_file`'s successes in argument order, a file
+    that failed standing at its place as ``{"file": ..., "error": ...}``."""
+    done = iter(docs)
+    return [{"file": p, "error": failed[i]} if i in failed else next(done)
+            for i, p in enumerate(paths)]
 
 
 def deprecated(old: str, new: str) -> None:
@@ -235,13 +263,16 @@ def check_dataset(folder: str | None, strict: bool = False, limit: int = 5) -> N
     fail on the first)."""
     if not folder:
         return
-    from esec.recording import dataset_paths
+    from esec.recording import dataset_files
     from esec.recording.plausibility import read_recording_checked
 
     try:
-        paths = dataset_paths(folder)
+        files = dataset_files(folder)
     except EsecError:
         return  # the command's own reading reports a bad folder
+    if strict and files.skipped:
+        raise DatasetError(files.skipped_note(folder) + "; --strict refuses them")
+    paths = list(files.recordings)
     bad = 0
     from esec.fileio import progress
 

@@ -65,13 +65,26 @@ def text_from_extraction(ex: Extraction, sec: bool = False, source: str = "",
 @source_options(hand=False)
 @click.option("--explain", is_flag=True,
               help="per column: its frame, a sentence and the rows that changed")
+@click.option("--esec", "as_library", is_flag=True,
+              help="print the chain as a library file (esec.library/1) for --library-dir")
+@click.option("--name", metavar="NAME",
+              help="with --esec: the action's name (default: the recording's label, else "
+                   "its file name)")
 @strict_option
 def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: str | None,
-            hand: str | None, source: Source, explain: bool, strict: bool) -> int:
+            hand: str | None, source: Source, explain: bool, as_library: bool,
+            name: str | None, strict: bool) -> int:
     """Compute the relations of every object pair, the fundamental objects (Hand, Ground,
     1, 2, 3) and the ESEC matrix of a recording (.json or .json.gz), or of a take folder
     with --from. The JSON form carries, per column, the rows that changed and a sentence
-    ("changes")."""
+    ("changes"). --esec prints the chain as an action of your own library
+    (esec.library/1, one sentence per column): save it as NAME.esec in a folder and give
+    that folder to --library-dir of classify, predict, tree, cluster or grammar."""
+    if as_library and (as_json or sec or explain):
+        raise click.UsageError("--esec writes the ESEC library file; it takes none of "
+                               "--json, --sec, --explain")
+    if name is not None and not as_library:
+        raise click.UsageError("--name names the action of --esec; give --esec too")
     from esec.chain import Extraction, extraction_from_recording, sec_from_chain
     from esec.tracker_noise import noise_from_recording
     from esec.vocabulary import column_changes
@@ -94,6 +107,10 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
     if take is not None and not take.hands and not hand:
         how = {**ex.roles.how, "hand": "inferred from the whole take (thesis Table 1)"}
         ex = Extraction(ex.chain, replace(ex.roles, how=how))
+    if as_library:
+        print(_library_text(ex, name or _action_name(rec.label, recording), recording,
+                            tuning), end="")
+        return 0
     noise = noise_from_recording(rec, params) if params.robust else None
     if as_json:
         chain = sec_from_chain(ex.chain) if sec else ex.chain
@@ -107,6 +124,30 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
         if noise is not None:
             print(f"\n{noise.describe()}")
     return 0
+
+
+def _action_name(label: str | None, path: str) -> str:
+    """The recording's label, else its file name as a lower-case identifier."""
+    import re
+    from pathlib import Path
+
+    if label:
+        return label
+    stem = Path(path).name.removesuffix(".gz").removesuffix(".json").lower()
+    stem = re.sub(r"[^a-z0-9_]+", "_", stem).strip("_")
+    return stem if re.match(r"[a-z]", stem) else f"action_{stem}".rstrip("_")
+
+
+def _library_text(ex: Extraction, name: str, path: str, tuning: Tuning) -> str:
+    """The esec.library/1 text of the extracted chain: one sentence per column, the source
+    naming the recording and how it was extracted."""
+    from esec import __version__
+    from esec.library import action_from_chain, action_to_text
+    from esec.vocabulary import column_changes
+
+    how = f"esec extract {path} --profile {tuning.profile}, esec {__version__}"
+    sentences = [c.sentence for c in column_changes(ex.chain)]
+    return action_to_text(action_from_chain(ex.chain, name, sentences, how))
 
 
 @click.command("explain", short_help="tell a recording's chain in words, column by column")

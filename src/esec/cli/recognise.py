@@ -16,6 +16,7 @@ from esec.cli._common import (
     alignment_option,
     chain_model,
     check_dataset,
+    each_file,
     emit_json,
     fail_unless_applies,
     given,
@@ -34,6 +35,7 @@ from esec.cli._common import (
     training_samples,
     tuning_options,
     warn,
+    with_errors,
     workers_option,
 )
 from esec.errors import DatasetError, ParameterError
@@ -97,7 +99,9 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
     """Classify each recording (or take folder, with --from) as the action whose chain is
     most similar to its own: the chains of --train DIR's labelled recordings and/or the
     ideal chains of the library (thesis §4.9). JSON: one object per recording with the
-    best label, its similarity and the similarity to every class (percent)."""
+    best label, its similarity and the similarity to every class (percent). A file that
+    cannot be read gets its one error line and the others go on (exit status 2; in the
+    JSON list it is {"file": ..., "error": ...})."""
     refuse_reader_options(source)
     params = tuning.params()
     with terminal_progress():
@@ -106,8 +110,9 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
             train, library, library_dir, params, workers, strict, source.fmt), rule="thesis",
             alignment=alignment)
         out: list[dict[str, Any]] = []
-        for path in recordings:
-            query = _query(path, params, source, strict)
+        failed: dict[int, str] = {}
+        for path, query in each_file(recordings, lambda p: _query(p, params, source, strict),
+                                     failed):
             if query.chain.n_columns < 2:
                 # One column is the starting scene: the nearest class only shares a start.
                 warn(f"{path}: no event (the chain has one column): its answer is "
@@ -119,8 +124,10 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
                 "similarity": round(result.similarity, 4),
                 "scores": {k: round(v, 4) for k, v in result.scores.items()},
             })
+    if not out:
+        return 2  # every file failed: its error lines are the whole answer
     if as_json:
-        emit_json(out, fractions=True)
+        emit_json(with_errors(out, failed, recordings), fractions=True)
     else:
         for row in out:
             # The runner-up says how close the call was.
@@ -128,7 +135,7 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
                           reverse=True)
             nxt = f"; next {rest[0][1]} {rest[0][0]:.1f}%" if rest else ""
             print(f"{row['file']}: {row['label']} ({row['similarity']:.1f}% similar{nxt})")
-    return 0
+    return 2 if failed else 0
 
 
 def _trajectory(p: Any) -> list[dict[str, Any]]:
@@ -164,7 +171,9 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
     and column, the prediction power P_F (eq. 7) and the frame from which the running best
     guess stayed on the decided label ("stable from frame"). JSON (docs/json-output.md;
     shares and powers as fractions): one object for one recording, a list of them for
-    several; each carries the belief trajectory (frame, column, probabilities)."""
+    several; each carries the belief trajectory (frame, column, probabilities). A file
+    that cannot be read gets its one error line and the others go on (exit status 2; in
+    the JSON list it is {"file": ..., "error": ...})."""
     refuse_reader_options(source)
     if rule == "calibrated" and train is None:
         # The ideal chains are one per action: nothing to cross-validate a belief on.
@@ -180,8 +189,9 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
             train, library, library_dir, params, workers, strict, source.fmt),
             rule, target_precision, alignment)
         cal = model.predictor_.calibration_
-        for path in recordings:
-            s = _query(path, params, source, strict)
+        failed: dict[int, str] = {}
+        for path, s in each_file(recordings, lambda f: _query(f, params, source, strict),
+                                 failed):
             p = model.predict_early(s)
             why[path] = _why_unknown(p, getattr(model.predictor_, "floors_", None))
             docs.append({
@@ -201,9 +211,12 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
                 "last_frame": s.last,
                 "trajectory": _trajectory(p),
             })
+    if not docs:
+        return 2  # every file failed: its error lines are the whole answer
     if as_json:
-        emit_json(docs[0] if len(docs) == 1 else docs, fractions=True)
-        return 0
+        listed = with_errors(docs, failed, recordings)
+        emit_json(listed[0] if len(recordings) == 1 else listed, fractions=True)
+        return 2 if failed else 0
     if cal is not None and cal.cv_precision is None:
         warn(f"calibrated rule: no belief threshold reached the target precision "
              f"{target_precision} in cross-validation on the training data; it decides "
@@ -226,7 +239,7 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
             f"{d['decision_column']}, {how}{why[d['file']]}); prediction power "
             f"{d['prediction_power']:.1f}%; {stable}"
         )
-    return 0
+    return 2 if failed else 0
 
 
 def _why_unknown(p: Prediction, floors: dict[str, float] | None) -> str:

@@ -4,12 +4,14 @@ plausibility, one line per file."""
 from __future__ import annotations
 
 import sys
+from collections.abc import Iterator
+from pathlib import Path
 
 import click
 
-from esec.cli._common import report_findings, strict_option
-from esec.errors import EsecError
-from esec.recording import Recording
+from esec.cli._common import report_findings, strict_option, warn
+from esec.errors import DatasetError, EsecError
+from esec.recording import Recording, dataset_files
 from esec.recording.plausibility import read_recording_checked
 
 __all__ = ["register", "summary_from_recording"]
@@ -27,16 +29,22 @@ def summary_from_recording(rec: Recording, n_warnings: int = 0) -> str:
 
 @click.command("validate",
                short_help="check recordings against the esec.recording/1 format")
-@click.argument("recordings", nargs=-1, required=True, metavar="RECORDING...")
+@click.argument("recordings", nargs=-1, required=True, metavar="RECORDING|DIR...")
 @strict_option
 def validate(recordings: tuple[str, ...], strict: bool) -> int:
-    """Read each recording (.json or .json.gz) and print
-    'FILE: ok (...)', or one error line naming the file and the JSON path; exit status 2
-    if any is bad. Plausibility warnings (millimetres labelled metres, a wrong up axis,
-    frame times that disagree with fps, near-miss field names) are printed on stderr, one
-    line each; with --strict they are errors."""
+    """Read each recording (.json or .json.gz), or every recording of a data set folder,
+    and print 'FILE: ok (...)', or one error line naming the file and the JSON path; exit
+    status 2 if any is bad. Plausibility warnings (millimetres labelled metres, a wrong up
+    axis, frame times that disagree with fps, near-miss field names) are printed on stderr,
+    one line each; with --strict they are errors. In a folder, JSON files that are plainly
+    not recordings (notes, another program's output) are named in one warning and skipped
+    (with --strict: an error)."""
     status = 0
-    for path in recordings:
+    for path in _expanded(recordings, strict):
+        if isinstance(path, EsecError):
+            print(f"esec: error: {path}", file=sys.stderr, flush=True)
+            status = 2
+            continue
         try:
             rec, findings = read_recording_checked(path)
             report_findings(findings, strict)
@@ -46,6 +54,27 @@ def validate(recordings: tuple[str, ...], strict: bool) -> int:
             continue
         print(summary_from_recording(rec, len(findings)), flush=True)
     return status
+
+
+def _expanded(paths: tuple[str, ...], strict: bool) -> Iterator[str | EsecError]:
+    """Each argument, a folder replaced by its recordings (a folder that cannot be read,
+    or skipped files under --strict, as the error to print)."""
+    for path in paths:
+        if not Path(path).is_dir():
+            yield path
+            continue
+        try:
+            files = dataset_files(path)
+        except EsecError as exc:
+            yield exc
+            continue
+        if files.skipped:
+            note = files.skipped_note(path)
+            if strict:
+                yield DatasetError(note + "; --strict refuses them")
+            else:
+                warn(note)
+        yield from (str(p) for p in files.recordings)
 
 
 def register(group: click.Group) -> None:

@@ -11,7 +11,14 @@ fields), ``model`` (:class:`Recording`, :class:`Frame`), ``validate`` (shared ch
 
 from esec.geometry import UP_AXES, Up
 from esec.recording.build import recording_from_boxes, recording_from_points
-from esec.recording.datasets import dataset_paths, labelled_recording, read_dataset
+from esec.recording.datasets import (
+    DatasetFiles,
+    dataset_files,
+    dataset_paths,
+    labelled_recording,
+    not_a_recording,
+    read_dataset,
+)
 from esec.recording.model import Frame, Recording
 from esec.recording.objects import DECLARED_ROLES, FORMAT, ObjectInfo, ObjectLike, Role
 from esec.recording.parse import read_recording, recording_from_json
@@ -21,14 +28,17 @@ __all__ = [
     "DECLARED_ROLES",
     "FORMAT",
     "UP_AXES",
+    "DatasetFiles",
     "Frame",
     "ObjectInfo",
     "ObjectLike",
     "Recording",
     "Role",
     "Up",
+    "dataset_files",
     "dataset_paths",
     "labelled_recording",
+    "not_a_recording",
     "read_dataset",
     "read_recording",
     "recording_from_boxes",

@@ -3,28 +3,74 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
-from dataclasses import replace
+import warnings
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 
-from esec.errors import DatasetError
+from esec.errors import DatasetError, EsecError, SkippedFileWarning
 from esec.fileio import progress
 from esec.recording.model import Recording
 from esec.recording.objects import (
     _LABEL,
 )
 from esec.recording.parse import (
+    read_document,
     read_recording,
 )
+from esec.recording.validate import _kind
 
 
 def _is_recording_file(p: Path) -> bool:
     return p.is_file() and not p.name.startswith(".") and p.name.endswith((".json", ".json.gz"))
 
 
-def dataset_paths(folder: str | Path) -> list[Path]:
-    """The recording files of a data set folder, sorted: ``*.json`` and ``*.json.gz`` in
-    the folder itself and in its sub-folders (one per action class)."""
+@dataclass(frozen=True)
+class DatasetFiles:
+    """The files of a data set folder: its recordings, and the JSON files in it that are
+    not recordings (each with the reason), which a data set skips."""
+
+    recordings: tuple[Path, ...]
+    skipped: tuple[tuple[Path, str], ...] = ()
+
+    def skipped_note(self, folder: str | Path, limit: int = 3) -> str:
+        """One line naming the skipped files (the first ``limit``) and why; "" if none."""
+        if not self.skipped:
+            return ""
+        n = len(self.skipped)
+        shown = "; ".join(f"{p.relative_to(folder) if p.is_relative_to(folder) else p} "
+                          f"({why})" for p, why in self.skipped[:limit])
+        more = f"; and {n - limit} more" if n > limit else ""
+        files = "file that is not a recording" if n == 1 else "files that are not recordings"
+        return f"{folder}: skipped {n} {files}: {shown}{more}"
+
+
+def not_a_recording(path: str | Path) -> str | None:
+    """Why the JSON file ``path`` is plainly no recording (format spec, "Files": a data set
+    is a folder of recordings; other JSON beside them, such as notes or an evaluation's
+    output, is not one), or ``None``: it claims to be one, or cannot be read, and the
+    reader then reports what is wrong with it. Plainly no recording: a JSON value that is
+    not an object, an object with neither ``format`` nor ``frames``, or another esec file
+    format (``esec.chain/1``)."""
+    try:
+        doc = read_document(path)
+    except EsecError:
+        return None
+    if not isinstance(doc, Mapping):
+        return f"its top level is {_kind(doc)}, not an object"
+    fmt = doc.get("format")
+    if fmt is None and "frames" not in doc:
+        return 'a JSON object with neither "format" nor "frames"'
+    if isinstance(fmt, str) and fmt.startswith("esec.") and not fmt.startswith(
+            "esec.recording/"):
+        return f"an esec file of format {fmt!r}"
+    return None
+
+
+def dataset_files(folder: str | Path) -> DatasetFiles:
+    """The recording files of a data set folder, sorted (``*.json`` and ``*.json.gz`` in
+    the folder itself and in its sub-folders, one per action class), and the JSON files
+    among them that are plainly not recordings (:func:`not_a_recording`)."""
     root = Path(folder)
     if not root.is_dir():
         what = "no such folder" if not root.exists() else "not a folder"
@@ -37,7 +83,28 @@ def dataset_paths(folder: str | Path) -> list[Path]:
             found.append(entry)
     if not found:
         raise DatasetError(f"{root}: no recordings (*.json, *.json.gz) in it or its sub-folders")
-    return sorted(found)
+    recordings: list[Path] = []
+    skipped: list[tuple[Path, str]] = []
+    for p in sorted(found):
+        why = not_a_recording(p)
+        if why is None:
+            recordings.append(p)
+        else:
+            skipped.append((p, why))
+    if not recordings:
+        raise DatasetError(DatasetFiles((), tuple(skipped)).skipped_note(root)
+                           + "; no recordings left")
+    return DatasetFiles(tuple(recordings), tuple(skipped))
+
+
+def dataset_paths(folder: str | Path) -> list[Path]:
+    """The recording files of a data set folder, sorted (:func:`dataset_files`). JSON
+    files that are plainly not recordings are skipped, each skip reported by a
+    :class:`~esec.errors.SkippedFileWarning` (never silently)."""
+    files = dataset_files(folder)
+    if files.skipped:
+        warnings.warn(files.skipped_note(folder), SkippedFileWarning, stacklevel=2)
+    return list(files.recordings)
 
 
 def _labelled(paths: Sequence[Path], root: Path) -> Iterator[Recording]:

@@ -81,7 +81,9 @@ def curve_table(doc: Mapping[str, Any]) -> str:
         if not m.get("curve"):
             continue
         op = m["operating_point"]
-        lines = [f"{name}: earliness/accuracy over belief thresholds",
+        # The method named inside the sentence: a leading "esec:" reads as the program's
+        # own message prefix.
+        lines = [f"earliness/accuracy of {name} over belief thresholds",
                  f"{'threshold':>10} {'predicted':>9} {'P_F mean':>9} {'decided early':>13}"]
         for p in m["curve"]:
             lines.append(f"{p['belief_threshold']:>10.4f} {_pct(p['predicted_correctly']):>9} "
@@ -103,6 +105,7 @@ def plot_curve(doc: Mapping[str, Any], path: str | Path) -> None:
     plt = pyplot()
     methods: Mapping[str, Any] = doc.get("methods") or {doc.get("method", "esec"): doc}
     fig, ax = plt.subplots(figsize=(6, 4.2))
+    labelled: list[tuple[float, float]] = []  # where threshold labels already stand
     for name, m in methods.items():
         if not m.get("curve"):
             continue
@@ -111,7 +114,8 @@ def plot_curve(doc: Mapping[str, Any], path: str | Path) -> None:
         y = [100 * p["predicted_correctly"] for p in pts]
         (line,) = ax.plot(x, y, marker="o", ms=3, label=name)
         for p, xi, yi in zip(pts, x, y, strict=True):
-            if p["belief_threshold"] in (0.5, 0.9, 0.99, 0.999):
+            if p["belief_threshold"] in (0.5, 0.9, 0.99, 0.999) and _room(labelled, xi, yi):
+                labelled.append((xi, yi))
                 ax.annotate(f"{p['belief_threshold']:g}", (xi, yi), fontsize=7,
                             textcoords="offset points", xytext=(3, 3))
         op = m["operating_point"]
@@ -125,11 +129,17 @@ def plot_curve(doc: Mapping[str, Any], path: str | Path) -> None:
     ax.set_xlabel("mean prediction power P_F of the right answers (%)")
     ax.set_ylabel("predicted correctly (%)")
     ax.set_xlim(0, 100)
-    ax.set_ylim(0, 100)
+    ax.set_ylim(0, 103)  # an accuracy line at 100 % stays visible
     ax.legend(fontsize=7, loc="lower left")
     ax.set_title("earliness against correctness over belief thresholds")
     save_figure(fig, path)
     plt.close(fig)
+
+
+def _room(labelled: Sequence[tuple[float, float]], x: float, y: float) -> bool:
+    """Whether a threshold label at (x, y) (percent on both axes) stands clear of those
+    already written: labels of nearby points, of one curve or of two, would overprint."""
+    return all(abs(x - a) > 6.0 or abs(y - b) > 3.0 for a, b in labelled)
 
 
 def _pyplot() -> Any:
