@@ -49,3 +49,12 @@ def test_a_closed_pipe_ends_the_command_quietly(tmp_path: Path) -> None:
         err = proc.stderr.read()
         assert proc.wait(timeout=120) == 0
         assert err == b""
+
+
+def test_a_progress_label_keeps_the_end_of_a_long_path() -> None:
+    from esec.cli._common import _short_label
+
+    long = "reading /work/zed/zed_data/zed_derived_data/subject_3/task_1_k_cooking/take_0"
+    short = _short_label(long)
+    assert len(short) <= 32 and short.startswith("reading .../") and short.endswith("take_0")
+    assert _short_label("checking ep_all") == "checking ep_all"

@@ -13,7 +13,7 @@ import pytest
 
 from esec.cli import main
 from esec.errors import DatasetError, RecordingError, SkippedFileWarning
-from esec.recording import dataset_files, dataset_paths, not_a_recording
+from esec.recording import dataset_files, dataset_paths, not_a_recording, read_dataset
 from esec.sim import simulate_dataset
 
 ACTIONS = ("push", "take_down")
@@ -79,8 +79,7 @@ def test_a_broken_recording_is_not_skipped(tmp_path: Path, simulated: Path) -> N
     root = tmp_path / "ds"
     shutil.copytree(simulated, root)
     (root / "push" / "broken.json").write_text('{"frames": []}')
-    with pytest.raises(RecordingError, match="broken.json"):
-        from esec.recording import read_dataset
+    with pytest.raises(RecordingError, match=r"broken\.json"):
         read_dataset(root)
 
 

@@ -197,5 +197,7 @@ def test_readme_live_prediction_reports_an_undecided_recording(
     belief = ns["belief"]
     assert belief.decision is None and belief.answer == "not yet"
     line = capsys.readouterr().out.strip().splitlines()[-1]
-    assert line.startswith("no decision: not yet - best guess")
-    assert belief.label is None or belief.label in line
+    end = ns["p"]  # live.finish(): the answer at the end
+    assert line.startswith(f"no decision while live; at the end: {end.label} ({end.rule})")
+    assert end.rule in ("end", "floor") and end.label in ("touch_plank", "touch_bowl", "unknown")
+    assert belief.label is None or f"best guess was {belief.label}" in line

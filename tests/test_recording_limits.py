@@ -68,7 +68,7 @@ def test_fps_of_2e19_is_refused_at_validate(tmp_path: Path,
                                             capsys: pytest.CaptureFixture[str]) -> None:
     path = _write(tmp_path, json.dumps(_doc(fps=2e19)))
     err = _one_line(capsys, ["validate", str(path)])
-    assert f"{path}: fps: 2e+19 is beyond the limit max_fps = 1e+06" in err
+    assert f"{path}: fps: 2e+19 is beyond the limit max_fps = 2000" in err
     with pytest.raises(LimitError, match="fps"):
         recording_from_boxes(["a"], np.zeros((2, 1, 6)), fps=2e19)
     with using_limits(max_fps=1e20):
@@ -271,3 +271,39 @@ def test_recording_built_in_python_with_1e200_quaternion() -> None:
     with pytest.raises(RecordingError, match="unit quaternion"):
         Recording(objects=(ObjectInfo("a"),), times=np.zeros(1), boxes=np.zeros((1, 1, 6)),
                   visible=np.ones((1, 1), bool), cubes=cubes)
+
+
+def test_a_window_longer_than_the_recording_costs_no_more_and_changes_nothing() -> None:
+    # At an absurd frame rate the 0.5 s windows are far longer than the recording: the
+    # batch path clips them at its length, with the results of the unclipped loops.
+    from esec.evidence import _extremes, _ranges, dwell
+
+    rng = np.random.default_rng(3)
+    cen = rng.normal(size=(12, 3, 3))
+    cen[4:6, 1] = np.nan
+    starts = np.zeros((12, 3), dtype=np.intp)
+    starts[6:, 1] = 6
+    frames = np.arange(12)[:, None]
+    out, want = np.zeros((12, 3)), {}
+    for lag in range(1, 41):  # the plain loop, lag by lag
+        ref = np.maximum(np.maximum(frames - lag, 0), starts)
+        np.fmax(out, np.linalg.norm(cen - cen[ref, np.arange(3)[None, :]], axis=-1), out=out)
+        want[lag] = np.where(np.isnan(cen[..., 0]), np.nan, out)
+    got = _ranges(cen, starts, [3, 12, 40])
+    for lag, g in zip([3, 12, 40], got, strict=True):
+        np.testing.assert_array_equal(g, want[lag])
+    seen = rng.normal(size=(12, 4))
+    for a, b in zip(_extremes(seen, 40, 12), _extremes(seen, 12, 12), strict=True):
+        np.testing.assert_array_equal(a, b)
+    codes = rng.integers(0, 2, size=(12, 5)).astype(np.int16)
+    np.testing.assert_array_equal(dwell(codes, 40), dwell(codes, 13))
+
+
+def test_a_stream_beyond_max_fps_is_refused_before_it_allocates() -> None:
+    from esec import ChainBuilder
+
+    objects = [ObjectInfo("hand", "hand"), ObjectInfo("table", "ground")]
+    with pytest.raises(ParameterError, match=r"fps: 1e\+06 is beyond the limit max_fps"):
+        ChainBuilder(objects, 1e6)
+    with using_limits(max_fps=1e4):
+        ChainBuilder(objects, 5000.0)  # raised by the user: accepted

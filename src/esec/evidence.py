@@ -119,7 +119,7 @@ def dwell(codes: npt.ArrayLike, frames: int, at_once: npt.ArrayLike | None = Non
     # with ``frames - 2`` passes over booleans instead of run starts.
     eq = r[1:] == r[:-1]
     run = eq.copy()
-    for s in range(1, frames - 1):
+    for s in range(1, min(frames - 1, n)):  # passes beyond the rows change nothing
         run[s:] &= eq[:-s]
     stable = np.zeros(r.shape, dtype=np.bool_)
     stable[frames - 1:] = run[frames - 2:]
@@ -213,14 +213,17 @@ def _ranges(cen: Floats, starts: Ints, lags: Sequence[int]) -> list[Floats]:
     objs = np.arange(cen.shape[1])[None, :]
     out = np.zeros(cen.shape[:2])
     got: dict[int, Floats] = {}
-    for lag in range(1, max(lags) + 1):
+    # A lag beyond the recording reaches no older frame than its first: the ranges stop
+    # growing there (and a window of seconds at an absurd fps costs no more than that).
+    top = min(max(lags), cen.shape[0])
+    for lag in range(1, top + 1):
         ref = np.maximum(np.maximum(frames - lag, 0), starts)
         np.fmax(out, _norm(cen - cen[ref, objs]), out=out)
-        if lag in lags:
+        if lag in lags or lag == top:
             snap = out.copy()
             snap[np.isnan(cen[..., 0])] = np.nan
             got[lag] = snap
-    return [got[lag] for lag in lags]
+    return [got[min(lag, top)] for lag in lags]
 
 
 def _centres(b: Floats) -> Floats:
@@ -294,6 +297,9 @@ def _extremes(seen: Floats, frames: int, rows: int) -> tuple[Floats, Floats]:
     from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
     nan = np.isnan(seen)
+    # With mode "nearest" a window longer than the rows sees only repeats of the first:
+    # the same extremes as a window of all the rows.
+    frames = max(1, min(frames, seen.shape[0]))
     origin = (frames - 1) // 2  # a trailing window: rows f - frames + 1 .. f
     lo = minimum_filter1d(np.where(nan, np.inf, seen), frames, axis=0, origin=origin,
                           mode="nearest")

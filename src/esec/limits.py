@@ -45,7 +45,8 @@ class Limits:
     most 25). ``max_coordinate``: |coordinate| in metres (1e6 m: a thousand kilometres, far
     beyond any manipulation scene; larger values are a unit mistake or garbage and would
     overflow in squared distances). ``max_time``: |t| in seconds (1e10 s: Unix time in
-    seconds still fits). ``max_fps``: frames per second (1e6: a fast high-speed camera).
+    seconds still fits). ``max_fps``: frames per second (2000: the fastest motion-capture
+    rates; the windows of the method are seconds, so the stream's buffers grow with fps).
     ``max_message_chars``: characters of one quoted value or place in an error message,
     cut in the middle with ``...``. ``max_listed``: items listed in a note or message (gaps
     between frame numbers, ...) before "and N more".
@@ -56,7 +57,7 @@ class Limits:
     max_number_chars: int = 100
     max_coordinate: float = 1e6
     max_time: float = 1e10
-    max_fps: float = 1e6
+    max_fps: float = 2000.0
     max_message_chars: int = 120
     max_listed: int = 10
 

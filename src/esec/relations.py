@@ -28,6 +28,7 @@ from esec.geometry import (
     canonical_transform,
     touch_from_geometry,
 )
+from esec.limits import current_limits, raise_hint
 from esec.params import Params, default_params
 from esec.recording.objects import ObjectLike
 from esec.symbols import Symbol
@@ -670,6 +671,11 @@ class RelationTracker:
     ) -> None:
         if not fps > 0:
             raise ParameterError(f"fps: expected a positive number, got {fps!r}")
+        lim = current_limits()
+        if fps > lim.max_fps:
+            # The stream's buffers are as long as its windows in frames (docs/spec-notes.md,
+            # "Why these values").
+            raise ParameterError(f"fps: {fps:g} is beyond the {raise_hint('max_fps', lim)}")
         canonical_transform(up)  # rejects an unknown up axis now, not at the first frame
         self.objects = tuple(objects)
         self.up = up

@@ -268,3 +268,8 @@ def explanation_lines(chain: Chain) -> list[str]:
         if ch.rows:
             lines.append("    " + ", ".join(r.label for r in ch.rows))
     return lines
+
+
+def counted(n: int, word: str) -> str:
+    """``n`` and ``word``, plural unless n is 1 ("1 column", "8 columns")."""
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"

@@ -22,7 +22,14 @@ from typing import Any, TypeVar
 
 import click
 
-from esec.errors import DatasetError, EsecError, ParameterError, RecordingError, one_line
+from esec.errors import (
+    DatasetError,
+    EsecError,
+    ParameterError,
+    RecordingError,
+    one_line,
+    shorten,
+)
 from esec.fileio import ProgressCallback, progress_to
 from esec.params import DEFAULT_PROFILE, PROFILES, Params, changed_parameters
 
@@ -274,20 +281,28 @@ def check_dataset(folder: str | None, strict: bool = False, limit: int = 5) -> N
         raise DatasetError(files.skipped_note(folder) + "; --strict refuses them")
     paths = list(files.recordings)
     bad = 0
+    relabelled: list[str] = []
     from esec.fileio import progress
 
-    for path in progress(paths, len(paths), f"checking {folder}"):
+    for path in progress(paths, len(paths), f"checking {Path(folder).name or folder}"):
         try:
-            _, findings = read_recording_checked(path)
+            rec, findings = read_recording_checked(path)
         except EsecError:
             return  # the command's own reading reports the error
         if findings:
             bad += 1
             if bad <= limit or strict:
                 report_findings(findings, strict)
+        if rec.label and path.parent != Path(folder) and rec.label != path.parent.name:
+            relabelled.append(f"{path.relative_to(folder)} is {rec.label!r}")
     if bad > limit:
         warn(f"{folder}: {bad - limit} more recording(s) have warnings; see "
              f"'esec validate {folder}'")
+    if relabelled:
+        # Format spec "Files": the label wins over the folder name; a mismatch is said.
+        more = f" and {len(relabelled) - 3} more" if len(relabelled) > 3 else ""
+        warn(f"{folder}: {len(relabelled)} recording(s) labelled unlike their class folder "
+             f"(the label counts): {'; '.join(relabelled[:3])}{more}")
 
 
 # ---------------------------------------------------------------- progress
@@ -313,8 +328,10 @@ def terminal_progress() -> Iterator[ProgressCallback | None]:
         TimeRemainingColumn,
     )
 
+    # The counts and times must fit an 80-column terminal: the description (often a long
+    # path) gives way, cut in the middle, and the bar shrinks.
     bars = Progress(
-        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+        TextColumn("{task.description}"), BarColumn(bar_width=20), MofNCompleteColumn(),
         TextColumn("elapsed"), TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(),
         console=Console(stderr=True), transient=True,
     )
@@ -322,13 +339,29 @@ def terminal_progress() -> Iterator[ProgressCallback | None]:
 
     def callback(label: str, done: int, total: int) -> None:
         if label not in tasks:
-            tasks[label] = bars.add_task(label, total=total)
+            tasks[label] = bars.add_task(_short_label(label), total=total)
         bars.update(tasks[label], completed=done, total=total)
 
     start = time.monotonic()
     with bars, progress_to(callback):
         yield callback
     del start
+
+
+def _short_label(label: str, width: int = 32) -> str:
+    """A progress label of at most ``width`` characters: a path in it keeps its last
+    parts ("reading .../task_1_k_cooking/take_0")."""
+    if len(label) <= width:
+        return label
+    verb, _, rest = label.partition(" ")
+    parts = rest.split("/")
+    keep = parts[-1]
+    for part in reversed(parts[:-1]):
+        if len(verb) + len(keep) + len(part) + 6 > width:
+            break
+        keep = f"{part}/{keep}"
+    short = f"{verb} .../{keep}" if "/" in rest else label
+    return short if len(short) <= width else shorten(short, width)
 
 
 # ---------------------------------------------------------------- common options
@@ -373,7 +406,12 @@ class Tuning:
             if not sep or not key:
                 raise ParameterError(f"--param: expected NAME=VALUE, got {item!r}")
             if key not in types:
+                import difflib
+
+                near = difflib.get_close_matches(key, list(types), n=3, cutoff=0.6)
                 raise ParameterError(
+                    f"--param: unknown parameter {key!r}; did you mean "
+                    f"{' or '.join(near)}?" if near else
                     f"--param: unknown parameter {key!r}; expected one of "
                     f"{', '.join(sorted(types))}"
                 )
@@ -410,7 +448,8 @@ def tuning_options(min_hold: bool = True, profile: str = DEFAULT_PROFILE) -> Cal
             click.option("--profile", default=profile, metavar="NAME", show_default=True,
                          help=f"parameter profile: {', '.join(PROFILES)}"),
             click.option("--param", multiple=True, metavar="NAME=VALUE",
-                         help="override one threshold of the profile, e.g. "
+                         help="override one threshold of the profile (lengths in metres, "
+                         "times in seconds; the names: esec.Params), e.g. "
                          "contact_tolerance=0.01 (repeatable)"),
         ]
         if min_hold:

@@ -21,6 +21,7 @@ from esec.cli._common import (
     emit_json,
     json_option,
     read_checked,
+    refuse_reader_options,
     source_options,
     strict_option,
     tuning_options,
@@ -38,14 +39,14 @@ def text_from_extraction(ex: Extraction, sec: bool = False, source: str = "",
     and the role report; with ``explain`` a sentence and the changed rows per column."""
     from esec.chain import sec_from_chain
     from esec.symbols import Symbol
-    from esec.vocabulary import explanation_lines, legend_lines
+    from esec.vocabulary import counted, explanation_lines, legend_lines
 
     chain = sec_from_chain(ex.chain) if sec else ex.chain
     kind = "SEC" if sec else "ESEC"
     head = f"{kind} of {source}" + (f" ({chain.name})" if chain.name else "")
     frames = " ".join(str(f) for f in chain.frames)
     text = (
-        f"{head}: {chain.n_columns} columns\n\n{chain.to_table()}\n\n"
+        f"{head}: {counted(chain.n_columns, 'column')}\n\n{chain.to_table()}\n\n"
         f"column start frames: {frames}\n\nroles:\n{ex.roles.describe()}"
     )
     if explain:
@@ -80,6 +81,7 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
     ("changes"). --esec prints the chain as an action of your own library
     (esec.library/1, one sentence per column): save it as NAME.esec in a folder and give
     that folder to --library-dir of classify, predict, tree, cluster or grammar."""
+    refuse_reader_options(source, include_hand=False)  # --hand names an id in a file too
     if as_library and (as_json or sec or explain):
         raise click.UsageError("--esec writes the ESEC library file; it takes none of "
                                "--json, --sec, --explain")
@@ -163,14 +165,14 @@ def explain(recording: str, sec: bool, tuning: Tuning, hand: str | None,
     column starts, one sentence of what happened ("the hand lifts cube off table") and the
     rows that changed (tn H,1 N→T), after a legend of the symbols and who the roles are."""
     from esec.chain import extraction_from_recording, sec_from_chain
-    from esec.vocabulary import explanation_lines
+    from esec.vocabulary import counted, explanation_lines
 
     rec = read_checked(recording, strict)
     roles = {k: v for k, v in (("hand", hand), ("ground", ground)) if v is not None}
     ex = extraction_from_recording(rec, tuning.params(), roles or None)
     chain = sec_from_chain(ex.chain) if sec else ex.chain
     kind = "SEC" if sec else "ESEC"
-    print(f"{kind} of {rec.source}: {chain.n_columns} columns")
+    print(f"{kind} of {rec.source}: {counted(chain.n_columns, 'column')}")
     print()
     print("\n".join(explanation_lines(chain)))
     return 0

@@ -99,7 +99,8 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
     """Classify each recording (or take folder, with --from) as the action whose chain is
     most similar to its own: the chains of --train DIR's labelled recordings and/or the
     ideal chains of the library (thesis §4.9). JSON: one object per recording with the
-    best label, its similarity and the similarity to every class (percent). A file that
+    best label, its similarity and the similarity to every class (fractions, as in every
+    --json; the text shows percent). A file that
     cannot be read gets its one error line and the others go on (exit status 2; in the
     JSON list it is {"file": ..., "error": ...})."""
     refuse_reader_options(source)
@@ -175,6 +176,8 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
     that cannot be read gets its one error line and the others go on (exit status 2; in
     the JSON list it is {"file": ..., "error": ...})."""
     refuse_reader_options(source)
+    fail_unless_applies(given("target_precision"), "--target-precision", rule == "calibrated",
+                        "with --rule calibrated")
     if rule == "calibrated" and train is None:
         # The ideal chains are one per action: nothing to cross-validate a belief on.
         raise click.UsageError(
@@ -384,6 +387,8 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
         plot_path(plot, "--plot")
         if rule != "calibrated":
             raise ParameterError("--plot: the earliness/accuracy curve needs --rule calibrated")
+    fail_unless_applies(given("target_precision"), "--target-precision", rule == "calibrated",
+                        "with --rule calibrated")
     if dataset and (train or test):
         raise ParameterError("give either DATASET (cross-validation) or --train and --test")
     setup: dict[str, Any]

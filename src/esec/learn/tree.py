@@ -19,6 +19,7 @@ from typing import Any
 
 from esec.chain import Chain, sec_from_chain
 from esec.errors import ChainError
+from esec.vocabulary import counted
 
 __all__ = [
     "ActionPrediction",
@@ -111,7 +112,7 @@ class PredictionTree:
         """The tree as indented text, runs of columns that split nothing merged into one
         line (``[1-2]``), followed by the per-action table."""
         kind = "SEC" if self.sec else "ESEC"
-        lines = [f"{kind} prediction tree over {len(self.actions)} actions"]
+        lines = [f"{kind} prediction tree over {counted(len(self.actions), 'action')}"]
         for child in self.root.children:
             _tree_lines(child, 0, self.actions, lines)
         lines.append("")
@@ -146,7 +147,7 @@ def _tree_lines(node: TreeNode, indent: int, actions: Mapping[str, ActionPredict
         lines.append(f"{pad}{span} {a.name}  E={a.column}/{a.columns}  "
                      f"P_E={a.prediction_power:.2f}%")
         return
-    lines.append(f"{pad}{span} {len(node.members)} actions")
+    lines.append(f"{pad}{span} {counted(len(node.members), 'action')}")
     if node.ended:
         lines.append(f"{pad}  (never told apart: {', '.join(node.members)})"
                      if not node.children else
