@@ -183,3 +183,29 @@ def test_json_keys_of_episodes_and_take_evaluation(data: Path,
     doc = json.loads(capsys.readouterr().out)
     assert set(doc) == {"takes", "setup", "episodes", "accuracy", "predicted_correctly",
                         "unmatched_episodes", "per_class"}
+
+
+def test_another_takes_ground_truth_is_named(data: Path, tmp_path: Path,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    from test_kit_synth import LEFT_TRUTH, N_FRAMES, RIGHT_TRUTH
+
+    take = data / "takes" / "subject_1" / "take_0"
+    longer = tmp_path / "longer.json"  # a take of 300 frames: its segments run past ours
+    longer.write_text(json.dumps({"right_hand": [*RIGHT_TRUTH[:-1], 300],
+                                  "left_hand": [*LEFT_TRUTH[:-1], 300]}))
+    assert main(["episodes", str(take), "--ground-truth", str(longer)]) == 2
+    out = capsys.readouterr()
+    assert out.out == "" and out.err.count("\n") == 1
+    assert f"{longer}: the ground truth runs to frame 300" in out.err
+    assert f"ends at frame {N_FRAMES - 1}" in out.err
+    shorter = tmp_path / "shorter.json"  # ends 2 s (60 frames) before our take
+    end = N_FRAMES - 1 - 60
+    shorter.write_text(json.dumps({"right_hand": [0, [0, None, None], end],
+                                   "left_hand": [0, [0, None, None], end]}))
+    assert main(["episodes", str(take), "--ground-truth", str(shorter)]) == 0
+    err = capsys.readouterr().err
+    assert f"{shorter}: the ground truth ends at frame {end}, 2.0 s before" in err
+    # The take's own file: neither.
+    assert main(["episodes", str(take), "--ground-truth",
+                 str(data / "gt" / "subject_1" / "take_0.json")]) == 0
+    assert "is it this take's file" not in capsys.readouterr().err

@@ -19,6 +19,7 @@ from esec.cli._common import (
     terminal_progress,
     training_samples,
     tuning_options,
+    warn,
 )
 from esec.errors import ParameterError
 
@@ -59,7 +60,7 @@ def episodes(take: str, ground_truth: str | None, train: str | None, library: bo
     release and retreat), extract each one's ESEC with that hand as the Hand, classify it
     and predict it online. Without --train the theoretical library is used."""
     from esec.episodes import analyse_episodes, evaluation_from_results
-    from esec.readers.kit import read_kit_ground_truth
+    from esec.readers.kit import check_truth_fits, read_kit_ground_truth
 
     params = tuning.params()
     from dataclasses import replace
@@ -71,6 +72,11 @@ def episodes(take: str, ground_truth: str | None, train: str | None, library: bo
     with terminal_progress():
         the_take = source.take(take, params)
         truth = None if not ground_truth else read_kit_ground_truth(ground_truth)
+        if truth is not None and ground_truth:
+            late = check_truth_fits(truth, the_take.frame_numbers, ground_truth, take,
+                                    the_take.recording.fps)
+            if late:
+                warn(late)
         use_library = library or not (train or library_dir)
         model = chain_model(sec, "none", params,
                             training_samples(train, use_library, library_dir, params, None),

@@ -42,6 +42,7 @@ __all__ = [
     "KIT_CLASSES",
     "PHASE_ACTIONS",
     "TruthSegment",
+    "check_truth_fits",
     "class_from_name",
     "frame_files",
     "hand_side_from_name",
@@ -635,6 +636,30 @@ def read_kit_ground_truth(
     if not out:
         raise RecordingError(file, "(top level)", "no right_hand or left_hand entry")
     return out
+
+
+def check_truth_fits(truth: Mapping[str, Sequence[TruthSegment]],
+                     frame_numbers: Sequence[int] | npt.ArrayLike, file: str, take: str,
+                     fps: float) -> str | None:
+    """Whether the ground truth ``file`` can be the take's: an error when its segments run
+    past the take's last frame (the published files close at the take's last frame, or
+    one past it: another take's file), a warning text when they end more than a second
+    before it (else None)."""
+    numbers = np.asarray(frame_numbers)
+    if numbers.size == 0:
+        return None
+    last = int(numbers[-1])
+    ends = [s.end for segs in truth.values() for s in segs]
+    if not ends:
+        return None
+    end = max(ends)
+    if end > last + 1:  # the closing frame is the last one, or one past it
+        raise DatasetError(f"{file}: the ground truth runs to frame {end}, but the take "
+                           f"{take} ends at frame {last}: is it this take's file?")
+    if last - end > fps:
+        return (f"{file}: the ground truth ends at frame {end}, {(last - end) / fps:.1f} s "
+                f"before the take {take} (frame {last}): is it this take's file?")
+    return None
 
 
 def main_action_from_segments(
