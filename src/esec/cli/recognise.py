@@ -226,7 +226,9 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
              "only at belief 1 or at the end")
     for d in docs:
         if d["rule"] == "belief":
-            how = f"belief >= {d['belief_threshold']:.3f}"
+            tau = d["belief_threshold"]
+            # Thresholds close to 1 keep their digits: 0.9999999997 is not 1.000.
+            how = f"belief >= {tau:.3f}" if tau < 0.999 else f"belief >= {tau:.10g}"
         else:
             how = {"end": "not decided before the end",
                    "floor": "no trained action is similar enough",

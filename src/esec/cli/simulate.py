@@ -25,7 +25,8 @@ __all__ = ["register"]
 @click.option("--out", required=True, metavar="DIR", help="output folder")
 @click.option("--per-class", type=int, default=30, metavar="N",
               help="recordings per action (default 30, as in thesis ch. 5)")
-@click.option("--seed", type=int, default=0, metavar="S", help="random seed")
+@click.option("--seed", type=int, default=0, metavar="S", show_default=True,
+              help="random seed: the same seed writes the same scenes")
 @click.option("--noise", type=click.Choice([v.value for v in NoiseLevel]), default="none",
               help="noise level (default none)")
 @click.option("--actions", metavar="A,B", default=None,
