@@ -209,3 +209,14 @@ def test_another_takes_ground_truth_is_named(data: Path, tmp_path: Path,
     assert main(["episodes", str(take), "--ground-truth",
                  str(data / "gt" / "subject_1" / "take_0.json")]) == 0
     assert "is it this take's file" not in capsys.readouterr().err
+
+
+def test_extract_from_a_take_says_which_hand_it_chose(
+        data: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    take = data / "takes" / "subject_1" / "take_0"
+    for extra, said in (([], "the take's right hand (--hand right, the default)"),
+                        (["--hand", "left"], "the take's left hand (--hand left)")):
+        assert main(["extract", str(take), "--from", "kit-bimanual", *extra]) == 0
+        out = capsys.readouterr().out
+        line = next(ln for ln in out.splitlines() if ln.strip().startswith("hand:"))
+        assert said in line and "declared" not in line

@@ -109,6 +109,13 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
     if take is not None and not take.hands and not hand:
         how = {**ex.roles.how, "hand": "inferred from the whole take (thesis Table 1)"}
         ex = Extraction(ex.chain, replace(ex.roles, how=how))
+    elif take is not None:
+        # The take declares no Hand: the reader chose this one (the recording says
+        # "declared" only because the chosen hand is written into it).
+        side = next((k for k, v in take.hands.items() if v == ex.roles.as_ids()["hand"]), None)
+        chosen = (f"the take's {side} hand" if side else "this object") + (
+            f" (--hand {hand})" if hand else " (--hand right, the default)")
+        ex = Extraction(ex.chain, replace(ex.roles, how={**ex.roles.how, "hand": chosen}))
     if as_library:
         print(_library_text(ex, name or _action_name(rec.label, recording), recording,
                             tuning), end="")
