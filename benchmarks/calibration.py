@@ -77,7 +77,7 @@ from esec.learn.calibrate import (
     end_scores,
     left_out_scores,
     outcomes_over_thresholds,
-    prefix_scores,
+    prefix_states,
     rival_belief,
 )
 from esec.learn.classify import ChainClassifier
@@ -93,6 +93,8 @@ DECISION = ["rival"]
 #: ``OnlinePredictor.belief_chains`` and ``floor_rank`` of every fit (``--belief-chains``,
 #: ``--floor-rank``).
 BELIEF_CHAINS = [1]
+#: ``OnlinePredictor.open_column`` of every fit (``--open-column``).
+OPEN_COLUMN = [True]
 FLOOR_RANK = [1]
 
 
@@ -100,7 +102,8 @@ def _fit(train: Sequence[Sample], alignment: str, floor: str = "own",
          rule: str = "calibrated") -> OnlinePredictor:
     return OnlinePredictor(rule=rule, alignment=alignment, floor=floor,
                            withdraw_margin=WITHDRAW_MARGIN[0], decision=DECISION[0],
-                           belief_chains=BELIEF_CHAINS[0], floor_rank=FLOOR_RANK[0]).fit(
+                           belief_chains=BELIEF_CHAINS[0], floor_rank=FLOOR_RANK[0],
+                           open_column=OPEN_COLUMN[0]).fit(
         [s.chain for s in train], [s.label for s in train])
 
 
@@ -116,7 +119,9 @@ def _event_power(model: OnlinePredictor, s: Sample) -> float:
     p = model.predict_early(s.chain, s.first, s.last)
     if p.rule in ("end", "floor"):
         return 0.0
-    return prediction_power(s.chain.frames[p.decision_column - 1], s.first, s.last)
+    # A decision on an open column is taken at the frame its event opened (or later).
+    event = min(p.decision_frame, s.chain.frames[p.decision_column - 1])
+    return prediction_power(event, s.first, s.last)
 
 
 def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: float,
@@ -262,10 +267,11 @@ def cross(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alig
 
 def _outcomes(model: OnlinePredictor, s: Sample, taus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per threshold: whether the calibrated rule names the right class, and its P_F."""
-    scores = prefix_scores(model.classifier_, s.chain)
     chains = model.calibration_.belief_chains if model.calibration_ else 1
-    beliefs = belief_from_scores(prefix_scores(model.classifier_, s.chain, chains),
-                                 model.temperature_)
+    opened = bool(model.calibration_.open_column) if model.calibration_ else False
+    states = prefix_states(model.classifier_, s.chain, chains, opened)
+    scores = states.scores
+    beliefs = belief_from_scores(states.pooled, model.temperature_, counts=states.counts)
     floors = np.asarray(model.calibration_.floors if model.calibration_ else [], dtype=float)
     margin = model.calibration_.withdraw_margin if model.calibration_ else float("inf")
     decision = model.calibration_.decision if model.calibration_ else "rival"
@@ -274,7 +280,7 @@ def _outcomes(model: OnlinePredictor, s: Sample, taus: np.ndarray) -> tuple[np.n
                                           decision=decision)
     classes = [str(c) for c in model.classes_]
     right = np.array([lab >= 0 and classes[lab] == s.label for lab in label])
-    frames = s.chain.accepted_frames
+    frames = states.frames
     power = np.array([prediction_power(frames[r], s.first, s.last) if r < len(frames) else 0.0
                       for r in row])
     return right, np.where(right, power, 0.0)
@@ -296,14 +302,17 @@ def _test_outcomes(model: OnlinePredictor, test: Sequence[Sample], taus: np.ndar
 
 def _bounds(model: OnlinePredictor, s: Sample) -> tuple[float | None, float | None]:
     """P_F of deciding at the first column from which the (strictly) most similar class is
-    the right one to the end, and at the first column where it is right; None: never."""
-    scores = prefix_scores(model.classifier_, s.chain)
+    the right one to the end, and at the first column where it is right; None: never
+    (the states the rule judges: with the open column, the provisional ones too)."""
+    opened = bool(model.calibration_.open_column) if model.calibration_ else False
+    states = prefix_states(model.classifier_, s.chain, 1, opened)
+    scores = states.scores
     classes = [str(c) for c in model.classes_]
     truth = classes.index(s.label) if s.label in classes else -1
     order = np.sort(scores, axis=1)
     unique = order[:, -1] > order[:, -2]  # a tie names no class
     ok = unique & (np.argmax(scores, axis=1) == truth)
-    frames = s.chain.accepted_frames
+    frames = states.frames
     if not ok.any():
         return None, None
     first = prediction_power(frames[int(np.flatnonzero(ok)[0])], s.first, s.last)
@@ -375,7 +384,8 @@ def sweep(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alig
         chains, labels = [s.chain for s in train], [s.label for s in train]
         classes = [str(c) for c in model.classes_]
         trajs = cv_trajectories(chains, labels, classes, False, model.n_splits,
-                                model.random_state, alignment, BELIEF_CHAINS[0], FLOOR_RANK[0])
+                                model.random_state, alignment, BELIEF_CHAINS[0], FLOOR_RANK[0],
+                                OPEN_COLUMN[0])
         t_fit = cal.temperature
         fitted = t_fit * float(np.log(cal.threshold / (1.0 - cal.threshold))) \
             if cal.threshold < 1.0 else float("inf")
@@ -385,7 +395,7 @@ def sweep(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alig
         decided = np.zeros(taus.size)
         right = np.zeros(taus.size)
         for t in trajs:
-            beliefs = belief_from_scores(t.belief_rows, t_fit)
+            beliefs = belief_from_scores(t.belief_rows, t_fit, counts=t.counts)
             row, label = outcomes_over_thresholds(beliefs, t.scores, floors, taus,
                                                   withdraw=False, end=t.end,
                                                   decision=cal.decision)
@@ -524,13 +534,13 @@ class _Fitted:
         self.classes = sorted(set(labels))
         self.model = ChainClassifier(alignment=alignment).fit(chains, labels)
         self.trajs = cv_trajectories(chains, labels, self.classes, False, 5, seed, alignment,
-                                     BELIEF_CHAINS[0], FLOOR_RANK[0])
+                                     BELIEF_CHAINS[0], FLOOR_RANK[0], OPEN_COLUMN[0])
 
     def answers(self, test: Sequence[Sample], quantile: float | None) -> list[tuple[str, float]]:
         cal = calibration_from_trajectories(
             self.trajs, len(self.classes), 0.95, 0.0 if quantile is None else quantile,
             "none" if quantile is None else "own", withdraw_margin=WITHDRAW_MARGIN[0],
-            decision=DECISION[0], belief_chains=BELIEF_CHAINS[0])
+            decision=DECISION[0], belief_chains=BELIEF_CHAINS[0], open_column=OPEN_COLUMN[0])
         out = []
         for s in test:
             p = prediction_from_chain(self.model, s.chain, s.first, s.last, None, cal)
@@ -798,7 +808,10 @@ def report(dirs: Sequence[str], out: str, alignment: str, fraction: float, seed:
 Generated by `python benchmarks/calibration.py report {pair_names} --out {out}`
 at commit {commit} ({when}). The calibrated rule (`esec predict`/`evaluate --rule calibrated`,
 the default; `docs/spec-notes.md`, "Calibrated prediction", "The rival belief", "Judged
-on the whole chain at the end" and "Withdrawn decisions")
+on the whole chain at the end", "Withdrawn decisions" and "The open column": an event
+still settling past its window is judged on its touch and static rows, final from the
+window's end, before its column is handed out; `--open-column off` in the commands below
+gives the rule without it)
 against the thesis' rule (`--rule thesis`, §4.10), with the chains compared by aligned
 columns (`--alignment dtw`, the default; spec-notes "Aligned similarity") or by position
 (`--alignment position`, the thesis' eq. 3-5). All shares are fractions of the test
@@ -1012,6 +1025,9 @@ def main() -> None:
     parser.add_argument("--floor-rank", type=int, default=1,
                         help="OnlinePredictor.floor_rank: the floors are fitted on the "
                              "similarity to each class' N-th most similar chain")
+    parser.add_argument("--open-column", default="on", choices=["on", "off"],
+                        help="OnlinePredictor.open_column: judge each event's provisional "
+                             "column at the frame it opens")
     parser.add_argument("--out", default="docs/experiments/calibrated-prediction.md",
                         help="report: the markdown file to write (plots beside it)")
     args = parser.parse_args()
@@ -1019,6 +1035,7 @@ def main() -> None:
     DECISION[0] = args.decision
     BELIEF_CHAINS[0] = args.belief_chains
     FLOOR_RANK[0] = args.floor_rank
+    OPEN_COLUMN[0] = args.open_column == "on"
     if args.mode == "report":
         if len(args.dataset) not in (2, 4):
             parser.error("report: expected A B or A B C D (style a, style b, twice)")

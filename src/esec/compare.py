@@ -334,10 +334,13 @@ class PrefixAligner:
         self.prefix: Floats = np.zeros(0)
         self.whole: Floats = np.zeros(0)
 
-    def push(self, column: Cells) -> None:
-        """Add the next observed column ``(rows,)``."""
+    def _advance(self, column: Cells, rows: slice | None = None) -> tuple[Floats, Floats]:
+        """The DP row after ``column`` and its similarities per stored column (the state
+        is not changed); ``rows``: compare only these rows of the column."""
         width, m = self.stack.width, self.stack.size
-        d = column_d_from_cells(column, self._flat).reshape(width, m) / N_PAIRS
+        flat = self._flat if rows is None else self._flat[rows]
+        col = column if rows is None else column[rows]
+        d = column_d_from_cells(col, flat).reshape(width, m) / N_PAIRS
         prev = self._row
         if prev is None:
             row = np.cumsum(d, axis=0) + d[:1]
@@ -347,12 +350,24 @@ class PrefixAligner:
             row = a
             for j in range(1, width):
                 np.minimum(row[j], row[j - 1] + d[j], out=row[j])
+        norm = (self.k + 2 + np.arange(width, dtype=np.float64))[:, None]
+        return row, np.where(self._valid, (1.0 - row / norm) * 100.0, -np.inf)
+
+    def push(self, column: Cells) -> None:
+        """Add the next observed column ``(rows,)``."""
+        row, sims = self._advance(column)
         self._row = row
         self.k += 1
-        norm = (self.k + 1 + np.arange(width, dtype=np.float64))[:, None]
-        sims = np.where(self._valid, (1.0 - row / norm) * 100.0, -np.inf)
         self.prefix = np.asarray(sims.max(axis=0), dtype=np.float64)
-        self.whole = np.asarray(sims[self._last, np.arange(m)], dtype=np.float64)
+        self.whole = np.asarray(sims[self._last, np.arange(self.stack.size)],
+                                dtype=np.float64)
+
+    def peek(self, column: Cells, rows: slice | None = None) -> Floats:
+        """:attr:`prefix` as it would be after pushing ``column``, without pushing it (a
+        provisional column: ``docs/spec-notes.md``, "The open column"); ``rows``: the
+        column's cost counts only these rows (those known; d normalised by their
+        aspects)."""
+        return np.asarray(self._advance(column, rows)[1].max(axis=0), dtype=np.float64)
 
 
 def aligned_similarity_to_many(query: Chain, chains: ChainStack | Sequence[Chain],

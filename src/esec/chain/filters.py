@@ -143,6 +143,12 @@ def event_columns(
 
 #: An event column: its first frame, the frame at which it is known, the symbols.
 Event = tuple[int, int, npt.NDArray[Any]]
+#: An open event as a stream knows it before its column is handed out: the frame its
+#: window closed (from then on its touch and static rows are final: a change of one would
+#: cut it), how many columns were known then, and that frame's symbols (its provisional
+#: column). Recorded for every event that goes on settling past its window with symbols
+#: other than the last column's, also one that is later dropped.
+Opening = tuple[int, int, npt.NDArray[Any]]
 
 
 class EventGrouper:
@@ -150,7 +156,12 @@ class EventGrouper:
     the event ``(first frame, frame at which it is known, symbols)`` once its window has
     closed, else ``None``; ``push_block(columns)`` takes several frames ``(K, rows)`` and
     returns their events; ``finish()`` closes a window left open at the end. ``settle`` and
-    ``settle_rows``: see :func:`event_columns`."""
+    ``settle_rows``: see :func:`event_columns`.
+
+    :attr:`openings` lists the events that went on settling past their window, as known
+    when the window closed (:data:`Opening`; none without settling, where a column is
+    handed out when its window closes): what a live stream knows of a column before it
+    is handed out (``docs/spec-notes.md``, "The open column")."""
 
     def __init__(
         self, window: int, settle: int = 1, settle_rows: npt.ArrayLike | None = None
@@ -167,6 +178,17 @@ class EventGrouper:
         self._current: npt.NDArray[Any] | None = None  # symbols of the last column
         self._open: int | None = None  # first frame of the open event
         self._last: npt.NDArray[Any] | None = None  # the last frame's symbols
+        self._n = 0  # columns handed out so far
+        self._snapped = -1  # the open event whose window-end symbols were recorded
+        #: Every open event known so far (:data:`Opening`), in order.
+        self.openings: list[Opening] = []
+
+    def _window_closed(self, frame: int, symbols: npt.NDArray[Any]) -> None:
+        """The open event's window closed at ``frame`` and it goes on settling: its touch
+        and static rows are final (a change of one would cut it), so a stream knows them
+        now; recorded unless equal to the last column."""
+        if self._current is not None and not np.array_equal(symbols, self._current):
+            self.openings.append((frame, self._n, symbols.copy()))
 
     def push(self, column: npt.ArrayLike) -> Event | None:
         events = self.push_block(np.asarray(column)[None])
@@ -203,11 +225,13 @@ class EventGrouper:
         if self._current is None:
             self._current = m[0].copy()
             out.append((0, 0, m[0].copy()))
+            self._n = 1
             pos = 1
         if self.window == 1 and not settling:
             # Every change is a column of its own (thesis §4.2): no window to wait for.
             at = at[at >= pos]
             out.extend((g0 + int(j), g0 + int(j), row) for j, row in zip(at, m[at], strict=True))
+            self._n += int(at.size)
             if at.size:
                 self._current = m[at[-1]].copy()
             pos = k
@@ -223,6 +247,9 @@ class EventGrouper:
             if end >= k:
                 break
             if settling:
+                if end >= 0 and self._snapped != self._open:
+                    self._snapped = self._open
+                    self._window_closed(g0 + end, m[end])
                 # Past the window the event goes on while only settling rows change.
                 last = self._open + self.settle - 1 - g0
                 i = int(np.searchsorted(at_fixed, max(end + 1, 0)))
@@ -262,6 +289,7 @@ class EventGrouper:
             if changed:
                 self._current = row.copy()
                 out.append((g, g, row.copy()))
+                self._n += 1
         else:
             if (self.settle > self.window and self._open is not None
                     and g > self._open + self.window - 1 and changed
@@ -275,6 +303,10 @@ class EventGrouper:
                 self._open = g
             if self._open is None and changed:
                 self._open = g
+            if (self.settle > self.window and self._open is not None
+                    and self._open + self.window - 1 == g):
+                self._snapped = self._open
+                self._window_closed(g, row)
             if self._open is not None and self._open + self.settle - 1 == g:
                 event = self._close(row, g)
                 if event is not None:
@@ -290,6 +322,7 @@ class EventGrouper:
         if np.array_equal(column, self._current):
             return None
         self._current = column.copy()
+        self._n += 1
         return (start, f, column.copy())
 
     def finish(self) -> Event | None:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Final
+from typing import Any, Final, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -55,6 +55,20 @@ def dedupe_columns(matrix: Matrix) -> npt.NDArray[np.intp]:
     return np.concatenate(([0], np.flatnonzero(changed) + 1)).astype(np.intp)
 
 
+class Opening(NamedTuple):
+    """An event as a live stream knows it before its column is handed out
+    (``docs/spec-notes.md``, "The open column"): ``frame`` (the frame its event window
+    closed while it goes on settling, on the scale of ``accepted_frames``: from then on its
+    touch and static rows are final), ``after`` (how many columns were known then) and
+    ``symbols`` (that frame's symbols: the provisional column, whose dynamic rows may still
+    settle). An event that settles back to the last column is recorded too, though it
+    never became a column."""
+
+    frame: int
+    after: int
+    symbols: Matrix
+
+
 @dataclass(frozen=True, eq=False)
 class Chain:
     """An event chain: ``matrix[row, column]`` holds a :class:`Symbol` code.
@@ -66,6 +80,8 @@ class Chain:
     10 for a SEC. ``static_rows=False`` marks a chain whose static rows were not measured
     (key-frame graphs, :mod:`esec.keyframes`): they hold placeholders that keep eq. 13, and
     similarity compares the touch and dynamic rows only (:attr:`kind` ``"sec+dsr"``).
+    ``openings`` are the events as a stream knew them when they opened (:class:`Opening`;
+    empty when not recorded: a chain without an event window, an old ``.esec`` file).
     """
 
     matrix: Matrix
@@ -75,6 +91,7 @@ class Chain:
     name: str = ""
     sec: bool = False
     static_rows: bool = True
+    openings: tuple[Opening, ...] = ()
 
     def __post_init__(self) -> None:
         m = np.asarray(self.matrix)
@@ -95,6 +112,17 @@ class Chain:
         object.__setattr__(self, "frames", frames)
         object.__setattr__(self, "accepted_frames", accepted)
         object.__setattr__(self, "roles", dict(self.roles))
+        openings = []
+        for o in self.openings:
+            sym = np.asarray(o[2]).astype(np.int8, copy=True)
+            if sym.shape != (n_rows,) or not 0 <= int(o[1]) <= n:
+                raise ChainError(
+                    f"chain {self.name!r}: an opening needs {n_rows} symbols and at most "
+                    f"{n} columns before it, got {sym.shape} and {o[1]}"
+                )
+            sym.setflags(write=False)
+            openings.append(Opening(int(o[0]), int(o[1]), sym))
+        object.__setattr__(self, "openings", tuple(openings))
 
     @property
     def n_columns(self) -> int:
@@ -120,6 +148,7 @@ class Chain:
         return Chain(
             self.matrix[:, :n], self.frames[:n], self.accepted_frames[:n],
             self.roles, self.name, self.sec, self.static_rows,
+            tuple(o for o in self.openings if o.after < n),
         )
 
     def invalid_cells(self) -> list[tuple[int, int]]:
@@ -153,6 +182,11 @@ class Chain:
         }
         if not self.static_rows and not self.sec:
             doc["static_rows"] = False
+        if self.openings:
+            doc["openings"] = [
+                {"frame": o.frame, "after": o.after, "column": [spell(v) for v in o.symbols]}
+                for o in self.openings
+            ]
         return doc
 
     def to_json(self, indent: int | None = None) -> str:
@@ -219,6 +253,21 @@ def chain_from_json(doc: Mapping[str, Any], source: str = "<json>") -> Chain:
                     f"{source}: columns[{c}][{r}]: unknown symbol {text!r}"
                 ) from None
     roles = doc.get("roles") or {}
+    openings = []
+    raw_openings = doc.get("openings") or []
+    if not isinstance(raw_openings, Sequence):
+        raise ChainError(f"{source}: openings: expected a list")
+    for i, o in enumerate(raw_openings):
+        col = o.get("column") if isinstance(o, Mapping) else None
+        if not isinstance(col, Sequence) or len(col) != len(expected):
+            raise ChainError(f"{source}: openings[{i}]: expected a column of "
+                             f"{len(expected)} symbols, a frame and an after")
+        try:
+            sym = np.array([parse_symbol(str(t)) for t in col], dtype=np.int8)
+            openings.append(Opening(int(o["frame"]), int(o["after"]), sym))
+        except (KeyError, TypeError, ValueError):
+            raise ChainError(f"{source}: openings[{i}]: expected a frame, an after and "
+                             "known symbols") from None
     return Chain(
         matrix,
         tuple(doc.get("frames") or ()),
@@ -227,6 +276,7 @@ def chain_from_json(doc: Mapping[str, Any], source: str = "<json>") -> Chain:
         str(doc.get("name", "")),
         sec,
         doc.get("static_rows", True) is not False,
+        tuple(openings),
     )
 
 

@@ -25,6 +25,7 @@ from esec.chain.model import (
     N_ROWS,
     PAIRS,
     Chain,
+    Opening,
 )
 from esec.errors import ChainError, RecordingError
 from esec.params import Params, default_params
@@ -331,7 +332,17 @@ class ChainCore:
             tuple(c.accepted_frame for c in cols),
             self.roles.as_ids(),
             self.name,
+            openings=self.openings,
         )
+
+    @property
+    def openings(self) -> tuple[Opening, ...]:
+        """Every event opened so far as the stream knew it then (:class:`Opening`)."""
+        return self.openings_from(0)
+
+    def openings_from(self, start: int) -> tuple[Opening, ...]:
+        """The events opened so far from the ``start``-th on (counted from 0)."""
+        return tuple(Opening(f, a, s) for f, a, s in self._events.openings[start:])
 
     def finish(self) -> Chain:
         """End of the stream: changes not yet held long enough are never accepted (as in
@@ -408,6 +419,15 @@ class ChainBuilder:
     @property
     def chain(self) -> Chain:
         return self._core.chain
+
+    @property
+    def openings(self) -> tuple[Opening, ...]:
+        """Every event opened so far, as the stream knew it when it opened."""
+        return self._core.openings
+
+    def openings_from(self, start: int) -> tuple[Opening, ...]:
+        """The events opened so far from the ``start``-th on (counted from 0)."""
+        return self._core.openings_from(start)
 
     @property
     def roles(self) -> RoleAssignment:

@@ -70,19 +70,23 @@ __all__ = [
     "UNKNOWN",
     "Calibration",
     "CurvePoint",
+    "States",
     "Trajectory",
     "answer_at_end",
     "answer_of_row",
     "belief_from_scores",
     "calibration_from_trajectories",
+    "compared_column",
     "curve_from_outcomes",
     "cv_trajectories",
     "decision_index",
     "end_scores",
+    "known_rows",
     "left_out_scores",
     "outcomes_over_thresholds",
     "pooled_per_class",
     "prefix_scores",
+    "prefix_states",
     "ranked_per_class",
     "rival_belief",
     "withdrawn_at_end",
@@ -127,6 +131,9 @@ class Trajectory:
     #: training chain ``(C,)`` (:func:`end_scores`), what the floors are fitted on; None:
     #: ``end_row`` (the most similar one).
     end_ranked: Floats | None = None
+    #: Per row how many columns the state holds, the provisional one included
+    #: (:func:`prefix_states`); None: row i holds i + 1 columns (no provisional states).
+    counts: Floats | None = None
 
     @property
     def end_row(self) -> Floats:
@@ -144,11 +151,14 @@ class Trajectory:
         return self.end_ranked if self.end_ranked is not None else self.end_row
 
 
-def belief_from_scores(scores: Floats, temperature: float, start: int = 1) -> Floats:
+def belief_from_scores(scores: Floats, temperature: float, start: int = 1,
+                       counts: Floats | None = None) -> Floats:
     """Probabilities ``(k, C)`` from per-class prefix similarities ``(k, C)`` (module
-    docstring): row i is the belief after ``start + i`` columns."""
+    docstring): row i is the belief after ``start + i`` columns, or after ``counts[i]``
+    columns when given (states with a provisional column, :func:`prefix_states`)."""
     s = np.asarray(scores, dtype=np.float64)
-    k = np.arange(start, start + s.shape[0], dtype=np.float64)[:, None]
+    k = (np.arange(start, start + s.shape[0], dtype=np.float64)[:, None] if counts is None
+         else np.asarray(counts, dtype=np.float64)[:, None])
     # A class absent from a training fold has score -inf: probability 0.
     z = np.where(np.isfinite(s), k * s / (100.0 * temperature), -np.inf)
     z -= z.max(axis=1, keepdims=True)
@@ -208,6 +218,9 @@ class Calibration:
     #: How many of a class' most similar training chains the belief pools
     #: (:func:`pooled_per_class`).
     belief_chains: int = 1
+    #: Whether the rule also judges each event's provisional column at the frame it opens
+    #: (:func:`prefix_states`; ``docs/spec-notes.md``, "The open column").
+    open_column: bool = False
 
 
 def answer_of_row(
@@ -310,6 +323,102 @@ def prefix_scores(model: ChainClassifier, chain: Chain, chains: int = 1) -> Floa
     return pooled_per_class(sims, model.label_codes_, len(model.classes_), chains)
 
 
+def compared_column(chain: Chain, symbols: npt.NDArray[np.int8]) -> npt.NDArray[np.int8]:
+    """The rows of one column of ``chain`` (30 codes) that similarity compares
+    (:func:`esec.compare.compared_matrix`): touch and dynamic rows of a ``sec+dsr`` chain,
+    else all."""
+    if not chain.sec and not chain.static_rows:
+        return np.concatenate((symbols[:N_PAIRS], symbols[2 * N_PAIRS:]))
+    return symbols
+
+
+def known_rows(n_rows: int) -> slice:
+    """The rows of a provisional column (compared rows, ``n_rows`` of them) that are final
+    when it is known: touch and static (30 rows), touch (20: a ``sec+dsr`` chain); the
+    dynamic rows still settle (``docs/spec-notes.md``, "The open column")."""
+    return slice(0, (n_rows // N_PAIRS - 1) * N_PAIRS)
+
+
+@dataclass(frozen=True, eq=False)
+class States:
+    """What the rule judges of one chain, in the order a stream knows it: after every
+    column and, with the open column, every event's provisional column at the frame it
+    opened (:class:`~esec.chain.Opening`) on top of the columns known then.
+    ``scores (S, C)`` per class the best prefix similarity, ``pooled (S, C)`` what the
+    belief is computed from (:func:`pooled_per_class`), ``counts (S,)`` the columns each
+    state holds, ``frames`` the frame each became known, ``provisional (S,)`` which states
+    hold a provisional column."""
+
+    scores: Floats
+    pooled: Floats
+    counts: Floats
+    frames: tuple[int, ...]
+    provisional: npt.NDArray[np.bool_]
+
+
+def prefix_states(model: ChainClassifier, chain: Chain, chains: int = 1,
+                  open_column: bool = True) -> States:
+    """The states of ``chain`` (:class:`States`) against a fitted classifier: the rows of
+    :func:`prefix_scores` after every column, and with ``open_column`` (ESEC chains that
+    recorded their openings) before column c + 1 every event opened after c columns, its
+    prefix similarity with the provisional column appended (the same sums as
+    :class:`~esec.learn.predict.PredictionStream`, in the same order)."""
+    codes, n_classes = model.label_codes_, len(model.classes_)
+    openings = chain.openings if open_column and not model.sec and not chain.sec else ()
+    if not openings:
+        scores = prefix_scores(model, chain)
+        pooled = scores if chains <= 1 else prefix_scores(model, chain, chains)
+        n = scores.shape[0]
+        return States(scores, pooled, np.arange(1, n + 1, dtype=np.float64),
+                      tuple(chain.accepted_frames), np.zeros(n, dtype=np.bool_))
+    stack = model.stack_
+    m = compared_matrix(chain, model.sec) if chain.n_columns else chain.matrix
+    dtw = getattr(model, "alignment", "position") == "dtw"
+    aligner = PrefixAligner(stack) if dtw else None
+    total = np.zeros(stack.size)
+    sims_rows: list[Floats] = []
+    counts: list[int] = []
+    frames: list[int] = []
+    provisional: list[bool] = []
+    by_after: dict[int, list[int]] = {}
+    for i, o in enumerate(openings):
+        by_after.setdefault(o.after, []).append(i)
+
+    known = known_rows(int(stack.cells.shape[0]))
+
+    def peek(col: npt.NDArray[np.int8], k: int) -> Floats:
+        if aligner is not None:
+            return aligner.peek(col, known)
+        c = min(k, stack.width - 1)
+        d = column_d_from_cells(col[known], stack.cells[known, c, :])
+        return np.asarray((1.0 - (total + d) / (N_PAIRS * (k + 1))) * 100.0)
+
+    for k in range(m.shape[1] + 1):
+        for i in by_after.get(k, ()):
+            o = openings[i]
+            sims_rows.append(peek(compared_column(chain, np.asarray(o.symbols)), k))
+            counts.append(k + 1)
+            frames.append(o.frame)
+            provisional.append(True)
+        if k == m.shape[1]:
+            break
+        col = m[:, k]
+        if aligner is not None:
+            aligner.push(col)
+            sims_rows.append(aligner.prefix)
+        else:
+            total += column_d_from_cells(col, stack.cells[:, min(k, stack.width - 1), :])
+            sims_rows.append(np.asarray((1.0 - total / (N_PAIRS * (k + 1))) * 100.0))
+        counts.append(k + 1)
+        frames.append(chain.accepted_frames[k])
+        provisional.append(False)
+    sims = np.stack(sims_rows)
+    scores = pooled_per_class(sims, codes, n_classes)
+    pooled = scores if chains <= 1 else pooled_per_class(sims, codes, n_classes, chains)
+    return States(scores, pooled, np.array(counts, dtype=np.float64), tuple(frames),
+                  np.array(provisional, dtype=np.bool_))
+
+
 def end_scores(model: ChainClassifier, chain: Chain, rank: int = 1) -> Floats:
     """Per-class best similarity ``(C,)`` of the whole chain (both ends aligned; the
     classifier's scores, :meth:`ChainClassifier.classify`): what a finished observation
@@ -356,14 +465,16 @@ def ranked_per_class(sims: Floats, codes: npt.NDArray[np.intp], n_classes: int,
 def cv_trajectories(
     chains: Sequence[Chain], labels: Sequence[str], classes: Sequence[str], sec: bool,
     n_splits: int, random_state: int, alignment: str = "position", belief_chains: int = 1,
-    floor_rank: int = 1,
+    floor_rank: int = 1, open_column: bool = False,
 ) -> list[Trajectory]:
     """Held-out belief trajectories of every training chain by stratified ``n_splits``-fold
     cross-validation on the training chains alone (fewer folds when a class has fewer
     recordings, at least 2 each). ``belief_chains`` > 1 also keeps the pooled prefix
     similarities the belief is computed from (:attr:`Trajectory.pooled`), ``floor_rank``
     > 1 the whole-chain similarity to each class' ``floor_rank``-th most similar chain
-    (:attr:`Trajectory.end_ranked`)."""
+    (:attr:`Trajectory.end_ranked`). ``open_column`` streams each held-out recording's
+    provisional columns too (:func:`prefix_states`), so that the fit sees the states the
+    rule will judge."""
     y = np.array(labels, dtype=np.str_)
     # SEC columns are their own events (fewer, other frames): stream those.
     chains = [sec_from_chain(c) if sec and not c.sec else c for c in chains]
@@ -386,21 +497,25 @@ def cv_trajectories(
         cols = [index[str(c)] for c in model.classes_]
         for i in test:
             chain = chains[i]
-            rows = np.full((chain.n_columns, len(classes)), -np.inf)
-            rows[:, cols] = prefix_scores(model, chain)
+            states = prefix_states(model, chain, belief_chains, open_column)
+            n_states = states.scores.shape[0]
+            rows = np.full((n_states, len(classes)), -np.inf)
+            rows[:, cols] = states.scores
             end = np.full(len(classes), -np.inf)
             end[cols] = end_scores(model, chain)
             pooled = ranked = None
             if belief_chains > 1:
-                pooled = np.full((chain.n_columns, len(classes)), -np.inf)
-                pooled[:, cols] = prefix_scores(model, chain, belief_chains)
+                pooled = np.full((n_states, len(classes)), -np.inf)
+                pooled[:, cols] = states.pooled
             if floor_rank > 1:
                 ranked = np.full(len(classes), -np.inf)
                 ranked[cols] = end_scores(model, chain, floor_rank)
+            has_open = bool(states.provisional.any())
             out.append(Trajectory(
-                index[str(y[i])], rows, tuple(chain.accepted_frames),
+                index[str(y[i])], rows, states.frames,
                 chain.frames[0] if chain.n_columns else 0,
                 chain.accepted_frames[-1] if chain.n_columns else 0, end, pooled, ranked,
+                states.counts if has_open else None,
             ))
     return out
 
@@ -408,7 +523,7 @@ def cv_trajectories(
 def _log_loss(trajs: Sequence[Trajectory], temperature: float) -> float:
     total = 0.0
     for t in trajs:
-        p = belief_from_scores(t.belief_rows, temperature)[:, t.true]
+        p = belief_from_scores(t.belief_rows, temperature, counts=t.counts)[:, t.true]
         total += float(-np.mean(np.log(np.clip(p, 1e-12, 1.0))))
     return total / max(1, len(trajs))
 
@@ -489,6 +604,7 @@ def calibration_from_trajectories(
     trajs: Sequence[Trajectory], n_classes: int, target_precision: float, floor_quantile: float,
     floor: str = "own", novel: Sequence[tuple[int, Floats]] = (),
     withdraw_margin: float = float("inf"), decision: str = "rival", belief_chains: int = 1,
+    open_column: bool = False,
 ) -> Calibration:
     """Temperature, floors and threshold from held-out trajectories (module docstring);
     ``floor`` ("own", "left-out" with the :func:`left_out_scores` ``novel``, "none")
@@ -501,7 +617,7 @@ def calibration_from_trajectories(
         floors = _floors_left_out(trajs, novel, n_classes, floor_quantile)
     else:
         floors = _floors(trajs, n_classes, floor_quantile)
-    beliefs = [belief_from_scores(t.belief_rows, temperature) for t in trajs]
+    beliefs = [belief_from_scores(t.belief_rows, temperature, counts=t.counts) for t in trajs]
     # Candidate thresholds: every decided-on belief seen (and above chance), increasing.
     seen = [_decided_on(b, decision, rival_belief(b)) for b in beliefs if b.size]
     tops = np.unique(np.concatenate(seen)) if seen else np.zeros(0)
@@ -529,7 +645,7 @@ def calibration_from_trajectories(
     else:
         threshold, reached = 1.0, None
     return Calibration(temperature, threshold, tuple(float(f) for f in floors), reached,
-                       float(withdraw_margin), decision, int(belief_chains))
+                       float(withdraw_margin), decision, int(belief_chains), bool(open_column))
 
 
 @dataclass(frozen=True)

@@ -35,7 +35,7 @@ import numpy.typing as npt
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 
-from esec.chain import N_PAIRS, Chain, sec_from_chain
+from esec.chain import N_PAIRS, Chain, Opening, sec_from_chain
 from esec.compare import (
     PrefixAligner,
     cells_similarity_to_many,
@@ -54,7 +54,9 @@ from esec.learn.calibrate import (
     answer_of_row,
     belief_from_scores,
     calibration_from_trajectories,
+    compared_column,
     cv_trajectories,
+    known_rows,
     left_out_scores,
     pooled_per_class,
     withdrawn_at_end,
@@ -256,8 +258,9 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         target_precision: float = 0.95, n_splits: int = 5, floor_quantile: float = 0.05,
         random_state: int = 0, alignment: str = "dtw", floor: str = "own",
         withdraw_margin: float = 5.0, decision: str = "rival", belief_chains: int = 1,
-        floor_rank: int = 1,
+        floor_rank: int = 1, open_column: bool = True,
     ) -> None:
+        self.open_column = open_column
         self.belief_chains = belief_chains
         self.floor_rank = floor_rank
         self.decision = decision
@@ -295,6 +298,8 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 raise ParameterError(f"{name.replace('_', ' ')}: expected an integer >= 1 "
                                      f"(training chains per class), got {v!r}")
+        if not isinstance(self.open_column, bool):
+            raise ParameterError(f"open column: expected True or False, got {self.open_column!r}")
         if not isinstance(self.n_splits, int) or self.n_splits < 2:
             raise ParameterError(f"n_splits: expected an integer >= 2, got {self.n_splits!r}")
 
@@ -310,13 +315,13 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
             trajs = cv_trajectories(chains, labels, classes, bool(self.sec),
                                     int(self.n_splits), int(self.random_state),
                                     str(self.alignment), int(self.belief_chains),
-                                    int(self.floor_rank))
+                                    int(self.floor_rank), bool(self.open_column))
             novel = (left_out_scores(chains, labels, classes, bool(self.sec),
                                      str(self.alignment)) if self.floor == "left-out" else ())
             cal = calibration_from_trajectories(
                 trajs, len(classes), float(self.target_precision), float(self.floor_quantile),
                 str(self.floor), novel, float(self.withdraw_margin), str(self.decision),
-                int(self.belief_chains),
+                int(self.belief_chains), bool(self.open_column),
             )
             self.calibration_ = cal
             self.temperature_ = cal.temperature
@@ -402,6 +407,8 @@ class PredictionStream:
         self._aligner = (PrefixAligner(self.stack)
                          if getattr(self.model, "alignment", "position") == "dtw" else None)
         self.decision: Decision | None = None
+        #: Whether the decision was taken on a provisional column (:meth:`push_open`).
+        self.open_decision = False
         self.withdrawn: Decision | None = None  # the early decision finish() withdrew
         # Per class the whole chain's similarity, set by finish() (calibrated rule).
         self.final_scores: dict[str, float] | None = None
@@ -509,6 +516,43 @@ class PredictionStream:
         self.beliefs.append(belief)
         return belief
 
+    def push_open(self, column: Sequence[int] | npt.NDArray[np.integer], frame: int
+                  ) -> Decision | None:
+        """Observe that an event has opened at ``frame`` with the provisional column
+        ``column`` (its symbol codes as the stream knows them then, :class:`~esec.chain.
+        Opening`), before the column is handed out: under a calibrated rule fitted with the
+        open column (:attr:`Calibration.open_column`) the rule judges the observed columns
+        plus this one, and may decide (``docs/spec-notes.md``, "The open column"). The
+        column is not kept: the event's final column comes with :meth:`push`. Returns the
+        decision if this opening made it."""
+        cal = self.calibration
+        if cal is None or not cal.open_column or self.decision is not None:
+            return None
+        col = np.asarray(column, dtype=np.int8)
+        if col.shape != (self.rows,):
+            raise ChainError(f"predictor: expected a column of {self.rows} codes, got {col.shape}")
+        k = len(self._columns) + 1
+        known = known_rows(self.rows)
+        if self._aligner is not None:
+            sims = self._aligner.peek(col, known)
+        else:
+            c = min(k - 1, self.stack.width - 1)
+            d = self._d_total + column_d_from_cells(col[known], self.stack.cells[known, c, :])
+            sims = np.asarray((1.0 - d / (N_PAIRS * k)) * 100.0, dtype=np.float64)
+        _, per_class, _ = scores_from_similarities(sims, self.model.label_codes_, self.classes)
+        pooled = (per_class if cal.belief_chains <= 1 else pooled_per_class(
+            sims[None, :], self.model.label_codes_, len(self.classes), cal.belief_chains)[0])
+        probs = belief_from_scores(pooled[None, :], cal.temperature, start=k)[0]
+        assert self._floors is not None
+        a = answer_of_row(probs, per_class, self._floors, cal.threshold, cal.decision)
+        if a is None:
+            return None
+        self.decision = Decision(self.classes[a], k, int(frame), "belief")
+        self.open_decision = True
+        if self.on_decision is not None:
+            self.on_decision(self.decision)
+        return self.decision
+
     def end_scores(self) -> npt.NDArray[np.float64]:
         """Per class (in class order) the best similarity of the whole observed chain to
         its training chains, both ends aligned (percent): what the end of the observation
@@ -576,8 +620,16 @@ def prediction_from_chain(
     stream = PredictionStream(model, params, calibration)
     # A sec+dsr chain (no measured static rows) is compared on its touch and dynamic rows.
     cells = compared_matrix(chain, model.sec) if chain.n_columns else chain.matrix
-    for c in range(chain.n_columns):
-        stream.push(cells[:, c], chain.accepted_frames[c])
+    # The events as they opened, each after the columns known then (a stream's order).
+    opened: dict[int, list[Opening]] = {}
+    if calibration is not None and calibration.open_column and not model.sec:
+        for o in chain.openings:
+            opened.setdefault(o.after, []).append(o)
+    for c in range(chain.n_columns + 1):
+        for o in opened.get(c, ()):
+            stream.push_open(compared_column(chain, np.asarray(o.symbols)), o.frame)
+        if c < chain.n_columns:
+            stream.push(cells[:, c], chain.accepted_frames[c])
     return prediction_from_stream(stream, first, last)
 
 

@@ -97,6 +97,10 @@ class FramePredictor:
         self.predictor = method.predictor_.stream(on_decision)
         self.frame = -1
         self._last_sec: npt.NDArray[np.int8] | None = None
+        # The events opened so far that were given to the predictor (the open column;
+        # not with a denoiser or SEC columns, whose columns are not the stream's).
+        self._opened = 0
+        self._use_openings = self.denoiser is None and not method.sec
 
     @property
     def decision(self) -> Decision | None:
@@ -133,6 +137,12 @@ class FramePredictor:
         self.frame += 1  # only once the frame was taken (a refused frame changes nothing)
         for col in cols:
             self._feed(col)
+        if self._use_openings:
+            # An event that opened with this frame: its provisional column, after the
+            # columns handed out with it (docs/spec-notes.md, "The open column").
+            for o in self.builder.openings_from(self._opened):
+                self._opened += 1
+                self.predictor.push_open(o.symbols, o.frame)
         belief = self.predictor.beliefs[-1] if self.predictor.beliefs else None
         return FrameBelief(self.frame, tuple(cols), belief, self.predictor.decision)
 
