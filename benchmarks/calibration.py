@@ -36,6 +36,10 @@ Every measurement is on recordings the fitted parameters never saw:
   ``--train-fraction`` split of the others) the left-out recordings answered "unknown"
   and, as the price, the known held-out ones. Temperature and threshold are refitted per
   quantile on the same cross-validated trajectories.
+- ``openings DIR``: the columns a stream knew open before it handed them out
+  (``Chain.openings``, docs/spec-notes.md "The open column"): how many, how many
+  provisional columns equal the final one and agree on its touch and static rows, and the
+  mean lead in frames.
 - ``summary EVALUATE.json...``: one markdown row per ``esec evaluate --json`` file.
 - ``report A B [C D]``: all of the above (evaluate through the CLI) written as
   docs/experiments/calibrated-prediction.md, with the verdict on each target.
@@ -46,12 +50,14 @@ Every measurement is on recordings the fitted parameters never saw:
     python benchmarks/calibration.py frontier A B [--floor own,none]
     python benchmarks/calibration.py separation A B
     python benchmarks/calibration.py tradeoff A B [--quantiles none,0,0.05,0.1,0.25]
+    python benchmarks/calibration.py openings DIR
     python benchmarks/calibration.py summary EVALUATE.json...
     python benchmarks/calibration.py report A B [C D] [--out FILE.md]
 
 Recordings are extracted with ``--profile`` (default: the CLI's default profile) and
-compared with ``--alignment`` (default dtw, as the CLI). Library code prints nothing; this
-script prints its figures (markdown tables).
+compared with ``--alignment`` (default dtw, as the CLI); ``--open-column off`` fits every
+predictor without the open column (``OnlinePredictor(open_column=False)``). Library code
+prints nothing; this script prints its figures (markdown tables).
 """
 
 from __future__ import annotations
@@ -426,6 +432,34 @@ def sweep(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alig
 
 #: The (belief_chains, floor_rank) pairs ``options`` compares.
 OPTIONS: tuple[tuple[int, int], ...] = ((1, 1), (2, 1), (1, 3), (2, 3))
+
+
+def openings(samples: Sequence[Sample]) -> tuple[int, int, int, float]:
+    """Prints and returns, over the chains' columns that were known open before they were
+    handed out (``Chain.openings``): how many, how many provisional columns equal the final
+    column, how many agree on the touch and static rows, and the mean lead in frames (the
+    column's accepted frame minus the opening's frame) and in seconds."""
+    total = same = known = 0
+    leads: list[int] = []
+    seconds: list[float] = []
+    for s in samples:
+        ch = s.chain
+        for o in ch.openings:
+            c = o.after  # the column this event became, if it became one
+            if c >= ch.n_columns or ch.frames[c] > o.frame or ch.accepted_frames[c] < o.frame:
+                continue  # settled back to the last column: no column
+            total += 1
+            final = ch.matrix[:, c]
+            same += bool(np.array_equal(o.symbols, final))
+            known += bool(np.array_equal(o.symbols[:20], final[:20]))
+            leads.append(ch.accepted_frames[c] - o.frame)
+            seconds.append(leads[-1] / s.fps)
+    lead = float(np.mean(leads)) if leads else 0.0
+    print(f"{total} columns known open before they were handed out; provisional = final "
+          f"{same} ({100 * same / max(1, total):.0f}%), touch and static rows = final {known} "
+          f"({100 * known / max(1, total):.0f}%); mean lead {lead:.1f} frames "
+          f"({np.mean(seconds) if seconds else 0:.2f} s)")
+    return total, same, known, lead
 
 
 def _in_distribution(samples: Sequence[Sample], alignment: str, seed: int, n: int = 3,
@@ -1002,7 +1036,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("mode", choices=["held-out", "open-set", "cross", "frontier",
                                          "separation", "tradeoff", "sweep", "options",
-                                         "summary", "report"])
+                                         "summary", "report", "openings"])
     parser.add_argument("dataset", nargs="+",
                         help="DIR; A B (cross); or evaluate JSON files (summary)")
     parser.add_argument("--belief", type=float, default=0.95)
@@ -1074,6 +1108,9 @@ def main() -> None:
             separation(b, a, pair[::-1], args.alignment)
         return
     samples = samples_from_dataset(args.dataset[0], params, workers=args.workers)
+    if args.mode == "openings":
+        openings(samples)
+        return
     if args.mode == "held-out":
         held_out(samples, args.train_fraction, args.seed, args.belief, args.alignment)
     else:

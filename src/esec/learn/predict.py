@@ -241,7 +241,11 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     their class' ``floor_rank``-th most similar training chain instead of the most
     similar one (lower floors: the other style of a trained action is kept more often,
     an action the model was not trained on too; default 1, ``docs/spec-notes.md``,
-    "Pooled belief and ranked floors"). It needs at least 2 training chains
+    "Pooled belief and ranked floors"). ``open_column`` (default True) also judges every
+    event that is still settling past its window, on its touch and static rows (final
+    once the window has closed), at the frame a stream knows them, before its column is
+    handed out; the fit sees the same states (``docs/spec-notes.md``, "The open column";
+    :meth:`PredictionStream.push_open`). It needs at least 2 training chains
     per class (else a
     :class:`~esec.errors.DatasetError` that names the thesis' rule). ``rule="thesis"`` is
     the thesis' rule, unfitted.
@@ -340,7 +344,8 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         self, chain: Chain, first: int | None = None, last: int | None = None
     ) -> Prediction:
         """Run the rule over a finished chain's columns, one by one, exactly as a stream
-        would deliver them (``accepted_frames`` are when each column became known).
+        would deliver them (``accepted_frames`` are when each column became known; with
+        the open column, each of ``chain.openings`` after the columns known then).
         ``first``/``last`` are the frames the hand enters and leaves (eq. 7; default:
         the chain's first and last column)."""
         check_is_fitted(self)
