@@ -79,7 +79,7 @@ def test_a_broken_recording_is_not_skipped(tmp_path: Path, simulated: Path) -> N
     root = tmp_path / "ds"
     shutil.copytree(simulated, root)
     (root / "push" / "broken.json").write_text('{"frames": []}')
-    with pytest.raises(RecordingError, match="broken.json"):
+    with pytest.raises(RecordingError, match=r"broken\.json"):
         from esec.recording import read_dataset
         read_dataset(root)
 
