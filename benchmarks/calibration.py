@@ -36,6 +36,10 @@ Every measurement is on recordings the fitted parameters never saw:
   ``--train-fraction`` split of the others) the left-out recordings answered "unknown"
   and, as the price, the known held-out ones. Temperature and threshold are refitted per
   quantile on the same cross-validated trajectories.
+- ``openings DIR``: the columns a stream knew open before it handed them out
+  (``Chain.openings``, docs/spec-notes.md "The open column"): how many, how many
+  provisional columns equal the final one and agree on its touch and static rows, and the
+  mean lead in frames.
 - ``summary EVALUATE.json...``: one markdown row per ``esec evaluate --json`` file.
 - ``report A B [C D]``: all of the above (evaluate through the CLI) written as
   docs/experiments/calibrated-prediction.md, with the verdict on each target.
@@ -46,12 +50,14 @@ Every measurement is on recordings the fitted parameters never saw:
     python benchmarks/calibration.py frontier A B [--floor own,none]
     python benchmarks/calibration.py separation A B
     python benchmarks/calibration.py tradeoff A B [--quantiles none,0,0.05,0.1,0.25]
+    python benchmarks/calibration.py openings DIR
     python benchmarks/calibration.py summary EVALUATE.json...
     python benchmarks/calibration.py report A B [C D] [--out FILE.md]
 
 Recordings are extracted with ``--profile`` (default: the CLI's default profile) and
-compared with ``--alignment`` (default dtw, as the CLI). Library code prints nothing; this
-script prints its figures (markdown tables).
+compared with ``--alignment`` (default dtw, as the CLI); ``--open-column off`` fits every
+predictor without the open column (``OnlinePredictor(open_column=False)``). Library code
+prints nothing; this script prints its figures (markdown tables).
 """
 
 from __future__ import annotations
@@ -77,7 +83,7 @@ from esec.learn.calibrate import (
     end_scores,
     left_out_scores,
     outcomes_over_thresholds,
-    prefix_scores,
+    prefix_states,
     rival_belief,
 )
 from esec.learn.classify import ChainClassifier
@@ -93,6 +99,8 @@ DECISION = ["rival"]
 #: ``OnlinePredictor.belief_chains`` and ``floor_rank`` of every fit (``--belief-chains``,
 #: ``--floor-rank``).
 BELIEF_CHAINS = [1]
+#: ``OnlinePredictor.open_column`` of every fit (``--open-column``).
+OPEN_COLUMN = [True]
 FLOOR_RANK = [1]
 
 
@@ -100,7 +108,8 @@ def _fit(train: Sequence[Sample], alignment: str, floor: str = "own",
          rule: str = "calibrated") -> OnlinePredictor:
     return OnlinePredictor(rule=rule, alignment=alignment, floor=floor,
                            withdraw_margin=WITHDRAW_MARGIN[0], decision=DECISION[0],
-                           belief_chains=BELIEF_CHAINS[0], floor_rank=FLOOR_RANK[0]).fit(
+                           belief_chains=BELIEF_CHAINS[0], floor_rank=FLOOR_RANK[0],
+                           open_column=OPEN_COLUMN[0]).fit(
         [s.chain for s in train], [s.label for s in train])
 
 
@@ -116,7 +125,9 @@ def _event_power(model: OnlinePredictor, s: Sample) -> float:
     p = model.predict_early(s.chain, s.first, s.last)
     if p.rule in ("end", "floor"):
         return 0.0
-    return prediction_power(s.chain.frames[p.decision_column - 1], s.first, s.last)
+    # A decision on an open column is taken at the frame its event opened (or later).
+    event = min(p.decision_frame, s.chain.frames[p.decision_column - 1])
+    return prediction_power(event, s.first, s.last)
 
 
 def held_out(samples: Sequence[Sample], fraction: float, seed: int, belief: float,
@@ -262,10 +273,11 @@ def cross(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alig
 
 def _outcomes(model: OnlinePredictor, s: Sample, taus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per threshold: whether the calibrated rule names the right class, and its P_F."""
-    scores = prefix_scores(model.classifier_, s.chain)
     chains = model.calibration_.belief_chains if model.calibration_ else 1
-    beliefs = belief_from_scores(prefix_scores(model.classifier_, s.chain, chains),
-                                 model.temperature_)
+    opened = bool(model.calibration_.open_column) if model.calibration_ else False
+    states = prefix_states(model.classifier_, s.chain, chains, opened)
+    scores = states.scores
+    beliefs = belief_from_scores(states.pooled, model.temperature_, counts=states.counts)
     floors = np.asarray(model.calibration_.floors if model.calibration_ else [], dtype=float)
     margin = model.calibration_.withdraw_margin if model.calibration_ else float("inf")
     decision = model.calibration_.decision if model.calibration_ else "rival"
@@ -274,7 +286,7 @@ def _outcomes(model: OnlinePredictor, s: Sample, taus: np.ndarray) -> tuple[np.n
                                           decision=decision)
     classes = [str(c) for c in model.classes_]
     right = np.array([lab >= 0 and classes[lab] == s.label for lab in label])
-    frames = s.chain.accepted_frames
+    frames = states.frames
     power = np.array([prediction_power(frames[r], s.first, s.last) if r < len(frames) else 0.0
                       for r in row])
     return right, np.where(right, power, 0.0)
@@ -296,14 +308,17 @@ def _test_outcomes(model: OnlinePredictor, test: Sequence[Sample], taus: np.ndar
 
 def _bounds(model: OnlinePredictor, s: Sample) -> tuple[float | None, float | None]:
     """P_F of deciding at the first column from which the (strictly) most similar class is
-    the right one to the end, and at the first column where it is right; None: never."""
-    scores = prefix_scores(model.classifier_, s.chain)
+    the right one to the end, and at the first column where it is right; None: never
+    (the states the rule judges: with the open column, the provisional ones too)."""
+    opened = bool(model.calibration_.open_column) if model.calibration_ else False
+    states = prefix_states(model.classifier_, s.chain, 1, opened)
+    scores = states.scores
     classes = [str(c) for c in model.classes_]
     truth = classes.index(s.label) if s.label in classes else -1
     order = np.sort(scores, axis=1)
     unique = order[:, -1] > order[:, -2]  # a tie names no class
     ok = unique & (np.argmax(scores, axis=1) == truth)
-    frames = s.chain.accepted_frames
+    frames = states.frames
     if not ok.any():
         return None, None
     first = prediction_power(frames[int(np.flatnonzero(ok)[0])], s.first, s.last)
@@ -375,7 +390,8 @@ def sweep(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alig
         chains, labels = [s.chain for s in train], [s.label for s in train]
         classes = [str(c) for c in model.classes_]
         trajs = cv_trajectories(chains, labels, classes, False, model.n_splits,
-                                model.random_state, alignment, BELIEF_CHAINS[0], FLOOR_RANK[0])
+                                model.random_state, alignment, BELIEF_CHAINS[0], FLOOR_RANK[0],
+                                OPEN_COLUMN[0])
         t_fit = cal.temperature
         fitted = t_fit * float(np.log(cal.threshold / (1.0 - cal.threshold))) \
             if cal.threshold < 1.0 else float("inf")
@@ -385,7 +401,7 @@ def sweep(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alig
         decided = np.zeros(taus.size)
         right = np.zeros(taus.size)
         for t in trajs:
-            beliefs = belief_from_scores(t.belief_rows, t_fit)
+            beliefs = belief_from_scores(t.belief_rows, t_fit, counts=t.counts)
             row, label = outcomes_over_thresholds(beliefs, t.scores, floors, taus,
                                                   withdraw=False, end=t.end,
                                                   decision=cal.decision)
@@ -416,6 +432,34 @@ def sweep(a: Sequence[Sample], b: Sequence[Sample], names: tuple[str, str], alig
 
 #: The (belief_chains, floor_rank) pairs ``options`` compares.
 OPTIONS: tuple[tuple[int, int], ...] = ((1, 1), (2, 1), (1, 3), (2, 3))
+
+
+def openings(samples: Sequence[Sample]) -> tuple[int, int, int, float]:
+    """Prints and returns, over the chains' columns that were known open before they were
+    handed out (``Chain.openings``): how many, how many provisional columns equal the final
+    column, how many agree on the touch and static rows, and the mean lead in frames (the
+    column's accepted frame minus the opening's frame) and in seconds."""
+    total = same = known = 0
+    leads: list[int] = []
+    seconds: list[float] = []
+    for s in samples:
+        ch = s.chain
+        for o in ch.openings:
+            c = o.after  # the column this event became, if it became one
+            if c >= ch.n_columns or ch.frames[c] > o.frame or ch.accepted_frames[c] < o.frame:
+                continue  # settled back to the last column: no column
+            total += 1
+            final = ch.matrix[:, c]
+            same += bool(np.array_equal(o.symbols, final))
+            known += bool(np.array_equal(o.symbols[:20], final[:20]))
+            leads.append(ch.accepted_frames[c] - o.frame)
+            seconds.append(leads[-1] / s.fps)
+    lead = float(np.mean(leads)) if leads else 0.0
+    print(f"{total} columns known open before they were handed out; provisional = final "
+          f"{same} ({100 * same / max(1, total):.0f}%), touch and static rows = final {known} "
+          f"({100 * known / max(1, total):.0f}%); mean lead {lead:.1f} frames "
+          f"({np.mean(seconds) if seconds else 0:.2f} s)")
+    return total, same, known, lead
 
 
 def _in_distribution(samples: Sequence[Sample], alignment: str, seed: int, n: int = 3,
@@ -524,13 +568,13 @@ class _Fitted:
         self.classes = sorted(set(labels))
         self.model = ChainClassifier(alignment=alignment).fit(chains, labels)
         self.trajs = cv_trajectories(chains, labels, self.classes, False, 5, seed, alignment,
-                                     BELIEF_CHAINS[0], FLOOR_RANK[0])
+                                     BELIEF_CHAINS[0], FLOOR_RANK[0], OPEN_COLUMN[0])
 
     def answers(self, test: Sequence[Sample], quantile: float | None) -> list[tuple[str, float]]:
         cal = calibration_from_trajectories(
             self.trajs, len(self.classes), 0.95, 0.0 if quantile is None else quantile,
             "none" if quantile is None else "own", withdraw_margin=WITHDRAW_MARGIN[0],
-            decision=DECISION[0], belief_chains=BELIEF_CHAINS[0])
+            decision=DECISION[0], belief_chains=BELIEF_CHAINS[0], open_column=OPEN_COLUMN[0])
         out = []
         for s in test:
             p = prediction_from_chain(self.model, s.chain, s.first, s.last, None, cal)
@@ -798,7 +842,10 @@ def report(dirs: Sequence[str], out: str, alignment: str, fraction: float, seed:
 Generated by `python benchmarks/calibration.py report {pair_names} --out {out}`
 at commit {commit} ({when}). The calibrated rule (`esec predict`/`evaluate --rule calibrated`,
 the default; `docs/spec-notes.md`, "Calibrated prediction", "The rival belief", "Judged
-on the whole chain at the end" and "Withdrawn decisions")
+on the whole chain at the end", "Withdrawn decisions" and "The open column": an event
+still settling past its window is judged on its touch and static rows, final from the
+window's end, before its column is handed out; `--open-column off` in the commands below
+gives the rule without it)
 against the thesis' rule (`--rule thesis`, §4.10), with the chains compared by aligned
 columns (`--alignment dtw`, the default; spec-notes "Aligned similarity") or by position
 (`--alignment position`, the thesis' eq. 3-5). All shares are fractions of the test
@@ -989,7 +1036,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("mode", choices=["held-out", "open-set", "cross", "frontier",
                                          "separation", "tradeoff", "sweep", "options",
-                                         "summary", "report"])
+                                         "summary", "report", "openings"])
     parser.add_argument("dataset", nargs="+",
                         help="DIR; A B (cross); or evaluate JSON files (summary)")
     parser.add_argument("--belief", type=float, default=0.95)
@@ -1012,6 +1059,9 @@ def main() -> None:
     parser.add_argument("--floor-rank", type=int, default=1,
                         help="OnlinePredictor.floor_rank: the floors are fitted on the "
                              "similarity to each class' N-th most similar chain")
+    parser.add_argument("--open-column", default="on", choices=["on", "off"],
+                        help="OnlinePredictor.open_column: judge each event's provisional "
+                             "column at the frame it opens")
     parser.add_argument("--out", default="docs/experiments/calibrated-prediction.md",
                         help="report: the markdown file to write (plots beside it)")
     args = parser.parse_args()
@@ -1019,6 +1069,7 @@ def main() -> None:
     DECISION[0] = args.decision
     BELIEF_CHAINS[0] = args.belief_chains
     FLOOR_RANK[0] = args.floor_rank
+    OPEN_COLUMN[0] = args.open_column == "on"
     if args.mode == "report":
         if len(args.dataset) not in (2, 4):
             parser.error("report: expected A B or A B C D (style a, style b, twice)")
@@ -1057,6 +1108,9 @@ def main() -> None:
             separation(b, a, pair[::-1], args.alignment)
         return
     samples = samples_from_dataset(args.dataset[0], params, workers=args.workers)
+    if args.mode == "openings":
+        openings(samples)
+        return
     if args.mode == "held-out":
         held_out(samples, args.train_fraction, args.seed, args.belief, args.alignment)
     else:
