@@ -121,7 +121,7 @@ def test_convert_take_extract_classify_predict(data: Path, tmp_path: Path,
     assert main(["convert", str(take), "--from", "kit-bimanual", "--out", str(tmp_path),
                  "--hand", "left"]) == 0
     capsys.readouterr()
-    written = json.loads((tmp_path / "takes_subject_1_take_0.json").read_text())
+    written = json.loads((tmp_path / "subject_1_take_0.json").read_text())
     roles = {o["id"]: o.get("role") for o in written["objects"]}
     assert roles["left_hand"] == "hand" and roles["inferred_table"] == "ground"
     assert roles["right_hand"] is None

@@ -185,6 +185,7 @@ def test_evaluate_with_train_and_test_folders_and_report(
     dataset: Path, queries: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     report = tmp_path / "r" / "report.md"
+    report.parent.mkdir()  # esec makes no folders for an output file
     code, out, _ = _run(["evaluate", "--train", str(dataset), "--test", str(queries),
                          "--report", str(report), "--workers", "1"], capsys)
     assert code == 0

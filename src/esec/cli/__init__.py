@@ -23,16 +23,20 @@ Errors
 Every :class:`~esec.errors.EsecError` and every usage error (unknown option, missing
 argument, bad choice) becomes ONE line ``esec: error: ...`` on stderr and exit status 2;
 no traceback and no usage block reach the user. Warnings are lines ``esec: warning: ...``
-on stderr.
+on stderr. Commands check their outputs before they work (``esec.cli._common.output_file``
+and ``output_folder``); an :class:`OSError` that still escapes a command (a disk that
+fills, standard output on a full device) is the last resort's one line, also status 2.
 """
 
 from __future__ import annotations
 
 import importlib
 import os
+import re
 import sys
 import warnings
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import click
@@ -166,11 +170,22 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _main(argv: Sequence[str] | None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     cli = build_cli()
-    stdout = sys.stdout
+    plain = sys.stdout
+    stdout: Any = _Stdout(plain)
+    sys.stdout = stdout
+    try:
+        return _run(cli, args, stdout)
+    finally:
+        if sys.stdout is stdout:
+            sys.stdout = plain
+
+
+def _run(cli: click.Group, args: list[str], stdout: Any) -> int:
     try:
         if not args:
             raise click.UsageError("expected a command; see 'esec --help'")
         code = cli.main(args=args, prog_name="esec", standalone_mode=False)
+        sys.stdout.flush()  # a full device fails here, not at the interpreter's exit
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
     except click.UsageError as exc:
@@ -185,6 +200,9 @@ def _main(argv: Sequence[str] | None) -> int:
         return 2
     except BrokenPipeError:
         return _reader_gone()
+    except OSError as exc:  # the last resort: a write no command check could foresee
+        print(f"esec: error: {_os_error_line(exc)}", file=sys.stderr)
+        return 2
     except SystemExit:
         # click answers a closed pipe by wrapping sys.stdout and exiting 1; the command did
         # its work and the reader (``esec ... | head``) stopped reading: exit 0, as above.
@@ -195,6 +213,55 @@ def _main(argv: Sequence[str] | None) -> int:
         print("esec: interrupted", file=sys.stderr)
         return 130
     return int(code or 0)
+
+
+class _StdoutError(OSError):
+    """An :class:`OSError` of writing to standard output (a full device, a closed file)."""
+
+
+class _Stdout:
+    """``sys.stdout`` while a command runs: the stream itself, except that an
+    :class:`OSError` of a write or flush (a closed pipe aside) becomes a
+    :class:`_StdoutError`, so that the error line can say it was standard output."""
+
+    def __init__(self, stream: Any) -> None:
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            return int(self._stream.write(text))
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise _StdoutError(exc.errno, exc.strerror) from None
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise _StdoutError(exc.errno, exc.strerror) from None
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
+
+def _os_error_line(exc: OSError) -> str:
+    """The one line for an :class:`OSError` of a command: standard output, or the file it
+    names (the target of a rename, not esec's temporary file beside it)."""
+    reason = exc.strerror or str(exc)
+    if isinstance(exc, _StdoutError):
+        _reader_gone()  # what stays buffered goes to the null device at exit
+        return f"cannot write to standard output: {reason}"
+    name = exc.filename2 if exc.filename2 is not None else exc.filename
+    if name is None:
+        return reason
+    path = Path(os.fsdecode(name))
+    temporary = re.fullmatch(r"\.(.+)\.[^.]+\.tmp", path.name)  # esec.fileio's
+    if temporary:
+        path = path.with_name(temporary[1])
+    return f"{path}: cannot write: {reason}" if temporary else f"{path}: {reason}"
 
 
 def _reader_gone() -> int:

@@ -38,13 +38,17 @@ __all__ = [
     "each_file",
     "emit_json",
     "fail_unless_applies",
+    "force_option",
     "given",
     "json_option",
     "library_folder_option",
+    "output_file",
+    "output_folder",
     "params_setup",
     "plot_path",
     "print_table",
     "read_checked",
+    "refuse_existing",
     "refuse_reader_options",
     "report_findings",
     "rule_options",
@@ -189,6 +193,89 @@ def plot_path(path: str, option: str = "--plot") -> str:
 
     figure_format(path, option)
     return path
+
+
+# ---------------------------------------------------------------- output paths
+#
+# The rule for every command that writes: an output is checked before any work is done
+# (``output_file`` / ``output_folder``), so that a wrong path is one error line at once, not
+# a traceback after a long run. An output FILE's folder must exist (esec makes no folders
+# for a file: a typo in a folder name is an error, not a new folder). An output FOLDER
+# (``--out DIR``) is made when missing, but the folder above it must exist. Commands whose
+# output is several files write them all or none (:func:`esec.fileio.all_or_nothing`).
+
+
+def _holder_error(path: str, option: str, folder: Path, missing: str) -> ParameterError | None:
+    """Why ``folder`` cannot hold the output ``path`` (None when it can): it, or a folder
+    above it, is a file, or it is missing (``missing`` says what to do), or nothing can be
+    written in it."""
+    if not folder.is_dir():
+        for p in (*reversed(folder.parents), folder):
+            if p.exists() and not p.is_dir():
+                return ParameterError(f"{option} {path}: {p} is a file, not a folder")
+        return ParameterError(f"{option} {path}: no such folder {folder} ({missing})")
+    import os
+    import tempfile
+
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".esec-", suffix=".probe", dir=folder)
+    except OSError as exc:
+        return ParameterError(f"{option} {path}: cannot write in {folder}: "
+                              f"{exc.strerror or exc}")
+    os.close(fd)
+    Path(probe).unlink(missing_ok=True)
+    return None
+
+
+def output_file(path: str, option: str) -> Path:
+    """``path`` checked as an output file before any work: not a folder, in a folder that
+    exists and can be written in; else the one-line error naming ``option``. An existing
+    file is replaced (atomically) when the command is done."""
+    target = Path(path)
+    if target.is_dir():
+        raise ParameterError(f"{option} {path}: is a folder; expected a file name")
+    error = _holder_error(path, option, target.parent,
+                          "esec makes no folders for an output file: make it first, or fix "
+                          "the name")
+    if error is not None:
+        raise error
+    return target
+
+
+def output_folder(path: str, option: str) -> Path:
+    """``path`` checked as an output folder before any work: a folder that can be written
+    in, or a missing one in a folder that exists (it is made when the command writes);
+    else the one-line error naming ``option``."""
+    target = Path(path)
+    if target.exists() and not target.is_dir():
+        raise ParameterError(f"{option} {path}: is a file; expected a folder")
+    error = _holder_error(path, option, target if target.is_dir() else target.parent,
+                          "esec makes the output folder, not the folders above it: make "
+                          "them first, or fix the name")
+    if error is not None:
+        raise error
+    return target
+
+
+def force_option(what: str) -> Callable[[F], F]:
+    """``--force``: write into an output folder although ``what``."""
+    return click.option("--force", is_flag=True,
+                        help=f"write into --out although {what} (files of the same name are "
+                        "replaced)")
+
+
+def refuse_existing(folder: Path, paths: Sequence[Path], force: bool,
+                    option: str = "--out") -> None:
+    """The error for writing ``paths`` into ``folder`` when some of them exist already
+    (they would be replaced without a word), unless ``force``."""
+    if force:
+        return
+    there = [p for p in paths if p.exists()]
+    if there:
+        more = f" and {len(there) - 1} more" if len(there) > 1 else ""
+        raise ParameterError(
+            f"{option} {folder}: would replace {there[0]}{more} already there; give a new "
+            "folder, or --force to replace them")
 
 
 def given(name: str) -> bool:

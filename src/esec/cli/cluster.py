@@ -10,6 +10,7 @@ from esec.cli._common import (
     fail_unless_applies,
     json_option,
     library_folder_option,
+    output_file,
     plot_path,
     warn,
 )
@@ -46,7 +47,8 @@ def _online(library: LibrarySource, params: Params, sec: bool, as_json: bool) ->
 @click.option("--sec", is_flag=True,
               help="use the SECs (touch rows, own columns) instead of the ESECs")
 @click.option("--plot", metavar="FILE", default=None,
-              help="write the dendrogram; the format follows the extension (.png, .pdf, .svg)")
+              help="write the dendrogram; the format follows the extension (.png, .pdf, .svg); "
+              "its folder must exist")
 @click.option("--cut", type=float, default=None, metavar="DISTANCE",
               help="cut the tree at this distance (default 0.5, thesis §4.8)")
 @click.option("--online", is_flag=True,
@@ -64,6 +66,8 @@ def cluster(sec: bool, plot: str | None, cut: float | None, online: bool,
     fail_unless_applies(threshold is not None, "--threshold", online, "with --online")
     fail_unless_applies(cut is not None, "--cut", not online, "without --online")
     fail_unless_applies(plot is not None, "--plot", not online, "without --online")
+    if plot:
+        output_file(plot_path(plot, "--plot"), "--plot")
     params = Params() if cut is None else Params().with_(cluster_cut_distance=cut)
     if threshold is not None:
         if 0 < threshold < 1:

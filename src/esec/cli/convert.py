@@ -5,6 +5,13 @@ Without ``--episodes`` every take becomes one recording (the inferred Ground dec
 Hand declared where ``--hand`` names it). With ``--episodes --ground-truth FILE|DIR`` every
 ground-truth episode of every hand becomes one labelled recording in ``DIR/<class>/``, ready
 for ``--train DIR``.
+
+Names come from the take's identity (:func:`take_stem`): in the KIT layout its path from the
+subject folder on (``subject_2_task_1_k_cooking_take_0.json``, episodes
+``<class>/subject_2_task_1_k_cooking_take_0_left_0.json``), so that the takes of several
+subjects, converted at once or one by one, never share a name. Every take is read and
+converted before anything is written, and the files land all or none; a file of the same
+name already in ``--out`` is an error (``--force`` replaces it).
 """
 
 from __future__ import annotations
@@ -17,15 +24,33 @@ import click
 
 from esec.cli._common import (
     Source,
+    force_option,
     ground_truth_path,
+    output_folder,
+    refuse_existing,
     source_options,
     take_folders,
     terminal_progress,
 )
 from esec.errors import ParameterError, RecordingError
+from esec.fileio import all_or_nothing
 from esec.recording import write_recording
 
-__all__ = ["register"]
+__all__ = ["register", "take_stem"]
+
+
+def take_stem(folder: Path, root: Path) -> str:
+    """The name of the take ``folder`` (found under ``root``) in converted files: from the
+    last ``subject_*`` folder of its real path on (the KIT layout:
+    ``subject_2_task_1_k_cooking_take_0``), else its path below ``root`` (a single take:
+    its own folder's name), joined by ``_``. Where the take is read from (the working
+    folder, a link) does not enter the name."""
+    parts = folder.resolve().parts
+    subjects = [i for i, part in enumerate(parts) if part.startswith("subject_")]
+    if subjects:
+        return "_".join(parts[subjects[-1]:])
+    rel = folder.relative_to(root).parts if folder != root else (folder.resolve().name,)
+    return "_".join(rel)
 
 
 @click.command("convert",
@@ -36,12 +61,17 @@ __all__ = ["register"]
               help="one labelled recording per ground-truth episode")
 @click.option("--ground-truth", metavar="FILE|DIR",
               help="ground-truth file of the take, or the data set's ground-truth folder")
+@force_option("files of the same name are there")
 @source_options()
-def convert(src: str, out: str, episodes: bool, ground_truth: str | None,
+def convert(src: str, out: str, episodes: bool, ground_truth: str | None, force: bool,
             source: Source) -> int:
     """Read a take folder (or a folder of takes) of a real data set and write
     esec.recording/1 files: one per take, or with --episodes one labelled recording per
-    ground-truth episode in OUT/<class>/ (for --train OUT)."""
+    ground-truth episode in OUT/<class>/ (for --train OUT). Files are named by the take
+    (KIT layout: subject_2_task_1_k_cooking_take_0.json; episodes
+    <class>/..._take_0_left_0.json). Every take is converted before anything is written:
+    one bad take writes nothing. OUT is made if missing (the folder above it must exist);
+    a file of the same name in OUT is an error unless --force."""
     from esec.episodes import truth_recordings
     from esec.readers.kit import read_kit_ground_truth
     from esec.recording import ObjectInfo
@@ -51,25 +81,29 @@ def convert(src: str, out: str, episodes: bool, ground_truth: str | None,
     if source.fmt == "maniac-graph":
         if episodes or ground_truth:
             raise ParameterError("--episodes: ground truth is read for --from kit-bimanual only")
-        return _convert_graphs(src, out, source)
+        return _convert_graphs(src, out, source, force)
     if episodes and not ground_truth:
         raise ParameterError("--episodes needs --ground-truth FILE|DIR (the episodes' classes)")
     if episodes and source.fmt != "kit-bimanual":
         raise ParameterError("--episodes: ground truth is read for --from kit-bimanual only")
     if ground_truth and not episodes:
         raise ParameterError("--ground-truth applies only with --episodes")
+    dest = output_folder(out, "--out")
     root = Path(src)
     takes = take_folders(root, source.fmt)
-    dest = Path(out)
+    stems = [take_stem(folder, root) for folder in takes]
+    for k, stem in enumerate(stems):  # only a pathological layout repeats a name
+        if stem in stems[:k]:
+            raise ParameterError(f"{src}: takes {takes[stems.index(stem)]} and {takes[k]} "
+                                 f"would both be named {stem}; convert them one at a time")
+    # A take converted before is refused at once, not after reading every take.
+    before = [dest / f"{stem}.json" for stem in stems] if not episodes else [
+        hit for stem in stems for hit in sorted(dest.glob(f"*/{stem}_*_[0-9]*.json"))]
+    refuse_existing(dest, before, force)
     labels: Counter[str] = Counter()
-    written = 0
-    with terminal_progress():
-        for folder in takes:
-            # A single take is named by its last three folders (subject_1_task_1_..._take_0)
-            # so that converting takes one by one into one folder does not overwrite files.
-            rel = (folder.relative_to(root) if folder != root
-                   else Path(*root.resolve().parts[-3:]))
-            stem = "_".join(rel.parts)
+    paths: list[Path] = []
+    with terminal_progress(), all_or_nothing():  # one bad take: nothing lands
+        for folder, stem in zip(takes, stems, strict=True):
             if not episodes:
                 _, rec = source.recording(folder)
                 if source.hand is None:
@@ -78,8 +112,8 @@ def convert(src: str, out: str, episodes: bool, ground_truth: str | None,
                                    o.color)
                         for o in rec.objects
                     ))
-                write_recording(rec, dest / f"{stem}.json")
-                written += 1
+                paths.append(dest / f"{stem}.json")
+                write_recording(rec, paths[-1])
                 continue
             take = source.take(folder)
             truth = read_kit_ground_truth(ground_truth_path(ground_truth or "", folder, root))
@@ -87,16 +121,18 @@ def convert(src: str, out: str, episodes: bool, ground_truth: str | None,
                     take, truth, exclude_other_hand=source.exclude_other_hand):
                 if rec.label is None:
                     raise RecordingError(rec.source, "label", "episode without a class")
-                write_recording(rec, dest / rec.label / f"{stem}_{side}_{k}.json")
+                paths.append(dest / rec.label / f"{stem}_{side}_{k}.json")
+                write_recording(rec, paths[-1])
                 labels[rec.label] += 1
-                written += 1
+        refuse_existing(dest, paths, force)  # the episodes' own names, now known
+    written = len(paths)
     summary = ", ".join(f"{c} {n}" for c, n in sorted(labels.items()))
     print(f"wrote {written} recording(s) from {len(takes)} take(s) to {dest}"
           + (f" ({summary})" if summary else ""))
     return 0
 
 
-def _convert_graphs(src: str, out: str, source: Source) -> int:
+def _convert_graphs(src: str, out: str, source: Source, force: bool) -> int:
     """MANIAC key-frame graphs have centroids and contacts but no boxes, so they do not
     make recordings: each demonstration becomes its chain (esec.chain/1, kind sec+dsr,
     with how the roles were decided and the reader's notes) in OUT/<label>/<demo>.chain.json.
@@ -107,8 +143,8 @@ def _convert_graphs(src: str, out: str, source: Source) -> int:
     from esec.keyframes import extraction_from_graph
     from esec.readers.maniac_graph import demonstration_folders, read_keyframe_graph
 
+    dest = output_folder(out, "--out")
     folders = demonstration_folders(src)
-    dest = Path(out)
     docs = []
     with terminal_progress():
         for folder in folders:  # everything is read before anything is written
@@ -119,10 +155,12 @@ def _convert_graphs(src: str, out: str, source: Source) -> int:
             rel = folder.relative_to(src) if folder != Path(src) else Path(folder.name)
             stem = "_".join(p for p in rel.parts if not p.endswith("_SECs"))
             docs.append((dest / (ge.chain.name or "unlabelled") / f"{stem}.chain.json", doc))
+    refuse_existing(dest, [path for path, _ in docs], force)
     labels: Counter[str] = Counter()
-    for path, doc in docs:
-        atomic_write_text(path, json.dumps(doc, indent=1) + "\n")
-        labels[path.parent.name] += 1
+    with all_or_nothing():
+        for path, doc in docs:
+            atomic_write_text(path, json.dumps(doc, indent=1) + "\n")
+            labels[path.parent.name] += 1
     summary = ", ".join(f"{c} {n}" for c, n in sorted(labels.items()))
     print(f"wrote {len(docs)} chain(s) of {len(folders)} demonstration(s) to {dest} ({summary})")
     return 0

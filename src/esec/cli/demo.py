@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import time
-from pathlib import Path
 from typing import Any
 
 import click
 
-from esec.cli._common import Tuning, terminal_progress, tuning_options
+from esec.cli._common import Tuning, output_folder, terminal_progress, tuning_options
 from esec.errors import ParameterError
 
 __all__ = ["register"]
@@ -37,7 +36,8 @@ _COMMANDS = (
 def _command(name: str, help_text: str, out: str, per_class: int, noise: str, cv: int,
              denoisers: tuple[str, ...]) -> click.Command:
     @click.option("--out", default=out, metavar="DIR", show_default=True,
-                  help="folder of the report, its figures and the simulated data")
+                  help="folder of the report, its figures and the simulated data (made if "
+                  "missing; the folder above it must exist)")
     @click.option("--per-class", type=int, default=per_class, metavar="N", show_default=True,
                   help="simulated recordings per action")
     @click.option("--noise", default=noise, metavar="LEVELS", show_default=True,
@@ -54,8 +54,9 @@ def _command(name: str, help_text: str, out: str, per_class: int, noise: str, cv
         from esec.report.experiment import ExperimentConfig, run_experiment
 
         start = time.monotonic()
-        cfg = ExperimentConfig(Path(out), per_class=per_class, noise_levels=_levels(noise),
-                               cv=cv, seed=seed, denoisers=denoisers, workers=workers,
+        cfg = ExperimentConfig(output_folder(out, "--out"), per_class=per_class,
+                               noise_levels=_levels(noise), cv=cv, seed=seed,
+                               denoisers=denoisers, workers=workers,
                                params=tuning.params(), profile=tuning.profile)
         with terminal_progress():
             index, summary = run_experiment(cfg)

@@ -22,6 +22,7 @@ from esec.cli._common import (
     given,
     ground_truth_path,
     json_option,
+    output_file,
     params_setup,
     plot_path,
     read_checked,
@@ -318,7 +319,9 @@ def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
               help="comma-separated: none, greedy, viterbi (for esec and sec)")
 @tuning_options()
 @workers_option
-@click.option("--report", metavar="FILE.md", help="write a markdown report with plots")
+@click.option("--report", metavar="FILE.md",
+              help="write a markdown report, its plots beside it (FILE-*.png); its folder "
+              "must exist")
 @click.option("--ground-truth", metavar="DIR",
               help="with --from kit-bimanual: the ground-truth folder of the takes")
 @click.option("--library", is_flag=True,
@@ -327,7 +330,8 @@ def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
 @click.option("--library-dir", metavar="DIR",
               help="with --from kit-bimanual: classify against a folder of .esec chains")
 @click.option("--plot", metavar="FILE",
-              help="the earliness/accuracy curve of the calibrated rule (.png, .pdf, .svg)")
+              help="the earliness/accuracy curve of the calibrated rule (.png, .pdf, .svg); "
+              "its folder must exist")
 @rule_options
 @source_options(hand=False)
 @json_option()
@@ -380,8 +384,10 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
 
     methods = split_list(method, "--method", sorted(METHODS))
     denoisers = split_list(denoise, "--denoise", DENOISERS)
+    if report:
+        output_file(report, "--report")
     if plot:
-        plot_path(plot, "--plot")
+        output_file(plot_path(plot, "--plot"), "--plot")
         if rule != "calibrated":
             raise ParameterError("--plot: the earliness/accuracy curve needs --rule calibrated")
     if dataset and (train or test):
@@ -435,13 +441,16 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
             from esec.report.maniac import THESIS_MANIAC_KEY, beside_thesis_maniac
 
             doc[THESIS_MANIAC_KEY] = beside_thesis_maniac(doc["methods"])
-        if report:
-            write_report(Path(report), doc, samples)
-        if plot:
-            if not curve_table(doc):
-                raise ParameterError("--plot: no method has an earliness/accuracy curve "
-                                     "(the calibrated rule applies to esec and sec)")
-            plot_curve(doc, plot)
+        if plot and not curve_table(doc):
+            raise ParameterError("--plot: no method has an earliness/accuracy curve "
+                                 "(the calibrated rule applies to esec and sec)")
+        from esec.fileio import all_or_nothing
+
+        with all_or_nothing():  # the report, its figures and the plot, or none of them
+            if report:
+                write_report(Path(report), doc, samples)
+            if plot:
+                plot_curve(doc, plot)
     if as_json:
         emit_json(doc, fractions=True)
     else:

@@ -4,15 +4,18 @@ a data set of simulated VR cube scenes (thesis ch. 5), one folder per class.
 
 Each recording is ``DIR/<action>/<action>_<k>.json`` with ``label`` set; with ``--points``
 an ``.npz`` sidecar beside it holds the point clouds (layout: ``esec.sim.points_to_npz``).
-The same seed gives the same files byte for byte.
+The same seed gives the same files byte for byte. ``DIR`` must be new or empty (a data set
+of another seed or size would mix with what is there; ``--force`` writes into it anyway),
+and the files land all or none.
 """
 
 from __future__ import annotations
 
 import click
 
-from esec.cli._common import terminal_progress
+from esec.cli._common import force_option, output_folder, terminal_progress
 from esec.errors import ParameterError
+from esec.fileio import all_or_nothing
 from esec.sim import ACTIONS, actions_from_text, simulate_dataset
 from esec.sim.noise import NoiseLevel
 from esec.sim.style import StyleName
@@ -22,7 +25,9 @@ __all__ = ["register"]
 
 
 @click.command("simulate", short_help="write simulated recordings of the ten VR cube actions")
-@click.option("--out", required=True, metavar="DIR", help="output folder")
+@click.option("--out", required=True, metavar="DIR",
+              help="output folder: new or empty (made if missing; the folder above it must "
+                   "exist)")
 @click.option("--per-class", type=int, default=30, metavar="N",
               help="recordings per action (default 30, as in thesis ch. 5)")
 @click.option("--seed", type=int, default=0, metavar="S", help="random seed")
@@ -39,8 +44,9 @@ __all__ = ["register"]
                    "or mixed (one of them per scene; default)")
 @click.option("--tracker", type=click.Choice([v.value for v in TrackerName]), default="vr",
               help="tracker model: vr (exact; default), mocap, rgbd")
+@force_option("it is not empty (another data set's recordings would mix with this one's)")
 def simulate(out: str, per_class: int, seed: int, noise: str, actions: str | None,
-             points: bool, fps: float | None, style: str, tracker: str) -> int:
+             points: bool, fps: float | None, style: str, tracker: str, force: bool) -> int:
     """Simulate the thesis' virtual-reality cube scenes (chop, cut, hide, uncover,
     put_on_top, take_down, lay, push, shake, stir): a red hand cube, a table and coloured
     cubes, with optional tracker noise and point clouds."""
@@ -49,7 +55,16 @@ def simulate(out: str, per_class: int, seed: int, noise: str, actions: str | Non
     if seed < 0:
         raise ParameterError(f"--seed: expected a whole number >= 0, got {seed}")
     chosen = actions_from_text(actions) if actions is not None else ACTIONS
-    with terminal_progress():
+    folder = output_folder(out, "--out")
+    held = sorted(p.name for p in folder.iterdir() if not p.name.startswith(".")) if (
+        folder.is_dir()) else []
+    if held and not force:
+        shown = ", ".join(held[:3]) + (f" and {len(held) - 3} more" if len(held) > 3 else "")
+        raise ParameterError(
+            f"--out {out}: folder is not empty (it holds {shown}); recordings of this run "
+            "would replace some of its files and mix with the rest: give a new folder, or "
+            "--force to write into it")
+    with terminal_progress(), all_or_nothing():
         paths = simulate_dataset(
             out, per_class, seed, noise, chosen, points, fps=fps, style=style, tracker=tracker
         )

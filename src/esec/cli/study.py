@@ -12,7 +12,15 @@ from pathlib import Path
 
 import click
 
-from esec.cli._common import Tuning, emit_json, json_option, print_table, terminal_progress
+from esec.cli._common import (
+    Tuning,
+    emit_json,
+    json_option,
+    output_file,
+    output_folder,
+    print_table,
+    terminal_progress,
+)
 from esec.cli._common import tuning_options as _tuning_options
 from esec.errors import ParameterError
 
@@ -40,6 +48,8 @@ def serve(scenes: str, db: str, host: str, port: int) -> int:
     from esec.viz.serve import check_port, run_app
 
     check_port(port)
+    if not Path(db).is_file():
+        output_file(db, "--db")
     catalogue = SceneCatalogue(scenes)
     store = StudyStore(db)
     click.echo(f"{len(catalogue.scenes)} scenes, {len(catalogue.actions)} actions; "
@@ -51,14 +61,19 @@ def serve(scenes: str, db: str, host: str, port: int) -> int:
 
 @study.command("export", short_help="database to results files (thesis Fig. 5.6)")
 @click.option("--db", required=True, metavar="FILE", help="the study's SQLite database")
-@click.option("--out", required=True, metavar="DIR", help="folder for the results files")
+@click.option("--out", required=True, metavar="DIR",
+              help="folder for the results files (made if missing; the folder above it must "
+              "exist)")
 def export(db: str, out: str) -> int:
     """Write one results file per participant (thesis Fig. 5.6 lines)."""
+    from esec.fileio import all_or_nothing
     from esec.study import StudyStore, write_results_dir
 
     _existing(db, "--db")
+    output_folder(out, "--out")
     trials = StudyStore(db).trials()
-    paths = write_results_dir(out, trials)
+    with all_or_nothing():
+        paths = write_results_dir(out, trials)
     click.echo(f"wrote {len(trials)} trials of {len(paths)} participants to {out}")
     return 0
 
@@ -71,6 +86,8 @@ def import_(results: str, scenes: str, db: str) -> int:
     """Read results files (one per participant, thesis Fig. 5.6) into a database."""
     from esec.study import SceneCatalogue, StudyStore, read_results_dir
 
+    if not Path(db).is_file():
+        output_file(db, "--db")
     trials = read_results_dir(results, SceneCatalogue(scenes))  # all checked before writing
     n = StudyStore(db).import_trials(trials)
     click.echo(f"imported {n} trials into {db}")
@@ -96,7 +113,9 @@ def _existing(path: str, option: str) -> None:
 @click.option("--removal-min-excess", type=float, default=0.10, show_default=True,
               help="... and at least this much (a fraction) above Q3")
 @json_option()
-@click.option("--report", metavar="DIR", default=None, help="write markdown with the plots")
+@click.option("--report", metavar="DIR", default=None,
+              help="write markdown with the plots into this folder (made if missing; the "
+              "folder above it must exist)")
 @_tuning_options()
 def analyse(results: str | None, db: str | None, scenes: str, train: str | None,
             motor_time: float, removal_iqr_factor: float, removal_min_excess: float,
@@ -113,6 +132,8 @@ def analyse(results: str | None, db: str | None, scenes: str, train: str | None,
                           removal_iqr_factor), ("--removal-min-excess", removal_min_excess)):
         if not value >= 0 or value == float("inf"):
             raise ParameterError(f"{option}: expected a number >= 0, got {value}")
+    if report is not None:
+        output_folder(report, "--report")
     params = AnalysisParams(motor_time, removal_iqr_factor, removal_min_excess)
     chain_params = tuning.params()
     catalogue = SceneCatalogue(scenes)
@@ -133,9 +154,11 @@ def analyse(results: str | None, db: str | None, scenes: str, train: str | None,
             model = train_classifier(train, chain_params)
         result = run_analysis(trials, catalogue, params, model, chain_params, progress)
     if report is not None:
+        from esec.fileio import all_or_nothing
         from esec.study.report import write_study_report
 
-        path = write_study_report(result, report, source)
+        with all_or_nothing():
+            path = write_study_report(result, report, source)
         click.echo(f"report: {path}", err=as_json)
     if as_json:
         emit_json(result.to_dict(), indent=1, fractions=True)

@@ -10,6 +10,7 @@ import click
 
 from esec.cli._common import (
     Tuning,
+    output_file,
     read_checked,
     strict_option,
     terminal_progress,
@@ -26,7 +27,7 @@ __all__ = ["register"]
               help="labelled data set: add ESEC's class belief over time and its decision")
 @click.option("--out", metavar="FILE", default=None,
               help="write one self-contained HTML file (default: RECORDING's name + .html "
-                   "in the current folder)")
+                   "in the current folder); its folder must exist")
 @click.option("--serve", is_flag=True, help="serve the page instead of writing it")
 @click.option("--host", default="127.0.0.1", show_default=True, help="with --serve")
 @click.option("--port", type=int, default=8000, show_default=True,
@@ -46,13 +47,15 @@ def view(recording: str, train: str | None, out: str | None, serve: bool, host: 
         raise ParameterError("--out and --serve: expected one of them, not both")
     if serve:
         check_port(port)
+    target = None if serve else output_file(
+        out if out is not None else Path(recording).name.split(".")[0] + ".html", "--out")
     rec = read_checked(recording, strict)
     with terminal_progress():
         html = view_page(rec, train, tuning.params())
     if serve:
         run_app(page_app(html), host, port, announce=lambda line: click.echo(line, err=True))
         return 0
-    target = Path(out) if out is not None else Path(Path(recording).name.split(".")[0] + ".html")
+    assert target is not None
     from esec.fileio import atomic_write_text
 
     try:
