@@ -280,10 +280,17 @@ the test now costs about 0.06 ms/frame instead of 0.35.
   few: per pair, rings of the gap, centre offset and distance of the window's frames (a
   window's reference values are read, not recomputed: the same numbers, computed at that
   frame); while every object is seen and no visible run started inside a window, the
-  visibility masks and per-pair reference rows are skipped; one gather per pair end of box,
-  centre and displacement (`take`, three times faster than fancy indexing); the static and
-  dynamic decisions by one lookup in tables of their 128 and 64 answers, built by the
-  decision functions themselves. Cluttered scenes: the centre bound is redone only for the
+  visibility masks and per-pair reference rows are skipped; one gather of box, centre and
+  displacement for both ends of the pairs, as planes (`take`, three times faster than fancy
+  indexing; each row contiguous, which every later call reads faster than strided rows). The
+  end of a frame is a table lookup (`evidence._PairCoder`): the static relation's
+  conditions (`relations.static_bits`: per bound a > b and a < b, per axis the overlap, the
+  shadows, the Inside margins), the motion codes' and the contact rules' are written as
+  rows of one boolean buffer, one product with the rows' powers of two gives three indices
+  per pair, and lookups in tables built once by the decision functions themselves
+  (`static_category_table`, `_contact_rules`, `_codes`) give the packed (touch, static,
+  dynamic) triple and the contact states: about forty numpy calls instead of the
+  expressions' hundred and twenty. Cluttered scenes: the centre bound is redone only for the
   pairs of objects that moved (when one object moved, the hand among resting objects,
   from its partners' rows and the half diagonals kept per object), and once the same pairs
   have been computed for longer than the minimum duration and the trend window with every

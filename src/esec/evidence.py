@@ -184,7 +184,7 @@ def _supports(a: Floats, b: Floats, ov: Floats, tol: _Tol, may_arrive: Bools) ->
     other or, for pairs without a hand, has entered it from above. The second test is
     made only where contact comes from evidence, the only place support counts."""
     out = _support(ov)
-    if np.any(tol.evidence):
+    if np.count_nonzero(tol.evidence):  # (count_nonzero: no reduction's overhead)
         out |= _rests_in(a, b, ov, tol.enter) & ~may_arrive
     return out
 
@@ -193,15 +193,17 @@ def _gap(ov: Floats) -> Floats:
     """:func:`esec.geometry.box_gap` from the overlap: per axis the separation is
     ``max(lo) - min(hi)`` where positive, the larger of box_gap's two cross differences
     (the same floating-point number: rounding is monotone)."""
-    gx, gy, gz = np.maximum(-ov, 0.0)
-    out: Floats = np.sqrt(gx * gx + gy * gy + gz * gz)
+    sq = np.maximum(-ov, 0.0)
+    sq *= sq  # gx * gx, gy * gy, gz * gz in one call (the same products)
+    out: Floats = np.sqrt(sq[0] + sq[1] + sq[2])
     return out
 
 
 def _norm(d: Floats, planes: bool = False) -> Floats:
     """Euclidean norm over the components on the last axis (``planes``: the first)."""
-    dx, dy, dz = (d[0], d[1], d[2]) if planes else (d[..., 0], d[..., 1], d[..., 2])
-    out: Floats = np.sqrt(dx * dx + dy * dy + dz * dz)
+    sq = d * d  # dx * dx, dy * dy, dz * dz in one call (the same products)
+    out: Floats = np.sqrt(sq[0] + sq[1] + sq[2] if planes
+                          else sq[..., 0] + sq[..., 1] + sq[..., 2])
     return out
 
 
@@ -413,7 +415,8 @@ def _contact(
     support_at_rest: Bools,
 ) -> tuple[Bools, _Held]:
     """Touch of a block of pairs (module docstring), the same expressions for every frame
-    of the batch (``how`` = :class:`_Frames`) and for one streamed frame (:class:`_Step`).
+    of the batch (``how`` = :class:`_Frames`) and for one streamed frame (:class:`_Step`;
+    the stream reads :func:`_contact_rules` from its table, :class:`_PairCoder`).
 
     ``rel`` is the norm of the change of the centre offset over the short (rest) window,
     ``dist``/``dist_r`` the centre distance now and at the start of that window; ``still``:
@@ -424,18 +427,36 @@ def _contact(
     A hold ends by a departure or a separation, which only frames that show both objects
     can tell: a tracker that loses the hand (or the object) for a while does not end it."""
     near = how.latch(enter & both, ~keep | ~both, before.near)
-    rest = (rel <= tol.move_on) & both
-    depart = (dist - dist_r > tol.depart) & still & both
-    token = how.latch(both & (gap > tol.far), ~both | (near & rest), before.token)
+    reach = None if free is None else (gap <= tol.comove) & free(near)
+    return _contact_rules(how, before, near, rel <= tol.move_on, dist - dist_r > tol.depart,
+                          gap > tol.far, gap <= tol.hold, reach, support, together, still,
+                          both, may_arrive, support_at_rest, tol.evidence)
+
+
+def _contact_rules(
+    how: type[_Frames] | type[_Step], before: _Held, near: Bools, at_rest: Bools,
+    departs: Bools, apart: Bools, in_hold: Bools, reach: Bools | None, support: Bools,
+    together: Bools, still: Bools, both: Bools, may_arrive: Bools, support_at_rest: Bools,
+    evidence: Bools,
+) -> tuple[Bools, _Held]:
+    """The rules of :func:`_contact` once the pairs are near (with hysteresis) or not and
+    its thresholds are tested: ``at_rest`` the offset changed by at most the movement
+    threshold over the rest window, ``departs`` the distance grew by more than the
+    departure distance, ``apart`` the gap beyond ``far``, ``in_hold`` within the hold,
+    ``reach`` within the co-motion reach and one of the two near nothing else (``None``:
+    no contact from co-motion at a distance); ``before.near`` is not read."""
+    rest = at_rest & both
+    depart = departs & still & both
+    token = how.latch(both & apart, ~both | (near & rest), before.token)
     had_token = how.before(token, before.token)
-    gone = both & (depart | ~(gap <= tol.hold))
+    gone = both & (depart | ~in_hold)
     arrive = near & rest & had_token & may_arrive
     start = (near & together) | arrive
-    if free is not None:
-        start = start | (together & (gap <= tol.comove) & both & free(near))
+    if reach is not None:
+        start = start | (together & reach & both)
     held = how.latch(start, gone, before.held)
     supported = near & support & (rest | ~support_at_rest)
-    touch: Bools = np.where(tol.evidence, supported | held, near)
+    touch: Bools = np.where(evidence, supported | held, near)
     return touch, _Held(near, held, token)
 
 
@@ -487,6 +508,16 @@ _CODE: Final = np.arange(_PACK * _PACK * _PACK, dtype=np.int32)
 _UNPACK: Final = tuple(
     (x % _PACK).astype(_I8) for x in (_CODE // (_PACK * _PACK), _CODE // _PACK, _CODE)
 )
+
+
+#: The three tables side by side: one lookup unpacks a frame's triples.
+_UNPACK_ROWS: Final = np.stack(_UNPACK)
+
+
+def _unpack_step(x: npt.NDArray[np.intp]) -> tuple[Codes, Codes, Codes]:
+    """:func:`_unpack` of one streamed frame by one lookup (three rows of one array)."""
+    t, s, d = _UNPACK_ROWS.take(x, axis=1)
+    return t, s, d
 
 
 def _unpack(x: npt.NDArray[np.int16]) -> tuple[Codes, Codes, Codes]:
@@ -893,23 +924,6 @@ def _free_step(i: Ints, j: Ints, n: int) -> Callable[[Bools], Bools]:
 
 
 _TN_PACKED: Final = np.array([_N_PACKED, _T_PACKED], dtype=np.int16)
-_CODES_LUT: list[Codes] = []
-
-
-def _codes_step(
-    touch: Bools, gc: Bools, ma: Bools, mov_i: Bools, mov_j: Bools, neighbours: Bools,
-) -> Codes:
-    """:func:`_codes` of one streamed frame by a lookup in the table of its 64 answers
-    (one per combination of the six conditions, computed by :func:`_codes` itself)."""
-    if not _CODES_LUT:
-        bits = (np.arange(64)[:, None] >> np.arange(5, -1, -1)) & 1 == 1
-        _CODES_LUT.append(_codes(*bits.T))
-    idx = touch.astype(np.uint8)
-    for b in (gc, ma, mov_i, mov_j, neighbours):
-        idx <<= 1
-        idx |= b
-    out: Codes = _CODES_LUT[0].take(idx)
-    return out
 
 
 def _packed_step(touch: Bools, static: Codes, dynamic: Codes) -> npt.NDArray[np.int16]:
@@ -920,6 +934,138 @@ def _packed_step(touch: Bools, static: Codes, dynamic: Codes) -> npt.NDArray[np.
     out += dynamic
     out += _TN_PACKED.take(touch.view(np.uint8))
     return out
+
+
+#: Rows of :class:`_PairCoder`'s buffer after the static conditions: the motion codes'
+#: (within the neighbour radius, Getting close, Moving apart, "moves" of each of the two
+#: objects), then :func:`_contact_rules`' (near, at rest, departs, apart, within the hold,
+#: within the co-motion reach, near nothing else, support, moving together, one still, both
+#: seen, may arrive, support only at rest, token and hold of the frame before).
+_MOTION_BITS: Final = 5
+_CONTACT_BITS: Final = 15
+
+
+_CoderTables = tuple[npt.NDArray[np.int32], tuple[npt.NDArray[np.int32], ...], Bools, Bools,
+                     npt.NDArray[np.int16], npt.NDArray[np.int32]]
+_CODER_TABLES: dict[str, _CoderTables] = {}
+
+
+def _coder_tables(around: str) -> _CoderTables:
+    """:class:`_PairCoder`'s weights and tables under ``Params.around`` (built once)."""
+    got = _CODER_TABLES.get(around)
+    if got is not None:
+        return got
+    from esec.relations import STATIC_BITS, static_category_table, static_of_category
+
+    m0, c0 = STATIC_BITS, STATIC_BITS + _MOTION_BITS
+    weights = np.zeros((3, c0 + _CONTACT_BITS), dtype=np.int32)
+    weights[0, :m0] = 1 << np.arange(STATIC_BITS)
+    # The contact code (touch, held, token: 3 bits) is added to the motion index.
+    weights[1, m0:c0] = 8 << np.arange(_MOTION_BITS)
+    weights[2, c0:] = 1 << np.arange(_CONTACT_BITS)
+    k = np.arange(1 << _CONTACT_BITS)
+    (near, at_rest, departs, apart, in_hold, in_reach, free, support, together, still,
+     both, may_arrive, at_rest_only, token0, held0) = (
+        (k >> b) & 1 == 1 for b in range(_CONTACT_BITS))
+    # Per evidence (one per frame), the contact code of every combination.
+    contact = []
+    for evidence in (False, True):
+        touch, after = _contact_rules(
+            _Step, _Held(near, held0, token0), near, at_rest, departs, apart, in_hold,
+            in_reach & free, support, together, still, both, may_arrive, at_rest_only,
+            np.array(evidence))
+        contact.append(touch * np.int32(1) + after.held * np.int32(2)
+                       + after.token * np.int32(4))
+    code = np.arange(8)
+    held, token = (code >> 1) & 1 == 1, (code >> 2) & 1 == 1
+    # Per static category, motion index and contact code, the packed triple.
+    combos = 8 << _MOTION_BITS
+    cat, k = np.divmod(np.arange(6 * combos), combos)
+    touch = k & 1 == 1
+    within, gc, ma, mi, mj = ((k >> (3 + b)) & 1 == 1 for b in range(_MOTION_BITS))
+    nb = within | touch
+    static = static_of_category(cat, nb, touch, around)
+    triples = _packed_step(touch, static, _codes(touch, gc, ma, mi, mj, nb))
+    category = static_category_table().astype(np.int32) * np.int32(combos)
+    tables = (weights, tuple(contact), held, token, triples, category)
+    for x in (weights, *contact, held, token, triples, category):
+        x.setflags(write=False)
+    _CODER_TABLES[around] = tables
+    return tables
+
+
+class _PairCoder:
+    """The end of a streamed frame for its pairs: contact (:func:`_contact_rules`) and the
+    packed (touch, static, dynamic) triple (the integers of :func:`_packed_step` of
+    :func:`esec.relations.static_from_planes` and :func:`_codes`), from their conditions
+    written as rows of one boolean buffer. One product with the rows' powers of two gives
+    three indices per pair (the static conditions', :func:`esec.relations.static_bits`,
+    the motion's and the contact rules'), lookups the rest: tables computed once by the
+    very functions of the expressions on every combination. About forty numpy calls
+    instead of the expressions' hundred and twenty, which a frame's few pairs pay per
+    call, not per pair."""
+
+    def __init__(self, around: str) -> None:
+        from esec.relations import STATIC_BITS
+
+        self._n_static = STATIC_BITS
+        self._rows = STATIC_BITS + _MOTION_BITS + _CONTACT_BITS
+        (self._weights, self._contact, self._held, self._token, self._triples,
+         self._category) = _coder_tables(around)
+        self._buffers: dict[int, Bools] = {}
+
+    def buffer(self, n: int) -> Bools:
+        """The buffer of ``n`` pairs (reused from frame to frame): rows ``(rows, n)``."""
+        buf = self._buffers.get(n)
+        if buf is None:
+            buf = self._buffers[n] = np.empty((self._rows, n), dtype=np.bool_)
+        return buf
+
+    def __call__(
+        self, ab: Floats, ov: Floats, tol: _Tol, within: Bools, gc: Bools, ma: Bools,
+        moving: Bools, ic: Ints, jc: Ints, near: Bools, rel: Floats, grown: Floats,
+        gap: Floats, free: Bools | None, support: Bools, together: Bools, still: Bools,
+        both: Bools, may_arrive: Bools, at_rest_only: Bools, before: _Held,
+    ) -> tuple[npt.NDArray[np.int16], _Held]:
+        """The packed triples and the pairs' states. Planes ``ab (6, 2, P)`` of the pairs'
+        two boxes, ``ov`` their overlap, ``tol`` the frame's thresholds; per pair within the
+        neighbour radius, GC, MA; per object ``moving``, gathered at the pairs' objects
+        ``ic``, ``jc``; the arguments of :func:`_contact_rules` before their thresholds:
+        ``rel`` (the offset's change over the rest window), ``grown`` (the distance's),
+        ``gap``, and ``free`` (near nothing else; ``None``: no contact from co-motion)."""
+        from esec.relations import static_bits
+
+        buf = self.buffer(near.shape[0])
+        static_bits(ab, ov, tol.inside, buf)
+        k = self._n_static
+        buf[k] = within
+        buf[k + 1] = gc
+        buf[k + 2] = ma
+        moving.take(ic, out=buf[k + 3])
+        moving.take(jc, out=buf[k + 4])
+        k += _MOTION_BITS
+        buf[k] = near
+        np.less_equal(rel, tol.move_on, out=buf[k + 1])
+        np.greater(grown, tol.depart, out=buf[k + 2])
+        np.greater(gap, tol.far, out=buf[k + 3])
+        np.less_equal(gap, tol.hold, out=buf[k + 4])
+        np.less_equal(gap, tol.comove, out=buf[k + 5])
+        buf[k + 6] = False if free is None else free
+        buf[k + 7] = support
+        buf[k + 8] = together
+        buf[k + 9] = still
+        buf[k + 10] = both
+        buf[k + 11] = may_arrive
+        buf[k + 12] = at_rest_only
+        buf[k + 13] = before.token
+        buf[k + 14] = before.held
+        idx = self._weights @ buf
+        code = self._contact[int(tol.evidence)].take(idx[2])
+        key = self._category.take(idx[0])
+        key += idx[1]
+        key += code
+        out: npt.NDArray[np.int16] = self._triples.take(key)
+        return out, _Held(near, self._held.take(code), self._token.take(code))
 
 
 def _read_only(a: npt.NDArray[Any]) -> npt.NDArray[Any]:
@@ -969,7 +1115,7 @@ class RobustTracker:
         # Per pair and frame of the window: gap, centre offset, centre distance, and which
         # pairs that frame computed (None: none yet).
         self._gap_ring = np.full((w, n_pairs), np.nan)
-        self._off_ring = np.full((w, n_pairs, 3), np.nan)
+        self._off_ring = np.full((w, 3, n_pairs), np.nan)  # planes: components first
         self._dist_ring = np.full((w, n_pairs), np.nan)
         self._ring_pairs: list[slice | Ints | None] = [None] * w
         self._refs = np.zeros((2, n), dtype=np.intp)
@@ -1029,7 +1175,7 @@ class RobustTracker:
         # Per object, the other object of each of its pairs (the order of _pairs_of).
         self._partners = [np.where(self._i.take(k) == o, self._j.take(k), self._i.take(k))
                           for o, k in enumerate(self._pairs_of)]
-        self._per_c: tuple[Ints, Ints, Ints, Bools, Bools] | None = None
+        self._per_c: tuple[Ints, Ints, Ints, Ints, Bools, Bools] | None = None
         self._calm_since = 0
         self._dwell_frames = p.duration_frames(fps)
         self._last: npt.NDArray[np.int16] | None = None
@@ -1041,6 +1187,7 @@ class RobustTracker:
         self._since = np.full(n, 1 << 30, dtype=np.int64)
         self._held_box = np.full((n, 6), np.nan)
         self._tols: dict[tuple[float, bool], tuple[_Tol, float]] = {}
+        self._coder = _PairCoder(p.around)
         self.frame = 0
 
     @property
@@ -1126,9 +1273,9 @@ class RobustTracker:
             bound = half.take(ik) + half.take(jk)
         bound += reach
         np.maximum(bound, radius, out=bound)
-        dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+        sq = d * d
         bound *= 1 + 1e-9
-        hit = (dx * dx + dy * dy + dz * dz) <= bound * bound
+        hit = (sq[:, 0] + sq[:, 1] + sq[:, 2]) <= bound * bound
         if k is None:
             self._bound_hit = hit
         else:
@@ -1151,8 +1298,6 @@ class RobustTracker:
         """One frame. ``absent`` is not read (a pair is absent where one of its objects is
         not ``visible``; kept for the callers); ``canonical``: the frame's canonical boxes
         with NaN rows where not visible, if the caller has them."""
-        from esec.relations import static_from_planes
-
         p = self.p
         f = self.frame
         self.frame += 1
@@ -1162,7 +1307,7 @@ class RobustTracker:
         est = self.meter.push(raw_canon, raw_v)
         exact_geometry = cubes is not None or points is not None
         bridge = 0 if exact_geometry else self._dwell_frames - 1
-        if raw_v.all():
+        if np.count_nonzero(raw_v) == raw_v.size:
             # Every object seen: no drop-out to bridge (the masks would keep every row).
             if not self._since_zero:
                 self._since = np.zeros(self.n, dtype=np.int64)
@@ -1174,7 +1319,7 @@ class RobustTracker:
             self._since_zero = False
             self._held_box = np.where(raw_v[:, None], raw_canon, self._held_box)
             v = self._since <= bridge
-            v_all = bool(v.all())
+            v_all = np.count_nonzero(v) == v.size
             canon = np.where(v[:, None], self._held_box, np.nan)
         sig, exact = (est.gap, est.exact) if p.noise_scale > 0 else (0.0, True)
         size = est.size if p.noise_scale > 0 else 0.0
@@ -1244,9 +1389,9 @@ class RobustTracker:
         full = isinstance(c, slice)
         cs = cast(Ints, c)  # read only where not full
         destroyed = np.asarray(destroyed, dtype=np.bool_)
-        any_destroyed = bool(destroyed.any())
+        any_destroyed = np.count_nonzero(destroyed) > 0
         if full:
-            ic, jc = i, j
+            ic, jc, pc = i, j, self.pairs
             may_arrive, support_at_rest = self._may_arrive, self._support_at_rest
             self._prev_c = None
             self._calm_since = f
@@ -1255,10 +1400,10 @@ class RobustTracker:
             if prev is not None and prev.size == cs.size and prev.tobytes() == cs.tobytes():
                 c = cs = prev  # the same pairs as the frame before
             else:
-                self._per_c = (cs, i.take(cs), j.take(cs), self._may_arrive.take(cs),
-                               self._support_at_rest.take(cs))
+                self._per_c = (cs, i.take(cs), j.take(cs), self.pairs.take(cs, axis=0),
+                               self._may_arrive.take(cs), self._support_at_rest.take(cs))
             assert self._per_c is not None
-            _, ic, jc, may_arrive, support_at_rest = self._per_c
+            _, ic, jc, pc, may_arrive, support_at_rest = self._per_c
             if not (c is prev and v_all and not any_destroyed):
                 self._calm_since = f
             self._prev_c = cs
@@ -1267,31 +1412,36 @@ class RobustTracker:
         # has held N, O, Q long enough, and only the computed pairs' entries can change.
         quiet = (not full and f - self._calm_since > max(self._dwell_frames, self._seen_w)
                  and self._last_presence is self._no_pairs)
-        # Per object its box, centre and window displacement side by side: one gather per
-        # end of the pairs, one difference for the centre offset and the displacements'.
-        table = np.concatenate((smooth, cen, disp[0]), axis=1)
-        rows_i, rows_j = table.take(ic, axis=0), table.take(jc, axis=0)
-        now_i, now_j = rows_i[:, :6].T, rows_j[:, :6].T
+        # Per object its box, centre and window displacement side by side, as planes
+        # (components first: each row of the pairs' values contiguous): one gather for
+        # both ends of the pairs, one difference for the centre offset and the
+        # displacements'.
+        table = np.concatenate((smooth.T, cen.T, disp[0].T))
+        rows = table.take(pc.T, axis=1)  # (12, 2, pairs)
+        ab = rows[:6]  # the planes (6, 2, pairs) of the two boxes
+        now_i, now_j = ab[:, 0], ab[:, 1]
         ov = _overlap(now_i, now_j)
         gap = _gap(ov)
-        diff = rows_i[:, 6:] - rows_j[:, 6:]
-        off, dd = diff[:, :3], diff[:, 3:]
+        diff = rows[6:, 0] - rows[6:, 1]
+        off, dd = diff[:3], diff[3:]
         row_w, row_r = first_w % w, first_r % w
         if one_row and self._ring_has(row_r, c):
-            off_r = self._off_ring[row_r] if full else self._off_ring[row_r].take(cs, axis=0)
-            pair_norms = _norm(np.concatenate((off, off - off_r, dd))).reshape(3, -1)
+            off_r = self._off_ring[row_r] if full else self._off_ring[row_r].take(cs, axis=1)
+            pair_norms = _norm(np.concatenate((off, off - off_r, dd), axis=1),
+                               planes=True).reshape(3, -1)
             dist, rel = pair_norms[0], pair_norms[1]
             dist_r = self._dist_ring[row_r] if full else self._dist_ring[row_r].take(cs)
             dd_norm = pair_norms[2]
         else:
             if one_row:
                 ring_r = self._centre_ring[row_r]
-                off_r = ring_r.take(ic, axis=0) - ring_r.take(jc, axis=0)
+                off_r = (ring_r.take(ic, axis=0) - ring_r.take(jc, axis=0)).T
             else:
                 s_ij = self._pair_starts if full else self._pair_starts.take(cs)
                 ref_r = np.maximum(first_r, s_ij) % w
-                off_r = self._centre_ring[ref_r, ic] - self._centre_ring[ref_r, jc]
-            pair_norms = _norm(np.concatenate((off, off_r, off - off_r, dd))).reshape(4, -1)
+                off_r = (self._centre_ring[ref_r, ic] - self._centre_ring[ref_r, jc]).T
+            pair_norms = _norm(np.concatenate((off, off_r, off - off_r, dd), axis=1),
+                               planes=True).reshape(4, -1)
             dist, dist_r, rel, dd_norm = pair_norms
         both = both_all if full else (self._both_all[: cs.size] if v_all else both_all.take(cs))
         gap_distance = p.dynamic_distance == "gap"
@@ -1316,7 +1466,7 @@ class RobustTracker:
             self._dist_ring[row] = dist
         else:
             self._gap_ring[row, c] = gap
-            self._off_ring[row, c] = off
+            self._off_ring[row][:, c] = off
             self._dist_ring[row, c] = dist
         self._ring_pairs[row] = c
         within = dist <= p.neighbour_radius
@@ -1394,37 +1544,30 @@ class RobustTracker:
                 cseq, pseq, cache=self._clouds, first_frame=f))
         else:
             enter, keep = gap <= tol.enter, gap <= tol.leave
-        moving = self._moving
-        mi, mj = moving.take(ic), moving.take(jc)
         nw = norms[0]
         together = _comove(dd_norm, nw.take(ic), nw.take(jc), self._moving_c.take(ic),
                            self._moving_c.take(jc), p.comotion_ratio)
-        before = self._state
-        touch, held = _contact(
-            _Step,
-            before if full else _Held(before.near.take(cs), before.held.take(cs),
-                                      before.token.take(cs)),
-            tol, enter, keep, gap, _supports(now_i, now_j, ov, tol, may_arrive),
-            dist, dist_r, rel, together,
-            still_o.take(ic) | still_o.take(jc), both,
-            may_arrive, None if p.reach_comotion <= 0 else _free_step(ic, jc, self.n),
-            self._no_pairs[: ic.size] if unknown else support_at_rest,
-        )
-        neighbours = within | touch
-        static = static_from_planes(now_i, now_j, touch, p, tol.inside, overlap=ov,
-                                    near=neighbours)
-        dynamic = _codes_step(touch, gc, ma, mi, mj, neighbours)
+        state = self._state
+        before = state if full else _Held(state.near.take(cs), state.held.take(cs),
+                                          state.token.take(cs))
+        near = _Step.latch(enter & both, ~keep | ~both, before.near)
+        triples, held = self._coder(
+            ab, ov, tol, within, gc, ma, self._moving, ic, jc, near, rel, dist - dist_r, gap,
+            None if p.reach_comotion <= 0 else _free_step(ic, jc, self.n)(near),
+            _supports(now_i, now_j, ov, tol, may_arrive), together,
+            still_o.take(ic) | still_o.take(jc), both, may_arrive,
+            self._no_pairs[: ic.size] if unknown else support_at_rest, before)
         if quiet:
-            return self._quiet_codes(cs, held, gc, ma, _packed_step(touch, static, dynamic))
+            return self._quiet_codes(cs, held, gc, ma, triples)
         if full:
             self._state, self._gc, self._ma = held, gc, ma
-            packed = _packed_step(touch, static, dynamic)
+            packed = triples
         else:
             # The others: apart beyond every threshold (the arrival token set), N, O, Q.
             near = np.zeros(i.size, dtype=np.bool_)
             near[c] = held.near
             # A pair skipped because one of the two is not seen keeps its hold (as above).
-            kept = np.zeros(i.size, dtype=np.bool_) if v_all else before.held & ~both_all
+            kept = np.zeros(i.size, dtype=np.bool_) if v_all else state.held & ~both_all
             kept[c] = held.held
             token = both_all.copy()
             token[c] = held.token
@@ -1434,7 +1577,7 @@ class RobustTracker:
             self._ma = np.zeros(i.size, dtype=np.bool_)
             self._ma[c] = ma
             packed = self._far_codes.copy()
-            packed[c] = _packed_step(touch, static, dynamic)
+            packed[c] = triples
         if not v_all:
             np.putmask(packed, ~both_all, _A_PACKED)
         if any_destroyed:
@@ -1455,7 +1598,7 @@ class RobustTracker:
         self._last = packed
         self._last_presence = presence
         out = self._out
-        return _UNPACK[0].take(out), _UNPACK[1].take(out), _UNPACK[2].take(out)
+        return _unpack_step(out)
 
     def _quiet_codes(self, c: Ints, held: _Held, gc: Bools, ma: Bools,
                      packed: npt.NDArray[np.int16]) -> tuple[Codes, Codes, Codes]:
@@ -1469,15 +1612,16 @@ class RobustTracker:
         state.token[c] = held.token
         self._gc[c] = gc
         self._ma[c] = ma
+        acc = self._out
         if self._dwell_frames <= 1:
-            out = packed
+            acc[c] = packed
         else:
             run = self._run.take(c)
             run *= packed == self._last.take(c)
             run += 1
-            out = np.where(run >= self._dwell_frames, packed, self._out.take(c))
+            out = acc.take(c)
+            np.copyto(out, packed, where=run >= self._dwell_frames)
             self._run[c] = run
+            acc[c] = out
         self._last[c] = packed
-        acc = self._out
-        acc[c] = out
-        return _UNPACK[0].take(acc), _UNPACK[1].take(acc), _UNPACK[2].take(acc)
+        return _unpack_step(acc)

@@ -35,6 +35,7 @@ from esec.tracker_noise import NoiseEstimate
 
 __all__ = [
     "DEFAULT_PARAMS",
+    "STATIC_BITS",
     "THESIS_PARAMS",
     "FrameRelations",
     "RecordingLike",
@@ -52,8 +53,11 @@ __all__ = [
     "reference_frames",
     "relations_from_recording",
     "run_starts_from_visibility",
+    "static_bits",
+    "static_category_table",
     "static_from_boxes",
     "static_from_planes",
+    "static_of_category",
     "touch_from_boxes",
     "touch_symbols",
 ]
@@ -265,26 +269,35 @@ _SMALL: Final = 4096
 _STATIC_LUTS: dict[str, Codes] = {}
 
 
-def _static_decision(
-    take_vertical: Bools, above: Bools, lateral: Bools, inside: Bools, surround: Bools,
-    near: Bools, t: Bools, around: str,
+def _category(
+    take_vertical: Bools, above: Bools, lateral: Bools, inside: Bools, surround: Bools
 ) -> Codes:
-    """The static code from the conditions of :func:`static_from_planes` (broadcasting)."""
-    # Category, then one table lookup with the touch state (fewer passes than masks).
+    """The category (``_CAT_*``) of the geometric conditions of :func:`static_from_planes`
+    (broadcasting; one shape out)."""
     cat = np.where(
         take_vertical,
         np.where(above, _I8(_CAT_AB), _I8(_CAT_BE)),
         np.where(lateral, _I8(_CAT_AR), _I8(_CAT_O)),
     )
     shape = cat.shape
-    if not (inside.shape == shape and surround.shape == shape and near.shape == shape
-            and t.shape == shape):  # (the stream's case: one shape, nothing to broadcast)
-        shape = np.broadcast_shapes(cat.shape, inside.shape, surround.shape, near.shape,
-                                    t.shape)
+    if not (inside.shape == shape and surround.shape == shape):
+        shape = np.broadcast_shapes(cat.shape, inside.shape, surround.shape)
     if cat.shape != shape:
         cat = np.broadcast_to(cat, shape).copy()
     np.putmask(cat, inside, _I8(_CAT_IN))
     np.putmask(cat, surround & ~inside, _I8(_CAT_SA))
+    out: Codes = cat
+    return out
+
+
+def _static_of_category(cat: Codes, near: Bools, t: Bools, around: str) -> Codes:
+    """The static code of a category (:func:`_category`; ``cat`` is overwritten), the
+    neighbour test and the touch state (broadcasting)."""
+    shape = cat.shape
+    if not (near.shape == shape and t.shape == shape):  # (the stream's case: one shape)
+        shape = np.broadcast_shapes(cat.shape, near.shape, t.shape)
+    if cat.shape != shape:
+        cat = np.broadcast_to(cat, shape).copy()
     if around == "lateral":
         # The prose of §4.5: the lateral space within the radius is Around, whatever the
         # boxes' overlap on the other axes (a hand gone up and away from a block's side).
@@ -295,6 +308,16 @@ def _static_decision(
     idx += t
     out: Codes = _STATIC_TABLE[idx]
     return out
+
+
+def _static_decision(
+    take_vertical: Bools, above: Bools, lateral: Bools, inside: Bools, surround: Bools,
+    near: Bools, t: Bools, around: str,
+) -> Codes:
+    """The static code from the conditions of :func:`static_from_planes` (broadcasting)."""
+    # Category, then one table lookup with the touch state (fewer passes than masks).
+    return _static_of_category(_category(take_vertical, above, lateral, inside, surround),
+                               near, t, around)
 
 
 def _static_codes(
@@ -318,6 +341,75 @@ def _static_codes(
         idx |= c
     out: Codes = lut.take(idx)
     return out
+
+
+#: Rows of :func:`static_bits`: per bound ``a > b`` (0-5) and ``a < b`` (6-11), per axis
+#: ``overlap >= 0`` (12-14), the vertical shadow against the two lateral ones (15, 16) and
+#: the two Inside margins (17, 18).
+STATIC_BITS: Final = 19
+_STATIC_CATEGORIES: list[Codes] = []
+
+
+def static_bits(ab: Floats, overlap: Floats, margin: Floats | float, out: Bools) -> None:
+    """The conditions :func:`static_from_planes` decides on, written into the rows of
+    ``out (STATIC_BITS, ...)``; :func:`static_category_table` turns them into the
+    category that, with the neighbour test and the touch state, gives the static code
+    (:func:`static_of_category`). ``ab (6, 2, ...)``: the planes of the two boxes, ``a =
+    ab[:, 0]`` and ``b = ab[:, 1]``, each box finite or all NaN (a NaN box meets no
+    condition either way); ``overlap`` as there, ``margin`` the Inside margin
+    (broadcasting). Nine numpy calls whatever the conditions: the stream's few pairs pay
+    per call, not per pair."""
+    a, b = ab[:, 0], ab[:, 1]
+    np.greater(a, b, out=out[0:6])
+    np.less(a, b, out=out[6:12])
+    np.greater_equal(overlap, 0, out=out[12:15])
+    # The faces' overlap areas (l0 l1 the vertical shadow, l1 l2 and l2 l0 the lateral
+    # ones; a product's factors commute exactly), as static_from_planes forms them.
+    lengths = np.maximum(np.concatenate((overlap, overlap[:1])), 0.0)  # l0, l1, l2, l0
+    shadows = lengths[:3] * lengths[1:]
+    np.greater_equal(shadows[0], shadows[1:], out=out[15:17])
+    # Inside: min2_a < max2_b - margin; Surround: min2_b < max2_a - margin.
+    np.less(ab[2], ab[5, ::-1] - margin, out=out[17:19])
+
+
+def static_category_table() -> Codes:
+    """The category of every combination of :func:`static_bits` (bit k of the index: row
+    k), by the expressions of :func:`static_from_planes` (built once, 512 KiB)."""
+    if _STATIC_CATEGORIES:
+        return _STATIC_CATEGORIES[0]
+    # Bit k varies along axis STATIC_BITS - 1 - k of a (2, ..., 2) array: every
+    # combination once, raveled in the order of the index; each condition spans only the
+    # axes of its bits.
+    r = [np.arange(2, dtype=np.bool_).reshape((2,) + (1,) * k) for k in range(STATIC_BITS)]
+    gt, lt, ov = r[0:6], r[6:12], r[12:15]
+    shifted = [(gt[3 + d] & gt[d]) | (lt[3 + d] & lt[d]) for d in range(3)]
+    vertical = ov[0] & ov[1] & shifted[2]
+    lat0 = ov[1] & ov[2] & shifted[0]
+    lat1 = ov[0] & ov[2] & shifted[1]
+    # l0 l1 >= max(l1 l2 where lat0 else -1, l0 l2 where lat1 else -1), the areas >= 0.
+    take_vertical = vertical & (~lat0 | r[15]) & (~lat1 | r[16])
+    # ge = not lt and le = not gt on finite bounds; a NaN box clears the margins' rows.
+    ge, le = [~x for x in lt], [~x for x in gt]
+    inside = ge[0] & ge[1] & ge[2] & le[3] & le[4] & r[17]
+    surround = le[0] & le[1] & le[2] & ge[3] & ge[4] & r[18]
+    both = inside & surround  # the box with the lower top is inside (equal: neither)
+    inside = np.where(both, lt[5], inside)
+    surround = np.where(both, gt[5], surround)
+    full = (2,) * STATIC_BITS
+    cat = _category(*(np.broadcast_to(x, full) for x in (take_vertical, gt[5], lat0 | lat1,
+                                                         inside, surround)))
+    table = cat.reshape(-1)
+    table.setflags(write=False)
+    _STATIC_CATEGORIES.append(table)
+    return _STATIC_CATEGORIES[0]
+
+
+def static_of_category(cat: npt.ArrayLike, near: npt.ArrayLike, touch: npt.ArrayLike,
+                       around: str) -> Codes:
+    """The static code of categories of :func:`static_category_table`, the neighbour
+    test and the touch state (broadcasting), under ``Params.around``."""
+    return _static_of_category(np.array(cat, dtype=_I8), np.asarray(near, dtype=bool),
+                               np.asarray(touch, dtype=bool), around)
 
 
 def between_from_boxes(a: npt.ArrayLike, b: npt.ArrayLike, k: npt.ArrayLike) -> Bools:
@@ -729,7 +821,8 @@ class RelationTracker:
                 f"{b.shape}, {v.shape}, {None if c is None else c.shape}",
             )
         finite = np.isfinite(b)
-        if not finite.all() and not finite[v].all():
+        # (count_nonzero: the test without a reduction's overhead, per frame)
+        if np.count_nonzero(finite) != finite.size and not finite[v].all():
             bad = int(np.flatnonzero(v & ~np.all(finite, axis=1))[0])
             raise RecordingError(
                 "<stream>", f"{where}.{self.objects[bad].id}", "visible box is not finite"
@@ -741,7 +834,7 @@ class RelationTracker:
                     "<stream>", f"{where}.points", f"unknown object index {unknown[0]!r}"
                 )
         f = self.frame
-        seen_all = bool(v.all())
+        seen_all = np.count_nonzero(v) == v.size
         if not seen_all:
             b = np.where(v[:, None], b, np.nan)
         i, j = self.pairs[:, 0], self.pairs[:, 1]
@@ -757,7 +850,7 @@ class RelationTracker:
         if self._robust is not None:
             self.frame += 1
             destroyed = (self._destroyed.take(i) | self._destroyed.take(j)
-                         if self._destroyed.any() else self._none_destroyed)
+                         if np.count_nonzero(self._destroyed) else self._none_destroyed)
             t, s, d = self._robust.push(b, v, None, destroyed, c, points, canonical=canon)
             return FrameRelations(touch=t, static=s, dynamic=d)
         centres = centres_from_boxes(canon)

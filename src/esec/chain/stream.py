@@ -83,6 +83,7 @@ def _role_pair_columns(roles: RoleAssignment) -> list[tuple[int, int, bool] | No
 _U: Final = int(Symbol.U)
 #: The dynamic rows of a column: the rows that settle (``Params.dynamic_settling``).
 _DYNAMIC_ROWS: Final = np.arange(N_ROWS) >= 2 * N_PAIRS
+_BLANK: Final = np.full(N_ROWS, _U, dtype=np.int8)  # a column before any pair is written
 #: Per live pair: thesis row, pair column, read through the converse, start frame.
 _PairSpecs = tuple[
     npt.NDArray[np.intp], npt.NDArray[np.intp], npt.NDArray[np.bool_], npt.NDArray[np.int64]
@@ -275,7 +276,7 @@ class ChainCore:
             self._column_specs = (specs, rows, rows + N_PAIRS, rows + 2 * N_PAIRS, pcol, flip,
                                   int(start.max()) if start.size else -1)
         _, rows_t, rows_s, rows_d, pcol, flip, latest = self._column_specs
-        column = np.full(N_ROWS, _U, dtype=np.int8)
+        column = _BLANK.copy()
         if latest > f0:  # a pair whose roles are not both given yet at this frame
             live = specs[3] <= f0
             rows_t, rows_s, rows_d = rows_t[live], rows_s[live], rows_d[live]

@@ -221,7 +221,7 @@ def check_finite_boxes(boxes: FloatArray, visible: BoolArray, ids: Sequence[str]
     Absent objects' boxes are not read. ``boxes (F, N, 6)`` and ``visible (F, N)`` for a
     recording; ``(N, 6)``, ``(N,)`` and its index ``frame`` for one frame of a stream."""
     finite = np.isfinite(boxes)
-    if finite.all():  # the common case, in one pass
+    if np.count_nonzero(finite) == finite.size:  # the common case, in one pass
         return
     bad = visible & ~np.all(finite, axis=-1)
     if not np.any(bad):
