@@ -267,6 +267,27 @@ Without the test (`Params.trend_oscillation=0`, same machine, 08:46 UTC, load 4.
 clock) the stream takes 0.418 / 0.491 ms (10 objects / cluttered), before and after alike:
 the test now costs about 0.06 ms/frame instead of 0.35.
 
+## Robust stream before the table lookups
+
+`python benchmarks/bench_stream.py --objects 10` (wall clock, as in the summary) with
+`PYTHONPATH=<main ccbde64>/src` and then on the code of this work (`0a25310` merged with
+ccbde64), alternately, twice each, on this machine on 2026-12-18 11:42 UTC, load average
+1.0 on 2 cores; relations and chains identical (sha1 of batch and stream relations and
+chains of 600 simulated recordings, `esec simulate --per-class 10`: seed 0 noise
+none/low/high, seed 1 low, `--tracker rgbd` and `--tracker mocap` low, and of the 12
+benchmark scenes: 10 and 10 + 40 objects, exact, jittered, with drop-outs), stream = batch.
+This machine ran main's stream about 15 % slower at that hour than when the summary's
+figures were taken:
+
+| scene | before (ccbde64) | after |
+|---|---|---|
+| stream, 10 objects (median) | 0.548 / 0.561 ms | 0.425 / 0.433 ms |
+| stream, 10 + 40 distractors (median) | 0.635 / 0.678 ms | 0.508 / 0.528 ms |
+
+Batch relations unchanged (the batch keeps its expressions): 1.85 / 1.90 before and
+1.84 / 1.91 M pair-frames/s after (CPU time of the thread, best of 3, 20 objects, 8 000
+frames, alternately, load 2.6-2.9).
+
 ## How it is fast
 
 - Relations are vectorised over frames and pairs (batch) or pairs (stream); symbols are
