@@ -284,26 +284,21 @@ def action_from_text(text: str, source: str = "<text>") -> LibraryAction:
     )
 
 
+def _choice(header: Mapping[str, tuple[str, int]], key: str, kind: type[StrEnum],
+            source: str) -> str:
+    """The header ``key``'s value, checked against the values of ``kind``."""
+    text, line_no = header[key]
+    if text not in {v.value for v in kind}:
+        raise _fail(source, line_no, f"{key}: expected one of "
+                    f"{', '.join(v.value for v in kind)}, got {text!r}")
+    return text
+
+
 def _grouping(header: Mapping[str, tuple[str, int]], source: str) -> tuple[str, str]:
     """The checked ``group`` and ``subgroup`` headers (thesis §4.1, Fig. 2)."""
-    group_text, line_no = header["group"]
-    try:
-        group = Group(group_text)
-    except ValueError:
-        raise _fail(
-            source,
-            line_no,
-            f"group: expected one of {', '.join(g.value for g in Group)}, got {group_text!r}",
-        ) from None
+    group = Group(_choice(header, "group", Group, source))
+    subgroup = Subgroup(_choice(header, "subgroup", Subgroup, source))
     sub_text, line_no = header["subgroup"]
-    try:
-        subgroup = Subgroup(sub_text)
-    except ValueError:
-        raise _fail(
-            source,
-            line_no,
-            f"subgroup: expected one of {', '.join(s.value for s in Subgroup)}, got {sub_text!r}",
-        ) from None
     if subgroup not in SUBGROUPS[group]:
         raise _fail(
             source,
