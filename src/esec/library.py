@@ -320,11 +320,10 @@ def action_from_chain(chain: Chain, name: str, events: Iterable[str] | None = No
         raise ChainError(f"{name}: a library action is an ESEC (30 rows); got a SEC")
     if not _NAME_RE.match(name):
         raise ChainError(f"name: expected a lower-case identifier such as 'pour', got {name!r}")
-    said = [" ".join(e.split()) for e in (events or ())]
-    if events is not None and len(said) != chain.n_columns:
+    said = ([f"column {k + 1}" for k in range(chain.n_columns)] if events is None
+            else [" ".join(e.split()) for e in events])
+    if len(said) != chain.n_columns:
         raise ChainError(f"{name}: {len(said)} sentences for {chain.n_columns} columns")
-    if events is None:
-        said = [f"column {k + 1}" for k in range(chain.n_columns)]
     validate_chain(chain, source=name)
     return LibraryAction(name=name, number=0, title=name, group="", subgroup="",
                          chain=Chain(chain.matrix, name=name), events=tuple(said),
