@@ -138,6 +138,23 @@ def test_convert_take_extract_classify_predict(data: Path, tmp_path: Path,
     assert "decision_frame" in json.loads(capsys.readouterr().out)
 
 
+def test_convert_without_hand_gives_the_chain_extract_from_gives(
+        data: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # Without --hand, convert declares the hand every take-reading command uses (the right
+    # one), so the converted file's chain is extract --from's, not one of an inferred hand.
+    take = data / "takes" / "subject_1" / "take_0"
+    assert main(["convert", str(take), "--from", "kit-bimanual", "--out", str(tmp_path)]) == 0
+    assert "each take's right hand" in capsys.readouterr().out
+    written = tmp_path / "subject_1_take_0.json"
+    roles = {o["id"]: o.get("role") for o in json.loads(written.read_text())["objects"]}
+    assert roles["right_hand"] == "hand" and roles["left_hand"] is None
+    assert main(["extract", str(written), "--json"]) == 0
+    from_file = json.loads(capsys.readouterr().out)
+    assert main(["extract", str(take), "--from", "kit-bimanual", "--json"]) == 0
+    from_take = json.loads(capsys.readouterr().out)
+    assert from_file["columns"] and from_file["columns"] == from_take["columns"]
+
+
 def test_wrong_options_are_errors(data: Path, capsys: pytest.CaptureFixture[str]) -> None:
     take = data / "takes" / "subject_1" / "take_0"
     assert main(["extract", str(take), "--from", "kit-bimanual", "--hand", "third"]) == 2

@@ -1,8 +1,9 @@
 """``esec convert SRC --from kit-bimanual|maniac --out DIR [--episodes]``: real tracker
 output to the shared recording format.
 
-Without ``--episodes`` every take becomes one recording (the inferred Ground declared, the
-Hand declared where ``--hand`` names it). With ``--episodes --ground-truth FILE|DIR`` every
+Without ``--episodes`` every take becomes one recording with the inferred Ground and the
+Hand declared: ``--hand``, by default the take's right hand, as in every command that reads
+a take (``extract --from``), so that extracting the file gives the same chain. With ``--episodes --ground-truth FILE|DIR`` every
 ground-truth episode of every hand becomes one labelled recording in ``DIR/<class>/``, ready
 for ``--train DIR``.
 
@@ -17,7 +18,6 @@ name already in ``--out`` is an error (``--force`` replaces it).
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import replace
 from pathlib import Path
 
 import click
@@ -74,7 +74,6 @@ def convert(src: str, out: str, episodes: bool, ground_truth: str | None, force:
     a file of the same name in OUT is an error unless --force."""
     from esec.episodes import truth_recordings
     from esec.readers.kit import read_kit_ground_truth
-    from esec.recording import ObjectInfo
 
     if source.fmt is None:
         raise ParameterError("--from: expected kit-bimanual, maniac or maniac-graph")
@@ -105,13 +104,9 @@ def convert(src: str, out: str, episodes: bool, ground_truth: str | None, force:
     with terminal_progress(), all_or_nothing():  # one bad take: nothing lands
         for folder, stem in zip(takes, stems, strict=True):
             if not episodes:
+                # The Hand declared is the one every take-reading command uses (--hand,
+                # default the right hand): extracting the file gives extract --from's chain.
                 _, rec = source.recording(folder)
-                if source.hand is None:
-                    rec = replace(rec, objects=tuple(
-                        ObjectInfo(o.id, o.role if o.role == "ground" else None, o.parent,
-                                   o.color)
-                        for o in rec.objects
-                    ))
                 paths.append(dest / f"{stem}.json")
                 write_recording(rec, paths[-1])
                 continue
@@ -129,6 +124,10 @@ def convert(src: str, out: str, episodes: bool, ground_truth: str | None, force:
     summary = ", ".join(f"{c} {n}" for c, n in sorted(labels.items()))
     print(f"wrote {written} recording(s) from {len(takes)} take(s) to {dest}"
           + (f" ({summary})" if summary else ""))
+    if not episodes:
+        print("hand: " + (f"--hand {source.hand}" if source.hand is not None else
+                          "each take's right hand, the default (--hand left or an object "
+                          "id for another)"))
     return 0
 
 
