@@ -76,6 +76,10 @@ def test_episodes_text_and_evaluation(data: Path, capsys: pytest.CaptureFixture[
     assert "ground: inferred: support plane" in out
     assert "3 episode(s):" in out and "[true: pour]" in out
     assert "episodes with a true class: 3" in out
+    # the library alone has one chain per class: the thesis' rule predicts, and says so
+    assert "predicted by the thesis rule (the library has one chain per class" in out
+    assert main(["episodes", "--profile", "thesis", str(take), "--rule", "calibrated"]) == 2
+    assert "--rule thesis" in capsys.readouterr().err
 
 
 def test_convert_episodes_train_and_evaluate(data: Path, tmp_path: Path,
@@ -92,14 +96,32 @@ def test_convert_episodes_train_and_evaluate(data: Path, tmp_path: Path,
     assert doc["takes"] == 2 and doc["episodes"] == 6 and doc["accuracy"] == 1.0
     assert set(doc["per_class"]) == {"pour", "pick_and_place", "hold"}
     assert all(0 <= c["prediction_power_mean"] <= 1 for c in doc["per_class"].values())
-    assert main(["evaluate", "--profile", "thesis", str(data / "takes"), "--from", "kit-bimanual",
-                 "--ground-truth", str(data / "gt"), "--library"]) == 0
+    # every detected episode is listed with a test recording's keys, the take as recording
+    assert "rule calibrated, alignment dtw" in doc["setup"]
+    assert len(doc["recordings"]) == doc["episodes"] + doc["unmatched_episodes"]
+    takes = {str(data / "takes" / s / "take_0") for s in ("subject_1", "subject_2")}
+    assert {r["recording"] for r in doc["recordings"]} == takes
+    assert all(r["label"] == r["true_label"] and r["predicted"] in (r["label"], "unknown")
+               for r in doc["recordings"])
+    assert all(r["start_frame"] <= r["decision_frame"] <= r["end_frame"]
+               for r in doc["recordings"])
+    # one ideal chain per class cannot calibrate: the error names the thesis' rule
+    lib = ["evaluate", "--profile", "thesis", str(data / "takes"), "--from", "kit-bimanual",
+           "--ground-truth", str(data / "gt"), "--library"]
+    assert main(lib) == 2
+    assert "--rule thesis" in capsys.readouterr().err
+    assert main([*lib, "--rule", "thesis"]) == 0
     assert "episodes with a true class: 6" in capsys.readouterr().out
-    # neither --train nor --library: leave-one-take-out on the takes' own ground truth
-    assert main(["evaluate", "--profile", "thesis", str(data / "takes"), "--from", "kit-bimanual",
-                 "--ground-truth", str(data / "gt"), "--json"]) == 0
+    # neither --train nor --library: leave-one-take-out on the takes' own ground truth; two
+    # takes leave one episode per class to train on, too few for the calibrated rule
+    loto = ["evaluate", "--profile", "thesis", str(data / "takes"), "--from", "kit-bimanual",
+            "--ground-truth", str(data / "gt"), "--json"]
+    assert main(loto) == 2
+    assert "--rule thesis" in capsys.readouterr().err
+    assert main([*loto, "--rule", "thesis", "--alignment", "position"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["setup"].startswith("leave-one-take-out") and doc["accuracy"] == 1.0
+    assert "rule thesis, alignment position" in doc["setup"]
     one = data / "takes" / "subject_1"
     for gt in (data / "gt", data / "gt" / "subject_1"):  # the root or the subject's folder
         assert main(["evaluate", "--profile", "thesis", str(one), "--from", "kit-bimanual",
@@ -113,6 +135,9 @@ def test_convert_episodes_train_and_evaluate(data: Path, tmp_path: Path,
                  "--train", str(train), "--json"]) == 0
     labels = [d["label"] for d in json.loads(capsys.readouterr().out)]
     assert labels == ["pour", "pick_and_place", "hold"]
+    assert main(["episodes", "--profile", "thesis", str(data / "takes" / "subject_2" / "take_0"),
+                 "--train", str(train)]) == 0
+    assert "predicted by the calibrated rule\n" in capsys.readouterr().out
 
 
 def test_convert_take_extract_classify_predict(data: Path, tmp_path: Path,
@@ -194,12 +219,18 @@ def test_json_keys_of_episodes_and_take_evaluation(data: Path,
         assert set(d) == {"hand", "start_frame", "end_frame", "label", "true_label",
                           "decision_frame", "prediction_power", "touch_frame",
                           "release_frame", "objects", "predicted_label", "model_label",
-                          "similarity", "columns"}
+                          "similarity", "columns", "take"}
     assert main(["evaluate", "--profile", "thesis", str(data / "takes"), "--from", "kit-bimanual",
-                 "--ground-truth", str(data / "gt"), "--library", "--json"]) == 0
+                 "--ground-truth", str(data / "gt"), "--library", "--json",
+                 "--rule", "thesis"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert set(doc) == {"takes", "setup", "episodes", "accuracy", "predicted_correctly",
-                        "unmatched_episodes", "per_class"}
+                        "unmatched_episodes", "per_class", "recordings"}
+    for r in doc["recordings"]:
+        assert set(r) == {"recording", "true_label", "label", "predicted", "decision_frame",
+                          "prediction_power", "hand", "start_frame", "end_frame",
+                          "touch_frame", "release_frame", "objects", "model_label",
+                          "similarity", "columns"}
 
 
 def test_another_takes_ground_truth_is_named(data: Path, tmp_path: Path,

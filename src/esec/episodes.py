@@ -388,8 +388,10 @@ def episodes_from_take(
 
 @dataclass(frozen=True)
 class EpisodeResult:
-    """An analysed episode; frames are the data set's frame numbers."""
+    """An analysed episode; frames are the data set's frame numbers; ``take`` is where the
+    take was read from."""
 
+    take: str
     hand: str
     start_frame: int
     end_frame: int
@@ -422,6 +424,20 @@ class EpisodeResult:
             "model_label": self.raw_label,
             "similarity": round(self.similarity, 4),
             "columns": self.chain.n_columns,
+            "take": self.take,
+        }
+
+    def to_test_dict(self) -> dict[str, Any]:
+        """The episode as one entry of ``evaluate --json``'s ``recordings``: the keys of a
+        test recording there (``recording`` is the take), then the episode's own."""
+        d = self.to_dict()
+        return {
+            "recording": self.take, "true_label": self.true_label, "label": self.label,
+            "predicted": self.predicted_label, "decision_frame": self.decision_frame,
+            "prediction_power": d["prediction_power"],
+            **{k: v for k, v in d.items() if k not in (
+                "take", "true_label", "label", "predicted_label", "decision_frame",
+                "prediction_power")},
         }
 
 
@@ -464,6 +480,7 @@ def analyse_episodes(
             )
         decided = min(sub.n_frames - 1, max(0, pred.decision_frame)) + ep.start
         results.append(EpisodeResult(
+            take=str(take.source),
             hand=ep.hand,
             start_frame=take.frame_number(ep.start),
             end_frame=take.frame_number(ep.end),
@@ -585,10 +602,15 @@ def results_from_takes(
     params: Params | None = None,
     exclude_other_hand: bool = False,
     sec: bool = False,
+    rule: str = "calibrated",
+    alignment: str = "dtw",
+    target_precision: float = 0.95,
 ) -> list[EpisodeResult]:
     """The analysed episodes of every take against its ground truth. With ``model`` every
     take is classified by it; without, leave-one-take-out: each take by a model trained on
-    the ground-truth episodes (:func:`truth_recordings`) of all the other takes."""
+    the ground-truth episodes (:func:`truth_recordings`) of all the other takes, with the
+    prediction ``rule``, the column ``alignment`` and the calibrated rule's
+    ``target_precision`` (the defaults of every other evaluation)."""
     p = params if params is not None else default_params()
     if model is not None:
         out: list[EpisodeResult] = []
@@ -612,8 +634,8 @@ def results_from_takes(
         train = [s for j, group in enumerate(samples) if j != k for s in group]
         if not train:
             raise DatasetError(f"{take.source}: the other takes have no ground-truth episodes")
-        fold = chain_method("sec" if sec else "esec", rule="thesis",
-                            alignment="position").fit(train)
+        fold = chain_method("sec" if sec else "esec", rule=rule, alignment=alignment,
+                            target_precision=target_precision).fit(train)
         out.extend(analyse_episodes(
             take, fold, truth=truth, params=p, exclude_other_hand=exclude_other_hand
         ))

@@ -14,7 +14,10 @@ from esec.cli._common import (
     Tuning,
     chain_model,
     emit_json,
+    fail_unless_applies,
+    given,
     json_option,
+    rule_options,
     source_options,
     terminal_progress,
     training_samples,
@@ -51,14 +54,18 @@ def text_from_result(r: EpisodeResult) -> str:
 @click.option("--library-dir", metavar="DIR", help="train on a folder of .esec chains")
 @click.option("--sec", is_flag=True, help="use the SEC (touch rows only)")
 @tuning_options()
+@rule_options
 @json_option("print the episodes as JSON")
 @source_options(hand=False)
 def episodes(take: str, ground_truth: str | None, train: str | None, library: bool,
-             library_dir: str | None, sec: bool, tuning: Tuning, as_json: bool,
+             library_dir: str | None, sec: bool, tuning: Tuning, rule: str,
+             target_precision: float, alignment: str, as_json: bool,
              source: Source) -> int:
     """Cut each hand's stream of a take into manipulations (first touch after idle to
     release and retreat), extract each one's ESEC with that hand as the Hand, classify it
-    and predict it online. Without --train the theoretical library is used."""
+    and predict it online. Without --train the theoretical library is used, and the
+    prediction is the thesis' rule unless --rule is given: one ideal chain per class
+    cannot calibrate a belief."""
     from esec.episodes import analyse_episodes, evaluation_from_results
     from esec.readers.kit import check_truth_fits, read_kit_ground_truth
 
@@ -78,9 +85,14 @@ def episodes(take: str, ground_truth: str | None, train: str | None, library: bo
             if late:
                 warn(late)
         use_library = library or not (train or library_dir)
+        if use_library and not (train or library_dir) and not given("rule"):
+            rule = "thesis"  # stated below; --rule calibrated with the library is an error
+        fail_unless_applies(given("target_precision"), "--target-precision",
+                            rule == "calibrated", "with --rule calibrated")
         model = chain_model(sec, "none", params,
                             training_samples(train, use_library, library_dir, params, None),
-                            rule="thesis")
+                            rule=rule, target_precision=target_precision,
+                            alignment=alignment)
         results = analyse_episodes(the_take, model, truth=truth, params=params,
                                    exclude_other_hand=source.exclude_other_hand)
     if as_json:
@@ -91,6 +103,10 @@ def episodes(take: str, ground_truth: str | None, train: str | None, library: bo
     print(the_take.describe())
     if not the_take.hands and results:
         print(f"hand inferred from the whole take (thesis Table 1): {results[0].hand}")
+    print(f"predicted by the {rule} rule"
+          + (" (the library has one chain per class: too few to calibrate a belief; "
+             "--train DIR for the calibrated rule)" if rule == "thesis" and not given("rule")
+             else ""))
     print(f"{len(results)} episode(s):")
     for r in results:
         print(text_from_result(r))

@@ -260,7 +260,8 @@ def _why_unknown(p: Prediction, floors: dict[str, float] | None) -> str:
 def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
                     library: bool, library_dir: str | None, ground_truth: str | None,
                     tuning: Tuning, workers: int | None, as_json: bool,
-                    source: Source) -> int:
+                    source: Source, rule: str, target_precision: float,
+                    alignment: str) -> int:
     """A folder of takes: the episodes of every take, their accuracy and prediction power
     per true class; without a model, leave-one-take-out on the takes' ground truth."""
     from esec.episodes import evaluation_from_results, results_from_takes
@@ -289,17 +290,21 @@ def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
         loto = not train and not library and not library_dir
         model = None if loto else chain_model(
             False, "none", params,
-            training_samples(train, library, library_dir, params, workers), rule="thesis",
-            alignment="position")
+            training_samples(train, library, library_dir, params, workers), rule=rule,
+            target_precision=target_precision, alignment=alignment)
         results = results_from_takes(takes, model, params=params,
-                                     exclude_other_hand=source.exclude_other_hand)
+                                     exclude_other_hand=source.exclude_other_hand,
+                                     rule=rule, alignment=alignment,
+                                     target_precision=target_precision)
     ev = evaluation_from_results(results)
     setup = ("leave-one-take-out (trained on the other takes' ground-truth episodes)" if loto
              else "trained on " + " and ".join(
                  ([f"--train {train}"] if train else [])
                  + (["the theoretical library"] if library else [])
                  + ([f"--library-dir {library_dir}"] if library_dir else [])))
-    doc: dict[str, Any] = {"takes": len(folders), "setup": setup, **ev.to_dict()}
+    setup += f"; rule {rule}, alignment {alignment}"
+    doc: dict[str, Any] = {"takes": len(folders), "setup": setup, **ev.to_dict(),
+                           "recordings": [r.to_test_dict() for r in results]}
     if as_json:
         emit_json(doc, fractions=True)
     else:
@@ -352,7 +357,7 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
     power P_F (thesis eq. 7) per class and, under the calibrated rule (default), the
     earliness/accuracy curve over belief thresholds with the fitted operating point
     (--plot FILE draws it). With --from kit-bimanual, DATASET is a folder of takes
-    evaluated episode by episode against --ground-truth (thesis' rule). JSON: every share
+    evaluated episode by episode against --ground-truth. JSON: every share
     is a fraction; "recordings" lists each test recording's result."""
     import esec.baselines  # noqa: F401  (registers the "hmm" method)
 
@@ -360,12 +365,13 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
     if source.fmt and not graphs:
         for name, opt in (("cv", "--cv"), ("train_fraction", "--train-fraction"),
                           ("seed", "--seed"), ("method", "--method"), ("denoise", "--denoise"),
-                          ("report", "--report"), ("plot", "--plot"), ("rule", "--rule"),
-                          ("target_precision", "--target-precision"),
-                          ("alignment", "--alignment")):
+                          ("report", "--report"), ("plot", "--plot")):
             fail_unless_applies(given(name), opt, False, "without --from")
+        fail_unless_applies(given("target_precision"), "--target-precision",
+                            rule == "calibrated", "with --rule calibrated")
         return _evaluate_takes(dataset, train, test, library, library_dir, ground_truth,
-                               tuning, workers, as_json, source)
+                               tuning, workers, as_json, source, rule, target_precision,
+                               alignment)
     for name, opt in (("ground_truth", "--ground-truth"), ("library", "--library"),
                       ("library_dir", "--library-dir")):
         fail_unless_applies(given(name), opt, False, "with --from kit-bimanual")
