@@ -5,7 +5,9 @@ objects relate in space and time. The pipeline, and the names of this namespace 
 
 1. Read a recording (``esec.recording/1``): ``read_recording``, ``read_recording_checked``
    (with plausibility warnings), ``read_dataset``; or build one from arrays with
-   ``recording_from_boxes`` / ``recording_from_points``; ``simulate_action`` makes one.
+   ``recording_from_boxes`` / ``recording_from_points`` (``check_recording`` gives the same
+   plausibility warnings: millimetres, a wrong up axis, times unlike ``fps``);
+   ``simulate_action`` makes one.
 2. Relations per frame and pair (touch, static, dynamic), roles, then the event chain:
    ``chain_from_recording`` (batch) or ``ChainBuilder`` (one ``Frame`` at a time);
    ``sec_from_chain`` keeps the touch rows. Thresholds: ``Params`` (the thesis' rules),
@@ -13,8 +15,10 @@ objects relate in space and time. The pipeline, and the names of this namespace 
 3. Compare chains: ``similarity`` / ``similarity_matrix`` (percent; ``alignment="dtw"`` as
    every command, ``"position"`` the thesis' eq. 3-5); ``load_library`` the 35 ideal chains.
 4. Recognise and predict: ``chain_method("esec")`` (or ``"sec"``; ``HMMMethod``), fitted on
-   ``samples_from_dataset(folder)``; ``.predict_early(sample)`` gives a ``Prediction``, and
-   ``FramePredictor`` decides live, frame by frame (``FrameBelief``, ``Decision``).
+   ``samples_from_dataset(folder)`` (or labelled recordings); ``.classification(x)`` and
+   ``.predict_early(x)`` (a ``Prediction``) of a recording, labelled or not, or of its
+   ``query_from_recording``; ``FramePredictor`` decides live, frame by frame
+   (``FrameBelief``, ``Decision``). A fitted method pickles (the same esec version).
 5. Errors are ``EsecError`` subclasses: one message naming the file and the place.
 
 Example::
@@ -47,6 +51,7 @@ _HOME: dict[str, str] = {
     "write_recording": "esec.recording",
     "PlausibilityWarning": "esec.recording.plausibility",
     "read_recording_checked": "esec.recording.plausibility",
+    "check_recording": "esec.recording.plausibility",
     # parameters
     "PROFILES": "esec.params",
     "Params": "esec.params",
@@ -75,6 +80,7 @@ _HOME: dict[str, str] = {
     "HMMMethod": "esec.baselines.hmm",
     "Sample": "esec.learn.samples",
     "sample_from_recording": "esec.learn.samples",
+    "query_from_recording": "esec.learn.samples",
     "samples_from_dataset": "esec.learn.samples",
     "FramePredictor": "esec.learn.stream",
     "FrameBelief": "esec.learn.stream",
@@ -124,10 +130,12 @@ __all__ = [
     "chain_from_json",
     "chain_from_recording",
     "chain_method",
+    "check_recording",
     "default_params",
     "extraction_from_recording",
     "library_chains",
     "load_library",
+    "query_from_recording",
     "read_dataset",
     "read_recording",
     "read_recording_checked",
@@ -160,7 +168,12 @@ if TYPE_CHECKING:  # what static checkers see; at run time the names load lazily
     from esec.learn.classify import ChainClassifier
     from esec.learn.predict import Belief, Decision, Prediction
     from esec.learn.registry import chain_method
-    from esec.learn.samples import Sample, sample_from_recording, samples_from_dataset
+    from esec.learn.samples import (
+        Sample,
+        query_from_recording,
+        sample_from_recording,
+        samples_from_dataset,
+    )
     from esec.learn.stream import FrameBelief, FramePredictor
     from esec.library import LibraryAction, library_chains, load_library
     from esec.params import PROFILES, Params, default_params
@@ -174,7 +187,11 @@ if TYPE_CHECKING:  # what static checkers see; at run time the names load lazily
         recording_from_points,
         write_recording,
     )
-    from esec.recording.plausibility import PlausibilityWarning, read_recording_checked
+    from esec.recording.plausibility import (
+        PlausibilityWarning,
+        check_recording,
+        read_recording_checked,
+    )
     from esec.sim import simulate_action, simulate_dataset
     from esec.symbols import Aspect, Symbol
 

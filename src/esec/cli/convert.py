@@ -3,9 +3,9 @@ output to the shared recording format.
 
 Without ``--episodes`` every take becomes one recording with the inferred Ground and the
 Hand declared: ``--hand``, by default the take's right hand, as in every command that reads
-a take (``extract --from``), so that extracting the file gives the same chain. With ``--episodes --ground-truth FILE|DIR`` every
-ground-truth episode of every hand becomes one labelled recording in ``DIR/<class>/``, ready
-for ``--train DIR``.
+a take (``extract --from``), so that extracting the file gives the same chain. With
+``--episodes --ground-truth FILE|DIR`` every ground-truth episode of every hand becomes one
+labelled recording in ``DIR/<class>/``, ready for ``--train DIR``.
 
 Names come from the take's identity (:func:`take_stem`): in the KIT layout its path from the
 subject folder on (``subject_2_task_1_k_cooking_take_0.json``, episodes

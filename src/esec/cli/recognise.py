@@ -4,7 +4,6 @@ actions from recordings (thesis §4.9, §4.10, §5.3-5.4; chapter 5)."""
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -51,21 +50,15 @@ F = Callable[..., Any]
 
 
 def _query(path: str, params: Params, source: Source, strict: bool) -> Any:
-    from esec.learn.samples import sample_from_recording
+    from esec.learn.samples import query_from_recording
 
     if source.fmt == "maniac-graph":
         from esec.keyframes import sample_from_graph
         from esec.readers.maniac_graph import read_keyframe_graph
 
         return sample_from_graph(read_keyframe_graph(path, label="unlabelled"), params)
-    if source.fmt:
-        # A query's label is never used; "?" is not a valid label.
-        rec = replace(source.recording(path, params)[1], label="unlabelled")
-    else:
-        rec = read_checked(path, strict)
-    if rec.label is None:
-        rec = replace(rec, label="unlabelled")
-    return sample_from_recording(rec, params)
+    rec = source.recording(path, params)[1] if source.fmt else read_checked(path, strict)
+    return query_from_recording(rec, params)
 
 
 def _recogniser_options(f: F) -> F:

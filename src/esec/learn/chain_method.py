@@ -14,6 +14,7 @@ from sklearn.utils.validation import check_is_fitted
 from esec.chain import Chain
 from esec.compare import check_alignment
 from esec.denoise import CausalDenoiser, check_denoiser, denoise_chain
+from esec.errors import ParameterError
 from esec.grammar import Grammar, learned_grammar
 from esec.learn.classify import (
     ChainClassifier,
@@ -24,8 +25,9 @@ from esec.learn.classify import (
 )
 from esec.learn.predict import OnlinePredictor, Prediction, check_rule
 from esec.learn.recogniser import labels_of
-from esec.learn.samples import Sample
+from esec.learn.samples import Sample, query_from_recording, sample_from_recording
 from esec.params import Params, default_params
+from esec.recording import Recording
 
 __all__ = ["ChainMethod", "denoised_stream", "library_grammar"]
 
@@ -128,11 +130,25 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
             keep_seen=p.denoise_keep_seen,
         )
 
-    def fit(self, X: Sequence[Sample], y: Sequence[str] | None = None) -> ChainMethod:
+    def _query(self, x: Sample | Recording) -> Sample:
+        """``x`` as a sample to recognise: a Recording is extracted (with ``params``)."""
+        if isinstance(x, Sample):
+            return x
+        if isinstance(x, Recording):
+            return query_from_recording(x, self.params)
+        raise ParameterError(f"expected a Sample or a Recording, got {type(x).__name__}")
+
+    def fit(self, X: Sequence[Sample | Recording], y: Sequence[str] | None = None
+            ) -> ChainMethod:
+        """Fit on the training samples ``X`` (:class:`Sample`, or labelled
+        :class:`~esec.recording.Recording` objects, extracted here with ``params``);
+        ``y`` their labels (default: each sample's own). Returns ``self``."""
         check_denoiser(self.denoise)
         check_rule(self.rule)
         check_alignment(self.alignment)
-        samples = list(X)
+        # Without y a recording's own label is its training label (an error without one).
+        samples = [sample_from_recording(x, self.params)
+                   if isinstance(x, Recording) and y is None else self._query(x) for x in X]
         labels = checked_labels(len(samples), labels_of(samples, y), "recording")
         if self.denoise != "none":
             self.grammar_: Grammar = learned_grammar(
@@ -150,13 +166,15 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         self.classes_: Labels = self.predictor_.classes_
         return self
 
-    def classification(self, sample: Sample) -> Classification:
-        """Label, best similarity and per-class scores of the whole chain: without
+    def classification(self, sample: Sample | Recording) -> Classification:
+        """Label, best similarity and per-class scores of the whole chain (of a
+        :class:`Sample` or a :class:`~esec.recording.Recording`, labelled or not): without
         denoising, of the observed chain; with it, of both readings, the similarities of
         the denoised chain to the denoised training chains and of the observed chain to the
         observed ones averaged with ``Params.denoise_observed_weight`` (spec-notes
         "Denoising", "Both readings"); ties broken by the observed chains."""
         check_is_fitted(self)
+        sample = self._query(sample)
         if self.denoise == "none":
             return self.classifier_.classify(sample.chain)
         w = self._params().denoise_observed_weight
@@ -176,13 +194,15 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         return Classification(classes[b], float(best[b]),
                               {c: float(v) for c, v in zip(classes, best, strict=True)}, nearest)
 
-    def predict(self, X: Sequence[Sample]) -> Labels:
-        """The whole-recording label of every sample."""
+    def predict(self, X: Sequence[Sample | Recording]) -> Labels:
+        """The whole-recording label of every sample (or recording)."""
         return np.array([self.classification(s).label for s in X], dtype=np.str_)
 
-    def predict_early(self, sample: Sample) -> Prediction:
-        """The online prediction over the causally denoised stream of columns."""
+    def predict_early(self, sample: Sample | Recording) -> Prediction:
+        """The online prediction over the causally denoised stream of columns (of a
+        :class:`Sample` or a :class:`~esec.recording.Recording`, labelled or not)."""
         check_is_fitted(self)
+        sample = self._query(sample)
         chain = sample.chain
         denoiser = self.causal_denoiser()
         if denoiser is not None:

@@ -30,6 +30,7 @@ __all__ = [
     "Sample",
     "hand_span_from_chain",
     "library_samples",
+    "query_from_recording",
     "sample_from_recording",
     "samples_from_dataset",
     "samples_from_paths",
@@ -77,9 +78,26 @@ def hand_span_from_chain(chain: Chain, n_frames: int) -> tuple[int, int]:
 
 
 def sample_from_recording(rec: Recording, params: Params | None = None) -> Sample:
-    """Extract the ESEC and the hand trajectory of a labelled recording."""
+    """Extract the ESEC and the hand trajectory of a labelled recording (to train on, or
+    to test against its label). A recording to recognise needs no label:
+    :func:`query_from_recording`."""
     if rec.label is None:
-        raise DatasetError(f"{rec.source}: no label; recognition needs labelled recordings")
+        raise DatasetError(
+            f"{rec.source}: no label; training and evaluation need labelled recordings "
+            "(to recognise an unlabelled one: query_from_recording, or pass the Recording "
+            "to classification/predict/predict_early)"
+        )
+    return _sample(rec, rec.label, params)
+
+
+def query_from_recording(rec: Recording, params: Params | None = None) -> Sample:
+    """The sample of a recording to recognise (``classification``, ``predict``,
+    ``predict_early``): labelled or not; its label, if any, is kept and never used. Its
+    label is "" without one, so that ``fit`` refuses it as a training sample."""
+    return _sample(rec, rec.label if rec.label is not None else "", params)
+
+
+def _sample(rec: Recording, label: str, params: Params | None) -> Sample:
     ext = extraction_from_recording(rec, params)
     first, last = hand_span_from_chain(ext.chain, rec.n_frames)
     track: Floats | None = None
@@ -87,7 +105,7 @@ def sample_from_recording(rec: Recording, params: Params | None = None) -> Sampl
     if hand is not None:
         box = canonical_boxes(np.asarray(rec.boxes[:, hand], dtype=np.float64), rec.up)
         track = np.where(rec.visible[:, hand, None], (box[:, :3] + box[:, 3:]) / 2, np.nan)
-    return Sample(rec.source, rec.label, ext.chain, first, last, rec.n_frames, rec.fps, track)
+    return Sample(rec.source, label, ext.chain, first, last, rec.n_frames, rec.fps, track)
 
 
 def _sample_job(args: tuple[str, str, Params]) -> Sample:

@@ -42,7 +42,8 @@ __all__ = ["FrameBelief", "FramePredictor"]
 class FrameBelief:
     """After one frame: the new chain columns (symbol codes), the belief after the latest
     column (running guess, per-class similarity and, calibrated, probability) and the
-    decision once made (it never changes afterwards). ``frame`` is the index of the frame
+    decision once made (no later frame changes it; only :meth:`FramePredictor.finish` can
+    withdraw it, at the end of the action). ``frame`` is the index of the frame
     just pushed (0-based); units of the belief as in :class:`~esec.learn.predict.Belief`
     (similarities in percent, probabilities as fractions)."""
 
@@ -74,8 +75,17 @@ class FramePredictor:
 
     ``method`` is a fitted :class:`ChainMethod` (ESEC or SEC, with or without denoising).
     The Hand must be declared in ``objects`` or given in ``roles`` (as for ChainBuilder).
-    ``on_decision`` is called once, with the :class:`Decision`, during the :meth:`push`
-    (or :meth:`finish`) that decides.
+    ``on_decision`` is called with the :class:`Decision` during the :meth:`push` (or
+    :meth:`finish`) that decides, and at most once more, during :meth:`finish`, when the
+    decision is withdrawn (``Decision(label="unknown", rule="withdrawn")``;
+    :attr:`Prediction.withdrawn` keeps the early one; ``docs/spec-notes.md``, "Withdrawn
+    decisions").
+
+    :meth:`finish` means *the action has ended*: it judges the whole chain (the answer of
+    a stream still undecided, the withdrawal of a decision the rest of the action
+    contradicts). A robot that stops watching once it has acted reads :attr:`decision`
+    and does not call :meth:`finish`: a chain cut short after the deciding column matches
+    no trained action as a whole, and its decision would be withdrawn.
     """
 
     def __init__(
@@ -147,7 +157,8 @@ class FramePredictor:
         return FrameBelief(self.frame, tuple(cols), belief, self.predictor.decision)
 
     def finish(self) -> Prediction:
-        """End of the stream: the prediction with P_F over the hand's span (eq. 7)."""
+        """The action has ended: the prediction with P_F over the hand's span (eq. 7);
+        the end-of-observation answer or withdrawal (class docstring) happens here."""
         n_before = len(self.builder.chain.frames)
         chain = self.builder.finish()
         # A column whose event window was still open at the end arrives with finish().
