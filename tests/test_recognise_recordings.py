@@ -53,8 +53,8 @@ def test_an_unlabelled_recording_is_recognised_and_its_label_never_used(
 def test_training_needs_labels_and_says_how_to_recognise_instead(
         recordings: list[esec.Recording]) -> None:
     unlabelled = [replace(r, label=None) for r in recordings]
-    with pytest.raises(DatasetError, match="no label; training and evaluation need labelled "
-                       "recordings.*query_from_recording"):
+    with pytest.raises(DatasetError, match=r"no label; training and evaluation need labelled "
+                       r"recordings.*query_from_recording"):
         esec.chain_method("esec").fit(unlabelled)
     # with y the labels come from y; a query sample ("" label) is refused as training data
     labels = [r.label or "" for r in recordings]
