@@ -221,3 +221,19 @@ def test_chop_like_recording_destroys_2_and_hands_3_to_the_larger_fragment() -> 
     assert cell(ex.chain, Aspect.TOUCH, ("H", "3"), c) == S.N
     assert cell(ex.chain, Aspect.TOUCH, ("H", "3"), c - 1) == S.U
     assert "largest box" in ex.roles.how["3"]
+
+
+def test_a_chains_roles_are_read_only_so_a_shared_chain_cannot_be_changed() -> None:
+    import pickle
+
+    import esec
+
+    chain = esec.chain_from_recording(esec.simulate_action("push", seed=2, index=0))
+    with pytest.raises(TypeError):
+        chain.roles["hand"] = "ghost"
+    assert dict(chain.roles) == chain.roles and chain.roles["hand"] is not None
+    assert pickle.loads(pickle.dumps(chain)).roles == chain.roles
+    # the packaged library is cached: a user's attempt on one copy never reaches the next
+    with pytest.raises(TypeError):
+        esec.load_library()["push"].chain.roles["hand"] = "ghost"
+    assert esec.load_library()["push"].chain.roles.get("hand") != "ghost"

@@ -9,7 +9,7 @@ own event columns (thesis §4.2).
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Final, NamedTuple
 
@@ -53,6 +53,35 @@ def dedupe_columns(matrix: Matrix) -> npt.NDArray[np.intp]:
         return np.zeros(0, dtype=np.intp)
     changed = np.any(matrix[:, 1:] != matrix[:, :-1], axis=0)
     return np.concatenate(([0], np.flatnonzero(changed) + 1)).astype(np.intp)
+
+
+class _Roles(Mapping[str, "str | None"]):
+    """The read-only role mapping of a :class:`Chain` (a frozen chain is shared, e.g. by
+    the packaged library's cache: a change made through one user's copy must not reach the
+    next). Compares equal to a dict of the same items and pickles."""
+
+    __slots__ = ("_items",)
+
+    def __init__(self, items: Mapping[str, str | None]) -> None:
+        self._items = dict(items)
+
+    def __getitem__(self, key: str) -> str | None:
+        return self._items[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __repr__(self) -> str:
+        return repr(self._items)
+
+    def __getstate__(self) -> dict[str, str | None]:
+        return self._items
+
+    def __setstate__(self, state: dict[str, str | None]) -> None:
+        self._items = state
 
 
 class Opening(NamedTuple):
@@ -111,7 +140,7 @@ class Chain:
             )
         object.__setattr__(self, "frames", frames)
         object.__setattr__(self, "accepted_frames", accepted)
-        object.__setattr__(self, "roles", dict(self.roles))
+        object.__setattr__(self, "roles", _Roles(self.roles))
         openings = []
         for o in self.openings:
             sym = np.asarray(o[2]).astype(np.int8, copy=True)
