@@ -68,3 +68,23 @@ def test_the_first_hour_guide_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     assert f"{esec.similarity(chain, ideal):.1f}" == "84.9"
     assert f"{esec.similarity(chain, ideal, alignment='position'):.1f}" == "75.9"
     assert "75.9 % by the thesis'" in README.read_text(encoding="utf-8")
+
+
+def test_the_first_hour_recording_becomes_a_library_file_of_ones_own(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    # Its hand starts in view above the table (ssr H,G Ab in column 1), which the Appendix A
+    # start rule of ideal chains refuses; a library file made from a recording is not held
+    # to it (spec-notes "Start rule").
+    monkeypatch.chdir(tmp_path)
+    Path("my_put.json").write_text(json.dumps(json.loads(_block("first-hour-recording",
+                                                                "json"))))
+    chain = esec.chain_from_recording(esec.read_recording("my_put.json"))
+    assert chain.column(0)[esec.chain.ROW_LABELS.index("ssr:H,G")] == "Ab"
+    assert main(["extract", "my_put.json", "--esec", "--name", "my_put"]) == 0
+    Path("mylib").mkdir()
+    Path("mylib/my_put.esec").write_text(capsys.readouterr().out)
+    assert main(["classify", "my_put.json", "--library-dir", "mylib"]) == 0
+    assert capsys.readouterr().out.startswith("my_put.json: my_put (100.0% similar")
+    act = esec.library.action_from_chain(chain, "my_put")
+    assert act.chain.equals(chain)

@@ -271,7 +271,9 @@ def action_from_text(text: str, source: str = "<text>") -> LibraryAction:
         )
 
     chain = Chain(matrix, name=name)
-    validate_chain(chain, source=source)
+    # Not the start rule: a chain made from a recording starts where the recording does,
+    # often with the hand in view (spec-notes "Start rule"); the packaged 35 keep it (tests).
+    validate_chain(chain, start=False, source=source)
     return LibraryAction(
         name=name,
         number=int(number_text),
@@ -324,7 +326,7 @@ def action_from_chain(chain: Chain, name: str, events: Iterable[str] | None = No
             else [" ".join(e.split()) for e in events])
     if len(said) != chain.n_columns:
         raise ChainError(f"{name}: {len(said)} sentences for {chain.n_columns} columns")
-    validate_chain(chain, source=name)
+    validate_chain(chain, start=False, source=name)  # as read_library: not the start rule
     return LibraryAction(name=name, number=0, title=name, group="", subgroup="",
                          chain=Chain(chain.matrix, name=name), events=tuple(said),
                          source=" ".join(source.split()))
