@@ -122,3 +122,19 @@ def test_broken_label_files(tmp_path: Path) -> None:
         read_maniac_take(folder)
     with pytest.raises(RecordingError, match=r"no NNNNN_pc\.pcd"):
         read_maniac_take(tmp_path)
+
+
+def test_convert_writes_a_clouds_take_as_boxes_and_says_so(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from esec.cli import main
+    from esec.recording import read_recording
+
+    take = write_take(tmp_path / "t")
+    assert main(["convert", str(take), "--from", "maniac", "--fps", str(FPS),
+                 "--out", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    assert "point clouds written as their boxes" in out
+    rec = read_recording(tmp_path / "out" / "t.json")
+    assert rec.points is None
+    want = read_maniac_take(take, fps=FPS).recording.boxes[8, 2]
+    np.testing.assert_allclose(rec.boxes[8, 2], want, atol=1e-6)

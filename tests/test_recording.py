@@ -406,3 +406,19 @@ def test_roles_map_a_role_to_an_object_id_and_the_old_form_warns() -> None:
     with pytest.warns(DeprecationWarning, match="role to an object id"):
         old = recording_from_boxes(["h", "g"], boxes, roles={"h": "hand", "g": "ground"})
     assert new.objects == old.objects and (new.hand_index, new.ground_index) == (0, 1)
+
+
+def test_a_recording_with_point_clouds_is_not_written_without_them_unasked(
+        tmp_path: Path) -> None:
+    from esec.errors import ParameterError
+    from esec.sim import simulate_action
+
+    rec = simulate_action("push", seed=1, points=True)
+    assert rec.points is not None
+    with pytest.raises(ParameterError, match=r"p\.json: the recording has point clouds.*"
+                       r"drop_points=True"):
+        write_recording(rec, tmp_path / "p.json")
+    assert not (tmp_path / "p.json").exists()
+    write_recording(rec, tmp_path / "p.json", drop_points=True)
+    back = read_recording(tmp_path / "p.json")
+    assert back.points is None and np.allclose(back.boxes, rec.boxes, equal_nan=True)

@@ -101,6 +101,7 @@ def convert(src: str, out: str, episodes: bool, ground_truth: str | None, force:
     refuse_existing(dest, before, force)
     labels: Counter[str] = Counter()
     paths: list[Path] = []
+    clouds = False
     with terminal_progress(), all_or_nothing():  # one bad take: nothing lands
         for folder, stem in zip(takes, stems, strict=True):
             if not episodes:
@@ -108,7 +109,8 @@ def convert(src: str, out: str, episodes: bool, ground_truth: str | None, force:
                 # default the right hand): extracting the file gives extract --from's chain.
                 _, rec = source.recording(folder)
                 paths.append(dest / f"{stem}.json")
-                write_recording(rec, paths[-1])
+                clouds = clouds or rec.points is not None
+                write_recording(rec, paths[-1], drop_points=True)  # said below
                 continue
             take = source.take(folder)
             truth = read_kit_ground_truth(ground_truth_path(ground_truth or "", folder, root))
@@ -117,13 +119,16 @@ def convert(src: str, out: str, episodes: bool, ground_truth: str | None, force:
                 if rec.label is None:
                     raise RecordingError(rec.source, "label", "episode without a class")
                 paths.append(dest / rec.label / f"{stem}_{side}_{k}.json")
-                write_recording(rec, paths[-1])
+                clouds = clouds or rec.points is not None
+                write_recording(rec, paths[-1], drop_points=True)  # said below
                 labels[rec.label] += 1
         refuse_existing(dest, paths, force)  # the episodes' own names, now known
     written = len(paths)
     summary = ", ".join(f"{c} {n}" for c, n in sorted(labels.items()))
     print(f"wrote {written} recording(s) from {len(takes)} take(s) to {dest}"
           + (f" ({summary})" if summary else ""))
+    if clouds:
+        print("point clouds written as their boxes (the recording format carries boxes)")
     if not episodes:
         print("hand: " + (f"--hand {source.hand}" if source.hand is not None else
                           "each take's right hand, the default (--hand left or an object "

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from esec.errors import ParameterError
 from esec.fileio import atomic_write_bytes
 from esec.recording.model import Recording
 from esec.recording.objects import (
@@ -69,9 +70,18 @@ def _dumps(doc: Mapping[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_recording(rec: Recording, path: str | Path) -> None:
+def write_recording(rec: Recording, path: str | Path, *, drop_points: bool = False) -> None:
     """Write ``rec`` atomically (never a half-written file); gzip when the name ends in
-    ``.gz``."""
+    ``.gz``. The JSON form carries boxes and cubes, not point clouds: a recording with
+    ``points`` is refused unless ``drop_points=True`` says they may stay behind (their
+    boxes are written; ``esec.sim.points_to_npz`` writes the clouds beside the file and
+    ``esec.sim.points_from_npz`` reads them back)."""
+    if rec.points is not None and not drop_points:
+        raise ParameterError(
+            f"{path}: the recording has point clouds, which the JSON form does not carry; "
+            "write_recording(..., drop_points=True) writes their boxes alone "
+            "(esec.sim.points_to_npz keeps the clouds beside the file)"
+        )
     data = _dumps(recording_to_json(rec)).encode("utf-8")
     if str(path).endswith(".gz"):
         # Level 1: float text compresses poorly anyway; 5x faster than 6 for ~10% more bytes.

@@ -415,7 +415,7 @@ def simulate_dataset(
                     a, seed, model, points, index=k, style=name, tracker=track, fps=fps, up=up
                 )
                 path = root / a / f"{a}_{k:03d}.json"
-                write_recording(rec, path)
+                write_recording(rec, path, drop_points=True)  # the clouds: beside it
                 if points:
                     points_to_npz(rec, path.with_suffix(".npz"))
                 paths.append(path)
