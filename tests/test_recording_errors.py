@@ -464,3 +464,32 @@ def test_python_document_with_nan() -> None:
     with pytest.raises(RecordingError) as err:
         recording_from_json(doc, "api")
     assert err.value.path == "frames[1].objects.c2.box[2]" and "got NaN" in err.value.message
+
+
+def test_python_api_mistakes_get_messages_in_the_users_terms() -> None:
+    import numpy as np
+
+    import esec
+    from esec.errors import ParameterError
+
+    boxes = np.zeros((3, 2, 6))
+    boxes[..., 3:] = 1.0
+    boxes[1, 1, 3] = -0.2
+    with pytest.raises(RecordingError) as info:  # plain numbers, no numpy reprs
+        esec.recording_from_boxes(["hand", "cup"], boxes)
+    assert "xmax -0.2 is below xmin 0.0" in str(info.value)
+    assert "np.float64" not in str(info.value)
+    with pytest.raises(RecordingError) as info:
+        esec.recording_from_boxes(["hand", "cup"], np.abs(boxes), times=[0.0, 0.2, 0.1])
+    assert "time 0.1 is not after times[1] = 0.2" in str(info.value)
+    # a typo in a role name is named as such, not read as the old {id: role} form
+    with pytest.raises(RecordingError, match=r"roles\['hands'\]: unknown role 'hands'"):
+        esec.recording_from_boxes(["hand", "cup"], np.abs(boxes), roles={"hands": "hand"})
+    # a cloud under a wrong id names that id
+    with pytest.raises(RecordingError, match=r"unknown object id 'hnd' \(and no clouds for "
+                       r"'hand'\)"):
+        esec.recording_from_points(["hand"], {"hnd": [np.zeros((3, 3))]})
+    # plain id strings where objects are expected
+    with pytest.raises(ParameterError, match=r"objects\[0\]: expected an object with an id.*"
+                       r"got str 'hand'"):
+        esec.ChainBuilder(["hand", "table"], 30.0, roles={"hand": "hand"})

@@ -27,7 +27,7 @@ from esec.chain.model import (
     Chain,
     Opening,
 )
-from esec.errors import ChainError, RecordingError
+from esec.errors import ChainError, ParameterError, RecordingError
 from esec.params import Params, default_params
 from esec.recording.model import Frame
 from esec.recording.objects import ObjectLike
@@ -95,6 +95,20 @@ _PairSpecs = tuple[
 Anchors = tuple[int | None, int | None, str, str]
 
 
+def _checked_objects(objects: Sequence[ObjectLike], source: str) -> tuple[ObjectLike, ...]:
+    """``objects`` as a tuple, each with a string ``id`` (plain id strings are a mistake
+    that would otherwise surface as an AttributeError deep in the relations)."""
+    out = tuple(objects)
+    for k, o in enumerate(out):
+        if not isinstance(getattr(o, "id", None), str):
+            raise ParameterError(
+                f"{source}: objects[{k}]: expected an object with an id, such as "
+                f"esec.ObjectInfo('hand', role='hand') or a recording's objects, got "
+                f"{type(o).__name__} {o!r}"[:300]
+            )
+    return out
+
+
 def _anchor_roles(
     objects: Sequence[ObjectLike], roles: Mapping[str, str] | None, source: str
 ) -> Anchors:
@@ -139,7 +153,7 @@ class ChainCore:
         *,
         anchors: Anchors | None = None,
     ) -> None:
-        self.objects = tuple(objects)
+        self.objects = _checked_objects(objects, source)
         self.params = params if params is not None else default_params()
         self.name = name
         self.source = source
@@ -150,8 +164,9 @@ class ChainCore:
         hand, ground, self._hand_how, self._ground_how = anchors
         if hand is None:
             raise ChainError(
-                f"{source}: streaming needs the hand: declare role 'hand' in the recording "
-                "or pass roles={'hand': id}"
+                f"{source}: no hand: declare role 'hand' in the recording's objects, or "
+                "give roles={'hand': id} to ChainBuilder, FramePredictor or "
+                "extraction_from_recording"
             )
         self._hand = hand
         self._ground = ground
@@ -378,6 +393,7 @@ class ChainBuilder:
         roles: Mapping[str, str] | None = None,
         name: str = "",
     ) -> None:
+        objects = _checked_objects(objects, "ChainBuilder")
         self.params = params if params is not None else default_params()
         self.up = up
         self._tracker = RelationTracker(objects, fps, up, self.params)

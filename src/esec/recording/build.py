@@ -54,7 +54,9 @@ def _role_of_id(roles: Mapping[str, str] | None, known: set[str], file: str) -> 
         return {}
     if not set(roles) <= set(DECLARED_ROLES):
         values = list(roles.values())
-        if set(values) <= set(DECLARED_ROLES) and len(set(values)) == len(values):
+        # The old form only where every key is an object id: {"hands": "hand"} is a typo.
+        if (set(values) <= set(DECLARED_ROLES) and len(set(values)) == len(values)
+                and set(roles) <= known):
             warnings.warn(
                 "roles maps a role to an object id, such as {'hand': 'h', 'ground': 'table'}; "
                 "the object id -> role form is deprecated",
@@ -151,7 +153,9 @@ def recording_from_points(
         missing = [i for i in ids if i not in points]
         extra = [k for k in points if k not in set(ids)]
         if missing or extra:
-            what = f"no clouds for {missing[0]!r}" if missing else f"unknown object id {extra[0]!r}"
+            what = (f"no clouds for {missing[0]!r}" if not extra else
+                    f"unknown object id {extra[0]!r}"
+                    + (f" (and no clouds for {missing[0]!r})" if missing else ""))
             raise RecordingError(source, "points", what)
         per_object = [points[i] for i in ids]
     else:

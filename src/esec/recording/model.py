@@ -143,7 +143,7 @@ class Recording:
             raise RecordingError(
                 src,
                 f"times[{f}]",
-                f"time {times[f]!r} is not after times[{f - 1}] = {times[f - 1]!r}; "
+                f"time {float(times[f])!r} is not after times[{f - 1}] = {float(times[f - 1])!r}; "
                 "expected strictly increasing times",
             )
         n_frames = times.shape[0]

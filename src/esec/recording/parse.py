@@ -356,7 +356,8 @@ def _check_geometry(
                 raise RecordingError(
                     file,
                     f"{where}.box[{a + 3}]",
-                    f"{_BOX_NAMES[a + 3]} {box[a + 3]!r} is below {_BOX_NAMES[a]} {box[a]!r}; "
+                    f"{_BOX_NAMES[a + 3]} {float(box[a + 3])!r} is below {_BOX_NAMES[a]} "
+                    f"{float(box[a])!r}; "
                     "expected min <= max on each axis",
                 )
         return

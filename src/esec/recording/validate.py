@@ -252,8 +252,8 @@ def _check_box_values(boxes: FloatArray, visible: BoolArray, file: str,
         raise RecordingError(
             file,
             f"boxes[{f}, {n}, {a + 3}]",
-            f"{_BOX_NAMES[a + 3]} {boxes[f, n, a + 3]!r} is below {_BOX_NAMES[a]} "
-            f"{boxes[f, n, a]!r}; expected min <= max on each axis",
+            f"{_BOX_NAMES[a + 3]} {float(boxes[f, n, a + 3])!r} is below {_BOX_NAMES[a]} "
+            f"{float(boxes[f, n, a])!r}; expected min <= max on each axis",
         )
 
 
