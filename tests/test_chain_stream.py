@@ -157,7 +157,7 @@ def test_core_streaming_equals_batch_on_random_codes(n: int, n_frames: int, seed
 
 def test_stream_needs_a_hand_and_refuses_push_after_finish() -> None:
     objs = [ObjectInfo("a"), ObjectInfo("b")]
-    with pytest.raises(ChainError, match="no hand: declare role .hand. in the recording"):
+    with pytest.raises(ChainError, match=r"no hand: declare role .hand. in the recording"):
         ChainBuilder(objs, 10.0)
     builder = ChainBuilder(objs, 10.0, roles={"hand": "a"})
     builder.push(Frame(0.0, np.tile([0.0, 0, 0, 1, 1, 1], (2, 1)), np.ones(2, bool)))
