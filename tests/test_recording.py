@@ -422,3 +422,23 @@ def test_a_recording_with_point_clouds_is_not_written_without_them_unasked(
     write_recording(rec, tmp_path / "p.json", drop_points=True)
     back = read_recording(tmp_path / "p.json")
     assert back.points is None and np.allclose(back.boxes, rec.boxes, equal_nan=True)
+
+
+def test_recordings_and_chains_pickle_for_worker_processes() -> None:
+    # They cross process boundaries (worker pools, a saved model): read-only, yet picklable.
+    import pickle
+
+    from esec.chain import chain_from_recording
+    from esec.sim import simulate_action
+
+    rec = simulate_action("put_on_top", seed=3, points=True)
+    back = pickle.loads(pickle.dumps(rec))
+    assert back.ids == rec.ids and back.index("cube01") == rec.index("cube01")
+    assert np.array_equal(back.boxes, rec.boxes, equal_nan=True)
+    assert back.points is not None and rec.points is not None
+    cloud = rec.points[2][0]
+    assert cloud is not None and cloud.shape[0] > 0
+    assert np.array_equal(back.points[2][0], cloud)
+    with pytest.raises(TypeError):
+        back.points[0] = ()
+    assert chain_from_recording(back).equals(chain_from_recording(rec))

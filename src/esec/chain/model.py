@@ -9,7 +9,7 @@ own event columns (thesis §4.2).
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Final, NamedTuple
 
@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.errors import ChainError
+from esec.frozen import FrozenMap
 from esec.symbols import Aspect, Symbol, allowed, spell
 
 #: The five fundamental roles as the row labels spell them (thesis §4.3, Table 1).
@@ -53,35 +54,6 @@ def dedupe_columns(matrix: Matrix) -> npt.NDArray[np.intp]:
         return np.zeros(0, dtype=np.intp)
     changed = np.any(matrix[:, 1:] != matrix[:, :-1], axis=0)
     return np.concatenate(([0], np.flatnonzero(changed) + 1)).astype(np.intp)
-
-
-class _Roles(Mapping[str, "str | None"]):
-    """The read-only role mapping of a :class:`Chain` (a frozen chain is shared, e.g. by
-    the packaged library's cache: a change made through one user's copy must not reach the
-    next). Compares equal to a dict of the same items and pickles."""
-
-    __slots__ = ("_items",)
-
-    def __init__(self, items: Mapping[str, str | None]) -> None:
-        self._items = dict(items)
-
-    def __getitem__(self, key: str) -> str | None:
-        return self._items[key]
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._items)
-
-    def __len__(self) -> int:
-        return len(self._items)
-
-    def __repr__(self) -> str:
-        return repr(self._items)
-
-    def __getstate__(self) -> dict[str, str | None]:
-        return self._items
-
-    def __setstate__(self, state: dict[str, str | None]) -> None:
-        self._items = state
 
 
 class Opening(NamedTuple):
@@ -140,7 +112,7 @@ class Chain:
             )
         object.__setattr__(self, "frames", frames)
         object.__setattr__(self, "accepted_frames", accepted)
-        object.__setattr__(self, "roles", _Roles(self.roles))
+        object.__setattr__(self, "roles", FrozenMap(self.roles))
         openings = []
         for o in self.openings:
             sym = np.asarray(o[2]).astype(np.int8, copy=True)

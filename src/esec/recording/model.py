@@ -13,11 +13,11 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from types import MappingProxyType
 
 import numpy as np
 
 from esec.errors import RecordingError
+from esec.frozen import FrozenMap
 from esec.geometry import Up
 from esec.recording.objects import _PYTHON, BoolArray, FloatArray, ObjectInfo, Role
 from esec.recording.validate import (
@@ -83,7 +83,7 @@ class Frame:
         object.__setattr__(self, "visible", visible)
         object.__setattr__(self, "cubes", cubes)
         if self.points is not None:
-            object.__setattr__(self, "points", MappingProxyType(dict(self.points)))
+            object.__setattr__(self, "points", FrozenMap(dict(self.points)))
 
     @property
     def n_objects(self) -> int:
@@ -122,7 +122,7 @@ class Recording:
         _check_objects(objects, src)
         object.__setattr__(self, "objects", objects)
         object.__setattr__(
-            self, "_index", MappingProxyType({o.id: i for i, o in enumerate(objects)})
+            self, "_index", FrozenMap({o.id: i for i, o in enumerate(objects)})
         )
         n = len(objects)
         _check_header(self.fps, self.units, self.up, self.label, src)

@@ -6,13 +6,13 @@ from __future__ import annotations
 import json
 import re
 from collections.abc import Mapping, Sequence
-from types import MappingProxyType
 from typing import Final, cast
 
 import numpy as np
 
 from esec.bounded import NonFinite as _NonFinite
 from esec.errors import LimitError, RecordingError
+from esec.frozen import FrozenMap
 from esec.geometry import UP_AXES
 from esec.limits import current_limits, raise_hint
 from esec.recording.objects import (
@@ -336,7 +336,7 @@ def _freeze_points(
                 )
             clouds.append(None if cloud is None else _cloud(cloud, file, f"points[{i}][{f}]"))
         frozen[i] = tuple(clouds)
-    return MappingProxyType(frozen)
+    return FrozenMap(frozen)
 
 
 def _cloud(value: object, file: str, path: str) -> FloatArray:
