@@ -237,3 +237,18 @@ def test_a_chains_roles_are_read_only_so_a_shared_chain_cannot_be_changed() -> N
     with pytest.raises(TypeError):
         esec.load_library()["push"].chain.roles["hand"] = "ghost"
     assert esec.load_library()["push"].chain.roles.get("hand") != "ghost"
+
+
+def test_value_types_print_a_summary_not_their_arrays() -> None:
+    import esec
+
+    rec = esec.simulate_action("push", seed=2, index=0)
+    chain = esec.chain_from_recording(rec)
+    method = esec.chain_method("esec", rule="thesis").fit(
+        [esec.simulate_action(a, seed=2, index=i) for a in ("push", "take_down")
+         for i in range(2)])
+    prediction = method.predict_early(rec)
+    for value, must in ((rec, f"{rec.n_frames} frames"), (chain, f"{chain.n_columns} columns"),
+                        (prediction, f"label={prediction.label!r}")):
+        text = repr(value)
+        assert must in text and len(text) < 400 and "array(" not in text, text

@@ -125,6 +125,12 @@ class Chain:
             openings.append(Opening(int(o[0]), int(o[1]), sym))
         object.__setattr__(self, "openings", tuple(openings))
 
+    def __repr__(self) -> str:
+        # A summary; to_table() prints the matrix as the thesis lays it out.
+        roles = {k: v for k, v in self.roles.items() if v is not None}
+        return (f"Chain({self.name!r}: {self.kind}, {self.n_columns} columns, frames "
+                f"{self.frames[:1]}..{self.frames[-1:]}, roles {roles})")
+
     @property
     def n_columns(self) -> int:
         return int(self.matrix.shape[1])

@@ -192,6 +192,13 @@ class Prediction:
     withdrawn: Decision | None = None  # the early decision withdrawn at the end, if any
     end_scores: dict[str, float] | None = None  # whole-chain similarity per class
 
+    def __repr__(self) -> str:
+        # A summary: the default repr prints every belief (kilobytes per prediction).
+        return (f"Prediction(label={self.label!r}, rule={self.rule!r}, decision_frame="
+                f"{self.decision_frame}, decision_column={self.decision_column}, "
+                f"prediction_power={self.prediction_power:.1f}, columns={self.columns}, "
+                f"{len(self.beliefs)} beliefs)")
+
 
 def prediction_power(frame: int, first: int, last: int) -> float:
     """P_F of eq. 7 in percent, clipped to [0, 100]; ``first``/``last`` are the frames at

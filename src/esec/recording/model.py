@@ -199,6 +199,13 @@ class Recording:
     def ids(self) -> tuple[str, ...]:
         return tuple(o.id for o in self.objects)
 
+    def __repr__(self) -> str:
+        # A summary: the default repr prints every array (kilobytes per recording).
+        ids = ", ".join(self.ids[:6]) + (", ..." if len(self.ids) > 6 else "")
+        return (f"Recording({self.source!r}: {self.n_frames} frames at {self.fps:g} fps, "
+                f"{len(self.ids)} objects ({ids}), units {self.units}, up {self.up}, "
+                f"label {self.label!r})")
+
     def index(self, id: str) -> int:
         """Position of the object ``id`` in :attr:`objects`; an unknown id is an error."""
         try:
