@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import pickle
 from dataclasses import replace
+from pathlib import Path
 
 import pytest
 
@@ -76,3 +77,28 @@ def test_a_pickled_method_predicts_what_the_original_predicts(
         for f in range(rec.n_frames):
             live.push(rec.frame(f))
         assert live.finish().label == a.label
+
+
+def test_a_predictions_dict_is_the_predict_commands_json_in_python(
+        fitted: esec.ChainMethod, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    from esec.cli import main
+
+    train = tmp_path / "train"
+    for i, rec in enumerate([esec.simulate_action(a, seed=5, index=k)
+                             for a in ACTIONS for k in range(3)]):
+        esec.write_recording(rec, train / (rec.label or "") / f"r{i}.json")
+    query = esec.simulate_action("push", seed=8, index=0)
+    esec.write_recording(query, tmp_path / "q.json")
+    assert main(["predict", str(tmp_path / "q.json"), "--train", str(train), "--json"]) == 0
+    cli = json.loads(capsys.readouterr().out)
+    mine = esec.chain_method("esec").fit(
+        esec.samples_from_dataset(str(train))).predict_early(query).to_dict(fractions=True)
+    assert {k: v for k, v in cli.items() if k not in ("file", "target_precision")} == mine
+    # the library's own scale is percent (the same recordings as the data set trained on)
+    percent = fitted.predict_early(query).to_dict()
+    assert percent["prediction_power"] / 100 == pytest.approx(mine["prediction_power"])
+    first = percent["trajectory"][-1]["scores"]
+    assert {k: v / 100 for k, v in first.items()} == pytest.approx(
+        mine["trajectory"][-1]["scores"])

@@ -12,7 +12,6 @@ from __future__ import annotations
 import contextlib
 import functools
 import json
-import math
 import sys
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -32,6 +31,7 @@ from esec.errors import (
 )
 from esec.fileio import ProgressCallback, progress_to
 from esec.params import DEFAULT_PROFILE, PROFILES, Params, changed_parameters
+from esec.units import PERCENT_KEYS, as_fractions, tidy_floats
 
 __all__ = [
     "PERCENT_KEYS",
@@ -112,46 +112,11 @@ def deprecated(old: str, new: str) -> None:
     warn(f"{old} is deprecated; use {new}")
 
 
-#: Keys whose values the library gives on the thesis' percent scale (similarity, P_F,
-#: P_E, thresholds); every ``--json`` output gives them, like all shares, as fractions.
-PERCENT_KEYS: frozenset[str] = frozenset({
-    "similarity", "scores", "prediction_power", "event_prediction_power",
-    "prediction_power_mean", "prediction_power_median", "mean_prediction_power",
-    "threshold",
-    # esec study analyse: predictability (thesis ch. 5) and each participant's medians
-    "predictability_mean", "predictability_median", "predictability_std",
-    "human_predictability_median", "person_medians",
-})
-
-
-def as_fractions(doc: Any, scaled: bool = False) -> Any:
-    """``doc`` with every number under a key of :data:`PERCENT_KEYS` divided by 100, so
-    that all numbers in esec's JSON share one scale: fractions in [0, 1]."""
-    if isinstance(doc, dict):
-        return {k: as_fractions(v, scaled or k in PERCENT_KEYS) for k, v in doc.items()}
-    if isinstance(doc, list):
-        return [as_fractions(v, scaled) for v in doc]
-    if scaled and isinstance(doc, (int, float)) and not isinstance(doc, bool):
-        return doc / 100.0
-    return doc
-
-
-def _tidy(doc: Any) -> Any:
-    """Every float rounded to 12 significant digits (binary noise: 76.6234 % / 100 prints
-    0.766234, not 0.7662340000000001; 1/3 of 100 % prints 0.333333333333)."""
-    if isinstance(doc, dict):
-        return {k: _tidy(v) for k, v in doc.items()}
-    if isinstance(doc, (list, tuple)):
-        return [_tidy(v) for v in doc]
-    if isinstance(doc, float) and math.isfinite(doc):
-        return float(f"{doc:.12g}")
-    return doc
-
-
 def emit_json(doc: object, indent: int | None = None, *, fractions: bool = False) -> None:
     """Print one JSON document on stdout; with ``fractions`` the library's percentages
     turned into fractions (:func:`as_fractions`)."""
-    print(json.dumps(_tidy(as_fractions(doc) if fractions else doc), indent=indent), flush=True)
+    doc = as_fractions(doc) if fractions else doc
+    print(json.dumps(tidy_floats(doc), indent=indent), flush=True)
 
 
 def is_terminal(stream: Any) -> bool:

@@ -133,21 +133,6 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
     return 2 if failed else 0
 
 
-def _trajectory(p: Any) -> list[dict[str, Any]]:
-    """The belief after every column: frame, column, the answer then ("not yet", a class,
-    "unknown"), the running best guess, the probability (calibrated rule) and prefix
-    similarity per class."""
-    return [{
-        "frame": b.frame,
-        "column": b.columns,
-        "answer": b.answer,
-        "label": b.label,
-        "probabilities": (None if b.probabilities is None
-                          else {k: round(v, 6) for k, v in b.probabilities.items()}),
-        "scores": {k: round(v, 4) for k, v in b.scores.items()},
-    } for b in p.beliefs]
-
-
 @click.command("predict", short_help="predict recordings' actions online, as early as possible")
 @click.argument("recordings", nargs=-1, required=True, metavar="RECORDING...")
 @_recogniser_options
@@ -191,23 +176,12 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
                                  failed):
             p = model.predict_early(s)
             why[path] = _why_unknown(p, getattr(model.predictor_, "floors_", None))
-            docs.append({
-                "file": path,
-                "label": p.label,
-                "decision_frame": p.decision_frame,
-                "decision_column": p.decision_column,
-                "prediction_power": round(p.prediction_power, 4),
-                "event_prediction_power": round(p.event_prediction_power, 4),
-                "stable_from_frame": p.stable_from_frame,
-                "rule": p.rule,
-                "withdrawn": None if p.withdrawn is None else p.withdrawn.label,
-                "prediction_rule": rule,
-                "belief_threshold": None if cal is None else cal.threshold,
-                "target_precision": target_precision if cal is not None else None,
-                "first_frame": s.first,
-                "last_frame": s.last,
-                "trajectory": _trajectory(p),
-            })
+            doc: dict[str, Any] = {"file": path}
+            for key, value in p.to_dict().items():
+                doc[key] = value
+                if key == "belief_threshold":  # the command's setting, after the threshold
+                    doc["target_precision"] = target_precision if cal is not None else None
+            docs.append(doc)
     if not docs:
         return 2  # every file failed: its error lines are the whole answer
     if as_json:

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -68,6 +68,7 @@ from esec.learn.classify import (
     scores_from_similarities,
 )
 from esec.params import Params, default_params
+from esec.units import as_fractions, tidy_floats
 
 __all__ = [
     "NOT_YET",
@@ -191,6 +192,38 @@ class Prediction:
     calibration: Calibration | None = None  # the calibrated rule's fitted parameters
     withdrawn: Decision | None = None  # the early decision withdrawn at the end, if any
     end_scores: dict[str, float] | None = None  # whole-chain similarity per class
+
+    def to_dict(self, fractions: bool = False) -> dict[str, Any]:
+        """The keys of ``esec predict --json`` (``docs/json-output.md``) but ``file`` and
+        ``target_precision`` (the command's, not the prediction's): the decision, P_F and
+        P_E, how it was decided, the fitted threshold and the belief ``trajectory`` after
+        every column. Similarities and P_F/P_E in percent as everywhere in the library;
+        ``fractions=True`` gives the command's numbers (fractions, :mod:`esec.units`)."""
+        cal = self.calibration
+        doc: dict[str, Any] = {
+            "label": self.label,
+            "decision_frame": self.decision_frame,
+            "decision_column": self.decision_column,
+            "prediction_power": round(self.prediction_power, 4),
+            "event_prediction_power": round(self.event_prediction_power, 4),
+            "stable_from_frame": self.stable_from_frame,
+            "rule": self.rule,
+            "withdrawn": None if self.withdrawn is None else self.withdrawn.label,
+            "prediction_rule": "thesis" if cal is None else "calibrated",
+            "belief_threshold": None if cal is None else cal.threshold,
+            "first_frame": self.first_frame,
+            "last_frame": self.last_frame,
+            "trajectory": [{
+                "frame": b.frame,
+                "column": b.columns,
+                "answer": b.answer,
+                "label": b.label,
+                "probabilities": (None if b.probabilities is None
+                                  else {k: round(v, 6) for k, v in b.probabilities.items()}),
+                "scores": {k: round(v, 4) for k, v in b.scores.items()},
+            } for b in self.beliefs],
+        }
+        return tidy_floats(as_fractions(doc)) if fractions else doc
 
     def __repr__(self) -> str:
         # A summary: the default repr prints every belief (kilobytes per prediction).
