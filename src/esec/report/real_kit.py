@@ -29,7 +29,12 @@ from pathlib import Path
 
 import numpy as np
 
-from esec.episodes import contact_from_recording, episodes_from_take, results_from_takes
+from esec.episodes import (
+    EpisodeResult,
+    contact_from_recording,
+    episodes_from_take,
+    results_from_takes,
+)
 from esec.errors import EsecError
 from esec.fileio import atomic_write_text
 from esec.geometry import box_gap, canonical_boxes
@@ -212,7 +217,7 @@ def _share(xs: Sequence[float], ok: float) -> str:
 
 def _markdown(root: str | Path, gt_root: str | Path, profile: str, n_takes: int,
               notes: dict[str, int], ious: dict[str, list[float]], onsets: list[float],
-              releases: list[float], results: Sequence[object],
+              releases: list[float], results: Sequence[EpisodeResult],
               misses: Sequence[tuple[str, str, str, float, float, float]],
               rises: Sequence[float], parts: Sequence[float]) -> str:
     lines = [
@@ -267,17 +272,26 @@ def _markdown(root: str | Path, gt_root: str | Path, profile: str, n_takes: int,
     lines += [f"| {t} | {h} | {o} | {d:+.2f} | {100 * mh:.1f} | {100 * mo:.1f} |"
               for t, h, o, d, mh, mo in misses] or ["| - | - | - | - | - | - |"]
     lines += ["", "## Recognition, leave-one-take-out", "",
-              "| true class | detected episodes | named right |", "|---|---|---|"]
-    by: dict[str, list[bool]] = {}
+              "Named: the whole episode's nearest chain; predicted: the online decision "
+              "(the calibrated rule and the dtw alignment, the defaults of every command), "
+              "with its mean prediction power P_F (eq. 7) over the right decisions.", "",
+              "| true class | detected episodes | named right | predicted right | P_F mean |",
+              "|---|---|---|---|---|"]
+    by: dict[str, list[tuple[bool, bool, float]]] = {}
     unmatched = 0
     for r in results:
-        true = getattr(r, "true_label", None)
+        true = r.true_label
         if true is None:
             unmatched += 1
             continue
-        by.setdefault(true, []).append(getattr(r, "label", None) == true)
-    for c, oks in sorted(by.items()):
-        lines.append(f"| {c} | {len(oks)} | {100 * np.mean(oks):.0f}% |")
+        by.setdefault(true, []).append((r.label == true, r.predicted_label == true,
+                                        r.prediction_power))
+    for c, rows in sorted(by.items()):
+        named = np.mean([n for n, _, _ in rows])
+        right = [pf for _, ok, pf in rows if ok]
+        pf_mean = f"{np.mean(right):.1f}%" if right else "-"
+        lines.append(f"| {c} | {len(rows)} | {100 * named:.0f}% | "
+                     f"{100 * len(right) / len(rows):.0f}% | {pf_mean} |")
     lines += ["", f"Detected episodes the ground truth calls idle: {unmatched}.", ""]
     return "\n".join(lines)
 
