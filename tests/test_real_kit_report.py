@@ -33,7 +33,9 @@ def _row(text: str, start: str) -> str:
 def test_onsets_at_the_boundaries_are_within_tolerance(tmp_path: Path) -> None:
     """The right hand reaches the bottle at frame 30 and the sponge at 140 (30 fps), the
     truth's approach→lift boundaries: every onset within 0.3 s, no miss listed."""
-    text = real_kit_report(*_layout(tmp_path, RIGHT_TRUTH), PROFILES["robust"], "robust")
+    # two takes leave one episode per class to train on: the thesis' rule predicts
+    text = real_kit_report(*_layout(tmp_path, RIGHT_TRUTH), PROFILES["robust"], "robust",
+                           "thesis")
     assert "| 100% of 4 |" in _row(text, "| onset vs approach→lift |")
     assert "| - | - | - | - | - | - |" in text
 
@@ -48,7 +50,7 @@ def test_an_onset_a_second_early_is_listed_with_the_motion_before_the_boundary(
     right[4] = 48  # the lift of the bottle starts at frame 48, not 30
     takes, truth = _layout(tmp_path, right)
     out = tmp_path / "report.md"
-    assert main([str(takes), str(truth), "--out", str(out)]) == 0
+    assert main([str(takes), str(truth), "--out", str(out), "--rule", "thesis"]) == 0
     text = out.read_text()
     assert "| 75% of 4 |" in _row(text, "| onset vs approach→lift |")
     miss = _row(text, "| subject_1/take_0 |")
@@ -66,4 +68,15 @@ def test_a_missing_ground_truth_folder_is_one_error_line(
                  str(tmp_path / "r.md")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "nowhere" in err[0]
+    assert not (tmp_path / "r.md").exists()
+
+
+def test_too_few_episodes_for_the_calibrated_rule_is_one_error_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # two takes: leave-one-take-out trains on one episode per class, which cannot calibrate
+    takes, truth = _layout(tmp_path, RIGHT_TRUTH)
+    assert main([str(takes), str(truth), "--out", str(tmp_path / "r.md")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "1 training recording" in err[0] and "--rule thesis" in err[0]
     assert not (tmp_path / "r.md").exists()

@@ -75,8 +75,10 @@ def _iou(a: tuple[int, int], b: tuple[int, int]) -> float:
     return max(0.0, inter) / union if union > 0 else 0.0
 
 
-def real_kit_report(root: str | Path, gt_root: str | Path, params: Params, profile: str
-                    ) -> str:
+def real_kit_report(root: str | Path, gt_root: str | Path, params: Params, profile: str,
+                    rule: str = "calibrated") -> str:
+    """The report's markdown; the episodes are predicted by ``rule`` (the calibrated rule
+    needs 2+ ground-truth episodes per class in the other takes)."""
     folders = kit_take_folders(root)
     takes: list[tuple[Take, dict[str, tuple[TruthSegment, ...]]]] = []
     notes: dict[str, int] = {}
@@ -124,9 +126,9 @@ def real_kit_report(root: str | Path, gt_root: str | Path, params: Params, profi
                 if a.action == "place" and b.action == "retreat":
                     releases.append(_nearest(numbers, off, b.start, fps))
                     parts.append(_parted(rec, hid, oid, numbers, a.start, b.start, b.end))
-    results = results_from_takes(takes, params=params)
+    results = results_from_takes(takes, params=params, rule=rule)
     return _markdown(root, gt_root, profile, len(takes), notes, ious, onsets, releases,
-                     results, misses, rises, parts)
+                     results, misses, rises, parts, rule)
 
 
 #: The onset target's tolerance (seconds).
@@ -219,7 +221,7 @@ def _markdown(root: str | Path, gt_root: str | Path, profile: str, n_takes: int,
               notes: dict[str, int], ious: dict[str, list[float]], onsets: list[float],
               releases: list[float], results: Sequence[EpisodeResult],
               misses: Sequence[tuple[str, str, str, float, float, float]],
-              rises: Sequence[float], parts: Sequence[float]) -> str:
+              rises: Sequence[float], parts: Sequence[float], rule: str) -> str:
     lines = [
         "# Real takes in the KIT bimanual layout",
         "",
@@ -273,8 +275,10 @@ def _markdown(root: str | Path, gt_root: str | Path, profile: str, n_takes: int,
               for t, h, o, d, mh, mo in misses] or ["| - | - | - | - | - | - |"]
     lines += ["", "## Recognition, leave-one-take-out", "",
               "Named: the whole episode's nearest chain; predicted: the online decision "
-              "(the calibrated rule and the dtw alignment, the defaults of every command), "
-              "with its mean prediction power P_F (eq. 7) over the right decisions.", "",
+              f"(the {rule} rule" + (", the default of every command" if rule ==
+                                     "calibrated" else "") + "; chains compared by the dtw "
+              "alignment), with its mean prediction power P_F (eq. 7) over the right "
+              "decisions.", "",
               "| true class | detected episodes | named right | predicted right | P_F mean |",
               "|---|---|---|---|---|"]
     by: dict[str, list[tuple[bool, bool, float]]] = {}
@@ -302,10 +306,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("ground_truth")
     ap.add_argument("--out", default="docs/experiments/real-kit.md")
     ap.add_argument("--profile", default=DEFAULT_PROFILE, choices=sorted(PROFILES))
+    ap.add_argument("--rule", default="calibrated", choices=["calibrated", "thesis"],
+                    help="the episodes' prediction rule (calibrated: 2+ episodes per class "
+                    "in the other takes)")
     args = ap.parse_args(argv)
     try:
         text = real_kit_report(args.takes, args.ground_truth, PROFILES[args.profile],
-                               args.profile)
+                               args.profile, args.rule)
     except EsecError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
