@@ -102,3 +102,13 @@ def test_a_predictions_dict_is_the_predict_commands_json_in_python(
     first = percent["trajectory"][-1]["scores"]
     assert {k: v / 100 for k, v in first.items()} == pytest.approx(
         mine["trajectory"][-1]["scores"])
+
+
+def test_a_live_belief_carries_the_pushed_frames_time_when_frames_are_dropped(
+        fitted: esec.ChainMethod) -> None:
+    rec = esec.simulate_action("put_on_top", seed=9, index=0)
+    live = esec.FramePredictor(fitted, rec.objects, rec.fps, rec.up)
+    kept = list(range(0, rec.n_frames, 3))  # a robot that keeps every third frame
+    beliefs = [live.push(rec.frame(f)) for f in kept]
+    assert [b.frame for b in beliefs] == list(range(len(kept)))  # frames pushed so far
+    assert [b.time for b in beliefs] == [float(rec.times[f]) for f in kept]

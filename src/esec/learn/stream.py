@@ -44,13 +44,17 @@ class FrameBelief:
     column (running guess, per-class similarity and, calibrated, probability) and the
     decision once made (no later frame changes it; only :meth:`FramePredictor.finish` can
     withdraw it, at the end of the action). ``frame`` is the index of the frame
-    just pushed (0-based); units of the belief as in :class:`~esec.learn.predict.Belief`
-    (similarities in percent, probabilities as fractions)."""
+    just pushed (0-based: frames pushed so far, which is the source's frame index only
+    when no frame was dropped) and ``time`` its time in seconds (the pushed
+    :class:`~esec.recording.Frame`'s own); units of the belief as in
+    :class:`~esec.learn.predict.Belief` (similarities in percent, probabilities as
+    fractions). A :class:`Decision`'s ``frame`` counts pushed frames too."""
 
     frame: int
     new_columns: tuple[Column, ...]
     belief: Belief | None  # None until the first column
     decision: Decision | None
+    time: float
 
     @property
     def answer(self) -> str:
@@ -154,7 +158,7 @@ class FramePredictor:
                 self._opened += 1
                 self.predictor.push_open(o.symbols, o.frame)
         belief = self.predictor.beliefs[-1] if self.predictor.beliefs else None
-        return FrameBelief(self.frame, tuple(cols), belief, self.predictor.decision)
+        return FrameBelief(self.frame, tuple(cols), belief, self.predictor.decision, f.time)
 
     def finish(self) -> Prediction:
         """The action has ended: the prediction with P_F over the hand's span (eq. 7);
