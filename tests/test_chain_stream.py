@@ -397,3 +397,27 @@ def test_a_stream_refuses_frame_times_a_file_may_not_hold(times: tuple[float, fl
     builder.push(Frame(times[0], first.boxes, first.visible))
     with pytest.raises(RecordingError, match=r"frame 1: t: expected"):
         builder.push(Frame(times[1], second.boxes, second.visible))
+
+
+@pytest.mark.parametrize(("action", "index"), [("push", 1), ("take_down", 1)])
+def test_a_hand_given_as_roles_gives_the_chain_of_a_declared_hand(action: str,
+                                                                   index: int) -> None:
+    # The relations read who the hand is (pairs with a hand may begin touching by
+    # arrival): roles= must reach them, in batch and in the stream (a camera take read
+    # in Python has no declared hand; newuser4: 25 columns instead of 31).
+    import dataclasses
+
+    import esec
+
+    rec = esec.simulate_action(action, seed=11, index=index, tracker="rgbd", noise="low")
+    hand = next(o.id for o in rec.objects if o.role == "hand")
+    bare = dataclasses.replace(rec, objects=tuple(
+        ObjectInfo(o.id, None if o.role == "hand" else o.role, o.parent, o.color)
+        for o in rec.objects))
+    declared = esec.chain_from_recording(rec)
+    given = esec.extraction_from_recording(bare, roles={"hand": hand})
+    assert given.chain.equals(declared) and given.roles.how["hand"] == "given by the caller"
+    builder = esec.ChainBuilder(bare.objects, bare.fps, bare.up, roles={"hand": hand})
+    for frame in bare.frames():
+        builder.push(frame)
+    assert builder.finish().equals(declared)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -24,7 +24,7 @@ from esec.chain.stream import (
 from esec.errors import ChainError
 from esec.geometry import canonical_boxes
 from esec.params import Params, default_params
-from esec.recording.objects import ObjectLike
+from esec.recording.objects import ObjectLike, objects_with_roles
 from esec.relations import RecordingLike, relations_from_recording
 from esec.roles import (
     RoleAssignment,
@@ -120,13 +120,26 @@ class _NamedRecording(RecordingLike, Protocol):
     def source(self) -> str: ...
 
 
+class _Reroled:
+    """``rec`` seen with the roles of ``roles`` declared on its objects
+    (:func:`esec.recording.objects_with_roles`); every other attribute is ``rec``'s."""
+
+    def __init__(self, rec: _NamedRecording, roles: Mapping[str, str]) -> None:
+        self._rec = rec
+        self.objects = objects_with_roles(rec.objects, roles)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._rec, name)
+
+
 def extraction_from_recording(
     rec: _NamedRecording, params: Params | None = None, roles: Mapping[str, str] | None = None
 ) -> Extraction:
     """Relations of every pair (``relations_from_recording``), then roles and the ESEC
     (thesis §4.2-4.5); see :func:`esec_from_relations` for the rules."""
     p = params if params is not None else default_params()
-    rel = relations_from_recording(rec, p)
+    # The relations read who the hand is from the objects: roles= declares it there.
+    rel = relations_from_recording(rec if not roles else _Reroled(rec, roles), p)
     canon = canonical_boxes(np.asarray(rec.boxes, dtype=np.float64), rec.up)
     chain, assignment = esec_from_relations(
         rel.touch, rel.static, rel.dynamic, rec.visible, rec.objects,

@@ -30,7 +30,7 @@ from esec.chain.model import (
 from esec.errors import ChainError, ParameterError, RecordingError
 from esec.params import Params, default_params
 from esec.recording.model import Frame
-from esec.recording.objects import ObjectLike
+from esec.recording.objects import ObjectLike, objects_with_roles
 from esec.recording.validate import check_finite_boxes
 from esec.relations import RelationTracker, converse
 from esec.roles import (
@@ -396,7 +396,9 @@ class ChainBuilder:
         objects = _checked_objects(objects, "ChainBuilder")
         self.params = params if params is not None else default_params()
         self.up = up
-        self._tracker = RelationTracker(objects, fps, up, self.params)
+        # The relations read who the hand is from the objects: roles= declares it there.
+        self._tracker = RelationTracker(objects_with_roles(objects, roles), fps, up,
+                                        self.params)
         self._ids = tuple(o.id for o in self._tracker.objects)
         self._core = ChainCore(objects, self.params, roles, name, fps=fps)
         self.fps = fps

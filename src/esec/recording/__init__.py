@@ -20,7 +20,14 @@ from esec.recording.datasets import (
     read_dataset,
 )
 from esec.recording.model import Frame, Recording
-from esec.recording.objects import DECLARED_ROLES, FORMAT, ObjectInfo, ObjectLike, Role
+from esec.recording.objects import (
+    DECLARED_ROLES,
+    FORMAT,
+    ObjectInfo,
+    ObjectLike,
+    Role,
+    objects_with_roles,
+)
 from esec.recording.parse import read_recording, recording_from_json
 from esec.recording.write import recording_to_json, write_recording
 
@@ -39,6 +46,7 @@ __all__ = [
     "dataset_paths",
     "labelled_recording",
     "not_a_recording",
+    "objects_with_roles",
     "read_dataset",
     "read_recording",
     "recording_from_boxes",

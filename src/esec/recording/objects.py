@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import re
 import sys
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Final, Literal, Protocol
+from typing import Final, Literal, Protocol, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -54,3 +55,21 @@ class ObjectLike(Protocol):
 
     @property
     def parent(self) -> str | None: ...
+
+
+def objects_with_roles(
+    objects: Sequence[ObjectLike], roles: Mapping[str, str] | None
+) -> tuple[ObjectInfo, ...]:
+    """``objects`` with the roles ``roles`` gives (role -> object id, as everywhere in esec)
+    declared on them, an object that had one of those roles losing it: what the relations
+    read of who the hand is (pairs with a declared hand may begin touching by arrival,
+    ``esec.evidence``), so that a hand given as ``roles=`` and one declared in the
+    recording give one chain. Roles other than hand and ground, and ids that are not
+    objects, are left to the caller's check."""
+    given = {oid: role for role, oid in (roles or {}).items() if role in DECLARED_ROLES}
+    out = []
+    for o in objects:
+        role = given.get(o.id, None if (o.role in (roles or {})) else o.role)
+        out.append(ObjectInfo(o.id, cast("Role | None", role), o.parent,
+                              getattr(o, "color", None)))
+    return tuple(out)
