@@ -553,15 +553,19 @@ class EpisodeEvaluation:
 
     def to_text(self) -> str:
         acc = f"{100 * self.correct / self.episodes:.1f}%" if self.episodes else "-"
+        pred = f"{100 * self.predicted / self.episodes:.1f}%" if self.episodes else "-"
         lines = [
-            f"episodes with a true class: {self.episodes}, accuracy {acc}, "
-            f"detected episodes the ground truth calls idle: {self.unmatched}",
-            f"{'class':<16} {'episodes':>8} {'accuracy':>9} {'P_F mean':>9}",
+            f"episodes with a true class: {self.episodes}, accuracy {acc}, predicted "
+            f"correctly {pred}, detected episodes the ground truth calls idle: "
+            f"{self.unmatched}",
+            f"{'class':<16} {'episodes':>8} {'accuracy':>9} {'predicted':>9} {'P_F mean':>9}",
         ]
         for c, row in self.per_class.items():
             a = "-" if row["accuracy"] is None else f"{100 * row['accuracy']:.1f}%"
+            pc = row["predicted_correctly"]
             pf = row["prediction_power_mean"]
             lines.append(f"{c:<16} {row['episodes']:>8} {a:>9} "
+                         f"{'-' if pc is None else f'{100 * pc:.1f}%':>9} "
                          f"{'-' if pf is None else f'{pf:.1f}%':>9}")
         return "\n".join(lines)
 
