@@ -403,6 +403,28 @@ def test_a_long_absence_or_an_object_leaving_is_no_dropout(grammar: Grammar) -> 
     assert out.chain.equals(gone)
 
 
+@pytest.mark.parametrize("method", ["greedy", "viterbi"])
+def test_a_dropout_over_a_change_of_the_pair_is_left_as_observed(
+    grammar: Grammar, method: str
+) -> None:
+    # Object 1 is lost from frame 40 to 65 (0.83 s, within the limit), across the end of
+    # the second event, where its pair with the ground changes (T, To, HT) -> (N, Ab, MA)
+    # and its pair with the hand does not. The hand pair is seen in the same relations on
+    # both sides: undone. The ground pair changed while unseen: its A cells stay.
+    _, noisy = _dropout_chain(25)
+    out = denoise_chain(noisy, grammar, method, n_frames=150, fps=30.0, margin=1e9,
+                        dropout_units=2.0)
+    h1 = {row_index(a, ("H", "1")) for a in Aspect}
+    one_g = [row_index(a, ("1", "G")) for a in Aspect]
+    assert {c.row for c in out.corrections} == h1
+    assert all(c.before == Symbol.A for c in out.corrections)
+    assert np.any(np.all(out.chain.matrix[one_g] == int(Symbol.A), axis=0))
+    # the same run inside one event (the pair unchanged across it) is undone, both pairs
+    clean, inside = _dropout_chain(9)
+    assert denoise_chain(inside, grammar, method, n_frames=150, fps=30.0, margin=1e9,
+                         dropout_units=2.0).chain.equals(clean)
+
+
 def test_a_bad_dropout_limit_is_a_clear_error(grammar: Grammar) -> None:
     _, noisy = _dropout_chain(9)
     with pytest.raises(ParameterError, match="drop-out"):

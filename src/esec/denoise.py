@@ -30,11 +30,11 @@ chain numbered by event, whose columns carry no duration). A long column is ther
 unless the grammar finds it far less probable than that many wrong cells.
 
 Before the decoding, a tracker drop-out (a pair (A, A, A) for a short while between two
-sightings of its objects) takes the pair's triple of before (:func:`_repair_dropouts`,
-``dropout_units``; offline only), and a pair whose touch, static and dynamic cells break
-eq. 13 (rule type 3) takes the triple of a neighbouring column that keeps it, preferring the
-one with the same static relation (:func:`_repair_pairs`): cell-level corrections, since
-such a column is no event of any noise-free chain.
+sightings of its objects in the same relations) takes the pair's triple of before
+(:func:`_repair_dropouts`, ``dropout_units``; offline only), and a pair whose touch, static
+and dynamic cells break eq. 13 (rule type 3) takes the triple of a neighbouring column that
+keeps it, preferring the one with the same static relation (:func:`_repair_pairs`):
+cell-level corrections, since such a column is no event of any noise-free chain.
 Then a column one cell from a column the training chains make far more often (the event
 vocabulary, :attr:`Grammar.columns_`) is replaced by it as a whole
 (:func:`_vocabulary_fix`, ``vocabulary_ratio``).
@@ -200,10 +200,12 @@ def _repair_dropouts(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64],
     """``m`` with every tracker drop-out undone: a run of columns in which a pair is
     (A, A, A) — an object not seen — that lasts at most ``max_units`` units of duration
     ``w`` and is preceded and followed by the pair present (no A, X or U; the run neither
-    starts nor ends the chain) takes the pair's triple of the column before. Objects do
-    not vanish and come back within a moment in a manipulation (they leave, A, or are
-    destroyed, X, for good); a short A run between two sightings is the tracker losing
-    them, and their relations hold through it (spec-notes "Denoising"). 0: off."""
+    starts nor ends the chain) with the same triple on both sides takes that triple.
+    Objects do not vanish and come back within a moment in a manipulation (they leave, A,
+    or are destroyed, X, for good); a short A run between two sightings of the same
+    relations is the tracker losing them, and the relations held through it. Where the
+    relations after differ from those before, the pair changed while unseen and the run
+    is left as observed (spec-notes "Denoising", "Tracker drop-outs are undone"). 0: off."""
     out = m.copy()
     n = m.shape[1]
     if max_units <= 0 or n < 3:
@@ -224,7 +226,11 @@ def _repair_dropouts(m: npt.NDArray[np.intp], w: npt.NDArray[np.float64],
             e = c
             while e < n and absent[p, e]:
                 e += 1
-            if e < n and present[p, e] and float(w[c:e].sum()) <= max_units:
+            # Undone only where the pair is seen in the same relations on both sides: a
+            # pair whose relations differ after the drop-out changed while unseen, at a
+            # time the chain cannot tell, and its A column is what was observed of that.
+            if (e < n and present[p, e] and float(w[c:e].sum()) <= max_units
+                    and np.array_equal(m[rows, c - 1], m[rows, e])):
                 at = np.ix_(np.asarray(rows, dtype=np.intp), np.arange(c, e))
                 out[at] = m[rows, c - 1][:, None]
             c = e

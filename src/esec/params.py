@@ -164,7 +164,8 @@ class Params:
     denoise_vocabulary_ratio: float = 3.0
     #: Grammar denoising: an object missing (all its pairs A) for at most this many units
     #: of duration (``denoise_event_seconds``) while present before and after is a tracker
-    #: drop-out: its pairs keep the relations of before (0 = off; spec-notes "Denoising").
+    #: drop-out: a pair seen in the same relations before and after keeps them through it
+    #: (one whose relations changed is left as observed; 0 = off; spec-notes "Denoising").
     denoise_dropout_units: float = 2.0
     #: Grammar denoising: the event-level decoder keeps a column that at least this many
     #: columns of the other training chains hold: an event other recordings make is no
