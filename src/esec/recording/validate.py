@@ -6,13 +6,13 @@ from __future__ import annotations
 import json
 import re
 from collections.abc import Mapping, Sequence
-from types import MappingProxyType
 from typing import Final, cast
 
 import numpy as np
 
 from esec.bounded import NonFinite as _NonFinite
 from esec.errors import LimitError, RecordingError
+from esec.frozen import FrozenMap
 from esec.geometry import UP_AXES
 from esec.limits import current_limits, raise_hint
 from esec.recording.objects import (
@@ -252,8 +252,8 @@ def _check_box_values(boxes: FloatArray, visible: BoolArray, file: str,
         raise RecordingError(
             file,
             f"boxes[{f}, {n}, {a + 3}]",
-            f"{_BOX_NAMES[a + 3]} {boxes[f, n, a + 3]!r} is below {_BOX_NAMES[a]} "
-            f"{boxes[f, n, a]!r}; expected min <= max on each axis",
+            f"{_BOX_NAMES[a + 3]} {float(boxes[f, n, a + 3])!r} is below {_BOX_NAMES[a]} "
+            f"{float(boxes[f, n, a])!r}; expected min <= max on each axis",
         )
 
 
@@ -336,7 +336,7 @@ def _freeze_points(
                 )
             clouds.append(None if cloud is None else _cloud(cloud, file, f"points[{i}][{f}]"))
         frozen[i] = tuple(clouds)
-    return MappingProxyType(frozen)
+    return FrozenMap(frozen)
 
 
 def _cloud(value: object, file: str, path: str) -> FloatArray:

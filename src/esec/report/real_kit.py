@@ -29,7 +29,12 @@ from pathlib import Path
 
 import numpy as np
 
-from esec.episodes import contact_from_recording, episodes_from_take, results_from_takes
+from esec.episodes import (
+    EpisodeResult,
+    contact_from_recording,
+    episodes_from_take,
+    results_from_takes,
+)
 from esec.errors import EsecError
 from esec.fileio import atomic_write_text
 from esec.geometry import box_gap, canonical_boxes
@@ -70,8 +75,10 @@ def _iou(a: tuple[int, int], b: tuple[int, int]) -> float:
     return max(0.0, inter) / union if union > 0 else 0.0
 
 
-def real_kit_report(root: str | Path, gt_root: str | Path, params: Params, profile: str
-                    ) -> str:
+def real_kit_report(root: str | Path, gt_root: str | Path, params: Params, profile: str,
+                    rule: str = "calibrated") -> str:
+    """The report's markdown; the episodes are predicted by ``rule`` (the calibrated rule
+    needs 2+ ground-truth episodes per class in the other takes)."""
     folders = kit_take_folders(root)
     takes: list[tuple[Take, dict[str, tuple[TruthSegment, ...]]]] = []
     notes: dict[str, int] = {}
@@ -119,9 +126,9 @@ def real_kit_report(root: str | Path, gt_root: str | Path, params: Params, profi
                 if a.action == "place" and b.action == "retreat":
                     releases.append(_nearest(numbers, off, b.start, fps))
                     parts.append(_parted(rec, hid, oid, numbers, a.start, b.start, b.end))
-    results = results_from_takes(takes, params=params)
+    results = results_from_takes(takes, params=params, rule=rule)
     return _markdown(root, gt_root, profile, len(takes), notes, ious, onsets, releases,
-                     results, misses, rises, parts)
+                     results, misses, rises, parts, rule)
 
 
 #: The onset target's tolerance (seconds).
@@ -212,9 +219,9 @@ def _share(xs: Sequence[float], ok: float) -> str:
 
 def _markdown(root: str | Path, gt_root: str | Path, profile: str, n_takes: int,
               notes: dict[str, int], ious: dict[str, list[float]], onsets: list[float],
-              releases: list[float], results: Sequence[object],
+              releases: list[float], results: Sequence[EpisodeResult],
               misses: Sequence[tuple[str, str, str, float, float, float]],
-              rises: Sequence[float], parts: Sequence[float]) -> str:
+              rises: Sequence[float], parts: Sequence[float], rule: str) -> str:
     lines = [
         "# Real takes in the KIT bimanual layout",
         "",
@@ -267,17 +274,28 @@ def _markdown(root: str | Path, gt_root: str | Path, profile: str, n_takes: int,
     lines += [f"| {t} | {h} | {o} | {d:+.2f} | {100 * mh:.1f} | {100 * mo:.1f} |"
               for t, h, o, d, mh, mo in misses] or ["| - | - | - | - | - | - |"]
     lines += ["", "## Recognition, leave-one-take-out", "",
-              "| true class | detected episodes | named right |", "|---|---|---|"]
-    by: dict[str, list[bool]] = {}
+              "Named: the whole episode's nearest chain; predicted: the online decision "
+              f"(the {rule} rule" + (", the default of every command" if rule ==
+                                     "calibrated" else "") + "; chains compared by the dtw "
+              "alignment), with its mean prediction power P_F (eq. 7) over the right "
+              "decisions.", "",
+              "| true class | detected episodes | named right | predicted right | P_F mean |",
+              "|---|---|---|---|---|"]
+    by: dict[str, list[tuple[bool, bool, float]]] = {}
     unmatched = 0
     for r in results:
-        true = getattr(r, "true_label", None)
+        true = r.true_label
         if true is None:
             unmatched += 1
             continue
-        by.setdefault(true, []).append(getattr(r, "label", None) == true)
-    for c, oks in sorted(by.items()):
-        lines.append(f"| {c} | {len(oks)} | {100 * np.mean(oks):.0f}% |")
+        by.setdefault(true, []).append((r.label == true, r.predicted_label == true,
+                                        r.prediction_power))
+    for c, rows in sorted(by.items()):
+        named = np.mean([n for n, _, _ in rows])
+        right = [pf for _, ok, pf in rows if ok]
+        pf_mean = f"{np.mean(right):.1f}%" if right else "-"
+        lines.append(f"| {c} | {len(rows)} | {100 * named:.0f}% | "
+                     f"{100 * len(right) / len(rows):.0f}% | {pf_mean} |")
     lines += ["", f"Detected episodes the ground truth calls idle: {unmatched}.", ""]
     return "\n".join(lines)
 
@@ -288,10 +306,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("ground_truth")
     ap.add_argument("--out", default="docs/experiments/real-kit.md")
     ap.add_argument("--profile", default=DEFAULT_PROFILE, choices=sorted(PROFILES))
+    ap.add_argument("--rule", default="calibrated", choices=["calibrated", "thesis"],
+                    help="the episodes' prediction rule (calibrated: 2+ episodes per class "
+                    "in the other takes)")
     args = ap.parse_args(argv)
     try:
         text = real_kit_report(args.takes, args.ground_truth, PROFILES[args.profile],
-                               args.profile)
+                               args.profile, args.rule)
     except EsecError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
