@@ -268,3 +268,23 @@ def test_extract_from_a_take_says_which_hand_it_chose(
         out = capsys.readouterr().out
         line = next(ln for ln in out.splitlines() if ln.strip().startswith("hand:"))
         assert said in line and "declared" not in line
+
+
+def test_a_take_read_in_python_gives_the_chain_extract_from_gives(
+        data: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import esec
+    from esec.episodes import recording_of_take
+    from esec.readers.kit import read_kit_take
+
+    take_dir = data / "takes" / "subject_1" / "take_0"
+    take = read_kit_take(take_dir)
+    for side in ("right", "left"):
+        rec = recording_of_take(take, side)
+        assert [o.id for o in rec.objects if o.role == "hand"] == [take.hands[side]]
+        assert main(["extract", str(take_dir), "--from", "kit-bimanual", "--hand", side,
+                     "--json"]) == 0
+        columns = json.loads(capsys.readouterr().out)["columns"]
+        chain = esec.chain_from_recording(rec)
+        assert [list(chain.column(c)) for c in range(chain.n_columns)] == columns
+    with pytest.raises(esec.ParameterError, match=r"hand 'third': expected right, left"):
+        recording_of_take(take, "third")

@@ -23,7 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.chain import Chain, extraction_from_recording
-from esec.errors import DatasetError
+from esec.errors import DatasetError, ParameterError
 from esec.geometry import touch_from_geometry
 from esec.learn.chain_method import ChainMethod
 from esec.learn.registry import chain_method
@@ -369,6 +369,37 @@ def episode_recording(
         label=label,
         source=f"{rec.source}[{hand} frames {start}-{end}]",
     )
+
+
+def hand_of_take(take: Take, hand: str | None = None, params: Params | None = None) -> str:
+    """The object id of ``hand`` in ``take``: a side ("right", "left"; the take's named
+    hands, or the ones inferred) or an object id; by default the right hand (the first
+    hand found where none is named right), as every command that reads a take."""
+    hands = hands_of_take(take, params)
+    if hand is None:
+        return hands.get("right", next(iter(hands.values())))
+    if hand in hands:
+        return hands[hand]
+    if hand in take.recording.ids:
+        return hand
+    raise ParameterError(
+        f"hand {hand!r}: expected {', '.join(hands)} or an object id of {take.source} "
+        f"({', '.join(take.recording.ids)})"
+    )
+
+
+def recording_of_take(take: Take, hand: str | None = None, *,
+                      exclude_other_hand: bool = False,
+                      params: Params | None = None) -> Recording:
+    """The whole ``take`` as one recording whose declared Hand is ``hand``
+    (:func:`hand_of_take`: default the right hand); the other hand is an ordinary object,
+    or left out with ``exclude_other_hand``; the inferred Ground keeps its role. What
+    ``esec extract TAKE --from ...`` extracts."""
+    hid = hand_of_take(take, hand, params)
+    drop = [h for h in take.hands.values() if h != hid] if exclude_other_hand else []
+    rec = take.recording
+    return replace(episode_recording(rec, hid, 0, rec.n_frames - 1, drop=drop),
+                   source=rec.source)
 
 
 def episodes_from_take(

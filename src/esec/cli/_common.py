@@ -15,7 +15,7 @@ import json
 import sys
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -621,33 +621,24 @@ class Source:
         raise ParameterError(f"--from: expected one of {', '.join(FORMATS)}, got {self.fmt!r}")
 
     def hand_id(self, take: Any, params: Params | None) -> str:
-        from esec.episodes import hands_of_take
+        from esec.episodes import hand_of_take
 
-        hands: dict[str, str] = hands_of_take(take, params)
-        if self.hand is None:
-            return hands.get("right", next(iter(hands.values())))
-        if self.hand in hands:
-            return hands[self.hand]
-        if self.hand in take.recording.ids:
-            return self.hand
-        raise ParameterError(
-            f"--hand {self.hand!r}: expected {', '.join(hands)} or an object id of "
-            f"{take.source}"
-        )
+        try:
+            return hand_of_take(take, self.hand, params)
+        except ParameterError as exc:
+            raise ParameterError(f"--{exc}") from None
 
     def recording(self, path: str | Path, params: Params | None = None) -> tuple[Any, Any]:
         """The take at ``path`` as one recording whose Hand is ``--hand`` (default the
         right hand); the other hand is an ordinary object unless ``--exclude-other-hand``.
         Returns ``(take, recording)``."""
-        from esec.episodes import episode_recording
+        from esec.episodes import recording_of_take
 
         take = self.take(path, params)
-        hid = self.hand_id(take, params)
-        drop = ([h for h in take.hands.values() if h != hid] if self.exclude_other_hand
-                else [])
-        rec = take.recording
-        sub = episode_recording(rec, hid, 0, rec.n_frames - 1, drop=drop)
-        return take, replace(sub, source=rec.source)
+        self.hand_id(take, params)  # a wrong --hand names the option
+        return take, recording_of_take(take, self.hand,
+                                       exclude_other_hand=self.exclude_other_hand,
+                                       params=params)
 
 
 def source_options(hand: bool = True) -> Callable[[F], F]:

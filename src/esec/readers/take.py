@@ -21,7 +21,9 @@ class Take:
     ``recording`` has every tracked object plus, where the data has no table, the inferred
     Ground (``role: ground``); no object carries ``role: hand`` (a bimanual take has two:
     ``hands`` maps ``"right"``/``"left"`` to their object ids and the episode analysis makes
-    each in turn the Hand). ``frame_numbers[f]`` is the data set's frame number of recording
+    each in turn the Hand). Extracting ``recording`` itself infers a Hand by the thesis'
+    Table 1 rule; :func:`esec.episodes.recording_of_take` gives the take with one hand
+    declared, as the commands read it. ``frame_numbers[f]`` is the data set's frame number of recording
     frame ``f`` (frames missing from the data leave gaps). ``classes`` maps object ids to the
     data set's class name (``None`` for an unknown class). ``notes`` lists what the reader
     tolerated (misspelled classes, missing frames, unit and axis decisions).
