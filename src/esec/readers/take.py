@@ -24,9 +24,10 @@ class Take:
     each in turn the Hand). Extracting ``recording`` itself infers a Hand by the thesis'
     Table 1 rule; :func:`esec.episodes.recording_of_take` gives the take with one hand
     declared, as the commands read it. ``frame_numbers[f]`` is the data set's frame
-    number of recording frame ``f`` (frames missing from the data leave gaps). ``classes`` maps object ids to the
-    data set's class name (``None`` for an unknown class). ``notes`` lists what the reader
-    tolerated (misspelled classes, missing frames, unit and axis decisions).
+    number of recording frame ``f`` (frames missing from the data leave gaps).
+    ``classes`` maps object ids to the data set's class name (``None`` for an unknown
+    class). ``notes`` lists what the reader tolerated (misspelled classes, missing frames,
+    unit and axis decisions).
     """
 
     recording: Recording
