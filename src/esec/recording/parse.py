@@ -60,7 +60,10 @@ def read_document(path: str | Path, limits: Limits | None = None) -> Any:
     lim = limits if limits is not None else current_limits()
     file = str(path)
     if Path(path).is_dir():
-        raise RecordingError(file, "", "is a directory; expected a .json or .json.gz file")
+        raise RecordingError(
+            file, "", "is a directory; expected a .json or .json.gz file (a take folder of "
+            "a data set is read by the commands with --from, e.g. esec extract TAKE --from "
+            "kit-bimanual --explain, or converted first: esec convert)")
     return load_json(read_bytes(path, lim), file, lim, "a JSON object")
 
 
