@@ -344,7 +344,7 @@ def test_missing_file(tmp_path: Path) -> None:
 
 
 def test_directory(tmp_path: Path) -> None:
-    with pytest.raises(RecordingError, match="is a directory.*--from"):
+    with pytest.raises(RecordingError, match=r"is a directory.*--from"):
         read_recording(tmp_path)
 
 
