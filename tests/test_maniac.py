@@ -138,3 +138,12 @@ def test_convert_writes_a_clouds_take_as_boxes_and_says_so(
     assert rec.points is None
     want = read_maniac_take(take, fps=FPS).recording.boxes[8, 2]
     np.testing.assert_allclose(rec.boxes[8, 2], want, atol=1e-6)
+
+
+def test_a_kit_take_read_as_maniac_says_which_layout_it_is(tmp_path: Path) -> None:
+    from esec.errors import RecordingError
+
+    (tmp_path / "take" / "3d_objects").mkdir(parents=True)
+    with pytest.raises(RecordingError, match=r"no NNNNN_pc\.pcd files in it \(it has "
+                       r"3d_objects/: a KIT bimanual take, --from kit-bimanual\)"):
+        read_maniac_take(tmp_path / "take", fps=FPS)

@@ -55,7 +55,9 @@ def maniac_frames(folder: str | Path) -> list[tuple[int, Path, Path]]:
             raise RecordingError(str(p), "", f"no label file {labels.name} beside it")
         out.append((int(m.group(1)), p, labels))
     if not out:
-        raise RecordingError(str(root), "", "no NNNNN_pc.pcd files in it")
+        hint = (" (it has 3d_objects/: a KIT bimanual take, --from kit-bimanual)"
+                if (root / "3d_objects").is_dir() else "")
+        raise RecordingError(str(root), "", f"no NNNNN_pc.pcd files in it{hint}")
     numbers = [n for n, _, _ in out]
     if len(set(numbers)) != len(numbers):
         raise RecordingError(str(root), "", "two cloud files with the same frame number")
