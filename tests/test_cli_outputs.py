@@ -160,6 +160,7 @@ def test_converted_names_are_the_takes_own_and_never_replace_silently(
     assert main(["convert", str(data), "--from", "kit-bimanual", "--episodes",
                  "--ground-truth", str(gt), "--out", str(once)]) == 0
     assert _files(once) == _files(merged)
+    capsys.readouterr()  # its notes of the reader's repairs
     # Again into the same folder: refused, untouched; --force replaces.
     stamp = {p: p.stat().st_mtime_ns for p in merged.rglob("*.json")}
     assert main(["convert", str(data / "subject_3"), "--from", "kit-bimanual", "--episodes",

@@ -288,3 +288,22 @@ def test_a_take_read_in_python_gives_the_chain_extract_from_gives(
         assert [list(chain.column(c)) for c in range(chain.n_columns)] == columns
     with pytest.raises(esec.ParameterError, match=r"hand 'third': expected right, left"):
         recording_of_take(take, "third")
+
+
+def test_every_command_reading_takes_notes_the_readers_repairs(
+        data: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from esec.readers.kit import read_kit_take
+
+    take_dir = data / "takes" / "subject_1" / "take_0"
+    notes = read_kit_take(take_dir).notes
+    assert notes  # the fixture's takes need repairs (units, at least)
+    assert main(["extract", str(take_dir), "--from", "kit-bimanual", "--json"]) == 0
+    err = capsys.readouterr().err
+    for n in notes:
+        assert f"esec: note: {take_dir}: {n}" in err
+    # many takes: each repair once, counted
+    assert main(["convert", str(data / "takes"), "--from", "kit-bimanual", "--out",
+                 str(tmp_path / "out")]) == 0
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("esec: note:")]
+    assert lines and all(ln.endswith(" of 2 takes)") for ln in lines)
+    assert len(lines) == len(set(lines))

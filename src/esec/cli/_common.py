@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import json
+import re
 import sys
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -81,6 +82,23 @@ T = TypeVar("T")
 def warn(message: str) -> None:
     """One warning line on stderr (never on stdout, which may be piped JSON)."""
     print(f"esec: warning: {one_line(message)}", file=sys.stderr, flush=True)
+
+
+def report_repairs(takes: Sequence[Any]) -> None:
+    """What the real-data reader repaired in ``takes`` (``Take.notes``: misread class
+    names, identity switches undone, frames dropped, units), as note lines on stderr: per
+    take for one, the same repair counted over several (the numbers in it as N)."""
+    if len(takes) == 1:
+        for n in takes[0].notes:
+            print(f"esec: note: {takes[0].source}: {one_line(n)}", file=sys.stderr)
+        return
+    counts: dict[str, int] = {}
+    for take in takes:
+        for n in take.notes:
+            key = re.sub(r"\d+(\.\d+)?", "N", one_line(n))
+            counts[key] = counts.get(key, 0) + 1
+    for key, k in sorted(counts.items()):
+        print(f"esec: note: {key} ({k} of {len(takes)} takes)", file=sys.stderr)
 
 
 def each_file(paths: Sequence[str], work: Callable[[str], T],
@@ -628,13 +646,17 @@ class Source:
         except ParameterError as exc:
             raise ParameterError(f"--{exc}") from None
 
-    def recording(self, path: str | Path, params: Params | None = None) -> tuple[Any, Any]:
+    def recording(self, path: str | Path, params: Params | None = None,
+                  repairs: bool = True) -> tuple[Any, Any]:
         """The take at ``path`` as one recording whose Hand is ``--hand`` (default the
         right hand); the other hand is an ordinary object unless ``--exclude-other-hand``.
-        Returns ``(take, recording)``."""
+        Returns ``(take, recording)``; with ``repairs`` the reader's repairs are noted on
+        stderr (:func:`report_repairs`; a command reading many takes notes them at once)."""
         from esec.episodes import recording_of_take
 
         take = self.take(path, params)
+        if repairs:
+            report_repairs([take])
         self.hand_id(take, params)  # a wrong --hand names the option
         return take, recording_of_take(take, self.hand,
                                        exclude_other_hand=self.exclude_other_hand,

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections import Counter
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -28,6 +29,7 @@ from esec.cli._common import (
     ground_truth_path,
     output_folder,
     refuse_existing,
+    report_repairs,
     source_options,
     take_folders,
     terminal_progress,
@@ -102,17 +104,20 @@ def convert(src: str, out: str, episodes: bool, ground_truth: str | None, force:
     labels: Counter[str] = Counter()
     paths: list[Path] = []
     clouds = False
+    read: list[Any] = []  # the takes, for the reader's repairs
     with terminal_progress(), all_or_nothing():  # one bad take: nothing lands
         for folder, stem in zip(takes, stems, strict=True):
             if not episodes:
                 # The Hand declared is the one every take-reading command uses (--hand,
                 # default the right hand): extracting the file gives extract --from's chain.
-                _, rec = source.recording(folder)
+                take, rec = source.recording(folder, repairs=False)
+                read.append(take)
                 paths.append(dest / f"{stem}.json")
                 clouds = clouds or rec.points is not None
                 write_recording(rec, paths[-1], drop_points=True)  # said below
                 continue
             take = source.take(folder)
+            read.append(take)
             truth = read_kit_ground_truth(ground_truth_path(ground_truth or "", folder, root))
             for side, k, rec in truth_recordings(
                     take, truth, exclude_other_hand=source.exclude_other_hand):
@@ -123,6 +128,7 @@ def convert(src: str, out: str, episodes: bool, ground_truth: str | None, force:
                 write_recording(rec, paths[-1], drop_points=True)  # said below
                 labels[rec.label] += 1
         refuse_existing(dest, paths, force)  # the episodes' own names, now known
+    report_repairs(read)
     written = len(paths)
     summary = ", ".join(f"{c} {n}" for c, n in sorted(labels.items()))
     print(f"wrote {written} recording(s) from {len(takes)} take(s) to {dest}"

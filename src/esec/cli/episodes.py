@@ -17,6 +17,7 @@ from esec.cli._common import (
     fail_unless_applies,
     given,
     json_option,
+    report_repairs,
     rule_options,
     source_options,
     terminal_progress,
@@ -98,6 +99,7 @@ def episodes(take: str, ground_truth: str | None, train: str | None, library: bo
     if as_json:
         if the_take.ground is not None:
             print(f"esec: {the_take.source}: ground {the_take.ground.how}", file=sys.stderr)
+        report_repairs([the_take])  # the text output lists them in describe()
         emit_json([r.to_dict() for r in results], fractions=True)
         return 0
     print(the_take.describe())

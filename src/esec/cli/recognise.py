@@ -26,6 +26,7 @@ from esec.cli._common import (
     plot_path,
     read_checked,
     refuse_reader_options,
+    report_repairs,
     rule_options,
     source_options,
     split_list,
@@ -254,6 +255,7 @@ def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
             truth = read_kit_ground_truth(ground_truth_path(ground_truth, folder, root))
             takes.append((take, truth))
             bar.advance()
+        report_repairs([t for t, _ in takes])
         loto = not train and not library and not library_dir
         model = None if loto else chain_model(
             False, "none", params,
