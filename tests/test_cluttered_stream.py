@@ -2,10 +2,12 @@
 
 The candidate bound (``RobustTracker._candidates``): the pairs that may
 be neighbours or near, found from the bounds of the pairs of the objects that moved and the
-per-object half diagonals carried from frame to frame, equal the bound recomputed from
+per-object half diagonals carried from frame to frame, and kept without bounding while the
+objects that moved stay within their allowances, equal the bound recomputed from
 scratch over every pair at every frame (Hypothesis), whatever moves: one object (the
-hand among resting objects, the fast path), several, none, objects that vanish and come
-back, a reach that changes. And the stream of a cluttered scene, which reaches the quiet
+hand among resting objects, the fast path), several, none, small steps (within the
+allowances or across a pair's bound), objects that vanish and come back, a reach that
+changes. And the stream of a cluttered scene, which reaches the quiet
 frames (the same candidate pairs for longer than the minimum duration and the trend window:
 only their entries are written), equals the batch."""
 
@@ -54,7 +56,8 @@ def _recomputed(boxes: np.ndarray, reach: float, radius: float
     n=st.integers(12, 24),  # more than 64 pairs: the tracker bounds them
     frames=st.integers(1, 40),
     how=st.lists(st.sampled_from(["one", "one", "one", "several", "none", "vanish",
-                                  "reach"]), min_size=40, max_size=40),
+                                  "reach", "nudge", "nudge", "nudges", "grow"]),
+                 min_size=40, max_size=40),
 )
 def test_the_bound_carried_from_frame_to_frame_equals_the_recomputed_one(
     seed: int, n: int, frames: int, how: list[str],
@@ -73,6 +76,13 @@ def test_the_bound_carried_from_frame_to_frame_equals_the_recomputed_one(
         elif step == "several":
             for o in rng.choice(n, int(rng.integers(2, n)), replace=False):
                 boxes[o] = np.nan_to_num(boxes[o], nan=0.1) + rng.normal(0, 0.3, 3).repeat(2)
+        elif step in ("nudge", "nudges"):
+            # Steps of millimetres: mostly within the allowances, sometimes across.
+            for o in rng.choice(n, 1 if step == "nudge" else 3, replace=False):
+                boxes[o] = np.nan_to_num(boxes[o], nan=0.1) + rng.normal(0, 0.01, 3).repeat(2)
+        elif step == "grow":  # the box changes its size, not its centre
+            o = int(rng.integers(n))
+            boxes[o] = np.nan_to_num(boxes[o], nan=0.1) + np.repeat([-1.0, 1.0], 3) * 0.01
         elif step == "vanish":
             boxes[int(rng.integers(n))] = np.nan
         elif step == "reach":
@@ -110,6 +120,40 @@ def test_the_bound_keeps_near_pairs_and_drops_far_ones() -> None:
         assert 0 < c.size < hit.size
         pairs = pair_indices(n)[c]
         assert (pairs < 7).all()  # no distractor is a candidate
+
+
+def test_small_steps_within_the_allowance_are_not_bounded_again() -> None:
+    """Not vacuous: a hand that moves a centimetre a frame among resting cubes and far
+    distractors bounds its pairs again only now and then, and the bound is the
+    recomputed one at every frame, also when the hand comes within reach of a cube."""
+    n = 14
+    tracker = _tracker(n)
+    bounded = 0
+    inner = tracker._allow
+
+    def counted(*args: object) -> None:
+        nonlocal bounded
+        bounded += 1
+        inner(*args)  # type: ignore[arg-type]
+
+    tracker._allow = counted  # type: ignore[method-assign]
+    boxes = np.zeros((n, 6))
+    boxes[:, 3:] = 0.05
+    boxes[:7] += np.arange(7)[:, None] * 0.3  # a row of cubes 30 cm apart
+    boxes[7:] += (5.0 + 2.0 * np.arange(7))[:, None]  # distractors 2 m apart, far away
+    counts = set()
+    for f in range(300):
+        b = boxes.copy()
+        x = -1.5 + 0.01 * f  # the hand (object 0) passes along the row and beyond it
+        b[0] = [x, 0.1, 0.0, x + 0.05, 0.15, 0.05]
+        cen = (b[:, :3] + b[:, 3:]) * 0.5
+        c = tracker._candidates(b, cen, 0.05)
+        _, hit = _recomputed(b, 0.05, float(ROBUST.neighbour_radius))
+        assert np.array_equal(tracker._bound_hit, hit)
+        assert not isinstance(c, slice) and np.array_equal(c, hit.nonzero()[0])
+        counts.add(c.size)
+    assert bounded < 150  # far fewer than the 300 frames the hand moved in
+    assert len(counts) >= 3  # and the candidates changed on the way
 
 
 def _cluttered(frames: int, jitter: float) -> tuple[list[str], np.ndarray]:

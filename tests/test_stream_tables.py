@@ -1,5 +1,5 @@
 """The stream's table lookups give the codes of the decision functions they stand for:
-the static relation's small arrays (a table of its conditions), and the robust stream's
+the static relation's conditions of one shape (a table of them), and the robust stream's
 end of a frame (static conditions, motion and contact rules as bits of one buffer, the
 answers looked up in tables built by the decision functions themselves), compared as
 properties over random pairs with the expressions they replace."""
@@ -14,11 +14,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from esec.params import PROFILES, ROBUST, Params
-from esec.relations import _SMALL, static_from_planes
+from esec.relations import static_from_planes
 
 
 @pytest.mark.parametrize("profile", sorted(PROFILES))
-def test_static_small_arrays_agree_with_the_large_array_path(profile: str) -> None:
+def test_static_table_agrees_with_the_masks_path(profile: str) -> None:
+    """Conditions of one shape take the decision from its table of their combinations,
+    broadcasting ones the masks' path (here: the pairs on an extra axis, the neighbour
+    test without it); both give the same codes."""
     params = PROFILES[profile]
     rng = np.random.default_rng(3)
     n = 2000
@@ -30,13 +33,11 @@ def test_static_small_arrays_agree_with_the_large_array_path(profile: str) -> No
     a[0, ::11] = np.nan  # an invisible object
     touch = rng.random(n) < 0.3
     near = rng.random(n) < 0.8
-    # Repeated past the small-array size, the same pairs take the masks' path.
-    reps = _SMALL // n + 1
-    big = static_from_planes(np.tile(a, reps), np.tile(b, reps), np.tile(touch, reps),
-                             params, 0.01, near=np.tile(near, reps))
-    small = static_from_planes(a, b, touch, params, 0.01, near=near)
-    np.testing.assert_array_equal(small, big[:n])
-    assert len(set(small.tolist())) >= 5  # several relations occur
+    masks = static_from_planes(a[:, None], b[:, None], touch[None], params, 0.01, near=near)
+    assert masks.shape == (1, n)
+    table = static_from_planes(a, b, touch, params, 0.01, near=near)
+    np.testing.assert_array_equal(table, masks[0])
+    assert len(set(table.tolist())) >= 5  # several relations occur
 
 
 def _grid_planes(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -58,8 +59,8 @@ def _grid_planes(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarr
 def test_static_bits_give_the_codes_of_static_from_planes(seed: int, n: int, around: str
                                                           ) -> None:
     """The stream's static codes by table (the conditions as bits, their category, then
-    the neighbour test and the touch state) are those of the expressions, for small
-    arrays (their own table of conditions) and large ones."""
+    the neighbour test and the touch state) are those of the expressions (whose seven
+    conditions take a table of their own), at a frame's few pairs and a block's many."""
     from esec.evidence import _overlap
     from esec.relations import (
         STATIC_BITS,

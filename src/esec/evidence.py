@@ -64,9 +64,10 @@ Ints = npt.NDArray[np.intp]
 
 _I8: Final = np.int8
 _PACK: Final = 32
-# Pair-frames per block of the batch path (bounds the memory of the (frames, pairs, 6)
-# gathers, as in esec.relations).
-_BLOCK: Final = 1 << 14
+# Pair-frames per block of the batch path: bounds the memory of the (frames, pairs, 6)
+# gathers (a few MB), with calls large enough that their count matters little
+# (benchmarks/bench_batch.py: 2^15 about 6 % faster than 2^14).
+_BLOCK: Final = 1 << 15
 #: Frames before the first second difference: the noise is not measured yet.
 _UNMEASURED: Final = 2
 
@@ -218,9 +219,19 @@ def _ranges(cen: Floats, starts: Ints, lags: Sequence[int]) -> list[Floats]:
     # A lag beyond the recording reaches no older frame than its first: the ranges stop
     # growing there (and a window of seconds at an absurd fps costs no more than that).
     top = min(max(lags), cen.shape[0])
+    # Every run starts at frame 0 (or never): a lag's reference is frame max(f - lag, 0),
+    # the centres' planes shifted by the lag (the same differences, without a gather).
+    shifted = not np.count_nonzero(starts > 0)
+    planes = np.ascontiguousarray(np.moveaxis(cen, -1, 0)) if shifted else cen
+    diff = np.empty_like(planes) if shifted else planes
     for lag in range(1, top + 1):
-        ref = np.maximum(np.maximum(frames - lag, 0), starts)
-        np.fmax(out, _norm(cen - cen[ref, objs]), out=out)
+        if shifted:
+            np.subtract(planes[:, lag:], planes[:, :-lag], out=diff[:, lag:])
+            np.subtract(planes[:, :lag], planes[:, :1], out=diff[:, :lag])
+            np.fmax(out, _norm(diff, planes=True), out=out)
+        else:
+            ref = np.maximum(np.maximum(frames - lag, 0), starts)
+            np.fmax(out, _norm(cen - cen[ref, objs]), out=out)
         if lag in lags or lag == top:
             snap = out.copy()
             snap[np.isnan(cen[..., 0])] = np.nan
@@ -314,6 +325,21 @@ def _trend(cur: Floats, lo: Floats, hi: Floats, tol: _Tol) -> tuple[Bools, Bools
     """Whether the distance has risen (fallen) by more than the trend distance since its
     extreme of the trend window."""
     return cur - lo > tol.trend, hi - cur > tol.trend
+
+
+def _trend_where(seen: Floats, cur: Floats, gc_on: Bools, ma_on: Bools, frames: int,
+                 tol: _Tol) -> None:
+    """``gc_on &= fall``, ``ma_on &= rise`` (:func:`_trend` over the extremes of the last
+    ``frames`` rows of ``seen``, :func:`_extremes`), in place. The extremes matter only
+    where a rate test passes: the window filters run over the pairs (columns) that pass
+    one somewhere in the rows, each column on its own (the same numbers), as the stream
+    reads them only there."""
+    hot = np.flatnonzero(np.count_nonzero(gc_on | ma_on, axis=0))
+    if hot.size:
+        lo, hi = _extremes(seen[:, hot], frames, cur.shape[0])
+        rise, fall = _trend(cur[:, hot], lo, hi, tol)
+        gc_on[:, hot] &= fall
+        ma_on[:, hot] &= rise
 
 
 def _one_way(delta: Floats, lo: Floats, hi: Floats, tol: _Tol) -> tuple[Bools, Bools]:
@@ -792,10 +818,9 @@ def robust_relations(
         gc_off, ma_off = ~(delta <= -bt.dist_off) | ~cand, ~(delta >= bt.dist_off) | ~cand
         if trend_w:
             ext_seen = np.concatenate((back_seen, np.where(cand, cur, np.nan)))
-            lo, hi = _extremes(ext_seen, trend_w, cur.shape[0])
             back_seen = ext_seen[max(0, ext_seen.shape[0] - (seen_w - 1)):]
-            rise, fall = _trend(cur, lo, hi, bt)
-            gc_on, ma_on = (delta < -bt.dist_on) & fall & cand, (delta > bt.dist_on) & rise & cand
+            gc_on, ma_on = (delta < -bt.dist_on) & cand, (delta > bt.dist_on) & cand
+            _trend_where(ext_seen, cur, gc_on, ma_on, trend_w, bt)
             if reversal:
                 lo_k, hi_k = _extremes(ext_seen, k + 1, cur.shape[0])
                 may_start, may_go_on = _one_way(delta, lo_k, hi_k, bt)
@@ -1074,6 +1099,22 @@ class _PairCoder:
         return out, _Held(near, self._held.take(code), self._token.take(code))
 
 
+@dataclass(eq=False)
+class _Quiet:
+    """The states of the computed pairs ``pairs`` in quiet frames (see
+    :meth:`RobustTracker.push`): held, GC/MA, the minimum duration's run, last triple and
+    accepted triple. Only they change there, so they are kept apart from the arrays of
+    every pair (no gather and scatter per frame) until the quiet frames end."""
+
+    pairs: Ints
+    held: _Held
+    gc: Bools
+    ma: Bools
+    run: npt.NDArray[np.int64]
+    last: npt.NDArray[np.int16]
+    out: npt.NDArray[np.intp]
+
+
 def _read_only(a: npt.NDArray[Any]) -> npt.NDArray[Any]:
     a.setflags(write=False)
     return a
@@ -1177,6 +1218,12 @@ class RobustTracker:
         self._bound_reach = 0.0
         self._bound_hit = np.zeros(n_pairs, dtype=np.bool_)
         self._half = np.zeros(n)  # per object, half its box diagonal (of _bound_boxes)
+        # Per object the centre of _bound_boxes, how far it went since its pairs were last
+        # bounded and how far it may go before they must be (see _allow), and the answer.
+        self._bound_cen = np.zeros((n, 3))
+        self._travel = np.zeros(n)
+        self._allowed = np.full(n, -np.inf)
+        self._bound_c: slice | Ints = slice(None)
         self._pairs_of = [np.flatnonzero((self._i == o) | (self._j == o)) for o in range(n)]
         # Per object, the other object of each of its pairs (the order of _pairs_of).
         self._partners = [np.where(self._i.take(k) == o, self._j.take(k), self._i.take(k))
@@ -1194,6 +1241,7 @@ class RobustTracker:
         self._held_box = np.full((n, 6), np.nan)
         self._tols: dict[tuple[float, bool], tuple[_Tol, float]] = {}
         self._coder = _PairCoder(p.around)
+        self._quiet: _Quiet | None = None
         self.frame = 0
 
     @property
@@ -1243,33 +1291,51 @@ class RobustTracker:
 
         The bound of a pair whose two boxes are the very ones of the frame before gives
         the answer it gave then: only the pairs of objects that moved are bounded again
-        (all pairs when many moved or the reach changed)."""
+        (all pairs when many moved or the reach changed). Nor need they be while each
+        moved by less than its allowance (:meth:`_allow`): the bound's two sides are then
+        too far apart for the motion to swap them, and the answer is the one before."""
         i, j = self._i, self._j
         before = self._bound_boxes
         k: Ints | None = None
         moved: Ints | None = None
         if before is not None and reach == self._bound_reach:
             moved = (smooth != before).any(axis=1).nonzero()[0]  # NaN rows count as moved
+            # The bound reads a box's centre and half diagonal only: their changes since
+            # the frame before add up, per object, to how far it may have gone.
+            travel, allowed = self._travel, self._allowed
+            unsafe = []
+            for o in moved.tolist():
+                lx, ly, lz, hx, hy, hz = smooth[o].tolist()
+                ex, ey, ez = hx - lx, hy - ly, hz - lz
+                half_o = 0.5 * math.sqrt(ex * ex + ey * ey + ez * ez)
+                cx, cy, cz = cen[o].tolist()
+                px, py, pz = self._bound_cen[o].tolist()
+                dx, dy, dz = cx - px, cy - py, cz - pz
+                travel[o] += math.sqrt(dx * dx + dy * dy + dz * dz) + abs(half_o - self._half[o])
+                self._half[o] = half_o
+                if not travel[o] < allowed[o]:  # (NaN: not seen, never within)
+                    unsafe.append(o)
+            self._bound_boxes, self._bound_cen = smooth, cen
+            if not unsafe:
+                return self._bound_c
+            moved = np.array(unsafe, dtype=np.intp)
             if moved.size == 1:
                 k = self._pairs_of[int(moved[0])]
             elif moved.size * 4 < self.n:
-                k = (np.concatenate([self._pairs_of[o] for o in moved.tolist()])
-                     if moved.size else moved)
-        self._bound_boxes, self._bound_reach = smooth, reach
+                k = np.concatenate([self._pairs_of[o] for o in unsafe])
+            else:
+                moved = None
+        self._bound_boxes, self._bound_reach, self._bound_cen = smooth, reach, cen
         radius = self.p.neighbour_radius
         if moved is not None and moved.size == 1:
-            # One object moved (a hand among resting objects): its half diagonal, the
-            # others' kept, and its pairs' bounds from its partners' rows (the same
-            # numbers: the centre offset's sign does not change its square).
+            # One object moved (a hand among resting objects): its half diagonal (set
+            # above), the others' kept, and its pairs' bounds from its partners' rows (the
+            # same numbers: the centre offset's sign does not change its square).
             o = int(moved[0])
-            lx, ly, lz, hx, hy, hz = smooth[o].tolist()
-            ex, ey, ez = hx - lx, hy - ly, hz - lz
-            half_o = 0.5 * math.sqrt(ex * ex + ey * ey + ez * ez)
-            self._half[o] = half_o
             q = self._partners[o]
             d = cen.take(q, axis=0) - cen[o]
             bound = self._half.take(q)
-            bound += half_o
+            bound += self._half[o]
         else:
             ik, jk = (i, j) if k is None else (i.take(k), j.take(k))
             # Centres further apart than the radius and than the two half diagonals plus
@@ -1281,15 +1347,49 @@ class RobustTracker:
         np.maximum(bound, radius, out=bound)
         sq = d * d
         bound *= 1 + 1e-9
-        hit = (sq[:, 0] + sq[:, 1] + sq[:, 2]) <= bound * bound
+        sq_sum = sq[:, 0] + sq[:, 1] + sq[:, 2]
+        hit = sq_sum <= bound * bound
         if k is None:
             self._bound_hit = hit
         else:
             self._bound_hit[k] = hit
+        self._allow(moved, k, sq_sum, bound)
         c = self._bound_hit.nonzero()[0]
-        if c.size * 5 >= 4 * i.size:
-            return slice(None)
-        return c
+        out: slice | Ints = slice(None) if c.size * 5 >= 4 * i.size else c
+        self._bound_c = out
+        return out
+
+    def _allow(self, moved: Ints | None, k: Ints | None, sq_sum: Floats, bound: Floats
+               ) -> None:
+        """The objects' allowances after bounding their pairs (``moved``: those objects,
+        ``None`` all; ``k`` the pairs bounded, ``None`` all): a pair's answer cannot
+        change while its two objects have gone, together, less than half the distance
+        between the bound's two sides (the centre distance and the bound each change by
+        at most the centres' and half diagonals' changes), less a millionth of the bound
+        for the rounding. Each object gets a quarter of it from every pair bounded, its
+        travel counted from 0 when its own pairs are (NaN boxes: no allowance)."""
+        allowance = np.abs(np.sqrt(sq_sum) - bound)
+        allowance -= 1e-6 * bound
+        allowance *= 0.25
+        allowance[np.isnan(allowance)] = -np.inf
+        travel, allowed = self._travel, self._allowed
+        if moved is None:
+            travel[:] = 0.0
+            allowed[:] = np.inf
+            np.minimum.at(allowed, self._i, allowance)
+            np.minimum.at(allowed, self._j, allowance)
+        elif moved.size == 1:
+            o = int(moved[0])
+            q = self._partners[o]
+            travel[o] = 0.0
+            allowed[o] = allowance.min()
+            allowed[q] = np.minimum(allowed.take(q), travel.take(q) + allowance)
+        else:
+            assert k is not None
+            travel[moved] = 0.0
+            allowed[moved] = np.inf
+            np.minimum.at(allowed, self._i.take(k), travel.take(self._i.take(k)) + allowance)
+            np.minimum.at(allowed, self._j.take(k), travel.take(self._j.take(k)) + allowance)
 
     def push(
         self,
@@ -1418,6 +1518,8 @@ class RobustTracker:
         # has held N, O, Q long enough, and only the computed pairs' entries can change.
         quiet = (not full and f - self._calm_since > max(self._dwell_frames, self._seen_w)
                  and self._last_presence is self._no_pairs)
+        if self._quiet is not None and not (quiet and self._quiet.pairs is cs):
+            self._end_quiet()
         # Per object its box, centre and window displacement side by side, as planes
         # (components first: each row of the pairs' values contiguous): one gather for
         # both ends of the pairs, one difference for the centre offset and the
@@ -1501,8 +1603,14 @@ class RobustTracker:
                                     np.fmax.reduce(seen, axis=0), tol)
                 gc_on[need] &= fall
                 ma_on[need] &= rise
-        gc_before = self._gc if full else self._gc.take(cs)
-        ma_before = self._ma if full else self._ma.take(cs)
+        if quiet:
+            # The computed pairs' states, kept apart while the frames stay quiet.
+            if self._quiet is None:
+                self._quiet = self._start_quiet(cs)
+            gc_before, ma_before = self._quiet.gc, self._quiet.ma
+        else:
+            gc_before = self._gc if full else self._gc.take(cs)
+            ma_before = self._ma if full else self._ma.take(cs)
         gc_keep = gc_before & (delta <= -tol.dist_off) & cand
         ma_keep = ma_before & (delta >= tol.dist_off) & cand
         if self._reversal:
@@ -1554,8 +1662,8 @@ class RobustTracker:
         together = _comove(dd_norm, nw.take(ic), nw.take(jc), self._moving_c.take(ic),
                            self._moving_c.take(jc), p.comotion_ratio)
         state = self._state
-        before = state if full else _Held(state.near.take(cs), state.held.take(cs),
-                                          state.token.take(cs))
+        before = (state if full else self._quiet.held if self._quiet is not None else
+                  _Held(state.near.take(cs), state.held.take(cs), state.token.take(cs)))
         near = _Step.latch(enter & both, ~keep | ~both, before.near)
         triples, held = self._coder(
             ab, ov, tol, within, gc, ma, self._moving, ic, jc, near, rel, dist - dist_r, gap,
@@ -1564,7 +1672,7 @@ class RobustTracker:
             still_o.take(ic) | still_o.take(jc), both, may_arrive,
             self._no_pairs[: ic.size] if unknown else support_at_rest, before)
         if quiet:
-            return self._quiet_codes(cs, held, gc, ma, triples)
+            return self._quiet_codes(held, gc, ma, triples)
         if full:
             self._state, self._gc, self._ma = held, gc, ma
             packed = triples
@@ -1606,28 +1714,45 @@ class RobustTracker:
         out = self._out
         return _unpack_step(out)
 
-    def _quiet_codes(self, c: Ints, held: _Held, gc: Bools, ma: Bools,
-                     packed: npt.NDArray[np.int16]) -> tuple[Codes, Codes, Codes]:
-        """The end of :meth:`push` in a quiet frame: the computed pairs ``c`` update their
-        entries of the states, the minimum duration and the codes in place (the others
-        would be written as they are)."""
+    def _start_quiet(self, c: Ints) -> _Quiet:
+        """The states of the pairs ``c`` at the start of quiet frames."""
         assert self._last is not None
-        state = self._state
-        state.near[c] = held.near
-        state.held[c] = held.held
-        state.token[c] = held.token
-        self._gc[c] = gc
-        self._ma[c] = ma
-        acc = self._out
+        st = self._state
+        return _Quiet(c, _Held(st.near.take(c), st.held.take(c), st.token.take(c)),
+                      self._gc.take(c), self._ma.take(c), self._run.take(c),
+                      self._last.take(c), self._out.take(c))
+
+    def _end_quiet(self) -> None:
+        """The quiet frames' states written back into the states of every pair."""
+        q = self._quiet
+        assert q is not None and self._last is not None
+        c, st = q.pairs, self._state
+        st.near[c] = q.held.near
+        st.held[c] = q.held.held
+        st.token[c] = q.held.token
+        self._gc[c] = q.gc
+        self._ma[c] = q.ma
+        self._run[c] = q.run
+        self._last[c] = q.last
+        self._out[c] = q.out
+        self._quiet = None
+
+    def _quiet_codes(self, held: _Held, gc: Bools, ma: Bools, packed: npt.NDArray[np.int16]
+                     ) -> tuple[Codes, Codes, Codes]:
+        """The end of :meth:`push` in a quiet frame: the computed pairs update their states,
+        minimum durations and codes, kept apart (:class:`_Quiet`, written back when the
+        quiet frames end); every other pair's entries would be written as they are."""
+        q = self._quiet
+        assert q is not None
+        q.held, q.gc, q.ma = held, gc, ma
         if self._dwell_frames <= 1:
-            acc[c] = packed
+            q.out = packed.astype(np.intp)
         else:
-            run = self._run.take(c)
-            run *= packed == self._last.take(c)
+            run = q.run
+            run *= packed == q.last
             run += 1
-            out = acc.take(c)
-            np.copyto(out, packed, where=run >= self._dwell_frames)
-            self._run[c] = run
-            acc[c] = out
-        self._last[c] = packed
+            np.copyto(q.out, packed, where=run >= self._dwell_frames)
+        q.last = packed
+        acc = self._out
+        acc[q.pairs] = q.out
         return _unpack_step(acc)

@@ -265,8 +265,6 @@ def static_from_planes(
                          np.asarray(near, dtype=bool), t, params.around)
 
 
-#: Arrays up to this size take the decision by one table lookup (per-call cost dominates).
-_SMALL: Final = 4096
 _STATIC_LUTS: dict[str, Codes] = {}
 
 
@@ -325,11 +323,12 @@ def _static_codes(
     take_vertical: Bools, above: Bools, lateral: Bools, inside: Bools, surround: Bools,
     near: Bools, t: Bools, around: str,
 ) -> Codes:
-    """:func:`_static_decision`; for small arrays of one shape by a lookup in its own
-    table of the 128 combinations of the seven conditions (the same codes)."""
+    """:func:`_static_decision`; for conditions of one shape by a lookup in its own table
+    of the 128 combinations of the seven conditions (the same codes): fewer calls at a
+    frame's few pairs, and passes over bytes instead of the masks' wider ones on blocks."""
     conds = (take_vertical, above, lateral, inside, surround, near, t)
     shape = take_vertical.shape
-    if take_vertical.size > _SMALL or any(c.shape != shape for c in conds[1:]):
+    if any(c.shape != shape for c in conds[1:]):
         return _static_decision(*conds, around)
     lut = _STATIC_LUTS.get(around)
     if lut is None:

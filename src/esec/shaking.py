@@ -93,8 +93,8 @@ def feed(zz: Zigzags, x: Floats, h: Floats | float) -> None:
     leg += start
     ended = follows[0] ^ follows[1]  # a leg ended (not the time before the first)
     ended &= turn
-    np.putmask(start, turn, leg - start)
-    np.putmask(longest, ended, np.maximum(longest, leg))
+    np.subtract(leg, start, out=start, where=turn)
+    np.maximum(longest, leg, out=longest, where=ended)
     twice |= once & ended
     once |= ended
     # The other greatest value is followed from now on, starting at this sample.
