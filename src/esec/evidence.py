@@ -375,12 +375,16 @@ def _shaking(seen: Floats, step: int, samples: int, rows: int, tol: _Tol,
     return out
 
 
-def _moves_events(norm: Floats, tol: _Tol, visible: Bools, stop: Floats | None = None
+def _moves_events(norm: Floats, tol: _Tol, visible: Bools | None, stop: Floats | None = None
                   ) -> tuple[Bools, Bools]:
     """Start and stop of "moves" from how far an object's centre went over its window
-    (``norm``) and, with a stop window, over that shorter window (``stop``)."""
-    on = (norm > tol.move_on) & visible
-    off = ~(norm >= tol.move_off) | ~visible  # NaN (just appeared) stops
+    (``norm``) and, with a stop window, over that shorter window (``stop``); ``visible``
+    ``None``: every object seen (the stream's common frame: two passes fewer)."""
+    on = norm > tol.move_on
+    off = ~(norm >= tol.move_off)  # NaN (just appeared) stops
+    if visible is not None:
+        on &= visible
+        off |= ~visible
     if stop is not None:
         # Still over the stop window: stopped, whatever the longer window still holds.
         stopped = stop <= tol.move_stop
@@ -553,7 +557,8 @@ def _unpack_step(x: npt.NDArray[np.intp]) -> tuple[Codes, Codes, Codes]:
 
 
 def _unpack(x: npt.NDArray[np.int16]) -> tuple[Codes, Codes, Codes]:
-    return _UNPACK[0][x], _UNPACK[1][x], _UNPACK[2][x]
+    idx = x.astype(np.intp)  # converted once, not by each of the three lookups
+    return _UNPACK[0].take(idx), _UNPACK[1].take(idx), _UNPACK[2].take(idx)
 
 
 _X_PACKED: Final = np.int16(((int(Symbol.X) * _PACK) + int(Symbol.X)) * _PACK + int(Symbol.X))
@@ -1303,18 +1308,28 @@ class RobustTracker:
             # The bound reads a box's centre and half diagonal only: their changes since
             # the frame before add up, per object, to how far it may have gone.
             travel, allowed = self._travel, self._allowed
-            unsafe = []
-            for o in moved.tolist():
-                lx, ly, lz, hx, hy, hz = smooth[o].tolist()
-                ex, ey, ez = hx - lx, hy - ly, hz - lz
-                half_o = 0.5 * math.sqrt(ex * ex + ey * ey + ez * ez)
-                cx, cy, cz = cen[o].tolist()
-                px, py, pz = self._bound_cen[o].tolist()
-                dx, dy, dz = cx - px, cy - py, cz - pz
-                travel[o] += math.sqrt(dx * dx + dy * dy + dz * dz) + abs(half_o - self._half[o])
-                self._half[o] = half_o
-                if not travel[o] < allowed[o]:  # (NaN: not seen, never within)
-                    unsafe.append(o)
+            unsafe: list[int] = []
+            if moved.size <= 2:  # (a hand and what it pushes: fewer calls one by one)
+                for o in moved.tolist():
+                    lx, ly, lz, hx, hy, hz = smooth[o].tolist()
+                    ex, ey, ez = hx - lx, hy - ly, hz - lz
+                    half_o = 0.5 * math.sqrt(ex * ex + ey * ey + ez * ez)
+                    cx, cy, cz = cen[o].tolist()
+                    px, py, pz = self._bound_cen[o].tolist()
+                    dx, dy, dz = cx - px, cy - py, cz - pz
+                    travel[o] += (math.sqrt(dx * dx + dy * dy + dz * dz)
+                                  + abs(half_o - self._half[o]))
+                    self._half[o] = half_o
+                    if not travel[o] < allowed[o]:  # (NaN: not seen, never within)
+                        unsafe.append(o)
+            else:  # the same numbers for many (a tracker's jitter moves every box)
+                box = smooth.take(moved, axis=0)
+                half_m = 0.5 * _norm(box[:, 3:] - box[:, :3])
+                step = _norm(cen.take(moved, axis=0) - self._bound_cen.take(moved, axis=0))
+                step += np.abs(half_m - self._half.take(moved))
+                self._half[moved] = half_m
+                travel[moved] += step
+                unsafe = moved[~(travel.take(moved) < allowed.take(moved))].tolist()
             self._bound_boxes, self._bound_cen = smooth, cen
             if not unsafe:
                 return self._bound_c
@@ -1482,10 +1497,10 @@ class RobustTracker:
             if self.stop:
                 back = np.maximum(max(f - self.stop, 0), self._starts) % w
                 stop = _norm(cen - self._centre_ring[back, self._objs])
-        mov_on, mov_off = _moves_events(moved, tol_m, v, stop)
+        mov_on, mov_off = _moves_events(moved, tol_m, None if v_all else v, stop)
         self._moving = mov_on | (self._moving & ~mov_off)
         if self._fine:
-            c_on, c_off = _moves_events(norms[0], tol, v)
+            c_on, c_off = _moves_events(norms[0], tol, None if v_all else v)
             self._moving_c = c_on | (self._moving_c & ~c_off)
         else:
             self._moving_c = self._moving
@@ -1525,12 +1540,12 @@ class RobustTracker:
         # both ends of the pairs, one difference for the centre offset and the
         # displacements'.
         table = np.concatenate((smooth.T, cen.T, disp[0].T))
-        rows = table.take(pc.T, axis=1)  # (12, 2, pairs)
-        ab = rows[:6]  # the planes (6, 2, pairs) of the two boxes
+        ends = table.take(pc.T, axis=1)  # (12, 2, pairs)
+        ab = ends[:6]  # the planes (6, 2, pairs) of the two boxes
         now_i, now_j = ab[:, 0], ab[:, 1]
         ov = _overlap(now_i, now_j)
         gap = _gap(ov)
-        diff = rows[6:, 0] - rows[6:, 1]
+        diff = ends[6:, 0] - ends[6:, 1]
         off, dd = diff[:3], diff[3:]
         row_w, row_r = first_w % w, first_r % w
         if one_row and self._ring_has(row_r, c):
