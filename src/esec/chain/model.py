@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from esec.errors import ChainError
+from esec.frozen import FrozenMap
 from esec.symbols import Aspect, Symbol, allowed, spell
 
 #: The five fundamental roles as the row labels spell them (thesis §4.3, Table 1).
@@ -111,7 +112,7 @@ class Chain:
             )
         object.__setattr__(self, "frames", frames)
         object.__setattr__(self, "accepted_frames", accepted)
-        object.__setattr__(self, "roles", dict(self.roles))
+        object.__setattr__(self, "roles", FrozenMap(self.roles))
         openings = []
         for o in self.openings:
             sym = np.asarray(o[2]).astype(np.int8, copy=True)
@@ -123,6 +124,12 @@ class Chain:
             sym.setflags(write=False)
             openings.append(Opening(int(o[0]), int(o[1]), sym))
         object.__setattr__(self, "openings", tuple(openings))
+
+    def __repr__(self) -> str:
+        # A summary; to_table() prints the matrix as the thesis lays it out.
+        roles = {k: v for k, v in self.roles.items() if v is not None}
+        return (f"Chain({self.name!r}: {self.kind}, {self.n_columns} columns, frames "
+                f"{self.frames[:1]}..{self.frames[-1:]}, roles {roles})")
 
     @property
     def n_columns(self) -> int:

@@ -4,7 +4,6 @@ actions from recordings (thesis §4.9, §4.10, §5.3-5.4; chapter 5)."""
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -51,21 +50,15 @@ F = Callable[..., Any]
 
 
 def _query(path: str, params: Params, source: Source, strict: bool) -> Any:
-    from esec.learn.samples import sample_from_recording
+    from esec.learn.samples import query_from_recording
 
     if source.fmt == "maniac-graph":
         from esec.keyframes import sample_from_graph
         from esec.readers.maniac_graph import read_keyframe_graph
 
         return sample_from_graph(read_keyframe_graph(path, label="unlabelled"), params)
-    if source.fmt:
-        # A query's label is never used; "?" is not a valid label.
-        rec = replace(source.recording(path, params)[1], label="unlabelled")
-    else:
-        rec = read_checked(path, strict)
-    if rec.label is None:
-        rec = replace(rec, label="unlabelled")
-    return sample_from_recording(rec, params)
+    rec = source.recording(path, params)[1] if source.fmt else read_checked(path, strict)
+    return query_from_recording(rec, params)
 
 
 def _recogniser_options(f: F) -> F:
@@ -140,21 +133,6 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
     return 2 if failed else 0
 
 
-def _trajectory(p: Any) -> list[dict[str, Any]]:
-    """The belief after every column: frame, column, the answer then ("not yet", a class,
-    "unknown"), the running best guess, the probability (calibrated rule) and prefix
-    similarity per class."""
-    return [{
-        "frame": b.frame,
-        "column": b.columns,
-        "answer": b.answer,
-        "label": b.label,
-        "probabilities": (None if b.probabilities is None
-                          else {k: round(v, 6) for k, v in b.probabilities.items()}),
-        "scores": {k: round(v, 4) for k, v in b.scores.items()},
-    } for b in p.beliefs]
-
-
 @click.command("predict", short_help="predict recordings' actions online, as early as possible")
 @click.argument("recordings", nargs=-1, required=True, metavar="RECORDING...")
 @_recogniser_options
@@ -198,23 +176,12 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
                                  failed):
             p = model.predict_early(s)
             why[path] = _why_unknown(p, getattr(model.predictor_, "floors_", None))
-            docs.append({
-                "file": path,
-                "label": p.label,
-                "decision_frame": p.decision_frame,
-                "decision_column": p.decision_column,
-                "prediction_power": round(p.prediction_power, 4),
-                "event_prediction_power": round(p.event_prediction_power, 4),
-                "stable_from_frame": p.stable_from_frame,
-                "rule": p.rule,
-                "withdrawn": None if p.withdrawn is None else p.withdrawn.label,
-                "prediction_rule": rule,
-                "belief_threshold": None if cal is None else cal.threshold,
-                "target_precision": target_precision if cal is not None else None,
-                "first_frame": s.first,
-                "last_frame": s.last,
-                "trajectory": _trajectory(p),
-            })
+            doc: dict[str, Any] = {"file": path}
+            for key, value in p.to_dict().items():
+                doc[key] = value
+                if key == "belief_threshold":  # the command's setting, after the threshold
+                    doc["target_precision"] = target_precision if cal is not None else None
+            docs.append(doc)
     if not docs:
         return 2  # every file failed: its error lines are the whole answer
     if as_json:
@@ -260,7 +227,8 @@ def _why_unknown(p: Prediction, floors: dict[str, float] | None) -> str:
 def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
                     library: bool, library_dir: str | None, ground_truth: str | None,
                     tuning: Tuning, workers: int | None, as_json: bool,
-                    source: Source) -> int:
+                    source: Source, rule: str, target_precision: float,
+                    alignment: str) -> int:
     """A folder of takes: the episodes of every take, their accuracy and prediction power
     per true class; without a model, leave-one-take-out on the takes' ground truth."""
     from esec.episodes import evaluation_from_results, results_from_takes
@@ -289,17 +257,21 @@ def _evaluate_takes(dataset: str | None, train: str | None, test: str | None,
         loto = not train and not library and not library_dir
         model = None if loto else chain_model(
             False, "none", params,
-            training_samples(train, library, library_dir, params, workers), rule="thesis",
-            alignment="position")
+            training_samples(train, library, library_dir, params, workers), rule=rule,
+            target_precision=target_precision, alignment=alignment)
         results = results_from_takes(takes, model, params=params,
-                                     exclude_other_hand=source.exclude_other_hand)
+                                     exclude_other_hand=source.exclude_other_hand,
+                                     rule=rule, alignment=alignment,
+                                     target_precision=target_precision)
     ev = evaluation_from_results(results)
     setup = ("leave-one-take-out (trained on the other takes' ground-truth episodes)" if loto
              else "trained on " + " and ".join(
                  ([f"--train {train}"] if train else [])
                  + (["the theoretical library"] if library else [])
                  + ([f"--library-dir {library_dir}"] if library_dir else [])))
-    doc: dict[str, Any] = {"takes": len(folders), "setup": setup, **ev.to_dict()}
+    setup += f"; rule {rule}, alignment {alignment}"
+    doc: dict[str, Any] = {"takes": len(folders), "setup": setup, **ev.to_dict(),
+                           "recordings": [r.to_test_dict() for r in results]}
     if as_json:
         emit_json(doc, fractions=True)
     else:
@@ -352,7 +324,7 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
     power P_F (thesis eq. 7) per class and, under the calibrated rule (default), the
     earliness/accuracy curve over belief thresholds with the fitted operating point
     (--plot FILE draws it). With --from kit-bimanual, DATASET is a folder of takes
-    evaluated episode by episode against --ground-truth (thesis' rule). JSON: every share
+    evaluated episode by episode against --ground-truth. JSON: every share
     is a fraction; "recordings" lists each test recording's result."""
     import esec.baselines  # noqa: F401  (registers the "hmm" method)
 
@@ -360,12 +332,13 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
     if source.fmt and not graphs:
         for name, opt in (("cv", "--cv"), ("train_fraction", "--train-fraction"),
                           ("seed", "--seed"), ("method", "--method"), ("denoise", "--denoise"),
-                          ("report", "--report"), ("plot", "--plot"), ("rule", "--rule"),
-                          ("target_precision", "--target-precision"),
-                          ("alignment", "--alignment")):
+                          ("report", "--report"), ("plot", "--plot")):
             fail_unless_applies(given(name), opt, False, "without --from")
+        fail_unless_applies(given("target_precision"), "--target-precision",
+                            rule == "calibrated", "with --rule calibrated")
         return _evaluate_takes(dataset, train, test, library, library_dir, ground_truth,
-                               tuning, workers, as_json, source)
+                               tuning, workers, as_json, source, rule, target_precision,
+                               alignment)
     for name, opt in (("ground_truth", "--ground-truth"), ("library", "--library"),
                       ("library_dir", "--library-dir")):
         fail_unless_applies(given(name), opt, False, "with --from kit-bimanual")

@@ -13,11 +13,11 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from types import MappingProxyType
 
 import numpy as np
 
 from esec.errors import RecordingError
+from esec.frozen import FrozenMap
 from esec.geometry import Up
 from esec.recording.objects import _PYTHON, BoolArray, FloatArray, ObjectInfo, Role
 from esec.recording.validate import (
@@ -83,7 +83,7 @@ class Frame:
         object.__setattr__(self, "visible", visible)
         object.__setattr__(self, "cubes", cubes)
         if self.points is not None:
-            object.__setattr__(self, "points", MappingProxyType(dict(self.points)))
+            object.__setattr__(self, "points", FrozenMap(dict(self.points)))
 
     @property
     def n_objects(self) -> int:
@@ -122,7 +122,7 @@ class Recording:
         _check_objects(objects, src)
         object.__setattr__(self, "objects", objects)
         object.__setattr__(
-            self, "_index", MappingProxyType({o.id: i for i, o in enumerate(objects)})
+            self, "_index", FrozenMap({o.id: i for i, o in enumerate(objects)})
         )
         n = len(objects)
         _check_header(self.fps, self.units, self.up, self.label, src)
@@ -143,7 +143,7 @@ class Recording:
             raise RecordingError(
                 src,
                 f"times[{f}]",
-                f"time {times[f]!r} is not after times[{f - 1}] = {times[f - 1]!r}; "
+                f"time {float(times[f])!r} is not after times[{f - 1}] = {float(times[f - 1])!r}; "
                 "expected strictly increasing times",
             )
         n_frames = times.shape[0]
@@ -198,6 +198,13 @@ class Recording:
     @property
     def ids(self) -> tuple[str, ...]:
         return tuple(o.id for o in self.objects)
+
+    def __repr__(self) -> str:
+        # A summary: the default repr prints every array (kilobytes per recording).
+        ids = ", ".join(self.ids[:6]) + (", ..." if len(self.ids) > 6 else "")
+        return (f"Recording({self.source!r}: {self.n_frames} frames at {self.fps:g} fps, "
+                f"{len(self.ids)} objects ({ids}), units {self.units}, up {self.up}, "
+                f"label {self.label!r})")
 
     def index(self, id: str) -> int:
         """Position of the object ``id`` in :attr:`objects`; an unknown id is an error."""
