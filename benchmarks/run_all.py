@@ -313,12 +313,22 @@ frames, alternately, load 2.6-2.9).
   dynamic) triple and the contact states: about forty numpy calls instead of the
   expressions' hundred and twenty. Cluttered scenes: the centre bound is redone only for the
   pairs of objects that moved (when one object moved, the hand among resting objects,
-  from its partners' rows and the half diagonals kept per object), and once the same pairs
-  have been computed for longer than the minimum duration and the trend window with every
-  object seen, only their entries of the states, the minimum duration and the accepted
-  triples are written (the others would be written as they are), and the codes are
+  from its partners' rows and the half diagonals kept per object), and only once such an
+  object has gone, centre and half diagonal added up, a quarter of the distance between
+  the two sides of the bound of one of its pairs (`RobustTracker._allow`: a hand moving a
+  centimetre a frame redoes it about one frame in ten); once the same pairs have been
+  computed for longer than the minimum duration and the trend window with every object
+  seen, their states, minimum durations and accepted triples are kept apart (written back
+  when that ends; the others' entries would be written as they are), and the codes are
   unpacked from the accepted triples in one lookup each. Codes and chains are
   bit-identical to the straightforward form (batch and stream, every profile).
+- Robust batch (`evidence.robust_relations`): blocks of 2^15 pair-frames; the trend
+  rule's window extremes only over the pairs whose rate test passes somewhere in the
+  block; the movement ranges, when every visible run starts at frame 0, by the centres'
+  planes shifted by each lag instead of a gather; the static decision of conditions of
+  one shape (stream and blocks) by its table of the 128 combinations of its seven
+  conditions (passes over bytes; the stream's 19-bit table of `static_bits` is three
+  times slower than `static_from_planes` at a block's size).
 - Shaking test (`esec.shaking`, the robust profile's trend rule): one state machine per
   zigzag (the greatest sample and the greatest negative since its leg began, the leg's
   start, the longest leg, four flags), fed one sample at a time with a handful of numpy
