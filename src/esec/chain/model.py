@@ -128,8 +128,9 @@ class Chain:
     def __repr__(self) -> str:
         # A summary; to_table() prints the matrix as the thesis lays it out.
         roles = {k: v for k, v in self.roles.items() if v is not None}
-        return (f"Chain({self.name!r}: {self.kind}, {self.n_columns} columns, frames "
-                f"{self.frames[:1]}..{self.frames[-1:]}, roles {roles})")
+        span = f", frames {self.frames[0]}-{self.frames[-1]}" if self.frames else ""
+        return (f"Chain({self.name!r}: {self.kind}, {self.n_columns} columns{span}, "
+                f"roles {roles})")
 
     @property
     def n_columns(self) -> int:
