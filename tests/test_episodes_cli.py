@@ -183,7 +183,8 @@ def test_convert_without_hand_gives_the_chain_extract_from_gives(
 def test_wrong_options_are_errors(data: Path, capsys: pytest.CaptureFixture[str]) -> None:
     take = data / "takes" / "subject_1" / "take_0"
     assert main(["extract", str(take), "--from", "kit-bimanual", "--hand", "third"]) == 2
-    assert "--hand 'third'" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--hand 'third'" in err and len(err.splitlines()) == 1  # no repair notes
     assert main(["convert", str(take), "--from", "kit-bimanual", "--episodes",
                  "--out", "x"]) == 2
     assert "--ground-truth" in capsys.readouterr().err

@@ -655,11 +655,10 @@ class Source:
         from esec.episodes import recording_of_take
 
         take = self.take(path, params)
+        hid = self.hand_id(take, params)  # a wrong --hand: its one error line, no notes
         if repairs:
             report_repairs([take])
-        self.hand_id(take, params)  # a wrong --hand names the option
-        return take, recording_of_take(take, self.hand,
-                                       exclude_other_hand=self.exclude_other_hand,
+        return take, recording_of_take(take, hid, exclude_other_hand=self.exclude_other_hand,
                                        params=params)
 
 
