@@ -308,3 +308,16 @@ def test_every_command_reading_takes_notes_the_readers_repairs(
     lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("esec: note:")]
     assert lines and all(ln.endswith(" of 2 takes)") for ln in lines)
     assert len(lines) == len(set(lines))
+
+
+def test_classify_and_predict_of_a_take_say_which_hand(
+        data: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    take = data / "takes" / "subject_1" / "take_0"
+    for side in ("right", "left"):
+        assert main(["classify", str(take), "--from", "kit-bimanual", "--hand", side,
+                     "--library", "--json"]) == 0
+        (row,) = json.loads(capsys.readouterr().out)
+        assert row["hand"] == f"{side}_hand"
+        assert main(["predict", str(take), "--from", "kit-bimanual", "--hand", side,
+                     "--library", "--rule", "thesis"]) == 0
+        assert capsys.readouterr().out.startswith(f"{take} [hand {side}_hand]: ")

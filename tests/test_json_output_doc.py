@@ -47,11 +47,16 @@ def _numbers(value: Any) -> list[float]:
     return []
 
 
+#: Keys documented as given only for takes read with ``--from`` (tests/test_episodes_cli.py
+#: checks them there); these tests read recording files.
+ONLY_WITH_FROM = {"hand"}
+
+
 def _check(rows: list[dict[str, Any]], table: dict[str, str]) -> None:
     printed = {k for row in rows for k in row}
-    assert printed == set(table), (printed ^ set(table))
+    assert printed == set(table) - ONLY_WITH_FROM, (printed ^ set(table))
     for key, unit in table.items():
-        if unit == "fraction":
+        if unit == "fraction" and key not in ONLY_WITH_FROM:
             values = [x for row in rows for x in _numbers(row[key])]
             assert values, key
             assert all(0.0 <= x <= 1.0 for x in values), (key, values)

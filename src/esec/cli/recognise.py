@@ -3,7 +3,7 @@ actions from recordings (thesis §4.9, §4.10, §5.3-5.4; chapter 5)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -48,6 +48,16 @@ if TYPE_CHECKING:  # the CLI imports the learner only when a command runs
 __all__ = ["register"]
 
 F = Callable[..., Any]
+
+
+def _hand_of(sample: Any, source: Source) -> dict[str, Any]:
+    """``{"hand": id}`` for a take read with --from (which hand its chain follows), else
+    nothing: a recording file declares or infers its own."""
+    return {"hand": sample.chain.roles.get("hand")} if source.fmt else {}
+
+
+def _named(row: Mapping[str, Any]) -> str:
+    return str(row["file"]) + (f" [hand {row['hand']}]" if row.get("hand") else "")
 
 
 def _query(path: str, params: Params, source: Source, strict: bool) -> Any:
@@ -116,6 +126,7 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
             result = model.classification(query)
             out.append({
                 "file": path,
+                **_hand_of(query, source),
                 "label": result.label,
                 "similarity": round(result.similarity, 4),
                 "scores": {k: round(v, 4) for k, v in result.scores.items()},
@@ -130,7 +141,7 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
             rest = sorted(((v, k) for k, v in row["scores"].items() if k != row["label"]),
                           reverse=True)
             nxt = f"; next {rest[0][1]} {rest[0][0]:.1f}%" if rest else ""
-            print(f"{row['file']}: {row['label']} ({row['similarity']:.1f}% similar{nxt})")
+            print(f"{_named(row)}: {row['label']} ({row['similarity']:.1f}% similar{nxt})")
     return 2 if failed else 0
 
 
@@ -177,7 +188,7 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
                                  failed):
             p = model.predict_early(s)
             why[path] = _why_unknown(p, getattr(model.predictor_, "floors_", None))
-            doc: dict[str, Any] = {"file": path}
+            doc: dict[str, Any] = {"file": path, **_hand_of(s, source)}
             for key, value in p.to_dict().items():
                 doc[key] = value
                 if key == "belief_threshold":  # the command's setting, after the threshold
@@ -209,7 +220,7 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
         stable = (f"stable from frame {d['stable_from_frame']}" if last == d["label"]
                   else f"the running guess ended on {last}" if last else "no event column")
         print(
-            f"{d['file']}: {d['label']} at frame {d['decision_frame']} (event column "
+            f"{_named(d)}: {d['label']} at frame {d['decision_frame']} (event column "
             f"{d['decision_column']}, {how}{why[d['file']]}); prediction power "
             f"{d['prediction_power']:.1f}%; {stable}"
         )
