@@ -374,14 +374,17 @@ def episode_recording(
 def hand_of_take(take: Take, hand: str | None = None, params: Params | None = None) -> str:
     """The object id of ``hand`` in ``take``: a side ("right", "left"; the take's named
     hands, or the ones inferred) or an object id; by default the right hand (the first
-    hand found where none is named right), as every command that reads a take."""
-    hands = hands_of_take(take, params)
+    hand found where none is named right), as every command that reads a take. A named
+    side or an object id is taken as it is: only the default infers a hand."""
+    if hand is not None and hand in take.hands:
+        return take.hands[hand]
+    if hand is not None and hand in take.recording.ids:
+        return hand
+    hands = hands_of_take(take, params)  # an extraction where the reader named no hand
     if hand is None:
         return hands.get("right", next(iter(hands.values())))
     if hand in hands:
         return hands[hand]
-    if hand in take.recording.ids:
-        return hand
     raise ParameterError(
         f"hand {hand!r}: expected {', '.join(hands)} or an object id of {take.source} "
         f"({', '.join(take.recording.ids)})"

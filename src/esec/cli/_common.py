@@ -12,7 +12,6 @@ from __future__ import annotations
 import contextlib
 import functools
 import json
-import re
 import sys
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -92,13 +91,10 @@ def report_repairs(takes: Sequence[Any]) -> None:
         for n in takes[0].notes:
             print(f"esec: note: {takes[0].source}: {one_line(n)}", file=sys.stderr)
         return
-    counts: dict[str, int] = {}
-    for take in takes:
-        for n in take.notes:
-            key = re.sub(r"\d+(\.\d+)?", "N", one_line(n))
-            counts[key] = counts.get(key, 0) + 1
-    for key, k in sorted(counts.items()):
-        print(f"esec: note: {key} ({k} of {len(takes)} takes)", file=sys.stderr)
+    from esec.readers.take import repairs_over_takes
+
+    for key, k in sorted(repairs_over_takes(takes).items()):
+        print(f"esec: note: {one_line(key)} ({k} of {len(takes)} takes)", file=sys.stderr)
 
 
 def each_file(paths: Sequence[str], work: Callable[[str], T],

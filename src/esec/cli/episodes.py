@@ -86,7 +86,7 @@ def episodes(take: str, ground_truth: str | None, train: str | None, library: bo
             if late:
                 warn(late)
         use_library = library or not (train or library_dir)
-        if use_library and not (train or library_dir) and not given("rule"):
+        if not (train or library_dir) and not given("rule"):
             rule = "thesis"  # stated below; --rule calibrated with the library is an error
         fail_unless_applies(given("target_precision"), "--target-precision",
                             rule == "calibrated", "with --rule calibrated")

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -11,7 +12,7 @@ import numpy.typing as npt
 from esec.ground import Ground
 from esec.recording import Recording
 
-__all__ = ["Take"]
+__all__ = ["Take", "repairs_over_takes"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,3 +59,14 @@ class Take:
             lines.append(f"ground: {self.ground.how}")
         lines.extend(f"note: {n}" for n in self.notes)
         return "\n".join(lines)
+
+
+def repairs_over_takes(takes: Sequence[Take]) -> dict[str, int]:
+    """Each repair the reader made (``Take.notes``) with the number of takes it was made
+    in, the numbers in it read as N: the same repair in several takes is one entry."""
+    counts: dict[str, int] = {}
+    for take in takes:
+        for note in take.notes:
+            key = re.sub(r"\d+", "N", note)
+            counts[key] = counts.get(key, 0) + 1
+    return counts

@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import math
-import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -47,7 +46,7 @@ from esec.readers.kit import (
     read_kit_take,
     truth_episodes,
 )
-from esec.readers.take import Take
+from esec.readers.take import Take, repairs_over_takes
 from esec.recording import Recording
 from esec.relations import centres_from_boxes
 
@@ -81,13 +80,10 @@ def real_kit_report(root: str | Path, gt_root: str | Path, params: Params, profi
     needs 2+ ground-truth episodes per class in the other takes)."""
     folders = kit_take_folders(root)
     takes: list[tuple[Take, dict[str, tuple[TruthSegment, ...]]]] = []
-    notes: dict[str, int] = {}
     for folder in folders:
         take = read_kit_take(folder, params=params)
-        for n in take.notes:
-            key = re.sub(r"\d+", "N", n)  # the same repair in several takes: one line
-            notes[key] = notes.get(key, 0) + 1
         takes.append((take, read_kit_ground_truth(kit_ground_truth_file(gt_root, folder))))
+    notes = repairs_over_takes([t for t, _ in takes])
     ious: dict[str, list[float]] = {}
     onsets: list[float] = []
     releases: list[float] = []
