@@ -589,6 +589,17 @@ def _run_starts(visible: Bools) -> Ints:
     return out
 
 
+def held_frames(visible: Bools, frames: int) -> tuple[Ints, Bools]:
+    """Per frame and object, the frame whose geometry it keeps under :func:`bridge_gaps`
+    (its last visible frame) and whether it counts as visible (seen at most ``frames``
+    frames ago)."""
+    v = np.asarray(visible, dtype=np.bool_)
+    idx = np.arange(v.shape[0])[:, None]
+    last = np.maximum.accumulate(np.where(v, idx, -1), axis=0)
+    ok = (last >= 0) & (idx - last <= max(frames, 0))
+    return np.maximum(last, 0), ok
+
+
 def bridge_gaps(canon: Floats, visible: Bools, frames: int) -> tuple[Floats, Bools]:
     """Drop-outs of at most ``frames`` frames bridged causally: an object missing for up to
     ``frames`` frames keeps its last box and stays visible; a longer absence begins
@@ -596,13 +607,40 @@ def bridge_gaps(canon: Floats, visible: Bools, frames: int) -> tuple[Floats, Boo
     v = np.asarray(visible, dtype=np.bool_)
     if frames <= 0 or v.shape[0] == 0:
         return canon.copy(), v.copy()
-    idx = np.arange(v.shape[0])[:, None]
-    last = np.maximum.accumulate(np.where(v, idx, -1), axis=0)
-    ok = (last >= 0) & (idx - last <= frames)
-    src = np.maximum(last, 0)
+    src, ok = held_frames(v, frames)
     out = np.take_along_axis(canon, src[..., None], axis=0)
     out = np.where(ok[..., None], out, np.nan)
     return out, ok
+
+
+def _held_geometry(
+    boxes: Floats, visible: Bools, frames: int, cubes: Floats | None,
+    points: Mapping[int, Sequence[Floats | None]] | None,
+) -> tuple[Floats, Floats | None, Mapping[int, Sequence[Floats | None]] | None]:
+    """The file boxes (NaN where unseen), oriented cubes and clouds that the exact contact
+    tests read, with every bridged drop-out (:func:`bridge_gaps`) keeping the object's
+    last seen geometry, as its box does."""
+    v = np.asarray(visible, dtype=np.bool_)
+    raw = np.where(v[..., None], boxes, np.nan)
+    if frames <= 0 or v.shape[0] == 0 or bool(np.all(v)):
+        return raw, cubes, points
+    src, ok = held_frames(v, frames)
+    bridged = ok & ~v
+    held = np.take_along_axis(np.asarray(boxes, dtype=np.float64), src[..., None], axis=0)
+    raw = np.where(bridged[..., None], held, raw)
+    if cubes is not None:
+        cu = np.asarray(cubes, dtype=np.float64)
+        cubes = np.where(bridged[..., None], np.take_along_axis(cu, src[..., None], axis=0), cu)
+    if points is not None:
+        held_points: dict[int, Sequence[Floats | None]] = {}
+        for q, seq in points.items():
+            if 0 <= q < v.shape[1] and bool(np.any(bridged[:len(seq), q])):
+                held_points[q] = [seq[int(src[f, q])] if f < v.shape[0] and bridged[f, q]
+                                  else c for f, c in enumerate(seq)]
+            else:
+                held_points[q] = seq
+        points = held_points
+    return raw, cubes, points
 
 
 def _ground_indices(objects: Sequence[_Obj]) -> list[int]:
@@ -680,7 +718,9 @@ def robust_relations(
     sigma, size, exact, est = noise_per_frame(
         raw_canon, raw_vis, fps, p, _ground_indices(objects)
     )
-    bridge = 0 if exact_geometry else p.duration_frames(fps) - 1
+    # Every geometry: a drop-out shorter than the minimum duration can become no event, and
+    # unbridged it would restart the object's motion windows (spec-notes "Drop-outs").
+    bridge = p.duration_frames(fps) - 1
     canon, vis = bridge_gaps(raw_canon, raw_vis, bridge)
     starts = _run_starts(vis)
     i, j = pairs[:, 0], pairs[:, 1]
@@ -743,7 +783,9 @@ def robust_relations(
     state = _Held(*(np.zeros(n_pairs, dtype=np.bool_) for _ in range(3)))
     gc = ma = np.zeros((1, n_pairs), dtype=np.bool_)
     cache = None if points is None else CloudCache()
-    raw = np.where(raw_vis[..., None], boxes, np.nan)
+    raw, cubes, points = (_held_geometry(boxes, raw_vis, bridge, cubes, points)
+                          if exact_geometry else (np.where(raw_vis[..., None], boxes, np.nan),
+                                                  cubes, points))
     cols = np.arange(n_pairs)[None, :]
     carry = max(k, kr)
     reach = np.maximum(np.maximum(np.maximum(tol.leave, tol.hold), tol.far), tol.comove)
@@ -1244,6 +1286,10 @@ class RobustTracker:
         self._clouds = CloudCache()
         self._since = np.full(n, 1 << 30, dtype=np.int64)
         self._held_box = np.full((n, 6), np.nan)
+        # The exact contact tests' geometry of each object's last visible frame (drop-outs).
+        self._held_raw = np.full((n, 6), np.nan)
+        self._held_cube: Floats | None = None
+        self._held_cloud: dict[int, Floats | None] = {}
         self._tols: dict[tuple[float, bool], tuple[_Tol, float]] = {}
         self._coder = _PairCoder(p.around)
         self._quiet: _Quiet | None = None
@@ -1406,6 +1452,34 @@ class RobustTracker:
             np.minimum.at(allowed, self._i.take(k), travel.take(self._i.take(k)) + allowance)
             np.minimum.at(allowed, self._j.take(k), travel.take(self._j.take(k)) + allowance)
 
+    def _hold_geometry(
+        self, seen: Bools, boxes: Floats, cubes: Floats | None,
+        points: Mapping[int, Floats | None] | None, bridged: Bools | None = None,
+    ) -> tuple[Floats, Floats | None, Mapping[int, Floats | None] | None]:
+        """Keep the seen objects' file boxes, cubes and clouds; where ``bridged`` (a drop-out
+        :func:`bridge_gaps` bridges), give back the kept ones instead (batch:
+        :func:`_held_geometry`)."""
+        b = np.asarray(boxes, dtype=np.float64)
+        self._held_raw = np.where(seen[:, None], b, self._held_raw)
+        if cubes is not None:
+            cu = np.asarray(cubes, dtype=np.float64)
+            self._held_cube = (np.where(seen[:, None], cu, self._held_cube)
+                               if self._held_cube is not None else
+                               np.where(seen[:, None], cu, np.nan))
+        if points is not None:
+            for q in np.flatnonzero(seen):
+                if int(q) in points:
+                    self._held_cloud[int(q)] = points[int(q)]
+        if bridged is None or not bridged.any():
+            return b, cubes, points
+        b = np.where(bridged[:, None], self._held_raw, b)
+        if cubes is not None and self._held_cube is not None:
+            cubes = np.where(bridged[:, None], self._held_cube, np.asarray(cubes))
+        if points is not None:
+            points = {**points, **{int(q): self._held_cloud.get(int(q))
+                                   for q in np.flatnonzero(bridged)}}
+        return b, cubes, points
+
     def push(
         self,
         boxes: Floats,
@@ -1427,7 +1501,7 @@ class RobustTracker:
                      if canonical is None else canonical)
         est = self.meter.push(raw_canon, raw_v)
         exact_geometry = cubes is not None or points is not None
-        bridge = 0 if exact_geometry else self._dwell_frames - 1
+        bridge = self._dwell_frames - 1  # every geometry, as in batch
         if np.count_nonzero(raw_v) == raw_v.size:
             # Every object seen: no drop-out to bridge (the masks would keep every row).
             if not self._since_zero:
@@ -1435,6 +1509,8 @@ class RobustTracker:
                 self._since_zero = True
             self._held_box = raw_canon
             v, v_all, canon = self._seen_all, True, raw_canon
+            if exact_geometry:
+                self._hold_geometry(raw_v, boxes, cubes, points)
         else:
             self._since = np.where(raw_v, 0, self._since + 1)
             self._since_zero = False
@@ -1442,6 +1518,10 @@ class RobustTracker:
             v = self._since <= bridge
             v_all = np.count_nonzero(v) == v.size
             canon = np.where(v[:, None], self._held_box, np.nan)
+            if exact_geometry:
+                boxes, cubes, points = self._hold_geometry(raw_v, boxes, cubes, points,
+                                                           v & ~raw_v)
+                raw_v = v
         sig, exact = (est.gap, est.exact) if p.noise_scale > 0 else (0.0, True)
         size = est.size if p.noise_scale > 0 else 0.0
         noisy = (not exact) and not exact_geometry
