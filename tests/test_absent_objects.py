@@ -148,3 +148,31 @@ def test_a_refused_frame_changes_nothing_and_the_stream_goes_on(rec: esec.Record
     online = live.finish()
     assert (online.label, online.decision_frame, online.decision_column) == (
         offline.label, offline.decision_frame, offline.decision_column)
+
+
+@pytest.mark.parametrize("part", [slice(0, 1), slice(6, 10)])  # a centre x, the quaternion
+def test_a_broken_cube_of_a_visible_object_is_one_error_on_both_paths(part: slice) -> None:
+    # A tracker's NaN quaternion for a lost rigid body (newuser6): the stream ignored the
+    # cube (NaN centre) or took it (NaN quaternion) and lost a column without a word.
+    import dataclasses
+
+    lay = esec.simulate_action("lay", 1, fps=30)
+    assert lay.cubes is not None
+    f = 20
+    n = int(np.flatnonzero(~np.all(np.isnan(lay.cubes[f]), axis=-1) & lay.visible[f])[0])
+    cubes = lay.cubes.copy()
+    cubes[f, n, part] = np.nan
+    with pytest.raises(RecordingError) as batch:
+        dataclasses.replace(lay, cubes=cubes)
+    assert batch.value.path == f"cubes[{f}, {n}]"
+    builder = esec.ChainBuilder(lay.objects, lay.fps, lay.up)
+    with pytest.raises(RecordingError) as stream:
+        for g in range(f + 1):
+            builder.push(esec.Frame(float(lay.times[g]), lay.boxes[g], lay.visible[g],
+                                    cubes[g]))
+    assert stream.value.path == f"frame {f}: cubes[{n}]"
+    assert "unit quaternion" in str(stream.value) and "unit quaternion" in str(batch.value)
+    # A row of NaN only is an object without a cube (its box is its geometry).
+    cubes[f, n] = np.nan
+    builder = esec.ChainBuilder(lay.objects, lay.fps, lay.up)
+    builder.push(esec.Frame(float(lay.times[0]), lay.boxes[0], lay.visible[0], cubes[0]))

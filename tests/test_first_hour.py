@@ -50,6 +50,9 @@ def _near_miss(doc: dict[str, Any]) -> dict[str, Any]:
      [("up", "declared '+z'"), ("up", "is up '+y'?")]),
     ("fps 20, frames 1/10 s apart", put_on_top_doc(fps=20.0),
      [("fps", "fps 20 means frames 0.05 s apart, but frame times are 0.1 s apart")]),
+    # A 12 Hz label on a 10 Hz capture (cf. 100 Hz on 120 Hz motion capture, newuser6).
+    ("fps 12, frames 1/10 s apart", put_on_top_doc(fps=12.0),
+     [("fps", "fps 12 means frames 0.08333 s apart, but frame times are 0.1 s apart")]),
     ("times in milliseconds", put_on_top_doc(time_scale=1000.0),
      [("frames[].t", "look like milliseconds")]),
     ("near-miss field names", _near_miss(put_on_top_doc()),

@@ -31,7 +31,7 @@ from esec.errors import ChainError, ParameterError, RecordingError
 from esec.params import Params, default_params
 from esec.recording.model import Frame
 from esec.recording.objects import ObjectLike, objects_with_roles
-from esec.recording.validate import check_finite_boxes
+from esec.recording.validate import check_finite_boxes, check_frame_cubes
 from esec.relations import RelationTracker, converse
 from esec.roles import (
     RoleAssignment,
@@ -421,6 +421,7 @@ class ChainBuilder:
         t = check_frame_time(f.time, self._last_time, self._core.frame_count)
         if f.n_objects == len(self._ids):  # (a wrong count is the tracker's error below)
             check_finite_boxes(f.boxes, f.visible, self._ids, "<stream>", self._core.frame_count)
+            check_frame_cubes(f.cubes, f.visible, "<stream>", self._core.frame_count)
         rel = self._tracker.push(f.boxes, f.visible, f.cubes, f.points)
         # Only a frame that passed every check advances the stream: after a refused frame
         # the caller may push a corrected one (or the next) as if it had never come.

@@ -28,6 +28,7 @@ from esec.recording.validate import (
     _check_time_values,
     _float_array,
     _freeze_points,
+    cube_rows,
 )
 
 
@@ -168,7 +169,7 @@ class Recording:
                 raise RecordingError(
                     src, "cubes", f"expected shape {(n_frames, n, 10)} or None, got {cubes.shape}"
                 )
-            has = ~np.isnan(cubes[..., 0])
+            has = cube_rows(cubes)
             if np.any(has & ~visible):
                 f, i = (int(v) for v in np.argwhere(has & ~visible)[0])
                 raise RecordingError(

@@ -38,8 +38,9 @@ __all__ = [
 MILLIMETRE_SIZE: Final = 5.0
 #: Resting objects' lowest points agree within this share of their median size.
 SUPPORT_TOLERANCE: Final = 0.15
-#: Frame steps within this factor of 1/fps agree with fps.
-FPS_FACTOR: Final = 1.5
+#: Frame steps within this factor of 1/fps agree with fps (the median step: dropped or
+#: duplicated frames do not move it; 1.5 let a 100 Hz label on a 120 Hz capture pass).
+FPS_FACTOR: Final = 1.1
 
 #: The known fields at each level of the format (docs/recording-format.md).
 _FIELDS: Final[dict[str, tuple[str, ...]]] = {

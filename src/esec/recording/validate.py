@@ -291,8 +291,29 @@ def _quat_norm(quat: FloatArray) -> tuple[FloatArray, FloatArray]:
     return scale, np.linalg.norm(quat / safe, axis=-1, keepdims=True)
 
 
-def _check_cube_values(cubes: FloatArray, has: BoolArray, file: str) -> None:
-    """Finite cubes with positive sizes and unit quaternions."""
+def cube_rows(cubes: FloatArray) -> BoolArray:
+    """Where an object has a cube: a row with any number in it (a row of NaN only is a
+    box-only object or an absent one; a row NaN in part is a broken cube, an error)."""
+    out: BoolArray = ~np.all(np.isnan(cubes), axis=-1)
+    return out
+
+
+def check_frame_cubes(cubes: FloatArray | None, visible: BoolArray, file: str,
+                      frame: int) -> None:
+    """The cubes of one streamed frame ``(N, 10)`` under the rule of a recording's: each
+    visible object's cube has a finite centre, a positive size and a unit quaternion
+    (a tracker's NaN quaternion for a lost rigid body is an error, not a cube ignored)."""
+    if cubes is None:
+        return
+    has = cube_rows(cubes) & visible
+    if np.any(has):
+        _check_cube_values(cubes[None], has[None], file, frame)
+
+
+def _check_cube_values(cubes: FloatArray, has: BoolArray, file: str,
+                       frame: int | None = None) -> None:
+    """Finite cubes with positive sizes and unit quaternions (``frame``: the index of a
+    streamed frame, ``cubes (1, N, 10)``)."""
     c = cubes[has]
     where = np.argwhere(has)
     _check_magnitude(cubes[..., :6], has[..., None], file, "cubes")
@@ -305,7 +326,7 @@ def _check_cube_values(cubes: FloatArray, has: BoolArray, file: str) -> None:
         f, n = (int(v) for v in where[int(np.flatnonzero(bad)[0])])
         raise RecordingError(
             file,
-            f"cubes[{f}, {n}]",
+            f"cubes[{f}, {n}]" if frame is None else f"frame {frame}: cubes[{n}]",
             "expected finite centre, positive size and a unit quaternion, got "
             f"{cubes[f, n].tolist()}",
         )
