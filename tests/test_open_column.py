@@ -269,3 +269,33 @@ def test_the_open_column_is_a_parameter_of_the_predictor() -> None:
         OnlinePredictor(open_column="yes").fit(TRAIN, LABELS)  # type: ignore[arg-type]
     model = OnlinePredictor(n_splits=3, open_column=False).fit(TRAIN, LABELS)
     assert model.calibration_ is not None and not model.calibration_.open_column
+
+
+def test_the_curve_replays_the_rule_that_decides(robust: tuple[Any, list[Any]]) -> None:
+    # evaluate's earliness/accuracy curve replays each prediction at other thresholds; at
+    # the fitted threshold it must be the prediction itself, decisions on open columns
+    # included (newuser6: the curve left them out, and read half the P_F of its own
+    # operating point).
+    from esec.learn.evaluate import outcomes_of_prediction
+
+    method, test = robust
+    params = PROFILES["robust"]
+    on_open = 0
+    for rec in test:
+        p = method.predict_early(sample_from_recording(rec, params))
+        cal = p.calibration
+        assert cal is not None and cal.open_column
+        assert all(b.provisional for b in p.openings) and p.openings
+        states = p.states()
+        assert len(states) == len(p.beliefs) + len(p.openings)
+        assert [b.columns for b in states] == sorted(b.columns for b in states)
+        outcomes = outcomes_of_prediction(p, rec.label, [cal.threshold])
+        assert outcomes is not None
+        right, early, power = outcomes[0]
+        assert right == (p.label == rec.label)
+        if p.rule == "belief":
+            assert early and power == pytest.approx(p.prediction_power)
+            on_open += p.decision_frame in {b.frame for b in p.openings}
+        elif p.rule in ("end", "floor"):
+            assert not early
+    assert on_open  # some were decided on an open column, which the old replay missed

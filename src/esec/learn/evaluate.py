@@ -155,20 +155,23 @@ def outcomes_of_prediction(p: Prediction, true_label: str,
         return None
     if not p.beliefs:
         return tuple((False, False, 0.0) for _ in thresholds)
+    # Every state the rule judged, the provisional (open) columns included: the replay at
+    # the fitted threshold is the prediction itself.
+    states = p.states()
     classes = list(p.beliefs[0].scores)
-    scores = np.array([[b.scores[c] for c in classes] for b in p.beliefs])
-    probs = np.array([[(b.probabilities or {})[c] for c in classes] for b in p.beliefs])
+    scores = np.array([[b.scores[c] for c in classes] for b in states])
+    probs = np.array([[(b.probabilities or {})[c] for c in classes] for b in states])
     end = (None if p.end_scores is None
            else np.array([p.end_scores[c] for c in classes], dtype=np.float64))
     rows, labels = outcomes_over_thresholds(probs, scores, np.asarray(cal.floors), thresholds,
                                             margin=cal.withdraw_margin, end=end,
                                             decision=cal.decision)
     out = []
-    n = len(p.beliefs)
+    n = len(states)
     for row, lab in zip(rows, labels, strict=True):
         early = bool(row < n)
         answer = "unknown" if lab < 0 else classes[int(lab)]
-        power = (prediction_power(p.beliefs[int(row)].frame, p.first_frame, p.last_frame)
+        power = (prediction_power(states[int(row)].frame, p.first_frame, p.last_frame)
                  if early else 0.0)
         out.append((answer == true_label, early, power))
     return tuple(out)

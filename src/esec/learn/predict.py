@@ -122,6 +122,9 @@ class Belief:
     decided: bool
     probabilities: dict[str, float] | None = None  # None under the thesis' rule
     answer: str = NOT_YET
+    #: Judged on a provisional column (an event still settling, ``docs/spec-notes.md``,
+    #: "The open column"): ``columns`` counts it, ``frame`` is the frame it opened.
+    provisional: bool = False
 
 
 @dataclass(frozen=True)
@@ -175,6 +178,8 @@ class Prediction:
     - ``end_scores``: under the calibrated rule, per class the similarity of the whole
       chain (percent, both ends aligned) that the end of the observation is judged by;
       None under the thesis' rule.
+    - ``openings``: the beliefs on provisional columns (the open column), which the
+      calibrated rule judges too; :meth:`states` gives all beliefs in the rule's order.
     """
 
     label: str
@@ -192,6 +197,20 @@ class Prediction:
     calibration: Calibration | None = None  # the calibrated rule's fitted parameters
     withdrawn: Decision | None = None  # the early decision withdrawn at the end, if any
     end_scores: dict[str, float] | None = None  # whole-chain similarity per class
+    #: The beliefs on provisional columns (:attr:`Belief.provisional`), in stream order:
+    #: an opening with ``columns`` k came after the (k-1)-th column's belief.
+    openings: tuple[Belief, ...] = ()
+
+    def states(self) -> tuple[Belief, ...]:
+        """Every belief in the order the rule judged them: each column's, with the
+        provisional ones (:attr:`openings`) before the column they precede."""
+        out: list[Belief] = []
+        pending = list(self.openings)
+        for b in self.beliefs:
+            while pending and pending[0].columns <= b.columns:
+                out.append(pending.pop(0))
+            out.append(b)
+        return (*out, *pending)
 
     def to_dict(self, fractions: bool = False) -> dict[str, Any]:
         """The keys of ``esec predict --json`` (``docs/json-output.md``) but ``file`` and
@@ -213,15 +232,11 @@ class Prediction:
             "belief_threshold": None if cal is None else cal.threshold,
             "first_frame": self.first_frame,
             "last_frame": self.last_frame,
-            "trajectory": [{
-                "frame": b.frame,
-                "column": b.columns,
-                "answer": b.answer,
-                "label": b.label,
-                "probabilities": (None if b.probabilities is None
-                                  else {k: round(v, 6) for k, v in b.probabilities.items()}),
-                "scores": {k: round(v, 4) for k, v in b.scores.items()},
-            } for b in self.beliefs],
+            "floors": (None if cal is None else {
+                c: round(f, 4) for c, f in zip(self.beliefs[0].scores if self.beliefs
+                                                else (), cal.floors, strict=False)}),
+            "trajectory": [_belief_dict(b) for b in self.beliefs],
+            "openings": [_belief_dict(b) for b in self.openings],
         }
         return tidy_floats(as_fractions(doc)) if fractions else doc
 
@@ -231,6 +246,18 @@ class Prediction:
                 f"{self.decision_frame}, decision_column={self.decision_column}, "
                 f"prediction_power={self.prediction_power:.1f}, columns={self.columns}, "
                 f"{len(self.beliefs)} beliefs)")
+
+
+def _belief_dict(b: Belief) -> dict[str, Any]:
+    return {
+        "frame": b.frame,
+        "column": b.columns,
+        "answer": b.answer,
+        "label": b.label,
+        "probabilities": (None if b.probabilities is None
+                          else {k: round(v, 6) for k, v in b.probabilities.items()}),
+        "scores": {k: round(v, 4) for k, v in b.scores.items()},
+    }
 
 
 def prediction_power(frame: int, first: int, last: int) -> float:
@@ -458,6 +485,8 @@ class PredictionStream:
         # Per class the whole chain's similarity, set by finish() (calibrated rule).
         self.final_scores: dict[str, float] | None = None
         self.beliefs: list[Belief] = []
+        #: The belief on every provisional column (:meth:`push_open`), in stream order.
+        self.openings: list[Belief] = []
 
     @property
     def n_columns(self) -> int:
@@ -571,7 +600,7 @@ class PredictionStream:
         column is not kept: the event's final column comes with :meth:`push`. Returns the
         decision if this opening made it."""
         cal = self.calibration
-        if cal is None or not cal.open_column or self.decision is not None:
+        if cal is None or not cal.open_column:
             return None
         col = np.asarray(column, dtype=np.int8)
         if col.shape != (self.rows,):
@@ -589,14 +618,24 @@ class PredictionStream:
             sims[None, :], self.model.label_codes_, len(self.classes), cal.belief_chains)[0])
         probs = belief_from_scores(pooled[None, :], cal.temperature, start=k)[0]
         assert self._floors is not None
-        a = answer_of_row(probs, per_class, self._floors, cal.threshold, cal.decision)
-        if a is None:
-            return None
-        self.decision = Decision(self.classes[a], k, int(frame), "belief")
-        self.open_decision = True
-        if self.on_decision is not None:
-            self.on_decision(self.decision)
-        return self.decision
+        # Judged after a decision too: the belief is recorded (Prediction.openings) so that
+        # a replay at another threshold (evaluate's curve) sees what the rule would see.
+        made = None
+        if self.decision is None:
+            a = answer_of_row(probs, per_class, self._floors, cal.threshold, cal.decision)
+            if a is not None:
+                made = self.decision = Decision(self.classes[a], k, int(frame), "belief")
+                self.open_decision = True
+        self.openings.append(Belief(
+            k, int(frame), self.classes[int(np.argmax(per_class))],
+            {c: float(v) for c, v in zip(self.classes, per_class, strict=True)},
+            int(self._candidates.size), self.decision is not None,
+            {c: float(v) for c, v in zip(self.classes, probs, strict=True)}, self.answer,
+            provisional=True,
+        ))
+        if made is not None and self.on_decision is not None:
+            self.on_decision(made)
+        return made
 
     def end_scores(self) -> npt.NDArray[np.float64]:
         """Per class (in class order) the best similarity of the whole observed chain to
@@ -706,4 +745,5 @@ def prediction_from_stream(stream: PredictionStream, first: int, last: int) -> P
         calibration=stream.calibration,
         withdrawn=stream.withdrawn,
         end_scores=stream.final_scores,
+        openings=tuple(stream.openings),
     )
