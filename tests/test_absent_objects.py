@@ -176,3 +176,13 @@ def test_a_broken_cube_of_a_visible_object_is_one_error_on_both_paths(part: slic
     cubes[f, n] = np.nan
     builder = esec.ChainBuilder(lay.objects, lay.fps, lay.up)
     builder.push(esec.Frame(float(lay.times[0]), lay.boxes[0], lay.visible[0], cubes[0]))
+
+
+@pytest.mark.parametrize("fps", ["120", 0, float("nan"), True])
+def test_a_stream_with_a_wrong_fps_is_a_parameter_error(rec: esec.Recording, fps: object) -> None:
+    # A string from a config file gave a raw TypeError deep in the relations (newuser6).
+    from esec.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="fps: expected a positive finite number"):
+        esec.ChainBuilder(rec.objects, fps, rec.up)  # type: ignore[arg-type]
+    esec.ChainBuilder(rec.objects, np.float32(30.0), rec.up)  # numpy numbers are numbers

@@ -199,6 +199,11 @@ def sentence(chain: Chain, c: int, rows: Sequence[RowChange],
             continue
         if r.before is Symbol.U and r.pair not in _ASSIGNING:
             continue  # a role just got its object: a state found, not an event
+        if (r.before is Symbol.U and a != "H"
+                and _cell(chain, Aspect.TOUCH, ("H", a), c - 1) is Symbol.U):
+            # Both roles assigned in this column (a take_down's stack, there from the
+            # start, found as the hand first touches its top): a state found, not an event.
+            continue
         if a == "H":
             clauses.append(f"the hand touches {n[b]}")
         elif a in holds:
