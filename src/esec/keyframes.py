@@ -27,6 +27,7 @@ candidate per key frame:
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -68,6 +69,7 @@ Floats = npt.NDArray[np.float64]
 Bools = npt.NDArray[np.bool_]
 Codes = npt.NDArray[np.int8]
 _I8 = np.int8
+_FRAME_WORD: Final = re.compile(r"\bframe (\d+)\b")
 
 
 @dataclass(frozen=True)
@@ -81,6 +83,7 @@ class GraphRoles:
     ground_how: str
     parts: tuple[str, ...]
     fragments: Mapping[str, str]  # fragment id -> parent id
+    warnings: tuple[str, ...] = ()  # an unsure inference
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,6 +99,8 @@ class GraphExtraction:
     n_frames: int
     hand_track: Floats  # (n_frames, 3) hand centroid, linear between key frames, NaN unseen
     notes: tuple[str, ...]
+    first_keyframe: int = 0  # the video frame number (KeyFrame ID) of chain frame 0
+    warnings: tuple[str, ...] = ()  # an unsure inference of the hand
 
 
 def _durations(frames: Sequence[int]) -> Floats:
@@ -108,67 +113,202 @@ def _durations(frames: Sequence[int]) -> Floats:
     return np.concatenate((gaps, [float(np.median(gaps))]))
 
 
-def _touch_changes(g: KeyframeGraph) -> npt.NDArray[np.int64]:
+def _groups_view(g: KeyframeGraph, groups: Sequence[Sequence[int]]
+                 ) -> tuple[Bools, Floats, Bools]:
+    """The graph with each group of segments as one: present where any member is, at the
+    members' mean centroid, touching what any member touches. Returns ``present (K, M)``,
+    ``positions (K, M, 3)`` (NaN where unseen) and ``touching (K, M, M)``."""
+    k, m = g.n_keyframes, len(groups)
+    present = np.zeros((k, m), dtype=np.bool_)
+    pos = np.full((k, m, 3), np.nan)
+    member = np.zeros((m, g.n_segments), dtype=np.bool_)
+    for a, grp in enumerate(groups):
+        idx = list(grp)
+        member[a, idx] = True
+        seen = g.present[:, idx]
+        present[:, a] = seen.any(axis=1)
+        count = seen.sum(axis=1)
+        total = np.where(seen[..., None], g.positions[:, idx], 0.0).sum(axis=1)
+        ok = count > 0
+        pos[ok, a] = total[ok] / count[ok, None]
+    # touching[k, a, b]: a member of a touches a member of b.
+    t = g.touching.astype(np.int64)
+    mm = member.astype(np.int64)
+    touch = np.einsum("ai,kij,bj->kab", mm, t, mm) > 0
+    touch[:, np.arange(m), np.arange(m)] = False
+    return present, pos, touch
+
+
+def _touch_changes(present: Bools, touching: Bools) -> npt.NDArray[np.int64]:
     """Per segment, how many times one of its contacts begins or ends between consecutive
     key frames where both segments of the pair are seen."""
-    both = g.present[1:, :, None] & g.present[1:, None, :] & g.present[:-1, :, None] \
-        & g.present[:-1, None, :]
-    flips = (g.touching[1:] != g.touching[:-1]) & both
+    both = present[1:, :, None] & present[1:, None, :] & present[:-1, :, None] \
+        & present[:-1, None, :]
+    flips = (touching[1:] != touching[:-1]) & both
     out: npt.NDArray[np.int64] = flips.sum(axis=(0, 2)).astype(np.int64)
     return out
 
 
-def _path_lengths(g: KeyframeGraph) -> Floats:
-    step = np.linalg.norm(np.diff(g.positions, axis=0), axis=-1)
-    seen = g.present[1:] & g.present[:-1]
-    out: Floats = np.where(seen, step, 0.0).sum(axis=0)
+def _free_paths(present: Bools, pos: Floats, touching: Bools, others: Bools,
+                threshold: float) -> Floats:
+    """Per segment, the path it travels between consecutive key frames where it touches
+    none of ``others`` (steps longer than ``threshold`` only: centroid jitter is no
+    motion). An object moves when something moves it; the hand moves by itself."""
+    with np.errstate(invalid="ignore"):
+        step = np.linalg.norm(np.diff(pos, axis=0), axis=-1)
+    free: Bools = ~np.asarray((touching & others[None, None, :]).any(axis=2), dtype=np.bool_)
+    ok = present[1:] & present[:-1] & free[1:] & free[:-1] & (step > threshold)
+    out: Floats = np.where(ok, step, 0.0).sum(axis=0)
     return out
 
 
-def _infer_hand(g: KeyframeGraph, candidates: Sequence[int]) -> tuple[int, str]:
-    changes = _touch_changes(g).astype(np.float64)
-    path = _path_lengths(g)
-    c = np.asarray(candidates, dtype=np.intp)
-    # Both criteria on one scale (share of the largest value among the candidates).
-    score = changes[c] / max(1.0, changes[c].max()) + path[c] / max(1e-9, path[c].max())
-    h = int(c[int(np.argmax(score))])
-    return h, (f"inferred (no segment of class Hand): segment {g.ids[h]} "
-               f"({g.classes[h]}), whose touching changes most and that moves most "
-               f"({int(changes[h])} contact changes, {path[h]:.2f} m between key frames)")
+def _tracks(g: KeyframeGraph, pool: Sequence[int], join: float) -> list[list[int]]:
+    """The segments of ``pool`` grouped into tracks: a null (unlabelled) segment continues
+    a track whose last segment shares at most its first key frame with it and was last
+    seen within ``join`` metres of where it starts (the segmentation renumbers the hand);
+    other segments are tracks of their own."""
+    first = np.argmax(g.present, axis=0)
+    last = g.n_keyframes - 1 - np.argmax(g.present[::-1], axis=0)
+    tracks: list[list[int]] = []
+    for s in sorted(pool, key=lambda k: (int(first[k]), k)):
+        best: tuple[float, int] | None = None
+        if g.classes[s] == NULL_CLASS:
+            f = int(first[s])
+            for t, members in enumerate(tracks):
+                end = members[-1]
+                if g.classes[end] != NULL_CLASS or int(last[end]) > f:
+                    continue
+                d = float(np.linalg.norm(g.positions[int(last[end]), end] - g.positions[f, s]))
+                if d <= join and (best is None or d < best[0]):
+                    best = (d, t)
+        if best is None:
+            tracks.append([s])
+        else:
+            tracks[best[1]].append(s)
+    return tracks
 
 
-def roles_from_graph(g: KeyframeGraph) -> GraphRoles:
-    """Hand segments, ground, the hand's side (Arm, Body) and fragments of a graph."""
+def _segments(g: KeyframeGraph, members: Sequence[int]) -> str:
+    ids = ", ".join(g.ids[k] for k in members)
+    kinds = sorted({g.classes[k] for k in members})
+    return (f"segment {ids} ({kinds[0]})" if len(members) == 1 else
+            f"segments {ids} ({'/'.join(kinds)}, one track renumbered)")
+
+
+#: A runner-up scoring at least this share of the hand's score makes the inference unsure.
+UNSURE_SHARE: Final = 0.8
+
+
+def _infer_hand(g: KeyframeGraph, candidates: Sequence[int], params: Params
+                ) -> tuple[list[int], str, list[str]]:
+    """The hand among ``candidates`` (renumbered tracks joined, :func:`_tracks`): the
+    largest (free path / the candidates' longest) + (contact changes / the candidates'
+    most); how it was decided, and warnings when it is unsure."""
+    tracks = _tracks(g, candidates, params.hand_join_distance)
+    part = [k for k in range(g.n_segments) if k not in set(candidates)]
+    groups = tracks + [[k] for k in part]
+    present, pos, touch = _groups_view(g, groups)
+    others = np.zeros(len(groups), dtype=np.bool_)
+    others[:len(tracks)] = True
+    changes = _touch_changes(present, touch)[:len(tracks)].astype(np.float64)
+    free = _free_paths(present, pos, touch, others, params.movement_threshold)[:len(tracks)]
+    score = changes / max(1.0, float(changes.max())) + free / max(1e-9, float(free.max()))
+    order = np.argsort(-score, kind="stable")
+    h = int(order[0])
+    how = (f"inferred (no segment of class Hand): {_segments(g, tracks[h])}, which moves "
+           f"most touching no object and whose touching changes most ({int(changes[h])} "
+           f"contact changes, {free[h]:.2f} m moved untouched)")
+    warnings: list[str] = []
+    if len(tracks) > 1:
+        r = int(order[1])
+        share = float(score[r] / score[h]) if score[h] > 0 else 1.0
+        how += (f"; next {_segments(g, tracks[r])}, score {score[r]:.2f} against "
+                f"{score[h]:.2f}")
+        if share >= UNSURE_SHARE:
+            warnings.append(
+                f"hand: unsure: {_segments(g, tracks[h])} scores {score[h]:.2f}, "
+                f"{_segments(g, tracks[r])} {score[r]:.2f}; name the hand's segments "
+                "(--hand ID,ID)")
+    if changes[h] == 0:
+        warnings.append(f"hand: the inferred hand, {_segments(g, tracks[h])}, never begins "
+                        "or ends a contact: no hand seems to be visible in this "
+                        "demonstration")
+    return tracks[h], how, warnings
+
+
+def _given_segments(g: KeyframeGraph, ids: Sequence[str], what: str) -> list[int]:
+    out = []
+    for oid in ids:
+        if oid in g.ids:
+            out.append(g.index(oid))
+        elif oid in g.unseen:
+            raise RecordingError(g.source, what, f"segment {oid} ({g.unseen[oid]}) is never "
+                                 "visible in this demonstration")
+        else:
+            raise RecordingError(g.source, what, f"no segment {oid!r} in this demonstration "
+                                 f"(its segments: {', '.join(g.ids)})")
+    return out
+
+
+def roles_from_graph(g: KeyframeGraph, params: Params | None = None,
+                     hand: Sequence[str] | None = None, ground: str | None = None
+                     ) -> GraphRoles:
+    """Hand segments, ground, the hand's side (Arm, Body) and fragments of a graph;
+    ``hand`` (segment ids, merged into one track) and ``ground`` (a segment id) override
+    the inference."""
+    p = params if params is not None else default_params()
     cls = g.classes
-    parts = tuple(o for o, c in zip(g.ids, cls, strict=True) if c in PART_CLASSES)
-    hands = [k for k, c in enumerate(cls) if c == HAND_CLASS]
-    if hands:
+    warnings: list[str] = []
+    if hand:
+        hands = _given_segments(g, hand, "hand")
         ids = ", ".join(g.ids[k] for k in hands)
-        hand_how = (f"segments of class Hand merged into one track: {ids}" if len(hands) > 1
-                    else f"the segment of class Hand: {ids}")
+        hand_how = (f"given: segments {ids} merged into one track" if len(hands) > 1
+                    else f"given: segment {ids} ({cls[hands[0]]})")
     else:
-        pool = [k for k, c in enumerate(cls) if c not in PART_CLASSES]
-        if not pool:
-            raise RecordingError(g.source, "", "no segment that could be the hand")
-        h, hand_how = _infer_hand(g, pool)
-        hands = [h]
+        hands = [k for k, c in enumerate(cls) if c == HAND_CLASS]
+        unseen = [o for o, c in g.unseen.items() if c == HAND_CLASS]
+        if hands:
+            ids = ", ".join(g.ids[k] for k in hands)
+            hand_how = (f"segments of class Hand merged into one track: {ids}"
+                        if len(hands) > 1 else f"the segment of class Hand: {ids}")
+        elif unseen:
+            raise RecordingError(
+                g.source, "hand", f"never seen: the segments of class Hand "
+                f"({', '.join(unseen)}) have no Node in any key frame; name another "
+                "segment as the hand (--hand ID)")
+        else:
+            pool = [k for k, c in enumerate(cls) if c not in PART_CLASSES]
+            if not pool:
+                raise RecordingError(g.source, "", "no segment that could be the hand")
+            hands, hand_how, warnings = _infer_hand(g, pool, p)
     hand_set = set(hands)
-    objects = [k for k, c in enumerate(cls) if k not in hand_set and c not in PART_CLASSES]
-    ground, ground_how = _infer_ground(g, objects)
-    fragments = _fragments(g, hand_set, ground, objects)
+    parts = tuple(o for k, (o, c) in enumerate(zip(g.ids, cls, strict=True))
+                  if c in PART_CLASSES and k not in hand_set)
+    objects = [k for k, c in enumerate(cls)
+               if k not in hand_set and (c not in PART_CLASSES)]
+    if ground is not None:
+        gk = _given_segments(g, [ground], "ground")[0]
+        if gk in hand_set:
+            raise RecordingError(g.source, "ground", f"segment {ground} is the hand")
+        if gk not in objects:
+            objects.append(gk)
+            parts = tuple(o for o in parts if o != ground)
+        gi: int | None = gk
+        ground_how = f"given: segment {ground} ({cls[gk]})"
+    else:
+        gi, ground_how = _infer_ground(g, objects)
+    fragments = _fragments(g, hand_set, gi, objects)
     return GraphRoles(tuple(g.ids[k] for k in hands), hand_how,
-                      None if ground is None else g.ids[ground], ground_how, parts, fragments)
+                      None if gi is None else g.ids[gi], ground_how, parts, fragments,
+                      tuple(warnings))
 
 
 def _infer_ground(g: KeyframeGraph, objects: Sequence[int]) -> tuple[int | None, str]:
-    """Among the ``null`` segments, the one the most objects touch longest: the most
-    touching object-frames (other objects, not the hand), ties by more distinct objects,
-    then longer presence."""
-    nulls = [k for k in objects if g.classes[k] == NULL_CLASS]
-    pool, where = nulls, "among the null segments"
-    if not pool:
-        pool, where = list(objects), "no null segment; among all objects"
-    if not pool:
+    """Among the ``null`` segments that objects touch, the one the most objects touch
+    longest: the most touching object-frames (other objects, not the hand), ties by more
+    distinct objects, then longer presence. A null segment that no object touches
+    supports nothing: with none left, all objects are the candidates."""
+    if not objects:
         return None, "no segment that could be the ground"
     w = _durations(g.frames)
     others = np.zeros(g.n_segments, dtype=np.bool_)
@@ -177,6 +317,13 @@ def _infer_ground(g: KeyframeGraph, objects: Sequence[int]) -> tuple[int | None,
     frames_touched = np.einsum("k,kij->i", w, touch.astype(np.float64))
     distinct = touch.any(axis=0).sum(axis=1)
     seen = (g.present * w[:, None]).sum(axis=0)
+    nulls = [k for k in objects if g.classes[k] == NULL_CLASS]
+    pool = [k for k in nulls if distinct[k] > 0]
+    where = "among the null segments"
+    if not pool:
+        pool = list(objects)
+        where = ("among all objects (no null segment touches an object)" if nulls
+                 else "among all objects (there is no null segment)")
     best = max(pool, key=lambda k: (frames_touched[k], distinct[k], seen[k], -k))
     return best, (f"inferred {where}: segment {g.ids[best]}, touched by "
                   f"{int(distinct[best])} object(s) for {int(frames_touched[best])} "
@@ -228,11 +375,9 @@ def _codes(g: KeyframeGraph, roles: GraphRoles, params: Params
     n = 1 + len(others)
     pos = np.full((n_k, n, 3), np.nan)
     vis = np.zeros((n_k, n), dtype=np.bool_)
-    hv = g.present[:, hand]
-    vis[:, 0] = hv.any(axis=1)
-    with np.errstate(invalid="ignore"):
-        pos[:, 0] = np.nanmean(np.where(hv[..., None], g.positions[:, hand], np.nan), axis=1) \
-            if vis[:, 0].any() else np.nan
+    hv, hpos, _ = _groups_view(g, [hand])  # the mean centroid where any is seen
+    vis[:, 0] = hv[:, 0]
+    pos[:, 0] = hpos[:, 0]
     pos[:, 1:] = g.positions[:, others]
     vis[:, 1:] = g.present[:, others]
     touch = np.zeros((n_k, n, n), dtype=np.bool_)
@@ -261,33 +406,42 @@ def _codes(g: KeyframeGraph, roles: GraphRoles, params: Params
             mask_from_presence(dyn, absent, gone), vis, pos)
 
 
-def extraction_from_graph(g: KeyframeGraph, params: Params | None = None) -> GraphExtraction:
-    """The ``sec+dsr`` chain of a key-frame graph (module docstring for the rules). The
-    temporal filter and the event window do not apply (key frames are already events), and
-    distances are between centroids."""
+def extraction_from_graph(g: KeyframeGraph, params: Params | None = None,
+                          hand: Sequence[str] | None = None,
+                          ground: str | None = None) -> GraphExtraction:
+    """The ``sec+dsr`` chain of a key-frame graph (module docstring for the rules);
+    ``hand`` (segment ids, one track) and ``ground`` (a segment id) override the
+    inference. The temporal filter and the event window do not apply (key frames are
+    already events), and distances are between centroids. Every frame it reports (column
+    starts, role starts) is a video frame counted from the first key frame."""
     # No boxes: the GC/MA/S test measures centre distances.
     p = (params if params is not None else default_params()).with_(
         min_hold_frames=1, event_window=0.0, dynamic_settling=0.0, dynamic_distance="centre")
-    gr = roles_from_graph(g)
+    gr = roles_from_graph(g, p, hand, ground)
     if gr.ground is None:
         raise RecordingError(g.source, "", f"no ground: {gr.ground_how}")
     objects, t, s, d, vis, pos = _codes(g, gr, p)
     chain, assignment = esec_from_relations(
         t, s, d, vis, objects, params=p, name=g.label or "", source=g.source,
     )
-    how = {**assignment.how, "hand": gr.hand_how, "ground": gr.ground_how}
-    assignment = replace(assignment, how=how)
     base = g.frames[0]
-    video = tuple(g.frames[k] - base for k in chain.frames)
-    accepted = tuple(g.frames[k] - base for k in chain.accepted_frames)
-    chain = Chain(chain.matrix, video, accepted, chain.roles, chain.name, static_rows=False)
+    video = [f - base for f in g.frames]
+    how = {**assignment.how, "hand": gr.hand_how, "ground": gr.ground_how}
+    for r in ("1", "2", "3"):  # key-frame indices in the roles' reasons -> video frames
+        if r in how:
+            how[r] = _FRAME_WORD.sub(lambda m: f"frame {video[int(m.group(1))]}", how[r])
+    starts = {r: video[k] for r, k in assignment.starts.items()}
+    assignment = replace(assignment, how=how, starts=starts)
+    chain = Chain(chain.matrix, tuple(video[k] for k in chain.frames),
+                  tuple(video[k] for k in chain.accepted_frames), chain.roles, chain.name,
+                  static_rows=False)
     n_frames = g.frames[-1] - base + 1
     seen = np.flatnonzero(vis[:, 0])
     if seen.size == 0:
         raise RecordingError(g.source, "", "the hand is never seen")
-    first = g.frames[int(seen[0])] - base
-    last = g.frames[int(seen[-1])] - base
-    kf = np.asarray(g.frames, dtype=np.float64) - base
+    first = video[int(seen[0])]
+    last = video[int(seen[-1])]
+    kf = np.asarray(video, dtype=np.float64)
     track = np.full((n_frames, 3), np.nan)
     ok = vis[:, 0]
     frames = np.arange(n_frames, dtype=np.float64)
@@ -300,29 +454,34 @@ def extraction_from_graph(g: KeyframeGraph, params: Params | None = None) -> Gra
     for frag, parent in gr.fragments.items():
         notes.append(f"segment {frag} is a fragment of {parent} (destroyed from then on)")
     return GraphExtraction(chain, assignment, gr, first, max(first, last), n_frames, track,
-                           tuple(notes))
+                           tuple(notes), base, gr.warnings)
 
 
-def sample_from_graph(g: KeyframeGraph, params: Params | None = None) -> Sample:
+def sample_from_graph(g: KeyframeGraph, params: Params | None = None,
+                      hand: Sequence[str] | None = None) -> Sample:
     """A labelled :class:`~esec.learn.samples.Sample` of a graph (``fps`` 30: ``ID`` is a
-    video frame number of a 30 fps recording)."""
+    video frame number of a 30 fps recording); its ``meta`` holds the reader's ``notes``
+    and the ``warnings`` of an unsure hand."""
     if g.label is None:
         raise RecordingError(g.source, "", "no label: the folder is not inside an "
                              "<ACTION>_SECs folder")
-    ext = extraction_from_graph(g, params)
+    ext = extraction_from_graph(g, params, hand)
     return Sample(g.source, g.label, ext.chain, ext.first, ext.last, ext.n_frames, 30.0,
-                  ext.hand_track, {"notes": ext.notes})
+                  ext.hand_track, {"notes": ext.notes, "warnings": ext.warnings,
+                                   "hand": ext.graph_roles.hand,
+                                   "first_keyframe": ext.first_keyframe})
 
 
-def samples_from_graph_dataset(root: str | Path, params: Params | None = None) -> list[Sample]:
+def samples_from_graph_dataset(root: str | Path, params: Params | None = None,
+                               hand: Sequence[str] | None = None) -> list[Sample]:
     """Samples of every demonstration below ``root`` (sorted by folder), with progress on
-    a terminal."""
+    a terminal; ``hand`` names the hand's segments in every one."""
     folders = demonstration_folders(root)
     bar = Progress(len(folders), f"reading {root}")
     out: list[Sample] = []
     try:
         for f in folders:
-            out.append(sample_from_graph(read_keyframe_graph(f), params))
+            out.append(sample_from_graph(read_keyframe_graph(f), params, hand))
             bar.advance()
     finally:
         bar.close()

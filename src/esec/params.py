@@ -294,6 +294,11 @@ class Params:
     #: Seconds between the samples of the shaking test (a fixed time step keeps the
     #: test the same at every frame rate).
     oscillation_step: float = 0.05
+    #: Key-frame graphs without a segment of class Hand (metres): two unlabelled segments
+    #: that share at most one key frame are one renumbered track when the later one starts
+    #: within this distance of where the earlier one was last seen (a hand moves 10-20 cm
+    #: between MANIAC key frames). Spec-notes "Key-frame graphs".
+    hand_join_distance: float = 0.15
 
     def __post_init__(self) -> None:
         for name, choices in _CHOICES.items():

@@ -17,7 +17,7 @@ import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, Final, TypeVar
 
 import click
 
@@ -738,6 +738,69 @@ def ground_truth_path(gt: str | Path, take: Path, root: Path) -> Path:
     return kit_ground_truth_file(gt, take)
 
 
+# ---------------------------------------------------------------- key-frame graphs
+
+#: Options that do not apply to key-frame graphs (``--from maniac-graph``) and why.
+GRAPH_REFUSED: Final = (
+    ("fps", "--fps", "a KeyFrame ID is a video frame number"),
+    ("units", "--units", "the graph's centroids are in metres"),
+    ("up", "--up", "the graph's centroids are in the camera frame"),
+    ("classes", "--classes", "ReplaceObject names the classes"),
+    ("exclude_other_hand", "--exclude-other-hand", "a key-frame graph has one hand track"),
+    ("min_hold", "--min-hold", "key frames are events already: no temporal filter"),
+    ("profile", "--profile", "no profile changes the thresholds key frames use "
+     "(movement_threshold, distance_threshold, neighbour_radius: set them with --param)"),
+    ("strict", "--strict", "key-frame graphs have no plausibility warnings"),
+    ("workers", "--workers", "key-frame graphs are read in one process"),
+)
+
+
+def refuse_for_graphs(source: Source, extra: Sequence[tuple[str, str, str]] = ()) -> None:
+    """With ``--from maniac-graph``, an option given that key-frame graphs do not use is
+    one error line (it would be silently ignored)."""
+    if source.fmt != "maniac-graph":
+        return
+    for name, opt, why in (*GRAPH_REFUSED, *extra):
+        if given(name):
+            raise ParameterError(f"{opt} does not apply with --from maniac-graph: {why}")
+
+
+def graph_hand(hand: str | None) -> tuple[str, ...] | None:
+    """``--hand ID[,ID...]`` of a key-frame graph: the segment ids merged into the hand
+    track."""
+    if hand is None:
+        return None
+    ids = tuple(h.strip() for h in hand.split(","))
+    if not all(ids):
+        raise ParameterError(f"--hand: expected segment ids separated by commas, got {hand!r}")
+    return ids
+
+
+def warn_graph(source: str, warnings: Sequence[str]) -> None:
+    """The warnings of a key-frame graph's extraction (an unsure hand), naming it."""
+    for w in warnings:
+        warn(f"{source}: {w}")
+
+
+def graph_samples(folder: str, params: Params, hand: tuple[str, ...] | None = None
+                  ) -> list[Any]:
+    """The samples of the demonstrations of a MANIAC data set folder; the folders skipped
+    (no GraphML.xml) named in one warning and the unsure hands warned."""
+    from esec.keyframes import samples_from_graph_dataset
+    from esec.readers.maniac_graph import incomplete_folders
+
+    skipped = incomplete_folders(folder)
+    if skipped:
+        shown = ", ".join(str(p) for p in skipped[:10])
+        more = f" and {len(skipped) - 10} more" if len(skipped) > 10 else ""
+        warn(f"{folder}: skipped {len(skipped)} folder(s) without a GraphML.xml demonstration:"
+             f" {shown}{more}")
+    out = samples_from_graph_dataset(folder, params, hand)
+    for s in out:
+        warn_graph(s.name, s.meta.get("warnings", ()))
+    return out
+
+
 # ---------------------------------------------------------------- training data
 
 
@@ -751,9 +814,7 @@ def training_samples(train: str | None, library: bool, library_dir: str | None,
 
     out: list[Any] = []
     if train and fmt == "maniac-graph":
-        from esec.keyframes import samples_from_graph_dataset
-
-        out.extend(samples_from_graph_dataset(train, params))
+        out.extend(graph_samples(train, params))
     elif train:
         check_dataset(train, strict)
         out.extend(samples_from_dataset(train, params, workers))

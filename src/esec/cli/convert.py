@@ -26,13 +26,17 @@ import click
 from esec.cli._common import (
     Source,
     force_option,
+    graph_hand,
     ground_truth_path,
     output_folder,
     refuse_existing,
+    refuse_for_graphs,
     report_repairs,
     source_options,
     take_folders,
     terminal_progress,
+    warn,
+    warn_graph,
 )
 from esec.errors import ParameterError, RecordingError
 from esec.fileio import all_or_nothing
@@ -82,6 +86,7 @@ def convert(src: str, out: str, episodes: bool, ground_truth: str | None, force:
     if source.fmt == "maniac-graph":
         if episodes or ground_truth:
             raise ParameterError("--episodes: ground truth is read for --from kit-bimanual only")
+        refuse_for_graphs(source)
         return _convert_graphs(src, out, source, force)
     if episodes and not ground_truth:
         raise ParameterError("--episodes needs --ground-truth FILE|DIR (the episodes' classes)")
@@ -151,14 +156,25 @@ def _convert_graphs(src: str, out: str, source: Source, force: bool) -> int:
 
     from esec.fileio import atomic_write_text
     from esec.keyframes import extraction_from_graph
-    from esec.readers.maniac_graph import demonstration_folders, read_keyframe_graph
+    from esec.readers.maniac_graph import (
+        demonstration_folders,
+        incomplete_folders,
+        read_keyframe_graph,
+    )
 
     dest = output_folder(out, "--out")
     folders = demonstration_folders(src)
+    skipped = incomplete_folders(src)
+    if skipped:
+        warn(f"{src}: skipped {len(skipped)} folder(s) without a GraphML.xml demonstration: "
+             + ", ".join(str(p) for p in skipped[:10])
+             + (f" and {len(skipped) - 10} more" if len(skipped) > 10 else ""))
     docs = []
     with terminal_progress():
         for folder in folders:  # everything is read before anything is written
-            ge = extraction_from_graph(read_keyframe_graph(folder))
+            ge = extraction_from_graph(read_keyframe_graph(folder), None,
+                                       graph_hand(source.hand))
+            warn_graph(str(folder), ge.warnings)
             doc = ge.chain.to_dict()
             doc["how"] = {k: ge.roles.how.get(k) for k in ("hand", "ground", "1", "2", "3")}
             doc["notes"] = list(ge.notes)

@@ -75,6 +75,10 @@ def episodes(take: str, ground_truth: str | None, train: str | None, library: bo
 
     if source.fmt is None:
         source = replace(source, fmt="kit-bimanual")
+    if source.fmt == "maniac-graph":
+        raise ParameterError("--from maniac-graph: a key-frame graph is one demonstration, "
+                             "not a stream to cut into episodes; give it to extract, "
+                             "classify or predict")
     if ground_truth and source.fmt != "kit-bimanual":
         raise ParameterError("--ground-truth is read for --from kit-bimanual only")
     with terminal_progress():

@@ -19,12 +19,15 @@ from esec.cli._common import (
     Source,
     Tuning,
     emit_json,
+    graph_hand,
     json_option,
     read_checked,
+    refuse_for_graphs,
     refuse_reader_options,
     source_options,
     strict_option,
     tuning_options,
+    warn_graph,
 )
 
 if TYPE_CHECKING:  # the pipeline (numpy and all) loads when a command runs, not for --help
@@ -61,8 +64,10 @@ def text_from_extraction(ex: Extraction, sec: bool = False, source: str = "",
 @click.option("--sec", is_flag=True, help="the SEC (touch rows only)")
 @tuning_options()
 @click.option("--hand", metavar="ID", help="the hand's object id (overrides the file); "
-              "with --from: right, left or an object id")
-@click.option("--ground", metavar="ID", help="the ground's object id")
+              "with --from: right, left or an object id; with --from maniac-graph: a "
+              "segment id, or several separated by commas (one hand track)")
+@click.option("--ground", metavar="ID", help="the ground's object id (with --from "
+              "maniac-graph: a segment id)")
 @source_options(hand=False)
 @click.option("--explain", is_flag=True,
               help="per column: its frame, a sentence and the rows that changed")
@@ -92,9 +97,12 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
     from esec.vocabulary import column_changes
 
     take = None
+    refuse_for_graphs(source, [("as_library", "--esec", "a library action is a full ESEC "
+                                "and a key-frame chain has no static rows")])
     params = tuning.params()
     if source.fmt == "maniac-graph":
-        return _extract_graph(recording, as_json, sec, params)
+        return _extract_graph(recording, as_json, sec, params, graph_hand(hand), ground,
+                              explain)
     if source.fmt:
         # A take folder: --hand picks the side; the Ground is the inferred plane.
         take, rec = replace(source, hand=hand).recording(recording)
@@ -185,22 +193,30 @@ def explain(recording: str, sec: bool, tuning: Tuning, hand: str | None,
     return 0
 
 
-def _extract_graph(folder: str, as_json: bool, sec: bool, params: Any) -> int:
+def _extract_graph(folder: str, as_json: bool, sec: bool, params: Any,
+                   hand: tuple[str, ...] | None, ground: str | None, explain: bool) -> int:
     """The chain of a MANIAC demonstration folder (kind ``sec+dsr``), its roles and what
     the reader decided (inferred hand and ground, fragments, SEC.dat)."""
     from esec.chain import Extraction, sec_from_chain
     from esec.keyframes import extraction_from_graph
     from esec.readers.maniac_graph import read_keyframe_graph
+    from esec.vocabulary import column_changes
 
-    ge = extraction_from_graph(read_keyframe_graph(folder), params)
+    ge = extraction_from_graph(read_keyframe_graph(folder), params, hand, ground)
+    warn_graph(folder, ge.warnings)
     if as_json:
         chain = sec_from_chain(ge.chain) if sec else ge.chain
         doc = chain.to_dict()
         doc["how"] = {k: ge.roles.how.get(k) for k in ("hand", "ground", "1", "2", "3")}
+        doc["hand_segments"] = list(ge.graph_roles.hand)
+        doc["first_keyframe"] = ge.first_keyframe
+        doc["changes"] = [c.to_dict() for c in column_changes(chain)]
         doc["notes"] = list(ge.notes)
         emit_json(doc)
         return 0
-    print(text_from_extraction(Extraction(ge.chain, ge.roles), sec, folder))
+    print(text_from_extraction(Extraction(ge.chain, ge.roles), sec, folder, explain))
+    print(f"\nframes: video frames from the first key frame, KeyFrame ID {ge.first_keyframe}; "
+          f"the hand is segment(s) {', '.join(ge.graph_roles.hand)}")
     for note in ge.notes:
         print(f"note: {note}")
     return 0

@@ -19,12 +19,15 @@ from esec.cli._common import (
     emit_json,
     fail_unless_applies,
     given,
+    graph_hand,
+    graph_samples,
     ground_truth_path,
     json_option,
     output_file,
     params_setup,
     plot_path,
     read_checked,
+    refuse_for_graphs,
     refuse_reader_options,
     report_repairs,
     rule_options,
@@ -36,6 +39,7 @@ from esec.cli._common import (
     training_samples,
     tuning_options,
     warn,
+    warn_graph,
     with_errors,
     workers_option,
 )
@@ -51,8 +55,11 @@ F = Callable[..., Any]
 
 
 def _hand_of(sample: Any, source: Source) -> dict[str, Any]:
-    """``{"hand": id}`` for a take read with --from (which hand its chain follows), else
-    nothing: a recording file declares or infers its own."""
+    """``{"hand": id}`` for a take read with --from (which hand its chain follows; the
+    hand's segment ids of a key-frame graph), else nothing: a recording file declares or
+    infers its own."""
+    if source.fmt == "maniac-graph":
+        return {"hand": ",".join(sample.meta.get("hand", ()))}
     return {"hand": sample.chain.roles.get("hand")} if source.fmt else {}
 
 
@@ -65,9 +72,14 @@ def _query(path: str, params: Params, source: Source, strict: bool) -> Any:
 
     if source.fmt == "maniac-graph":
         from esec.keyframes import sample_from_graph
-        from esec.readers.maniac_graph import read_keyframe_graph
+        from esec.readers.maniac_graph import label_from_folder, read_keyframe_graph
 
-        return sample_from_graph(read_keyframe_graph(path, label="unlabelled"), params)
+        # The folder's label names the query; it is not used to classify it.
+        label = label_from_folder(Path(path).resolve()) or "unlabelled"
+        s = sample_from_graph(read_keyframe_graph(path, label=label), params,
+                              graph_hand(source.hand))
+        warn_graph(path, s.meta.get("warnings", ()))
+        return s
     rec = source.recording(path, params)[1] if source.fmt else read_checked(path, strict)
     return query_from_recording(rec, params)
 
@@ -109,6 +121,7 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
     cannot be read gets its one error line and the others go on (exit status 2; in the
     JSON list it is {"file": ..., "error": ...})."""
     refuse_reader_options(source)
+    refuse_for_graphs(source)
     params = tuning.params()
     with terminal_progress():
         # Whole-chain classification uses no prediction rule: none is fitted.
@@ -167,6 +180,7 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
     that cannot be read gets its one error line and the others go on (exit status 2; in
     the JSON list it is {"file": ..., "error": ...})."""
     refuse_reader_options(source)
+    refuse_for_graphs(source)
     fail_unless_applies(given("target_precision"), "--target-precision", rule == "calibrated",
                         "with --rule calibrated")
     if rule == "calibrated" and train is None:
@@ -356,6 +370,7 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
                       ("library_dir", "--library-dir")):
         fail_unless_applies(given(name), opt, False, "with --from kit-bimanual")
     refuse_reader_options(source, include_hand=False)
+    refuse_for_graphs(source)
     from esec.learn.evaluate import evaluate_methods
     from esec.learn.evaluation_json import json_from_evaluations
     from esec.learn.samples import samples_from_dataset
@@ -363,9 +378,7 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
 
     def load(folder: str) -> list[Any]:
         if graphs:  # MANIAC key-frame graphs: <ACTION>_SECs/ folders at any depth
-            from esec.keyframes import samples_from_graph_dataset
-
-            return samples_from_graph_dataset(folder, params)
+            return graph_samples(folder, params)
         return samples_from_dataset(folder, params, workers)
     from esec.report.evaluation import curve_table, plot_curve, summary_table, write_report
 
@@ -421,6 +434,12 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
             )
         if not samples:
             raise DatasetError("no recordings to evaluate")
+        classes = sorted({s.label for s in samples})
+        if len(classes) < 2:
+            # A one-class "classifier" is always right: its figures measure nothing.
+            warn(f"{dataset or train}: one class only ({', '.join(classes)}): every answer "
+                 "is that class, so accuracy and prediction power say nothing about "
+                 "recognition")
         setup.update(params_setup(tuning.profile, params))
         if graphs:
             setup["from"] = "maniac-graph"

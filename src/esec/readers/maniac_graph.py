@@ -28,7 +28,9 @@ from typing import Final
 import numpy as np
 import numpy.typing as npt
 
-from esec.errors import DatasetError, RecordingError
+from esec.bounded import read_bytes
+from esec.errors import DatasetError, LimitError, RecordingError
+from esec.limits import current_limits, raise_hint
 
 __all__ = [
     "GRAPH_FILE",
@@ -37,6 +39,7 @@ __all__ = [
     "SEC_FILE",
     "KeyframeGraph",
     "demonstration_folders",
+    "incomplete_folders",
     "label_from_folder",
     "read_keyframe_graph",
     "sec_dat_from_file",
@@ -64,7 +67,8 @@ class KeyframeGraph:
     ``positions (K, N, 3)`` the centroids in metres (camera frame: x right, y down, z
     depth), NaN where the segment has no Node; ``present (K, N)``; ``touching (K, N, N)``
     symmetric. ``sec_dat`` is the ``SEC.dat`` beside the graph when there is one
-    (``{(id1, id2): values}``, 0/1/9 per key frame); ``notes`` say what was tolerated.
+    (``{(id1, id2): values}``, 0/1/9 per key frame); ``notes`` say what was tolerated;
+    ``unseen`` the classes of the segments never visible.
     """
 
     source: str
@@ -77,6 +81,8 @@ class KeyframeGraph:
     touching: Bools
     sec_dat: Mapping[tuple[str, str], tuple[int, ...]] | None = None
     notes: tuple[str, ...] = field(default=())
+    #: Segments named in ReplaceObject but never visible (left out): id -> class.
+    unseen: Mapping[str, str] = field(default_factory=dict)
 
     @property
     def n_keyframes(self) -> int:
@@ -146,6 +152,13 @@ def _number(path: Path, e: _Element, frame: str, key: str) -> float:
         raise RecordingError(
             str(path), _where(e, frame), f"{key}: expected a finite number, got {text!r}"
         )
+    lim = current_limits()
+    if abs(value) > lim.max_coordinate:
+        raise LimitError(
+            str(path), _where(e, frame),
+            f"{key}: coordinate {value:.12g} m is beyond the "
+            f"{raise_hint('max_coordinate', lim)}",
+        )
     return value
 
 
@@ -163,13 +176,10 @@ def read_keyframe_graph(folder: str | Path, label: str | None = None) -> Keyfram
     path = root / GRAPH_FILE if root.is_dir() else root
     if root.is_file() and root.name == GRAPH_FILE:
         root = root.parent
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
+    if not path.exists() and not path.is_symlink():
         raise RecordingError(str(root), "", f"no {GRAPH_FILE} in it; expected a MANIAC "
-                             "demonstration folder") from None
-    except OSError as exc:
-        raise RecordingError(str(path), "", f"cannot read: {exc.strerror}") from None
+                             "demonstration folder")
+    data = read_bytes(path, gzip=False)  # within the limit max_bytes
     elements = _elements(path, data)
     if not elements or elements[0].tag != "GraphML":
         got = elements[0].tag if elements else "nothing"
@@ -280,18 +290,24 @@ def read_keyframe_graph(folder: str | Path, label: str | None = None) -> Keyfram
     positions = np.full((k, n, 3), np.nan)
     present = np.zeros((k, n), dtype=np.bool_)
     touching = np.zeros((k, n, n), dtype=np.bool_)
-    missing = 0
+    missing: dict[int, int] = {}
     for f, (ns, es) in enumerate(zip(nodes, edges, strict=True)):
         for oid, xyz in ns.items():
             positions[f, index[oid]] = xyz
             present[f, index[oid]] = True
-        missing += len(ns) * (len(ns) - 1) // 2 - len(es)
+        lacking = len(ns) * (len(ns) - 1) // 2 - len(es)
+        if lacking:
+            missing[frames[f]] = lacking
         for pair, touch in es.items():
             if touch:
                 a, b = (index[o] for o in pair)
                 touching[f, a, b] = touching[f, b, a] = True
     if missing:
-        notes.append(f"{missing} pair(s) of Nodes without an Edge (taken as NoConnection)")
+        where = ", ".join(f"KeyFrame {fid}" + (f" ({m})" if len(missing) > 1 else "")
+                          for fid, m in list(missing.items())[:10])
+        more = f" and {len(missing) - 10} more" if len(missing) > 10 else ""
+        notes.append(f"{sum(missing.values())} pair(s) of Nodes without an Edge (taken as "
+                     f"NoConnection) in {where}{more}")
     sec_dat = None
     sec_path = root / SEC_FILE
     if sec_path.is_file():
@@ -300,7 +316,7 @@ def read_keyframe_graph(folder: str | Path, label: str | None = None) -> Keyfram
     return KeyframeGraph(
         str(root), label if label is not None else label_from_folder(root), ids,
         tuple(classes[o] for o in ids), tuple(frames), positions, present, touching,
-        sec_dat, tuple(notes),
+        sec_dat, tuple(notes), {o: classes[o] for o in never},
     )
 
 
@@ -350,6 +366,11 @@ def _sec_dat_notes(
                      "the GraphML edges are used")
     index = {o: n for n, o in enumerate(ids)}
     differ = compared = 0
+    strangers = sorted({o for pair in sec for o in pair if o not in index}, key=_id_key)
+    if strangers:
+        notes.append(f"SEC.dat names segment(s) in no key frame, ignored: "
+                     f"{', '.join(strangers[:10])}"
+                     + (f" and {len(strangers) - 10} more" if len(strangers) > 10 else ""))
     for (a, b), values in sec.items():
         if a not in index or b not in index:
             continue
@@ -382,3 +403,20 @@ def demonstration_folders(root: str | Path) -> list[Path]:
     if not found:
         raise DatasetError(f"{r}: no <ACTION>_SECs/<demonstration>/{GRAPH_FILE} below it")
     return found
+
+
+def incomplete_folders(root: str | Path) -> list[Path]:
+    """The folders of a data set that look like demonstrations or actions but hold none:
+    a folder inside an ``<ACTION>_SECs/`` folder without ``GraphML.xml``, and an
+    ``<ACTION>_SECs/`` folder without a demonstration (a half-unpacked download)."""
+    r = Path(root)
+    if not r.is_dir() or (r / GRAPH_FILE).is_file():
+        return []
+    out: list[Path] = []
+    for action in sorted(p for p in r.rglob("*_SECs") if p.is_dir()):
+        if not _ACTION_DIR.match(action.name):
+            continue
+        demos = sorted(p for p in action.iterdir() if p.is_dir())
+        holes = [d for d in demos if not (d / GRAPH_FILE).is_file()]
+        out.extend([action] if len(holes) == len(demos) else holes)
+    return out
