@@ -261,3 +261,120 @@ def test_extract_json_of_a_key_frame_chain_carries_changes_and_explain_works(
     assert code == 0, err
     assert "frames: video frames from the first key frame, KeyFrame ID 100" in out
     assert "tn H,1" in out and "→" in out
+
+
+# ------------------------------------------------------------------ findings 4, 9, 13, 16
+
+
+@pytest.fixture()
+def dataset(tmp_path: Path) -> Path:
+    root = tmp_path / "data"
+    for k in range(3):
+        write_demo(root / "PUT_ON_TOP_SECs" / f"P_{k}", *put_on_top(shift=0.05 * k))
+        write_demo(root / "CHOPPING_SECs" / f"C_{k}", *chop())
+    return root
+
+
+def test_key_frame_chains_against_the_library_say_so_in_user_terms(
+    dataset: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    demo = dataset / "CHOPPING_SECs" / "C_0"
+    for argv in (("classify", "--library"), ("predict", "--library", "--rule", "thesis"),
+                 ("classify", "--train", str(dataset), "--library")):
+        err = _one_error(capsys, argv[0], demo, "--from", "maniac-graph", *argv[1:])
+        assert "--library holds full ESECs" in err and "add --sec" in err
+    code, out, err = _run(capsys, "classify", demo, "--from", "maniac-graph", "--library",
+                          "--sec")
+    assert code == 0, err
+    assert f"{demo} [hand 13]: " in out
+
+
+def test_converted_chains_train_and_test_like_the_demonstrations(
+    dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "conv"
+    code, text, err = _run(capsys, "convert", dataset, "--from", "maniac-graph", "--out", out)
+    assert code == 0, err
+    assert f"--train {out}" in text
+    direct = _run(capsys, "evaluate", dataset, "--from", "maniac-graph", "--cv", "2",
+                  "--method", "sec,esec", "--json")
+    converted = _run(capsys, "evaluate", out, "--cv", "2", "--method", "sec,esec", "--json")
+    assert direct[0] == 0 and converted[0] == 0, converted[2]
+    a, b = json.loads(direct[1]), json.loads(converted[1])
+    for m in ("sec", "esec"):
+        assert b["methods"][m]["per_class"] == a["methods"][m]["per_class"]
+    chain = next((out / "chopping").glob("*.chain.json"))
+    code, text, err = _run(capsys, "classify", chain, "--train", out)
+    assert code == 0, err
+    assert text.startswith(f"{chain} [hand 13]: chopping")
+
+
+def test_every_bad_demonstration_of_a_data_set_is_named(
+    dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    for name in ("P_0", "P_2"):
+        path = dataset / "PUT_ON_TOP_SECs" / name / "GraphML.xml"
+        path.write_text(path.read_text().replace('relation="Touching"', "", 1))
+    for argv in (("evaluate", dataset, "--from", "maniac-graph", "--cv", "2"),
+                 ("convert", dataset, "--from", "maniac-graph", "--out", tmp_path / "o")):
+        code, out, err = _run(capsys, *argv)
+        assert code == 2 and out == ""
+        lines = err.splitlines()
+        assert len(lines) == 2 and "Traceback" not in err
+        assert "P_0" in lines[0] and "P_2" in lines[1]
+        assert all("<Edge>: no relation attribute" in line for line in lines)
+    assert not (tmp_path / "o").exists()
+
+
+def test_sec_dat_names_the_cell_that_is_no_number(tmp_path: Path) -> None:
+    d = write_demo(tmp_path / "CHOPPING_SECs" / "C_0", *chop(),
+                   sec_dat="4\t3\t1\t1\tx\t1\t1\t1\t1\t\n")
+    with pytest.raises(RecordingError, match=r"SEC.dat: line 1, column 5: expected an "
+                       r"integer value 0, 1 or 9, got 'x'"):
+        read_keyframe_graph(d)
+
+
+def test_a_maniac_tree_without_from_hints_at_it(dataset: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    assert "read them with --from maniac-graph" in _one_error(
+        capsys, "evaluate", dataset, "--cv", "2")
+
+
+def test_evaluate_setup_of_key_frames_lists_only_the_param_overrides(
+    dataset: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code, out, err = _run(capsys, "evaluate", dataset, "--from", "maniac-graph", "--cv", "2",
+                          "--param", "movement_threshold=0.03", "--json")
+    assert code == 0, err
+    setup = json.loads(out)["setup"]
+    assert setup["profile"] is None
+    assert setup["parameters"] == {"movement_threshold": 0.03}
+
+
+def test_chain_from_json_takes_the_text_too(demo: Path) -> None:
+    from esec import ChainError, chain_from_json
+
+    chain = extraction_from_graph(read_keyframe_graph(demo)).chain
+    again = chain_from_json(chain.to_json())
+    assert (again.matrix == chain.matrix).all() and again.static_rows is False
+    with pytest.raises(ChainError, match="expected a JSON object"):
+        chain_from_json("[1, 2]")
+
+
+def test_classify_says_tie_and_predict_without_training_data_says_what_is_missing(
+    dataset: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    demo = dataset / "CHOPPING_SECs" / "C_0"
+    code, out, err = _run(capsys, "classify", demo, "--from", "maniac-graph", "--library",
+                          "--sec", "--json")
+    assert code == 0, err
+    scores = json.loads(out)[0]["scores"]
+    best = max(scores.values())
+    tied = sorted(k for k, v in scores.items() if v == best)
+    assert len(tied) > 1  # the SECs of cut and scratch are alike: equal scores
+    code, out, err = _run(capsys, "classify", demo, "--from", "maniac-graph", "--library",
+                          "--sec")
+    assert f"a tie with {', '.join(tied[1:])}" in out and "next" not in out
+    err = _one_error(capsys, "predict", demo, "--from", "maniac-graph")
+    assert "expected training data: --train DIR" in err and "--library/--library-dir give" \
+        not in err

@@ -27,17 +27,19 @@ candidate per key frame:
 
 from __future__ import annotations
 
+import json
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Final
+from typing import Any, Final
 
 import numpy as np
 import numpy.typing as npt
 
-from esec.chain import Chain, esec_from_relations
-from esec.errors import RecordingError
+from esec.bounded import read_bytes
+from esec.chain import Chain, chain_from_json, esec_from_relations
+from esec.errors import DatasetError, RecordingError
 from esec.fileio import Progress
 from esec.learn.samples import Sample
 from esec.params import Params, default_params
@@ -48,13 +50,18 @@ from esec.roles import RoleAssignment
 from esec.symbols import Symbol
 
 __all__ = [
+    "CHAIN_SUFFIX",
     "HAND_CLASS",
     "PART_CLASSES",
     "GraphExtraction",
     "GraphRoles",
+    "chain_document",
     "extraction_from_graph",
+    "is_chain_folder",
     "roles_from_graph",
+    "sample_from_chain_file",
     "sample_from_graph",
+    "samples_from_chain_folder",
     "samples_from_graph_dataset",
 ]
 
@@ -466,7 +473,7 @@ def sample_from_graph(g: KeyframeGraph, params: Params | None = None,
         raise RecordingError(g.source, "", "no label: the folder is not inside an "
                              "<ACTION>_SECs folder")
     ext = extraction_from_graph(g, params, hand)
-    return Sample(g.source, g.label, ext.chain, ext.first, ext.last, ext.n_frames, 30.0,
+    return Sample(g.source, g.label, ext.chain, ext.first, ext.last, ext.n_frames, GRAPH_FPS,
                   ext.hand_track, {"notes": ext.notes, "warnings": ext.warnings,
                                    "hand": ext.graph_roles.hand,
                                    "first_keyframe": ext.first_keyframe})
@@ -486,3 +493,70 @@ def samples_from_graph_dataset(root: str | Path, params: Params | None = None,
     finally:
         bar.close()
     return out
+
+
+# --------------------------------------------------------------------------- chain files
+
+#: How ``esec convert --from maniac-graph`` names a demonstration's chain file.
+CHAIN_SUFFIX: Final = ".chain.json"
+#: Frame rate of a key-frame graph's video (the spec: "about 30 fps").
+GRAPH_FPS: Final = 30.0
+
+
+def chain_document(ext: GraphExtraction) -> dict[str, Any]:
+    """The ``esec.chain/1`` document of a key-frame chain as ``esec convert`` writes it:
+    the chain, how its roles were decided, the reader's notes and what a sample needs
+    (``first``/``last`` frame of the hand, ``n_frames``; the ``first_keyframe`` ID and
+    the ``hand_segments``), so that the file trains and tests like the demonstration."""
+    doc = ext.chain.to_dict()
+    doc["how"] = {k: ext.roles.how.get(k) for k in ("hand", "ground", "1", "2", "3")}
+    doc["notes"] = list(ext.notes)
+    doc.update(first=ext.first, last=ext.last, n_frames=ext.n_frames,
+               first_keyframe=ext.first_keyframe, hand_segments=list(ext.graph_roles.hand))
+    return doc
+
+
+def is_chain_folder(folder: str | Path) -> bool:
+    """Whether ``folder`` is a data set of chain files (``*.chain.json`` in it or in its
+    class sub-folders, as ``esec convert --from maniac-graph`` writes) and of nothing
+    else a data set reads."""
+    root = Path(folder)
+    if not root.is_dir():
+        return False
+    files = [p for pat in ("*.json", "*.json.gz", "*/*.json", "*/*.json.gz")
+             for p in root.glob(pat) if p.is_file()]
+    return bool(files) and all(p.name.endswith(CHAIN_SUFFIX) for p in files)
+
+
+def sample_from_chain_file(path: str | Path, label: str | None = None) -> Sample:
+    """A sample of a chain file written by ``esec convert --from maniac-graph``; ``label``
+    defaults to the chain's name."""
+    p = Path(path)
+    raw = read_bytes(p, gzip=False)  # within the limit max_bytes
+    chain = chain_from_json(raw, str(p))
+    doc = json.loads(raw)
+    n = len(chain.frames)
+    last_frame = chain.frames[-1] if n else 0
+    first = _whole(doc.get("first"), 0)
+    last = max(first, _whole(doc.get("last"), last_frame))
+    n_frames = max(last + 1, _whole(doc.get("n_frames"), last + 1))
+    name = label if label is not None else (chain.name or "unlabelled")
+    return Sample(str(p), name, chain, first, last, n_frames, GRAPH_FPS, None,
+                  {"hand": tuple(str(h) for h in doc.get("hand_segments") or ())})
+
+
+def _whole(value: object, default: int) -> int:
+    return value if isinstance(value, int) and not isinstance(value, bool) and value >= 0 \
+        else default
+
+
+def samples_from_chain_folder(root: str | Path) -> list[Sample]:
+    """Samples of the chain files of a folder (sorted), labelled by their class sub-folder
+    (``OUT/<label>/<demo>.chain.json``), else by the chain's name."""
+    r = Path(root)
+    files = sorted({p for pat in ("*" + CHAIN_SUFFIX, "*/*" + CHAIN_SUFFIX)
+                    for p in r.glob(pat) if p.is_file()})
+    if not files:
+        raise DatasetError(f"{r}: no chain files (*{CHAIN_SUFFIX}) in it or its sub-folders")
+    return [sample_from_chain_file(p, p.parent.name if p.parent != r else None)
+            for p in files]

@@ -235,10 +235,24 @@ def sec_from_chain(chain: Chain) -> Chain:
     )
 
 
-def chain_from_json(doc: Mapping[str, Any], source: str = "<json>") -> Chain:
-    """Parse the ``esec.chain/1`` JSON form; errors name ``source`` and the JSON path."""
+def chain_from_json(doc: Mapping[str, Any] | str | bytes, source: str = "<json>") -> Chain:
+    """Parse the ``esec.chain/1`` JSON form (the parsed object, or its JSON text); errors
+    name ``source`` and the JSON path."""
+    import json
+
     from esec.symbols import parse_symbol
 
+    if isinstance(doc, str | bytes):
+        try:
+            doc = json.loads(doc)
+        except json.JSONDecodeError as exc:
+            raise ChainError(f"{source}: line {exc.lineno}, column {exc.colno}: invalid "
+                             f"JSON: {exc.msg}") from None
+        except UnicodeDecodeError:
+            raise ChainError(f"{source}: not UTF-8 text; expected JSON") from None
+    if not isinstance(doc, Mapping):
+        raise ChainError(f"{source}: expected a JSON object (esec.chain/1), got "
+                         f"{type(doc).__name__}")
     if doc.get("format") != "esec.chain/1":
         raise ChainError(f"{source}: format: expected 'esec.chain/1', got {doc.get('format')!r}")
     sec = bool(doc.get("sec", False))

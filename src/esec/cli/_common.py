@@ -786,7 +786,6 @@ def graph_samples(folder: str, params: Params, hand: tuple[str, ...] | None = No
                   ) -> list[Any]:
     """The samples of the demonstrations of a MANIAC data set folder; the folders skipped
     (no GraphML.xml) named in one warning and the unsure hands warned."""
-    from esec.keyframes import samples_from_graph_dataset
     from esec.readers.maniac_graph import incomplete_folders
 
     skipped = incomplete_folders(folder)
@@ -795,7 +794,27 @@ def graph_samples(folder: str, params: Params, hand: tuple[str, ...] | None = No
         more = f" and {len(skipped) - 10} more" if len(skipped) > 10 else ""
         warn(f"{folder}: skipped {len(skipped)} folder(s) without a GraphML.xml demonstration:"
              f" {shown}{more}")
-    out = samples_from_graph_dataset(folder, params, hand)
+    from esec.fileio import Progress
+    from esec.keyframes import sample_from_graph
+    from esec.readers.maniac_graph import demonstration_folders, read_keyframe_graph
+
+    folders = demonstration_folders(folder)
+    out: list[Any] = []
+    bad: list[EsecError] = []
+    bar = Progress(len(folders), f"reading {folder}")
+    try:
+        for f in folders:
+            try:
+                out.append(sample_from_graph(read_keyframe_graph(f), params, hand))
+            except EsecError as exc:  # every bad demonstration named, not only the first
+                bad.append(exc)
+            bar.advance()
+    finally:
+        bar.close()
+    if bad:
+        for first in bad[:-1]:
+            print(f"esec: error: {first}", file=sys.stderr, flush=True)
+        raise bad[-1]
     for s in out:
         warn_graph(s.name, s.meta.get("warnings", ()))
     return out
@@ -813,8 +832,12 @@ def training_samples(train: str | None, library: bool, library_dir: str | None,
     from esec.learn.samples import library_samples, samples_from_dataset
 
     out: list[Any] = []
+    from esec.keyframes import is_chain_folder, samples_from_chain_folder
+
     if train and fmt == "maniac-graph":
         out.extend(graph_samples(train, params))
+    elif train and is_chain_folder(train):  # esec convert --from maniac-graph wrote it
+        out.extend(samples_from_chain_folder(train))
     elif train:
         check_dataset(train, strict)
         out.extend(samples_from_dataset(train, params, workers))

@@ -17,6 +17,7 @@ name already in ``--out`` is an error (``--force`` replaces it).
 
 from __future__ import annotations
 
+import sys
 from collections import Counter
 from pathlib import Path
 from typing import Any
@@ -38,7 +39,7 @@ from esec.cli._common import (
     warn,
     warn_graph,
 )
-from esec.errors import ParameterError, RecordingError
+from esec.errors import EsecError, ParameterError, RecordingError
 from esec.fileio import all_or_nothing
 from esec.recording import write_recording
 
@@ -73,8 +74,11 @@ def convert(src: str, out: str, episodes: bool, ground_truth: str | None, force:
             source: Source) -> int:
     """Read a take folder (or a folder of takes) of a real data set and write
     esec.recording/1 files: one per take, or with --episodes one labelled recording per
-    ground-truth episode in OUT/<class>/ (for --train OUT). Files are named by the take
-    (KIT layout: subject_2_task_1_k_cooking_take_0.json; episodes
+    ground-truth episode in OUT/<class>/ (for --train OUT). MANIAC key-frame graphs
+    (--from maniac-graph) have no boxes and make no recordings: each demonstration's chain
+    is written as OUT/<label>/<demo>.chain.json (esec.chain/1, kind sec+dsr, with how its
+    roles were decided), a folder that --train, evaluate and classify read. Files are
+    named by the take (KIT layout: subject_2_task_1_k_cooking_take_0.json; episodes
     <class>/..._take_0_left_0.json). Every take is converted before anything is written:
     one bad take writes nothing. OUT is made if missing (the folder above it must exist);
     a file of the same name in OUT is an error unless --force."""
@@ -155,7 +159,7 @@ def _convert_graphs(src: str, out: str, source: Source, force: bool) -> int:
     import json
 
     from esec.fileio import atomic_write_text
-    from esec.keyframes import extraction_from_graph
+    from esec.keyframes import CHAIN_SUFFIX, chain_document, extraction_from_graph
     from esec.readers.maniac_graph import (
         demonstration_folders,
         incomplete_folders,
@@ -171,16 +175,23 @@ def _convert_graphs(src: str, out: str, source: Source, force: bool) -> int:
              + (f" and {len(skipped) - 10} more" if len(skipped) > 10 else ""))
     docs = []
     with terminal_progress():
+        bad: list[EsecError] = []
         for folder in folders:  # everything is read before anything is written
-            ge = extraction_from_graph(read_keyframe_graph(folder), None,
-                                       graph_hand(source.hand))
+            try:
+                ge = extraction_from_graph(read_keyframe_graph(folder), None,
+                                           graph_hand(source.hand))
+            except EsecError as exc:  # every bad demonstration named, not only the first
+                bad.append(exc)
+                continue
             warn_graph(str(folder), ge.warnings)
-            doc = ge.chain.to_dict()
-            doc["how"] = {k: ge.roles.how.get(k) for k in ("hand", "ground", "1", "2", "3")}
-            doc["notes"] = list(ge.notes)
+            doc = chain_document(ge)
             rel = folder.relative_to(src) if folder != Path(src) else Path(folder.name)
             stem = "_".join(p for p in rel.parts if not p.endswith("_SECs"))
-            docs.append((dest / (ge.chain.name or "unlabelled") / f"{stem}.chain.json", doc))
+            docs.append((dest / (ge.chain.name or "unlabelled") / f"{stem}{CHAIN_SUFFIX}", doc))
+    if bad:
+        for first in bad[:-1]:
+            print(f"esec: error: {first}", file=sys.stderr, flush=True)
+        raise bad[-1]
     refuse_existing(dest, [path for path, _ in docs], force)
     labels: Counter[str] = Counter()
     with all_or_nothing():
@@ -189,6 +200,8 @@ def _convert_graphs(src: str, out: str, source: Source, force: bool) -> int:
             labels[path.parent.name] += 1
     summary = ", ".join(f"{c} {n}" for c, n in sorted(labels.items()))
     print(f"wrote {len(docs)} chain(s) of {len(folders)} demonstration(s) to {dest} ({summary})")
+    print(f"chains, not recordings (key frames carry no boxes): train and test on them with "
+          f"--train {dest} or esec evaluate {dest}")
     return 0
 
 

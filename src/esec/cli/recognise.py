@@ -58,8 +58,8 @@ def _hand_of(sample: Any, source: Source) -> dict[str, Any]:
     """``{"hand": id}`` for a take read with --from (which hand its chain follows; the
     hand's segment ids of a key-frame graph), else nothing: a recording file declares or
     infers its own."""
-    if source.fmt == "maniac-graph":
-        return {"hand": ",".join(sample.meta.get("hand", ()))}
+    if source.fmt == "maniac-graph" or sample.name.endswith(".chain.json"):
+        return {"hand": ",".join(sample.meta.get("hand", ()))}  # a key-frame chain
     return {"hand": sample.chain.roles.get("hand")} if source.fmt else {}
 
 
@@ -80,8 +80,24 @@ def _query(path: str, params: Params, source: Source, strict: bool) -> Any:
                               graph_hand(source.hand))
         warn_graph(path, s.meta.get("warnings", ()))
         return s
+    from esec.keyframes import CHAIN_SUFFIX, sample_from_chain_file
+
+    if not source.fmt and path.endswith(CHAIN_SUFFIX):  # from convert --from maniac-graph
+        return sample_from_chain_file(path)
     rec = source.recording(path, params)[1] if source.fmt else read_checked(path, strict)
     return query_from_recording(rec, params)
+
+
+def _graphs_against_library(source: Source, library: bool, library_dir: str | None,
+                            sec: bool) -> None:
+    """A key-frame chain (no static rows) against the ideal chains (full ESECs) compares
+    only as SECs: say so in the user's terms before anything is read."""
+    if source.fmt == "maniac-graph" and (library or library_dir) and not sec:
+        opt = "--library" if library else "--library-dir"
+        raise ParameterError(
+            f"{opt} holds full ESECs and the chain of a key-frame graph has no static rows "
+            "(kind sec+dsr): add --sec to compare the touch rows only, or train on "
+            "key-frame graphs alone (--train DIR)")
 
 
 def _recogniser_options(f: F) -> F:
@@ -122,6 +138,7 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
     JSON list it is {"file": ..., "error": ...})."""
     refuse_reader_options(source)
     refuse_for_graphs(source)
+    _graphs_against_library(source, library, library_dir, sec)
     params = tuning.params()
     with terminal_progress():
         # Whole-chain classification uses no prediction rule: none is fitted.
@@ -154,6 +171,9 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
             rest = sorted(((v, k) for k, v in row["scores"].items() if k != row["label"]),
                           reverse=True)
             nxt = f"; next {rest[0][1]} {rest[0][0]:.1f}%" if rest else ""
+            tied = sorted(k for v, k in rest if v == row["similarity"])
+            if tied:  # an equal score: the answer is one of several, say so
+                nxt = f"; a tie with {', '.join(tied)}"
             print(f"{_named(row)}: {row['label']} ({row['similarity']:.1f}% similar{nxt})")
     return 2 if failed else 0
 
@@ -181,8 +201,13 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
     the JSON list it is {"file": ..., "error": ...})."""
     refuse_reader_options(source)
     refuse_for_graphs(source)
+    _graphs_against_library(source, library, library_dir, sec)
     fail_unless_applies(given("target_precision"), "--target-precision", rule == "calibrated",
                         "with --rule calibrated")
+    if rule == "calibrated" and train is None and not library and not library_dir:
+        raise click.UsageError(
+            "expected training data: --train DIR (labelled recordings, 2+ per action), or "
+            "--library/--library-dir with --rule thesis")
     if rule == "calibrated" and train is None:
         # The ideal chains are one per action: nothing to cross-validate a belief on.
         raise click.UsageError(
@@ -379,7 +404,16 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
     def load(folder: str) -> list[Any]:
         if graphs:  # MANIAC key-frame graphs: <ACTION>_SECs/ folders at any depth
             return graph_samples(folder, params)
+        if chains(folder):  # their chains, as esec convert --from maniac-graph wrote them
+            from esec.keyframes import samples_from_chain_folder
+
+            return samples_from_chain_folder(folder)
         return samples_from_dataset(folder, params, workers)
+
+    def chains(folder: str) -> bool:
+        from esec.keyframes import is_chain_folder
+
+        return is_chain_folder(folder)
     from esec.report.evaluation import curve_table, plot_curve, summary_table, write_report
 
     params = tuning.params()
@@ -401,7 +435,7 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
     setup: dict[str, Any]
     with terminal_progress():
         if dataset:
-            if not graphs:
+            if not graphs and not chains(dataset):
                 check_dataset(dataset, strict)
             samples = load(dataset)
             splits = monte_carlo_splits([s.label for s in samples], cv, train_fraction, seed)
@@ -415,8 +449,9 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
                                 "with DATASET")
             fail_unless_applies(given("seed"), "--seed", False, "with DATASET")
             if not graphs:
-                check_dataset(train, strict)
-                check_dataset(test, strict)
+                for folder in (train, test):
+                    if not chains(folder):
+                        check_dataset(folder, strict)
             tr = load(train)
             te = load(test)
             unseen = sorted({s.label for s in te} - {s.label for s in tr})
@@ -442,6 +477,13 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
                  "recognition")
         setup.update(params_setup(tuning.profile, params))
         if graphs:
+            from esec.params import default_params
+
+            # No profile applies to key frames: record only the --param overrides.
+            base = default_params()
+            setup["profile"] = None
+            setup["parameters"] = {k: v for k, v in setup["parameters"].items()
+                                   if getattr(base, k) != v}
             setup["from"] = "maniac-graph"
         setup.update({"rule": rule, "target_precision": target_precision,
                       "alignment": alignment})

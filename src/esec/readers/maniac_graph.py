@@ -255,7 +255,9 @@ def read_keyframe_graph(folder: str | Path, label: str | None = None) -> Keyfram
                         f"{key} {oid!r} is not a Node of this key frame",
                     )
                 ends.append(oid)
-            word = e.attrs.get("relation", "")
+            word = e.attrs.get("relation")
+            if word is None:
+                raise RecordingError(str(path), _where(e, frame_text), "no relation attribute")
             if word not in RELATIONS:
                 raise RecordingError(
                     str(path), _where(e, frame_text),
@@ -341,10 +343,13 @@ def sec_dat_from_file(path: str | Path) -> dict[tuple[str, str], tuple[int, ...]
             continue
         if len(cells) < 3:
             raise RecordingError(str(p), f"line {k}", "expected id1 id2 and a value per key frame")
-        try:
-            values = tuple(int(v) for v in cells[2:])
-        except ValueError:
-            raise RecordingError(str(p), f"line {k}", "expected integer values 0, 1 or 9") from None
+        bad_cell = next((c for c, v in enumerate(cells[2:], start=3)
+                         if not v.lstrip("+-").isdigit()), None)
+        if bad_cell is not None:
+            raise RecordingError(str(p), f"line {k}, column {bad_cell}",
+                                 f"expected an integer value 0, 1 or 9, got "
+                                 f"{cells[bad_cell - 1][:20]!r}")
+        values = tuple(int(v) for v in cells[2:])
         bad = [v for v in values if v not in (0, 1, 9)]
         if bad:
             raise RecordingError(str(p), f"line {k}", f"expected values 0, 1 or 9, got {bad[0]}")

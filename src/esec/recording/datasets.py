@@ -82,7 +82,13 @@ def dataset_files(folder: str | Path) -> DatasetFiles:
         elif _is_recording_file(entry):
             found.append(entry)
     if not found:
-        raise DatasetError(f"{root}: no recordings (*.json, *.json.gz) in it or its sub-folders")
+        # A MANIAC key-frame release looks like a data set but holds no JSON: say so.
+        graphs = next(root.glob("**/*_SECs/*/GraphML.xml"), None) is not None
+        hint = ("; it holds MANIAC key-frame graphs (<ACTION>_SECs/*/GraphML.xml): read them "
+                "with --from maniac-graph (Python: esec.keyframes.samples_from_graph_dataset)"
+                if graphs else "")
+        raise DatasetError(f"{root}: no recordings (*.json, *.json.gz) in it or its "
+                           f"sub-folders{hint}")
     recordings: list[Path] = []
     skipped: list[tuple[Path, str]] = []
     for p in sorted(found):
