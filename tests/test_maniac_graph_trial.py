@@ -332,6 +332,10 @@ def test_sec_dat_names_the_cell_that_is_no_number(tmp_path: Path) -> None:
     with pytest.raises(RecordingError, match=r"SEC.dat: line 1, column 5: expected an "
                        r"integer value 0, 1 or 9, got 'x'"):
         read_keyframe_graph(d)
+    (d / "SEC.dat").write_text("4\t3\t1\t1\t1\t2\t1\t1\t1\t\n", encoding="ascii")
+    with pytest.raises(RecordingError, match=r"SEC.dat: line 1, column 6: expected values "
+                       r"0, 1 or 9, got 2"):
+        read_keyframe_graph(d)
 
 
 def test_a_maniac_tree_without_from_hints_at_it(dataset: Path,
@@ -378,3 +382,17 @@ def test_classify_says_tie_and_predict_without_training_data_says_what_is_missin
     err = _one_error(capsys, "predict", demo, "--from", "maniac-graph")
     assert "expected training data: --train DIR" in err and "--library/--library-dir give" \
         not in err
+
+
+def test_hand_segments_seen_far_apart_at_once_are_noted(tmp_path: Path) -> None:
+    classes, kfs = chop()
+    classes["40"] = "Hand"  # a second hand holding the cucumber throughout
+    kfs = [(f, {**n, "40": (-0.3, 0.2, 1.0)}, [*ts, ("40", "4")]) for f, n, ts in kfs]
+    ext = extraction_from_graph(read_keyframe_graph(
+        write_demo(tmp_path / "CHOPPING_SECs" / "C_0", classes, kfs)))
+    assert any("hand segments 13 and 40 are seen" in n and "two hands?" in n
+               for n in ext.notes)
+    # One hand renumbered (both ids where the switch happens) gives no such note.
+    g = read_keyframe_graph(write_demo(tmp_path / "PUT_ON_TOP_SECs" / "P_0",
+                                       *_unlabelled_renumbered()))
+    assert not any("two hands" in n for n in extraction_from_graph(g, hand=["13", "16"]).notes)

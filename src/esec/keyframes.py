@@ -456,12 +456,32 @@ def extraction_from_graph(g: KeyframeGraph, params: Params | None = None,
     for a in range(3):
         track[inside, a] = np.interp(frames[inside], kf[ok], pos[ok, 0, a])
     notes = list(g.notes)
+    apart = _hands_apart(g, gr.hand, 2 * p.hand_join_distance)
+    if apart:
+        notes.append(apart)
     if gr.parts:
         notes.append(f"the hand's side (Arm, Body) left out: {', '.join(gr.parts)}")
     for frag, parent in gr.fragments.items():
         notes.append(f"segment {frag} is a fragment of {parent} (destroyed from then on)")
     return GraphExtraction(chain, assignment, gr, first, max(first, last), n_frames, track,
                            tuple(notes), base, gr.warnings)
+
+
+def _hands_apart(g: KeyframeGraph, hand: Sequence[str], far: float) -> str | None:
+    """A note when two of the hand's segments are seen in one key frame more than ``far``
+    apart: two hands, perhaps, merged into one track (the spec explains several Hand ids
+    by renumbering only)."""
+    idx = [g.index(o) for o in hand]
+    for k in range(g.n_keyframes):
+        seen = [i for i in idx if g.present[k, i]]
+        for a, i in enumerate(seen):
+            for j in seen[a + 1:]:
+                d = float(np.linalg.norm(g.positions[k, i] - g.positions[k, j]))
+                if d > far:
+                    return (f"hand segments {g.ids[i]} and {g.ids[j]} are seen {d:.2f} m apart "
+                            f"in KeyFrame {g.frames[k]}: two hands? They are merged into "
+                            "one track (--hand names the segments of one)")
+    return None
 
 
 def sample_from_graph(g: KeyframeGraph, params: Params | None = None,

@@ -350,9 +350,10 @@ def sec_dat_from_file(path: str | Path) -> dict[tuple[str, str], tuple[int, ...]
                                  f"expected an integer value 0, 1 or 9, got "
                                  f"{cells[bad_cell - 1][:20]!r}")
         values = tuple(int(v) for v in cells[2:])
-        bad = [v for v in values if v not in (0, 1, 9)]
+        bad = [c for c, v in enumerate(values, start=3) if v not in (0, 1, 9)]
         if bad:
-            raise RecordingError(str(p), f"line {k}", f"expected values 0, 1 or 9, got {bad[0]}")
+            raise RecordingError(str(p), f"line {k}, column {bad[0]}",
+                                 f"expected values 0, 1 or 9, got {values[bad[0] - 3]}")
         out[(cells[0], cells[1])] = values
     return out
 
