@@ -396,3 +396,10 @@ def test_hand_segments_seen_far_apart_at_once_are_noted(tmp_path: Path) -> None:
     g = read_keyframe_graph(write_demo(tmp_path / "PUT_ON_TOP_SECs" / "P_0",
                                        *_unlabelled_renumbered()))
     assert not any("two hands" in n for n in extraction_from_graph(g, hand=["13", "16"]).notes)
+
+
+def test_explain_of_a_demonstration_folder_points_to_extract_from(
+    demo: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    err = _one_error(capsys, "explain", demo)
+    assert "esec extract DEMO --from maniac-graph --explain" in err

@@ -60,6 +60,10 @@ def read_document(path: str | Path, limits: Limits | None = None) -> Any:
     lim = limits if limits is not None else current_limits()
     file = str(path)
     if Path(path).is_dir():
+        if (Path(path) / "GraphML.xml").is_file():  # a MANIAC key-frame demonstration
+            raise RecordingError(
+                file, "", "is a directory; expected a .json or .json.gz file (a MANIAC "
+                "key-frame demonstration: esec extract DEMO --from maniac-graph --explain)")
         raise RecordingError(
             file, "", "is a directory; expected a .json or .json.gz file (a take folder of "
             "a data set is read by the commands with --from, e.g. esec extract TAKE --from "
