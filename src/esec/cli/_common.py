@@ -860,6 +860,12 @@ def chain_model(sec: bool, denoise: str, params: Params, samples: Sequence[Any],
         raise ParameterError(
             "expected training data: --train DIR, --library, --library-dir DIR, or several"
         )
+    classes = sorted({str(s.label) for s in samples})
+    if len(classes) == 1:
+        # --train pointed at one class' folder is an easy slip (newuser6): every answer
+        # would be that class (or "unknown"), early and sure.
+        warn(f"the training data holds one class only ({classes[0]}): every answer is that "
+             "class or unknown; --train takes the folder that holds the class folders")
     return chain_method("sec" if sec else "esec", denoise, params, rule,
                         target_precision, alignment).fit(list(samples))
 
