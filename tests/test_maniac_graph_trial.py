@@ -73,6 +73,7 @@ def test_hand_and_ground_options_work_for_key_frame_graphs(
     assert code == 0 and json.loads(out)["hand_segments"] == ["4"]
     err = _one_error(capsys, "extract", d, "--from", "maniac-graph", "--hand", "999")
     assert str(d) in err and "no segment '999'" in err
+    write_demo(tmp_path / "CHOPPING_SECs" / "C_0", *chop())  # two classes to train on
     err = _one_error(capsys, "classify", d, "--from", "maniac-graph", "--train", tmp_path,
                      "--hand", "13,999")
     assert str(d) in err and "999" in err
