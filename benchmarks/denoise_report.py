@@ -96,6 +96,7 @@ def _simulate(data: Path, seed: int, per_class: int) -> None:
                 sys.exit(f"denoise_report: {out} exists without {stamp.name}; use another "
                          f"--data")
             print(f"simulating {out}", file=sys.stderr)
+            out.parent.mkdir(parents=True, exist_ok=True)  # simulate makes only --out
             _run(_esec("simulate", "--out", str(out), "--per-class", str(per_class),
                        "--seed", str(seed), "--style", style, "--noise", noise), data)
     stamp.write_text(want + "\n")
