@@ -299,6 +299,13 @@ class Params:
     #: within this distance of where the earlier one was last seen (a hand moves 10-20 cm
     #: between MANIAC key frames). Spec-notes "Key-frame graphs".
     hand_join_distance: float = 0.15
+    #: The calibrated prediction rule's similarity floor per class: this quantile of its
+    #: held-out training recordings' similarity to it (below it the class is never named;
+    #: a recording below every floor at the end is "unknown"). Lower: fewer "unknown"
+    #: answers for recordings unlike the training ones, more wrong names for untrained
+    #: actions (docs/experiments/calibrated-prediction.md, the floor quantile table).
+    #: Spec-notes "Calibrated prediction".
+    floor_quantile: float = 0.05
 
     def __post_init__(self) -> None:
         for name, choices in _CHOICES.items():
@@ -348,6 +355,11 @@ class Params:
                 raise ParameterError(
                     f"parameter {name}: expected a positive number, got {getattr(self, name)}"
                 )
+        if not 0 <= self.floor_quantile < 1:
+            raise ParameterError(
+                f"parameter floor_quantile: expected a fraction in [0, 1), "
+                f"got {self.floor_quantile}"
+            )
         if not 0 <= self.ground_top_percentile <= 100:
             raise ParameterError(
                 f"parameter ground_top_percentile: expected a percentage in [0, 100], "

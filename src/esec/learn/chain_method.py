@@ -159,6 +159,7 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         self.predictor_ = OnlinePredictor(
             sec=self.sec, params=self.params, rule=self.rule,
             target_precision=self.target_precision, alignment=self.alignment,
+            floor_quantile=self._params().floor_quantile,
         ).fit(
             [self._offline(s, training=True) for s in samples], labels
         )
