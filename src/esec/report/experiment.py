@@ -62,17 +62,19 @@ def _noise_table(rates: dict[str, dict[str, NoiseRates]]) -> list[str]:
     out.append("")
     for level, by in rates.items():
         for m, r in by.items():
-            verdict = ("closer to" if r.wrong_frames_after < r.wrong_frames_before
-                       else "further from")
+            before, after = r.wrong_frames_before, r.wrong_frames_after
+            verdict = ("closer to" if after < before else
+                       "as far from" if after == before else "further from")
             out.append(f"- noise {level}, {m}: the denoised chains are {verdict} the clean ones "
-                       f"({r.wrong_frames_before} → {r.wrong_frames_after} differing "
-                       "cell-frames).")
-    out.append("- Why detection resembles the thesis but correction does not: a false event "
-               "counts as corrected only when its whole 30-symbol column becomes a true "
-               "column, and simulated noise usually puts several wrong cells in one column; "
-               "the grammar, learned from the 35 ideal chains alone, also flags transitions "
-               "that clean simulated chains make but the library never does (the false "
-               "alarms), and replacing those moves a correct cell away from the truth.")
+                       f"({before} → {after} differing cell-frames).")
+    out.append("- Why far fewer false events are detected than in the thesis: most false "
+               "events of the simulated noise are a relation moved across a threshold for "
+               "a whole event, whose row transitions the ideal chains make too, so no row "
+               "grammar sees them (docs/spec-notes.md, \"Why most false events are not "
+               "corrected\"); a false event counts as corrected only when its whole "
+               "30-symbol column becomes a true column. This table uses the grammar of the "
+               "35 ideal chains alone; docs/experiments/grammar-denoising.md gives the "
+               "grammar learned from the training chains.")
     return out
 
 
