@@ -32,7 +32,7 @@ NOISE_KEYS = {"events", "false_events", "detected", "corrected", "false_alarms",
 PREDICT_KEYS = {"file", "label", "decision_frame", "decision_column", "prediction_power",
                 "event_prediction_power", "stable_from_frame", "rule", "withdrawn", "first_frame",
                 "last_frame", "prediction_rule", "belief_threshold", "target_precision",
-                "floors", "trajectory", "openings"}
+                "floors", "end_scores", "trajectory", "openings"}
 TRAJECTORY_KEYS = {"frame", "column", "answer", "label", "probabilities", "scores"}
 
 

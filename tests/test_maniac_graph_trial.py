@@ -404,3 +404,27 @@ def test_explain_of_a_demonstration_folder_points_to_extract_from(
 ) -> None:
     err = _one_error(capsys, "explain", demo)
     assert "esec extract DEMO --from maniac-graph --explain" in err
+
+
+def test_extraction_options_on_converted_chains_are_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # newuser7: a converted folder's chains were extracted when converted; --param
+    # movement_threshold there changed nothing, silently.
+    for k in range(3):
+        write_demo(tmp_path / "src" / "CHOPPING_SECs" / f"C_{k}", *chop())
+        write_demo(tmp_path / "src" / "PUT_ON_TOP_SECs" / f"P_{k}", *put_on_top())
+    conv = tmp_path / "conv"
+    code, _, err = _run(capsys, "convert", tmp_path / "src", "--from", "maniac-graph",
+                        "--out", conv)
+    assert code == 0, err
+    for extra in (["--param", "movement_threshold=0.04"], ["--min-hold", "3"],
+                  ["--profile", "thesis"]):
+        err = _one_error(capsys, "evaluate", conv, "--cv", "2", *extra)
+        assert "converted chains" in err and "convert again" in err, err
+    # Prediction parameters act on chains: accepted, and the setup says what was used.
+    code, out, err = _run(capsys, "evaluate", conv, "--cv", "2", "--json",
+                          "--param", "floor_quantile=0")
+    assert code == 0, err
+    setup = json.loads(out)["setup"]
+    assert setup["profile"] is None and setup["parameters"] == {"floor_quantile": 0.0}

@@ -13,7 +13,7 @@ from typing import Any
 from esec.errors import ParameterError
 
 __all__ = ["AROUND_RULES", "DEFAULT_PROFILE", "DYNAMIC_DISTANCES", "DYNAMIC_RULES",
-           "HAND_SUPPORT_RULES", "MAVRE", "PROFILES", "ROBUST",
+           "HAND_SUPPORT_RULES", "MAVRE", "PROFILES", "ROBUST", "SIMILARITY_FLOORS",
            "Params", "changed_parameters", "default_params"]
 
 #: The distances the dynamic relations' GC/MA/S test may measure (``Params.dynamic_distance``).
@@ -26,6 +26,9 @@ MOVEMENT_MEASURES: tuple[str, ...] = ("displacement", "range")
 HAND_SUPPORT_RULES: tuple[str, ...] = ("at_once", "at_rest")
 #: The tests Getting close / Moving apart may use (``Params.dynamic_rule``).
 DYNAMIC_RULES: tuple[str, ...] = ("window", "trend")
+#: The calibrated rule's similarity floors (``Params.similarity_floor``): fitted on each
+#: class' own held-out recordings, fitted against left-out classes, or none.
+SIMILARITY_FLOORS: tuple[str, ...] = ("own", "left-out", "none")
 #: The parameters that name one of a closed set of rules, and that set.
 _CHOICES: dict[str, tuple[str, ...]] = {
     "dynamic_distance": DYNAMIC_DISTANCES,
@@ -33,6 +36,7 @@ _CHOICES: dict[str, tuple[str, ...]] = {
     "hand_support": HAND_SUPPORT_RULES,
     "dynamic_rule": DYNAMIC_RULES,
     "around": AROUND_RULES,
+    "similarity_floor": SIMILARITY_FLOORS,
 }
 
 
@@ -306,6 +310,11 @@ class Params:
     #: actions (docs/experiments/calibrated-prediction.md, the floor quantile table).
     #: Spec-notes "Calibrated prediction".
     floor_quantile: float = 0.05
+    #: Which similarity floors the calibrated rule fits: "own" (``floor_quantile`` of
+    #: each class' own held-out recordings), "left-out" (fitted against classes left out
+    #: of training) or "none" (never "unknown": every recording is named a trained class).
+    #: Spec-notes "Calibrated prediction".
+    similarity_floor: str = "own"
 
     def __post_init__(self) -> None:
         for name, choices in _CHOICES.items():

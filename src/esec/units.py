@@ -15,7 +15,7 @@ __all__ = ["PERCENT_KEYS", "as_fractions", "tidy_floats"]
 PERCENT_KEYS: frozenset[str] = frozenset({
     "similarity", "scores", "prediction_power", "event_prediction_power",
     "prediction_power_mean", "prediction_power_median", "mean_prediction_power",
-    "threshold", "floors",
+    "threshold", "floors", "end_scores",
     # esec study analyse: predictability (thesis ch. 5) and each participant's medians
     "predictability_mean", "predictability_median", "predictability_std",
     "human_predictability_median", "person_medians",

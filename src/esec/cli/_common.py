@@ -765,6 +765,36 @@ def refuse_for_graphs(source: Source, extra: Sequence[tuple[str, str, str]] = ()
             raise ParameterError(f"{opt} does not apply with --from maniac-graph: {why}")
 
 
+#: Parameters that act on chains already made (the denoiser, the prediction rules, the
+#: grammar): the others act on extraction, which a converted chain folder has behind it.
+_CHAIN_PARAM_PREFIXES: Final = ("denoise_", "grammar_", "prediction_", "hmm_")
+_CHAIN_PARAMS: Final = frozenset({"floor_quantile", "similarity_floor"})
+
+
+def refuse_for_chain_folders(folders: Sequence[str | None], tuning: Tuning) -> None:
+    """A folder of converted chains (``esec convert --from maniac-graph``) was extracted
+    when it was converted: ``--profile``, ``--min-hold`` and extraction ``--param`` names
+    would be silently ignored, so each is one error line."""
+    from esec.keyframes import is_chain_folder
+
+    chain_folders = [f for f in folders if f and Path(f).is_dir() and is_chain_folder(f)]
+    if not chain_folders:
+        return
+    where = chain_folders[0]
+    again = "convert again with it (esec convert SRC --from maniac-graph --param ...)"
+    if tuning.min_hold is not None:
+        raise ParameterError(f"--min-hold does not apply to {where}: it holds converted "
+                             f"chains; {again}")
+    if given("profile"):
+        raise ParameterError(f"--profile does not apply to {where}: it holds converted "
+                             f"chains; {again}")
+    for item in tuning.overrides:
+        key = item.partition("=")[0].strip()
+        if key and key not in _CHAIN_PARAMS and not key.startswith(_CHAIN_PARAM_PREFIXES):
+            raise ParameterError(f"--param {key} does not apply to {where}: it holds "
+                                 f"converted chains, extracted then; {again}")
+
+
 def graph_hand(hand: str | None) -> tuple[str, ...] | None:
     """``--hand ID[,ID...]`` of a key-frame graph: the segment ids merged into the hand
     track."""

@@ -27,6 +27,7 @@ from esec.cli._common import (
     params_setup,
     plot_path,
     read_checked,
+    refuse_for_chain_folders,
     refuse_for_graphs,
     refuse_reader_options,
     report_repairs,
@@ -138,6 +139,7 @@ def classify(recordings: tuple[str, ...], train: str | None, library: bool,
     JSON list it is {"file": ..., "error": ...})."""
     refuse_reader_options(source)
     refuse_for_graphs(source)
+    refuse_for_chain_folders([train], tuning)
     _graphs_against_library(source, library, library_dir, sec)
     params = tuning.params()
     with terminal_progress():
@@ -201,6 +203,7 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
     the JSON list it is {"file": ..., "error": ...})."""
     refuse_reader_options(source)
     refuse_for_graphs(source)
+    refuse_for_chain_folders([train], tuning)
     _graphs_against_library(source, library, library_dir, sec)
     fail_unless_applies(given("target_precision"), "--target-precision", rule == "calibrated",
                         "with --rule calibrated")
@@ -396,6 +399,7 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
         fail_unless_applies(given(name), opt, False, "with --from kit-bimanual")
     refuse_reader_options(source, include_hand=False)
     refuse_for_graphs(source)
+    refuse_for_chain_folders([dataset, train, test], tuning)
     from esec.learn.evaluate import evaluate_methods
     from esec.learn.evaluation_json import json_from_evaluations
     from esec.learn.samples import samples_from_dataset
@@ -476,15 +480,17 @@ def evaluate(dataset: str | None, train: str | None, test: str | None, cv: int,
                  "is that class, so accuracy and prediction power say nothing about "
                  "recognition")
         setup.update(params_setup(tuning.profile, params))
-        if graphs:
+        converted = any(f is not None and chains(f) for f in (dataset, train, test))
+        if graphs or converted:
             from esec.params import default_params
 
-            # No profile applies to key frames: record only the --param overrides.
+            # No profile applies to key frames (nor to chains converted from them): record
+            # only the --param overrides.
             base = default_params()
             setup["profile"] = None
             setup["parameters"] = {k: v for k, v in setup["parameters"].items()
                                    if getattr(base, k) != v}
-            setup["from"] = "maniac-graph"
+            setup["from"] = "maniac-graph" if graphs else "converted chains"
         setup.update({"rule": rule, "target_precision": target_precision,
                       "alignment": alignment})
         evaluations = evaluate_methods(samples, splits, methods, denoisers, params,

@@ -61,6 +61,7 @@ from esec.chain import N_PAIRS, Chain, sec_from_chain
 from esec.compare import PrefixAligner, column_d_from_cells, compared_matrix
 from esec.errors import DatasetError
 from esec.learn.classify import ChainClassifier
+from esec.params import SIMILARITY_FLOORS
 
 __all__ = [
     "CURVE_THRESHOLDS",
@@ -95,7 +96,7 @@ __all__ = [
 Floats = npt.NDArray[np.float64]
 
 #: How the similarity floors are fitted (:func:`calibration_from_trajectories`).
-FLOORS: tuple[str, ...] = ("own", "left-out", "none")
+FLOORS: tuple[str, ...] = SIMILARITY_FLOORS
 #: What the decision threshold is compared with (:func:`answer_of_row`): the top class'
 #: probability against its closest rival's (:func:`rival_belief`, the default) or the top
 #: probability itself.

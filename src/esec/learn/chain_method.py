@@ -160,6 +160,7 @@ class ChainMethod(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
             sec=self.sec, params=self.params, rule=self.rule,
             target_precision=self.target_precision, alignment=self.alignment,
             floor_quantile=self._params().floor_quantile,
+            floor=self._params().similarity_floor,
         ).fit(
             [self._offline(s, training=True) for s in samples], labels
         )

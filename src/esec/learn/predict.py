@@ -235,6 +235,8 @@ class Prediction:
             "floors": (None if cal is None else {
                 c: round(f, 4) for c, f in zip(self.beliefs[0].scores if self.beliefs
                                                 else (), cal.floors, strict=False)}),
+            "end_scores": (None if self.end_scores is None
+                           else {k: round(v, 4) for k, v in self.end_scores.items()}),
             "trajectory": [_belief_dict(b) for b in self.beliefs],
             "openings": [_belief_dict(b) for b in self.openings],
         }
