@@ -165,12 +165,14 @@ def test_a_broken_cube_of_a_visible_object_is_one_error_on_both_paths(part: slic
     with pytest.raises(RecordingError) as batch:
         dataclasses.replace(lay, cubes=cubes)
     assert batch.value.path == f"cubes[{f}, {n}]"
+    assert f"object {lay.ids[n]!r}: " in str(batch.value)
     builder = esec.ChainBuilder(lay.objects, lay.fps, lay.up)
     with pytest.raises(RecordingError) as stream:
         for g in range(f + 1):
             builder.push(esec.Frame(float(lay.times[g]), lay.boxes[g], lay.visible[g],
                                     cubes[g]))
     assert stream.value.path == f"frame {f}: cubes[{n}]"
+    assert f"object {lay.ids[n]!r}: " in str(stream.value)  # named as the box rule names it
     assert "unit quaternion" in str(stream.value) and "unit quaternion" in str(batch.value)
     # A row of NaN only is an object without a cube (its box is its geometry).
     cubes[f, n] = np.nan

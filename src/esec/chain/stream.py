@@ -423,7 +423,8 @@ class ChainBuilder:
         t = check_frame_time(f.time, self._last_time, self._core.frame_count)
         if f.n_objects == len(self._ids):  # (a wrong count is the tracker's error below)
             check_finite_boxes(f.boxes, f.visible, self._ids, "<stream>", self._core.frame_count)
-            check_frame_cubes(f.cubes, f.visible, "<stream>", self._core.frame_count)
+            check_frame_cubes(f.cubes, f.visible, "<stream>", self._core.frame_count,
+                              self._ids)
         rel = self._tracker.push(f.boxes, f.visible, f.cubes, f.points)
         # Only a frame that passed every check advances the stream: after a refused frame
         # the caller may push a corrected one (or the next) as if it had never come.

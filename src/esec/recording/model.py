@@ -176,7 +176,7 @@ class Recording:
                     src, f"cubes[{f}, {i}]", "a cube for an object that is not visible"
                 )
             cubes[~has] = np.nan
-            _check_cube_values(cubes, has, src)
+            _check_cube_values(cubes, has, src, None, [o.id for o in objects])
             cubes.setflags(write=False)
         points = None if self.points is None else _freeze_points(self.points, visible, src)
 

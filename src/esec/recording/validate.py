@@ -299,7 +299,7 @@ def cube_rows(cubes: FloatArray) -> BoolArray:
 
 
 def check_frame_cubes(cubes: FloatArray | None, visible: BoolArray, file: str,
-                      frame: int) -> None:
+                      frame: int, ids: Sequence[str] | None = None) -> None:
     """The cubes of one streamed frame ``(N, 10)`` under the rule of a recording's: each
     visible object's cube has a finite centre, a positive size and a unit quaternion
     (a tracker's NaN quaternion for a lost rigid body is an error, not a cube ignored)."""
@@ -307,13 +307,14 @@ def check_frame_cubes(cubes: FloatArray | None, visible: BoolArray, file: str,
         return
     has = cube_rows(cubes) & visible
     if np.any(has):
-        _check_cube_values(cubes[None], has[None], file, frame)
+        _check_cube_values(cubes[None], has[None], file, frame, ids)
 
 
 def _check_cube_values(cubes: FloatArray, has: BoolArray, file: str,
-                       frame: int | None = None) -> None:
+                       frame: int | None = None, ids: Sequence[str] | None = None) -> None:
     """Finite cubes with positive sizes and unit quaternions (``frame``: the index of a
-    streamed frame, ``cubes (1, N, 10)``)."""
+    streamed frame, ``cubes (1, N, 10)``; ``ids``: the objects, named in the error as
+    the box rule names them)."""
     c = cubes[has]
     where = np.argwhere(has)
     _check_magnitude(cubes[..., :6], has[..., None], file, "cubes")
@@ -327,7 +328,8 @@ def _check_cube_values(cubes: FloatArray, has: BoolArray, file: str,
         raise RecordingError(
             file,
             f"cubes[{f}, {n}]" if frame is None else f"frame {frame}: cubes[{n}]",
-            "expected finite centre, positive size and a unit quaternion, got "
+            ("" if ids is None else f"object {ids[n]!r}: ")
+            + "expected finite centre, positive size and a unit quaternion, got "
             f"{cubes[f, n].tolist()}",
         )
 
