@@ -1288,7 +1288,7 @@ class RobustTracker:
         self._held_box = np.full((n, 6), np.nan)
         # The exact contact tests' geometry of each object's last visible frame (drop-outs).
         self._held_raw = np.full((n, 6), np.nan)
-        self._held_cube: Floats | None = None
+        self._held_cube = np.full((n, 10), np.nan)
         self._held_cloud: dict[int, Floats | None] = {}
         self._tols: dict[tuple[float, bool], tuple[_Tol, float]] = {}
         self._coder = _PairCoder(p.around)
@@ -1463,9 +1463,7 @@ class RobustTracker:
         self._held_raw = np.where(seen[:, None], b, self._held_raw)
         if cubes is not None:
             cu = np.asarray(cubes, dtype=np.float64)
-            self._held_cube = (np.where(seen[:, None], cu, self._held_cube)
-                               if self._held_cube is not None else
-                               np.where(seen[:, None], cu, np.nan))
+            self._held_cube = np.where(seen[:, None], cu, self._held_cube)
         if points is not None:
             for q in np.flatnonzero(seen):
                 if int(q) in points:
@@ -1473,7 +1471,7 @@ class RobustTracker:
         if bridged is None or not bridged.any():
             return b, cubes, points
         b = np.where(bridged[:, None], self._held_raw, b)
-        if cubes is not None and self._held_cube is not None:
+        if cubes is not None:
             cubes = np.where(bridged[:, None], self._held_cube, np.asarray(cubes))
         if points is not None:
             points = {**points, **{int(q): self._held_cloud.get(int(q))

@@ -20,16 +20,16 @@ current frame only, so a prefix of a recording is processed exactly like a whole
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
 
-from esec.errors import DatasetError, ParameterError
+from esec.errors import DatasetError
 from esec.geometry import canonical_boxes
 from esec.params import Params
 from esec.recording import Recording
+from esec.recording.validate import positive_fps
 
 __all__ = [
     "N_ORIENTATIONS",
@@ -110,13 +110,7 @@ def trajectory_from_points(
         raise DatasetError(
             f"{source}: hand trajectory: expected an (F, 3) array, got shape {p.shape}"
         )
-    if (
-        isinstance(fps, bool)
-        or not isinstance(fps, numbers.Real)
-        or not fps > 0
-        or not math.isfinite(fps)
-    ):
-        raise ParameterError(f"{source}: fps: expected a positive number, got {fps!r}")
+    positive_fps(fps, source)
     nan = np.isnan(p)
     partial = np.flatnonzero(nan.any(axis=1) & ~nan.all(axis=1))
     if partial.size:

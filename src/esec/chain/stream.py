@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import numbers
 import warnings
 from collections.abc import Mapping, Sequence
 from typing import Final, NamedTuple
@@ -32,7 +31,7 @@ from esec.errors import ChainError, ParameterError, RecordingError
 from esec.params import Params, default_params
 from esec.recording.model import Frame
 from esec.recording.objects import ObjectLike, objects_with_roles
-from esec.recording.validate import check_finite_boxes, check_frame_cubes
+from esec.recording.validate import check_finite_boxes, check_frame_cubes, positive_fps
 from esec.relations import RelationTracker, converse
 from esec.roles import (
     RoleAssignment,
@@ -395,7 +394,7 @@ class ChainBuilder:
         name: str = "",
     ) -> None:
         objects = _checked_objects(objects, "ChainBuilder")
-        fps = _positive_fps(fps, "ChainBuilder")
+        fps = positive_fps(fps, "ChainBuilder")
         self.params = params if params is not None else default_params()
         self.up = up
         # The relations read who the hand is from the objects: roles= declares it there.
@@ -468,15 +467,6 @@ def check_frame_time(t: float, last: float, index: int) -> float:
             f"expected frames in strictly increasing t, got {t!r} after {last!r}",
         )
     return t
-
-
-def _positive_fps(fps: object, where: str) -> float:
-    """``fps`` as a float: a number, not a string from a config file (the windows are
-    seconds long, counted in frames)."""
-    if (isinstance(fps, bool) or not isinstance(fps, numbers.Real)
-            or not math.isfinite(float(fps)) or float(fps) <= 0):
-        raise ParameterError(f"{where}: fps: expected a positive finite number, got {fps!r}")
-    return float(fps)
 
 
 def frame_of(

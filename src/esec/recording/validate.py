@@ -4,6 +4,8 @@
 from __future__ import annotations
 
 import json
+import math
+import numbers
 import re
 from collections.abc import Mapping, Sequence
 from typing import Final, cast
@@ -11,7 +13,7 @@ from typing import Final, cast
 import numpy as np
 
 from esec.bounded import NonFinite as _NonFinite
-from esec.errors import LimitError, RecordingError
+from esec.errors import LimitError, ParameterError, RecordingError
 from esec.frozen import FrozenMap
 from esec.geometry import UP_AXES
 from esec.limits import current_limits, raise_hint
@@ -94,6 +96,16 @@ def _number_list(value: object, n: int, file: str, path: str, layout: str) -> li
             file, path, f"expected a list of {n} numbers {layout}, got {len(value)} values"
         )
     return [_finite(v, file, f"{path}[{k}]") for k, v in enumerate(value)]
+
+
+def positive_fps(fps: object, where: str) -> float:
+    """``fps`` given in Python (a stream, a trajectory) as a float: a positive finite
+    number, not a string from a config file (the windows are seconds long, counted in
+    frames). A file's ``fps`` is checked with its place by :func:`_check_header`."""
+    if (isinstance(fps, bool) or not isinstance(fps, numbers.Real)
+            or not math.isfinite(float(fps)) or float(fps) <= 0):
+        raise ParameterError(f"{where}: fps: expected a positive finite number, got {fps!r}")
+    return float(fps)
 
 
 def _check_header(fps: object, units: object, up: object, label: object, file: str) -> None:
