@@ -4,6 +4,7 @@ chain_from_recording (columns, start frames, accepted frames, roles), filter on 
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,7 @@ from esec.chain import (
     event_columns,
     extraction_from_recording,
 )
-from esec.errors import ChainError, RecordingError
+from esec.errors import ChainError, ParameterError, RecordingError
 from esec.params import Params
 from esec.recording import Frame, ObjectInfo, Recording, read_recording, recording_from_boxes
 from esec.symbols import Symbol
@@ -194,10 +195,15 @@ def test_streaming_equals_batch_with_an_event_window(
     n = len(emitted)
     assert final.n_columns - n in (0, 1)
     assert [c.accepted_frame for c in emitted] == list(final.accepted_frames[:n])
-    # With a window, no two columns start closer than the window.
+    # With a window, no two events open closer than the window; a column dated at its
+    # touch change (the default) starts at most a window after its event opened, and only
+    # the date moves.
     k = params.event_frames(rec.fps)
-    starts = final.frames
+    opened = extraction_from_recording(rec, replace(params, event_date="first")).chain
+    assert opened.equals(final) and opened.accepted_frames == final.accepted_frames
+    starts = opened.frames
     assert all(b - a >= k for a, b in itertools.pairwise(starts[1:])) or hold > 1
+    assert all(0 <= d - o < k for d, o in zip(final.frames, starts, strict=True))
 
 
 def test_event_columns_merge_changes_within_the_window() -> None:
@@ -248,12 +254,14 @@ def test_the_old_push_form_warns_and_a_frame_must_come_alone() -> None:
 
 
 def reference_events(
-    m: np.ndarray, window: int, settle: int = 1, rows: np.ndarray | None = None
+    m: np.ndarray, window: int, settle: int = 1, rows: np.ndarray | None = None,
+    date: np.ndarray | None = None,
 ) -> tuple[list[int], list[int]]:
     """The event rule written frame by frame from its statement (``event_columns``): an
     event spans ``window`` frames, then goes on while only the ``rows`` that settle change,
-    up to ``settle`` frames in all. Returns each column's first frame and the frame at which
-    it is known."""
+    up to ``settle`` frames in all; a column that changes a ``date`` row starts at the
+    event's first frame at which one of them differs from the last column. Returns each
+    column's first frame and the frame at which it is known."""
     starts, ends = [0], [0]
     current = m[0]
     f = 1
@@ -271,7 +279,11 @@ def reference_events(
         # that does not settle cut the settling short (only then can it be final).
         known = e + 1 if e + 1 < min(f + settle, n) else e
         if not np.array_equal(m[e], current):
-            starts.append(f)
+            start = f
+            if date is not None and not np.array_equal(m[e][date], current[date]):
+                start = next(g for g in range(f, e + 1)
+                             if not np.array_equal(m[g][date], current[date]))
+            starts.append(start)
             ends.append(known)
             current = m[e]
         f = e + 1
@@ -326,6 +338,55 @@ def test_settling_follows_the_rule_in_any_block_split(
         last = grouper.finish()
         events += [] if last is None else [last]
         assert ([e[0] for e in events], [e[1] for e in events]) == want
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    hnp.arrays(np.int8, st.tuples(st.integers(1, 30), st.integers(2, 4)),
+               elements=st.integers(0, 2)),
+    st.integers(1, 5),
+    st.integers(0, 6),
+    st.lists(st.integers(1, 7), min_size=1, max_size=8),
+)
+def test_touch_dating_follows_the_rule_in_any_block_split(
+    m: np.ndarray, window: int, extra: int, cuts: list[int]
+) -> None:
+    rows = np.arange(m.shape[1]) >= m.shape[1] // 2  # the last rows settle
+    date = np.arange(m.shape[1]) == 0  # the first row dates
+    settle = window + extra
+    want = reference_events(m, window, settle, rows, date)
+    assert event_columns(m, window, settle, rows, date) == want
+    # Only the dates move: the frames each column is known at are those without dating.
+    assert want[1] == reference_events(m, window, settle, rows)[1]
+    for size_of in (lambda k: cuts[k % len(cuts)], lambda k: 1):
+        grouper = EventGrouper(window, settle, rows, date)
+        events, f, k = [], 0, 0
+        while f < m.shape[0]:
+            size = size_of(k)
+            events.extend(grouper.push_block(m[f:f + size]))
+            f, k = f + size, k + 1
+        last = grouper.finish()
+        events += [] if last is None else [last]
+        assert ([e[0] for e in events], [e[1] for e in events]) == want
+
+
+def test_an_event_with_a_touch_change_is_dated_at_it() -> None:
+    # Row 1 (dynamic: the cube slows down) changes at 3, row 0 (touch: it lands) at 6,
+    # within the window of 3 opened at 3: one event.
+    m = np.zeros((14, 2), dtype=np.int8)
+    m[3:, 1] = 1
+    m[6:, 0] = 1
+    m[11:, 1] = 2  # a dynamic-only change later: dated at its own first frame
+    rows, date = np.array([False, True]), np.array([True, False])
+    assert event_columns(m, 4, 4, rows) == ([0, 3, 11], [0, 6, 13])
+    assert event_columns(m, 4, 4, rows, date) == ([0, 6, 11], [0, 6, 13])
+    # A touch change undone within the window leaves the column's touch as it was: the
+    # event keeps its first frame.
+    m2 = m.copy()
+    m2[:, 0] = 0
+    m2[4, 0] = 1
+    assert event_columns(m2, 4, 4, rows, date) == event_columns(m2, 4, 4, rows)
+    assert event_columns(m2, 4, 4, rows, date)[0] == [0, 3, 11]
 
 
 def test_settling_joins_later_changes_of_settling_rows_until_another_row_changes() -> None:
@@ -421,3 +482,8 @@ def test_a_hand_given_as_roles_gives_the_chain_of_a_declared_hand(action: str,
     for frame in bare.frames():
         builder.push(frame)
     assert builder.finish().equals(declared)
+
+
+def test_the_event_date_is_a_closed_choice() -> None:
+    with pytest.raises(ParameterError, match="event_date: expected one of touch, first"):
+        Params(event_date="landing")

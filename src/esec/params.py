@@ -29,6 +29,9 @@ DYNAMIC_RULES: tuple[str, ...] = ("window", "trend")
 #: The calibrated rule's similarity floors (``Params.similarity_floor``): fitted on each
 #: class' own held-out recordings, fitted against left-out classes, or none.
 SIMILARITY_FLOORS: tuple[str, ...] = ("own", "left-out", "none")
+#: What dates an event column (``Params.event_date``): its first touch change when it
+#: changes a touch row, or the change that opened it.
+EVENT_DATES: tuple[str, ...] = ("touch", "first")
 #: The parameters that name one of a closed set of rules, and that set.
 _CHOICES: dict[str, tuple[str, ...]] = {
     "dynamic_distance": DYNAMIC_DISTANCES,
@@ -37,6 +40,7 @@ _CHOICES: dict[str, tuple[str, ...]] = {
     "dynamic_rule": DYNAMIC_RULES,
     "around": AROUND_RULES,
     "similarity_floor": SIMILARITY_FLOORS,
+    "event_date": EVENT_DATES,
 }
 
 
@@ -83,6 +87,13 @@ class Params:
     #: long, and takes their symbols at its end; a touch or static change ends it first
     #: (and opens the next column). Spec-notes "Settling".
     dynamic_settling: float = 0.0
+    #: The frame an event column starts at (``chain.frames``) when the event window joins
+    #: several changes: "touch", its first touch change if it changes a touch row (a
+    #: cube that slows down 0.2 s before it lands is dated at its landing), else the change
+    #: that opened it; "first", always the change that opened it. Only the date moves: the
+    #: columns, their symbols and the frames they are known at are the same. Spec-notes
+    #: "Event date".
+    event_date: str = "touch"
     #: Prediction by similarity (thesis §4.10) decides when the best class leads every
     #: other class by more than this many percentage points; 0 is the thesis' rule (any
     #: lead; a tie waits for the next column). Spec-notes "Prediction rule".

@@ -111,7 +111,7 @@ class HoldFilter:
 
 def event_columns(
     per_frame: npt.ArrayLike, window: int, settle: int = 1,
-    settle_rows: npt.ArrayLike | None = None,
+    settle_rows: npt.ArrayLike | None = None, date_rows: npt.ArrayLike | None = None,
 ) -> tuple[list[int], list[int]]:
     """Columns of a per-frame matrix ``(F, rows)`` grouped into events.
 
@@ -128,12 +128,17 @@ def event_columns(
     only the rows marked in ``settle_rows`` change (the dynamic rows, whose relation is
     known only a dynamic window after the event): it ends before the first frame at which
     any other row changes, or after ``settle`` frames (spec-notes "Settling").
-    One block through :class:`EventGrouper`.
+
+    ``date_rows`` (the touch rows) date an event: a column whose symbols differ from the
+    last column's in one of them starts at the first frame of its event at which one of
+    them changed, not at the change that opened the event (a cube slowing down 0.2 s
+    before it lands is one event with its landing, dated at the landing; spec-notes
+    "Event date"). One block through :class:`EventGrouper`.
     """
     m = np.asarray(per_frame)
     if m.shape[0] == 0:
         return [], []
-    grouper = EventGrouper(window, settle, settle_rows)
+    grouper = EventGrouper(window, settle, settle_rows, date_rows)
     events = grouper.push_block(m)
     last = grouper.finish()
     if last is not None:
@@ -155,8 +160,8 @@ class EventGrouper:
     """The event window, causal and resumable: ``push(column)`` one frame's symbols returns
     the event ``(first frame, frame at which it is known, symbols)`` once its window has
     closed, else ``None``; ``push_block(columns)`` takes several frames ``(K, rows)`` and
-    returns their events; ``finish()`` closes a window left open at the end. ``settle`` and
-    ``settle_rows``: see :func:`event_columns`.
+    returns their events; ``finish()`` closes a window left open at the end. ``settle``,
+    ``settle_rows`` and ``date_rows``: see :func:`event_columns`.
 
     :attr:`openings` lists the events that went on settling past their window, as known
     when the window closed (:data:`Opening`; none without settling, where a column is
@@ -164,7 +169,8 @@ class EventGrouper:
     is handed out (``docs/spec-notes.md``, "The open column")."""
 
     def __init__(
-        self, window: int, settle: int = 1, settle_rows: npt.ArrayLike | None = None
+        self, window: int, settle: int = 1, settle_rows: npt.ArrayLike | None = None,
+        date_rows: npt.ArrayLike | None = None,
     ) -> None:
         self.window = max(1, window)
         self.settle = max(self.window, settle)
@@ -182,6 +188,24 @@ class EventGrouper:
         self._snapped = -1  # the open event whose window-end symbols were recorded
         #: Every open event known so far (:data:`Opening`), in order.
         self.openings: list[Opening] = []
+        #: The rows that date an event (None: every event starts at its first change).
+        self._dating: npt.NDArray[np.bool_] | None = (
+            None if date_rows is None or not np.asarray(date_rows, dtype=bool).any()
+            else np.asarray(date_rows, dtype=bool))
+        self._dated: int | None = None  # the open event's first change of a dating row
+
+    def _scan_date(self, m: npt.NDArray[Any], g0: int, lo: int, hi: int) -> None:
+        """Records the open event's first frame, among block rows ``lo..hi`` (inclusive),
+        whose dating rows differ from the last column's, unless one is known already."""
+        if self._dating is None or self._dated is not None or self._current is None:
+            return
+        lo = max(lo, 0)
+        if hi < lo:
+            return
+        diff = np.flatnonzero(np.any(
+            m[lo:hi + 1][:, self._dating] != self._current[self._dating], axis=1))
+        if diff.size:
+            self._dated = g0 + lo + int(diff[0])
 
     def _window_closed(self, frame: int, symbols: npt.NDArray[Any]) -> None:
         """The open event's window closed at ``frame`` and it goes on settling: its touch
@@ -257,6 +281,7 @@ class EventGrouper:
                     cut = int(at_fixed[i])
                     row = m[cut - 1] if cut > 0 else self._last
                     assert row is not None
+                    self._scan_date(m, g0, self._open - g0, cut - 1)
                     # the column holds the frame before the cut, but is known only at the
                     # cut: its accepted frame is when an observer could have it
                     event = self._close(row, g0 + cut)
@@ -268,10 +293,13 @@ class EventGrouper:
                 if last >= k:
                     break
                 end = last
+            self._scan_date(m, g0, self._open - g0, end)
             event = self._close(m[end], g0 + end)
             if event is not None:
                 out.append(event)
             pos = end + 1
+        if self._open is not None:
+            self._scan_date(m, g0, self._open - g0, k - 1)
         self._f = g0 + k - 1
         self._last = m[-1].copy()
         return out
@@ -303,6 +331,10 @@ class EventGrouper:
                 self._open = g
             if self._open is None and changed:
                 self._open = g
+            if (self._open is not None and self._dated is None and self._dating is not None
+                    and self._current is not None
+                    and bool(np.any(row[self._dating] != self._current[self._dating]))):
+                self._dated = g
             if (self.settle > self.window and self._open is not None
                     and self._open + self.window - 1 == g):
                 self._snapped = self._open
@@ -316,11 +348,14 @@ class EventGrouper:
         return out
 
     def _close(self, column: npt.NDArray[Any], f: int) -> Event | None:
-        start = self._open
-        self._open = None
+        start, dated = self._open, self._dated
+        self._open = self._dated = None
         assert start is not None and self._current is not None
         if np.array_equal(column, self._current):
             return None
+        if (dated is not None and self._dating is not None
+                and bool(np.any(column[self._dating] != self._current[self._dating]))):
+            start = dated
         self._current = column.copy()
         self._n += 1
         return (start, f, column.copy())

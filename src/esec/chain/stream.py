@@ -84,6 +84,8 @@ def _role_pair_columns(roles: RoleAssignment) -> list[tuple[int, int, bool] | No
 _U: Final = int(Symbol.U)
 #: The dynamic rows of a column: the rows that settle (``Params.dynamic_settling``).
 _DYNAMIC_ROWS: Final = np.arange(N_ROWS) >= 2 * N_PAIRS
+#: The touch rows of a column: the rows that date an event (``Params.event_date``).
+_TOUCH_ROWS: Final = np.arange(N_ROWS) < N_PAIRS
 _BLANK: Final = np.full(N_ROWS, _U, dtype=np.int8)  # a column before any pair is written
 #: Per live pair: thesis row, pair column, read through the converse, start frame.
 _PairSpecs = tuple[
@@ -185,6 +187,7 @@ class ChainCore:
             self.params.event_frames(fps) if fps else 1,
             self.params.settling_frames(fps) if fps else 1,
             _DYNAMIC_ROWS,
+            _TOUCH_ROWS if self.params.event_date == "touch" else None,
         )
         self._f = 0
         self._finished = False
