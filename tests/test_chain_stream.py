@@ -255,13 +255,13 @@ def test_the_old_push_form_warns_and_a_frame_must_come_alone() -> None:
 
 def reference_events(
     m: np.ndarray, window: int, settle: int = 1, rows: np.ndarray | None = None,
-    date: np.ndarray | None = None,
+    date: np.ndarray | None = None, code: int = 1,
 ) -> tuple[list[int], list[int]]:
     """The event rule written frame by frame from its statement (``event_columns``): an
     event spans ``window`` frames, then goes on while only the ``rows`` that settle change,
-    up to ``settle`` frames in all; a column that changes a ``date`` row starts at the
-    event's first frame at which one of them differs from the last column. Returns each
-    column's first frame and the frame at which it is known."""
+    up to ``settle`` frames in all; a column in which a ``date`` row holds ``code`` where
+    the last column does not starts at the event's first frame at which one did. Returns
+    each column's first frame and the frame at which it is known."""
     starts, ends = [0], [0]
     current = m[0]
     f = 1
@@ -280,9 +280,13 @@ def reference_events(
         known = e + 1 if e + 1 < min(f + settle, n) else e
         if not np.array_equal(m[e], current):
             start = f
-            if date is not None and not np.array_equal(m[e][date], current[date]):
-                start = next(g for g in range(f, e + 1)
-                             if not np.array_equal(m[g][date], current[date]))
+
+            def begins(g: int) -> bool:
+                assert date is not None
+                return bool(np.any((m[g][date] == code) & (current[date] != code)))
+
+            if date is not None and begins(e):
+                start = next(g for g in range(f, e + 1) if begins(g))
             starts.append(start)
             ends.append(known)
             current = m[e]
@@ -370,9 +374,9 @@ def test_touch_dating_follows_the_rule_in_any_block_split(
         assert ([e[0] for e in events], [e[1] for e in events]) == want
 
 
-def test_an_event_with_a_touch_change_is_dated_at_it() -> None:
-    # Row 1 (dynamic: the cube slows down) changes at 3, row 0 (touch: it lands) at 6,
-    # within the window of 3 opened at 3: one event.
+def test_an_event_in_which_a_touch_begins_is_dated_at_it() -> None:
+    # Row 1 (dynamic: the cube slows down) changes at 3, row 0 (touch, 1 = touching: it
+    # lands) at 6, within the window of 4 opened at 3: one event.
     m = np.zeros((14, 2), dtype=np.int8)
     m[3:, 1] = 1
     m[6:, 0] = 1
@@ -387,6 +391,14 @@ def test_an_event_with_a_touch_change_is_dated_at_it() -> None:
     m2[4, 0] = 1
     assert event_columns(m2, 4, 4, rows, date) == event_columns(m2, 4, 4, rows)
     assert event_columns(m2, 4, 4, rows, date)[0] == [0, 3, 11]
+    # A touch that ends (the lift: a release is detected late, past its motion) keeps the
+    # change that opened its event.
+    m3 = np.zeros((14, 2), dtype=np.int8)
+    m3[:, 0] = 1
+    m3[3:, 1] = 1
+    m3[6:, 0] = 0
+    assert event_columns(m3, 4, 4, rows, date) == event_columns(m3, 4, 4, rows) == (
+        [0, 3], [0, 6])
 
 
 def test_settling_joins_later_changes_of_settling_rows_until_another_row_changes() -> None:

@@ -29,8 +29,8 @@ DYNAMIC_RULES: tuple[str, ...] = ("window", "trend")
 #: The calibrated rule's similarity floors (``Params.similarity_floor``): fitted on each
 #: class' own held-out recordings, fitted against left-out classes, or none.
 SIMILARITY_FLOORS: tuple[str, ...] = ("own", "left-out", "none")
-#: What dates an event column (``Params.event_date``): its first touch change when it
-#: changes a touch row, or the change that opened it.
+#: What dates an event column (``Params.event_date``): the first frame a touch begins when
+#: one begins in it, or the change that opened it.
 EVENT_DATES: tuple[str, ...] = ("touch", "first")
 #: The parameters that name one of a closed set of rules, and that set.
 _CHOICES: dict[str, tuple[str, ...]] = {
@@ -88,7 +88,7 @@ class Params:
     #: (and opens the next column). Spec-notes "Settling".
     dynamic_settling: float = 0.0
     #: The frame an event column starts at (``chain.frames``) when the event window joins
-    #: several changes: "touch", its first touch change if it changes a touch row (a
+    #: several changes: "touch", the first frame a touch begins if one begins in it (a
     #: cube that slows down 0.2 s before it lands is dated at its landing), else the change
     #: that opened it; "first", always the change that opened it. Only the date moves: the
     #: columns, their symbols and the frames they are known at are the same. Spec-notes

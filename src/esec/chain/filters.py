@@ -112,6 +112,7 @@ class HoldFilter:
 def event_columns(
     per_frame: npt.ArrayLike, window: int, settle: int = 1,
     settle_rows: npt.ArrayLike | None = None, date_rows: npt.ArrayLike | None = None,
+    date_code: int = 1,
 ) -> tuple[list[int], list[int]]:
     """Columns of a per-frame matrix ``(F, rows)`` grouped into events.
 
@@ -129,16 +130,17 @@ def event_columns(
     known only a dynamic window after the event): it ends before the first frame at which
     any other row changes, or after ``settle`` frames (spec-notes "Settling").
 
-    ``date_rows`` (the touch rows) date an event: a column whose symbols differ from the
-    last column's in one of them starts at the first frame of its event at which one of
-    them changed, not at the change that opened the event (a cube slowing down 0.2 s
-    before it lands is one event with its landing, dated at the landing; spec-notes
-    "Event date"). One block through :class:`EventGrouper`.
+    ``date_rows`` (the touch rows) and ``date_code`` (T) date an event: a column in which
+    one of those rows takes the code where the last column had another (a touch begins)
+    starts at the first frame of its event at which such a row took it, not at the change
+    that opened the event (a cube slowing down 0.2 s before it lands is one event with
+    its landing, dated at the landing; spec-notes "Event date"). One block through
+    :class:`EventGrouper`.
     """
     m = np.asarray(per_frame)
     if m.shape[0] == 0:
         return [], []
-    grouper = EventGrouper(window, settle, settle_rows, date_rows)
+    grouper = EventGrouper(window, settle, settle_rows, date_rows, date_code)
     events = grouper.push_block(m)
     last = grouper.finish()
     if last is not None:
@@ -161,7 +163,7 @@ class EventGrouper:
     the event ``(first frame, frame at which it is known, symbols)`` once its window has
     closed, else ``None``; ``push_block(columns)`` takes several frames ``(K, rows)`` and
     returns their events; ``finish()`` closes a window left open at the end. ``settle``,
-    ``settle_rows`` and ``date_rows``: see :func:`event_columns`.
+    ``settle_rows``, ``date_rows`` and ``date_code``: see :func:`event_columns`.
 
     :attr:`openings` lists the events that went on settling past their window, as known
     when the window closed (:data:`Opening`; none without settling, where a column is
@@ -170,7 +172,7 @@ class EventGrouper:
 
     def __init__(
         self, window: int, settle: int = 1, settle_rows: npt.ArrayLike | None = None,
-        date_rows: npt.ArrayLike | None = None,
+        date_rows: npt.ArrayLike | None = None, date_code: int = 1,
     ) -> None:
         self.window = max(1, window)
         self.settle = max(self.window, settle)
@@ -192,20 +194,29 @@ class EventGrouper:
         self._dating: npt.NDArray[np.bool_] | None = (
             None if date_rows is None or not np.asarray(date_rows, dtype=bool).any()
             else np.asarray(date_rows, dtype=bool))
-        self._dated: int | None = None  # the open event's first change of a dating row
+        self._date_code = date_code
+        self._dated: int | None = None  # the open event's first frame a dating row began
+
+    def _begins(self, rows: npt.NDArray[Any]) -> npt.NDArray[np.bool_]:
+        """Per frame of ``rows (K, n)`` (or one frame): whether a dating row holds the
+        dating code where the last column does not."""
+        assert self._dating is not None and self._current is not None
+        code = self._date_code
+        new = (rows[..., self._dating] == code) & (self._current[self._dating] != code)
+        out: npt.NDArray[np.bool_] = np.any(new, axis=-1)
+        return out
 
     def _scan_date(self, m: npt.NDArray[Any], g0: int, lo: int, hi: int) -> None:
         """Records the open event's first frame, among block rows ``lo..hi`` (inclusive),
-        whose dating rows differ from the last column's, unless one is known already."""
+        at which a dating row began, unless one is known already."""
         if self._dating is None or self._dated is not None or self._current is None:
             return
         lo = max(lo, 0)
         if hi < lo:
             return
-        diff = np.flatnonzero(np.any(
-            m[lo:hi + 1][:, self._dating] != self._current[self._dating], axis=1))
-        if diff.size:
-            self._dated = g0 + lo + int(diff[0])
+        hit = np.flatnonzero(self._begins(m[lo:hi + 1]))
+        if hit.size:
+            self._dated = g0 + lo + int(hit[0])
 
     def _window_closed(self, frame: int, symbols: npt.NDArray[Any]) -> None:
         """The open event's window closed at ``frame`` and it goes on settling: its touch
@@ -332,8 +343,7 @@ class EventGrouper:
             if self._open is None and changed:
                 self._open = g
             if (self._open is not None and self._dated is None and self._dating is not None
-                    and self._current is not None
-                    and bool(np.any(row[self._dating] != self._current[self._dating]))):
+                    and self._current is not None and bool(self._begins(row))):
                 self._dated = g
             if (self.settle > self.window and self._open is not None
                     and self._open + self.window - 1 == g):
@@ -353,8 +363,7 @@ class EventGrouper:
         assert start is not None and self._current is not None
         if np.array_equal(column, self._current):
             return None
-        if (dated is not None and self._dating is not None
-                and bool(np.any(column[self._dating] != self._current[self._dating]))):
+        if dated is not None and bool(self._begins(column)):
             start = dated
         self._current = column.copy()
         self._n += 1

@@ -188,6 +188,7 @@ class ChainCore:
             self.params.settling_frames(fps) if fps else 1,
             _DYNAMIC_ROWS,
             _TOUCH_ROWS if self.params.event_date == "touch" else None,
+            int(Symbol.T),
         )
         self._f = 0
         self._finished = False
