@@ -281,9 +281,9 @@ def reference_events(
         if not np.array_equal(m[e], current):
             start = f
 
-            def begins(g: int) -> bool:
+            def begins(g: int, last: np.ndarray = current) -> bool:
                 assert date is not None
-                return bool(np.any((m[g][date] == code) & (current[date] != code)))
+                return bool(np.any((m[g][date] == code) & (last[date] != code)))
 
             if date is not None and begins(e):
                 start = next(g for g in range(f, e + 1) if begins(g))
