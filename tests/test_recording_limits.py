@@ -14,10 +14,11 @@ from typing import Any
 import numpy as np
 import pytest
 
+from esec.chain import ChainBuilder
 from esec.cli import main
 from esec.errors import LimitError, ParameterError, RecordingError
 from esec.limits import Limits, limits_from_text, using_limits
-from esec.recording import ObjectInfo, Recording, read_recording, recording_from_boxes
+from esec.recording import Frame, ObjectInfo, Recording, read_recording, recording_from_boxes
 from esec.recording.validate import _check_objects
 
 BOX = [0.0, 0.0, 0.0, 0.1, 0.1, 0.1]
@@ -307,3 +308,25 @@ def test_a_stream_beyond_max_fps_is_refused_before_it_allocates() -> None:
         ChainBuilder(objects, 1e6)
     with using_limits(max_fps=1e4):
         ChainBuilder(objects, 5000.0)  # raised by the user: accepted
+
+
+def test_an_engines_float32_unit_quaternion_is_accepted_live_and_in_python() -> None:
+    # Unity's quaternions are float32: about 2e-7 off unit length (newuser8). The file
+    # reader normalises them; Recording and the stream must take them too, and a quaternion
+    # that is no rotation is still refused, saying what to do.
+    q = np.array([0.7071068, 0.0, 0.7071068, 0.0], dtype=np.float32).astype(np.float64)
+    assert abs(np.linalg.norm(q) - 1.0) > 1e-9
+    boxes = np.array([[[-1.0, -1.0, -0.1, 1.0, 1.0, 0.0], [0.0, 0.0, 0.0, 0.1, 0.1, 0.1]]])
+    cube = np.concatenate([[0.05, 0.05, 0.05], [0.1, 0.1, 0.1], q])
+    cubes = np.full((1, 2, 10), np.nan)
+    cubes[0, 1] = cube
+    objs = (ObjectInfo("table"), ObjectInfo("hand"))
+    Recording(objects=objs, times=np.zeros(1), boxes=boxes, visible=np.ones((1, 2), bool),
+              cubes=cubes)
+    builder = ChainBuilder(objs, 30.0, roles={"hand": "hand", "ground": "table"})
+    builder.push(Frame(0.0, boxes[0], np.ones(2, bool), cubes[0]))
+    cubes[0, 1, 6:] = [1.0, 0.0, 0.0, 0.01]  # norm 1.00005
+    with pytest.raises(RecordingError, match=r"got norm 1\.00005.*: normalise it") as err:
+        ChainBuilder(objs, 30.0, roles={"hand": "hand", "ground": "table"}).push(
+            Frame(0.0, boxes[0], np.ones(2, bool), cubes[0]))
+    assert err.value.path == "frame 0: cubes[1]" and "object 'hand'" in str(err.value)

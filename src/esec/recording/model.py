@@ -40,7 +40,8 @@ class Frame:
 
     ``time`` in seconds; ``boxes (N, 6)`` axis-aligned boxes in the recording's coordinates
     (NaN where not visible); ``visible (N,)``; ``cubes (N, 10)`` oriented boxes (centre,
-    size, unit quaternion w x y z; NaN rows for box-only objects) or ``None``; ``points``
+    size, unit quaternion w x y z, within 1e-5 of unit length as a float32 engine gives
+    it; NaN rows for box-only objects) or ``None``; ``points``
     the (M, 3) cloud of each object index that has clouds (``None`` where not visible), or
     ``None``. :meth:`Recording.frame` gives one; a live tracker builds its own. Arrays are
     read-only copies.

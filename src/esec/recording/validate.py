@@ -322,27 +322,40 @@ def check_frame_cubes(cubes: FloatArray | None, visible: BoolArray, file: str,
         _check_cube_values(cubes[None], has[None], file, frame, ids)
 
 
+#: How far from 1 a given quaternion's norm may be (it is normalised where it is used,
+#: ``esec.geometry``): an engine's float32 unit quaternion is within about 1e-6 of unit
+#: length, a wrong one far from it.
+UNIT_QUATERNION_TOLERANCE = 1e-5
+
+
 def _check_cube_values(cubes: FloatArray, has: BoolArray, file: str,
                        frame: int | None = None, ids: Sequence[str] | None = None) -> None:
-    """Finite cubes with positive sizes and unit quaternions (``frame``: the index of a
-    streamed frame, ``cubes (1, N, 10)``; ``ids``: the objects, named in the error as
-    the box rule names them)."""
+    """Finite cubes with positive sizes and unit quaternions, within
+    :data:`UNIT_QUATERNION_TOLERANCE` (``frame``: the index of a streamed frame,
+    ``cubes (1, N, 10)``; ``ids``: the objects, named in the error as the box rule names
+    them)."""
     c = cubes[has]
     where = np.argwhere(has)
     _check_magnitude(cubes[..., :6], has[..., None], file, "cubes")
     bad = ~np.all(np.isfinite(c), axis=-1) | np.any(c[:, 3:6] <= 0, axis=-1)
+    what = "expected finite centre, positive size and a unit quaternion, got "
     if c.size and not np.any(bad):
         scale, norm = _quat_norm(c[:, 6:])
         # scale above 2 is no unit quaternion; clipping keeps scale * norm from overflowing
-        bad |= (np.abs(np.minimum(scale, 2.0) * norm - 1.0) > 1e-9)[:, 0]
+        length = (np.minimum(scale, 2.0) * norm)[:, 0]
+        bad |= np.abs(length - 1.0) > UNIT_QUATERNION_TOLERANCE
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            shown = f"{length[i]:.9g}" if scale[i, 0] <= 2.0 else "above 2"
+            what = (f"expected a unit quaternion (w, x, y, z; norm within "
+                    f"{UNIT_QUATERNION_TOLERANCE:g} of 1), got norm {shown}: normalise it; "
+                    "the cube is ")
     if np.any(bad):
         f, n = (int(v) for v in where[int(np.flatnonzero(bad)[0])])
         raise RecordingError(
             file,
             f"cubes[{f}, {n}]" if frame is None else f"frame {frame}: cubes[{n}]",
-            ("" if ids is None else f"object {ids[n]!r}: ")
-            + "expected finite centre, positive size and a unit quaternion, got "
-            f"{cubes[f, n].tolist()}",
+            ("" if ids is None else f"object {ids[n]!r}: ") + what + f"{cubes[f, n].tolist()}",
         )
 
 
