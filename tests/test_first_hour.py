@@ -45,7 +45,10 @@ def _near_miss(doc: dict[str, Any]) -> dict[str, Any]:
 
 @pytest.mark.parametrize(("mistake", "doc", "needles"), [
     ("mm labelled m", put_on_top_doc(scale=1000.0),
-     [("units", "look like millimetres")]),
+     [("units", "look like millimetres; write them in metres (divide by 1000)")]),
+    # A VR engine's centimetres (newuser8: the warning said divide by 1000).
+    ("cm labelled m", put_on_top_doc(scale=100.0),
+     [("units", "look like centimetres; write them in metres (divide by 100)")]),
     ("y-up declared +z", put_on_top_doc(y_up=True),
      [("up", "declared '+z'"), ("up", "is up '+y'?")]),
     ("fps 20, frames 1/10 s apart", put_on_top_doc(fps=20.0),

@@ -36,6 +36,9 @@ __all__ = [
 #: Objects whose median size exceeds this many "metres" are millimetres (hands and
 #: objects are 0.02-0.2 m; a whole room is a few metres).
 MILLIMETRE_SIZE: Final = 5.0
+#: A table-top object's size in metres (the geometric middle of 0.02-0.2 m), what the units
+#: warning's factor aims at.
+TYPICAL_SIZE: Final = 0.07
 #: Resting objects' lowest points agree within this share of their median size.
 SUPPORT_TOLERANCE: Final = 0.15
 #: Frame steps within this factor of 1/fps agree with fps (the median step: dropped or
@@ -158,10 +161,14 @@ def _units(rec: Recording, objects: np.ndarray) -> list[PlausibilityWarning]:
         return []
     size = float(np.median(seen))
     if rec.units == "m" and size > MILLIMETRE_SIZE:
+        # The factor that makes the median a table-top object's size (TYPICAL_SIZE), on a
+        # log scale: 7 "m" objects are centimetres, 70 "m" ones millimetres (newuser8).
+        unit, factor = min((("centimetres", 100), ("millimetres", 1000)),
+                           key=lambda u: abs(np.log10(size / u[1] / TYPICAL_SIZE)))
         return [PlausibilityWarning(
             rec.source, "units",
             f"objects are {size:g} m across (median); hands and objects are 0.02-0.2 m: "
-            "the coordinates look like millimetres; write them in metres (divide by 1000)")]
+            f"the coordinates look like {unit}; write them in metres (divide by {factor})")]
     return []
 
 
