@@ -123,7 +123,7 @@ def _event_power(model: OnlinePredictor, s: Sample) -> float:
     instead of the frame it became known (accepted): what an offline count of eq. 7 on
     the same decisions would give. The library reports the accepted frame."""
     p = model.predict_early(s.chain, s.first, s.last)
-    if p.rule in ("end", "floor"):
+    if p.rule in ("end", "floor", "withdrawn"):  # answered at the end
         return 0.0
     # A decision on an open column is taken at the frame its event opened (or later).
     event = min(p.decision_frame, s.chain.frames[p.decision_column - 1])
@@ -691,7 +691,8 @@ def report(dirs: Sequence[str], out: str, alignment: str, fraction: float, seed:
         recs = doc["recordings"]
         n = max(1, len(recs))
         unknown = sum(r["predicted"] == UNKNOWN for r in recs) / n
-        withdrawn = sum(r["decided_by"] == "withdrawn" for r in recs) / n
+        withdrawn = sum(r["decided_by"] == "withdrawn" and r["predicted"] == UNKNOWN
+                        for r in recs) / n
         early = sum(r["decided_by"] not in ("end", "floor") for r in recs) / n
         acc, pc = doc["accuracy"], doc["predicted_correctly"]
         summary_rows.append(

@@ -23,6 +23,7 @@ from esec.learn.calibrate import (
     outcomes_over_thresholds,
     pooled_per_class,
     prefix_scores,
+    prefix_states,
     ranked_per_class,
     rival_belief,
     withdrawn_at_end,
@@ -115,7 +116,7 @@ def test_the_vectorised_replay_is_the_column_rule() -> None:
                 want = (k, answer_at_end(end, floors))
             as_taken = want
             if want[0] < k and withdrawn_at_end(want[1], end, floors, margin):
-                want = (want[0], -1)
+                want = (k, answer_at_end(end, floors))  # the end's answer, at the end
             assert (int(row), int(label)) == want
             rows0, labels0 = outcomes_over_thresholds(probs, scores, floors, [tau],
                                                       withdraw=False, end=end,
@@ -176,6 +177,31 @@ def test_an_early_decision_is_withdrawn_when_the_whole_chain_is_unknown() -> Non
     # The robot heard the decision when it was taken, then its withdrawal.
     assert [(d.label, d.rule) for d in seen] == [("c", "belief"), ("unknown", "withdrawn")]
     assert stream.finish(20) is stream.decision and len(seen) == 2  # finish twice: once
+
+
+def test_a_decision_withdrawn_by_the_margin_answers_with_the_whole_chains_class() -> None:
+    # c leads on the exact prefix C0, C4 (100 %) and ends 98.8 % like c, more than the
+    # margin below its floor of 100; the whole chain is 99.2 % like a, above a's floor:
+    # a confusion between trained actions, answered a at the end (newuser8: it was
+    # "unknown", while a explained the whole chain).
+    model = ChainClassifier(alignment="dtw").fit(TRAIN, LABELS)
+    cal = Calibration(temperature=0.05, threshold=0.5, floors=(99.0, 0.0, 100.0),
+                      cv_precision=None, withdraw_margin=1.0)
+    seen: list[Decision] = []
+    stream = PredictionStream(model, calibration=cal, on_decision=seen.append)
+    for k in range(DIVERGING.n_columns):
+        stream.push(DIVERGING.matrix[:, k], DIVERGING.accepted_frames[k])
+    p = prediction_from_stream(stream, 0, 20)
+    assert (p.label, p.rule, p.decision_frame, p.prediction_power) == ("a", "withdrawn", 20, 0.0)
+    assert p.withdrawn is not None and p.withdrawn.label == "c"
+    assert [(d.label, d.rule) for d in seen] == [("c", "belief"), ("a", "withdrawn")]
+    # The vectorised rule answers the same, at the end.
+    states = prefix_states(model, DIVERGING, open_column=False)
+    b = belief_from_scores(states.pooled, cal.temperature, counts=states.counts)
+    end = end_scores(model, DIVERGING)
+    row, label = outcomes_over_thresholds(b, states.scores, np.asarray(cal.floors), [0.5],
+                                          margin=1.0, end=end)
+    assert (int(row[0]), int(label[0])) == (DIVERGING.n_columns, 0)
 
 
 def test_an_early_decision_stands_when_the_other_class_is_similar_enough() -> None:

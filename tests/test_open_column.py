@@ -23,7 +23,7 @@ from esec.learn.calibrate import (
 )
 from esec.learn.classify import ChainClassifier
 from esec.learn.evaluate import evaluate
-from esec.learn.predict import Decision, OnlinePredictor, prediction_from_chain
+from esec.learn.predict import OnlinePredictor, prediction_from_chain
 from esec.learn.registry import chain_method, method_factory
 from esec.learn.samples import Sample, sample_from_recording
 from esec.learn.stream import FramePredictor
@@ -162,14 +162,22 @@ def test_the_states_of_a_chain_are_what_the_stream_judges(alignment: str) -> Non
                                               [tau], margin=c.withdraw_margin,
                                               end=None if p.end_scores is None else
                                               np.array(list(p.end_scores.values())))
-        if p.rule in ("belief", "withdrawn"):
-            # The decision as taken (one withdrawn at the end answers -1 in the replay).
-            taken = p.withdrawn if p.withdrawn is not None else Decision(
-                p.label, p.decision_column, p.decision_frame, "belief")
+        if p.rule == "belief":
             assert row[0] < len(states.frames)
             assert (states.frames[row[0]], int(states.counts[row[0]])) == (
+                p.decision_frame, p.decision_column)
+            assert label[0] == ["a", "b", "c"].index(p.label)
+        elif p.rule == "withdrawn":
+            # Withdrawn at the end: the replay answers as the end does, at the end; the
+            # decision as taken is the one the replay without withdrawal takes.
+            assert row[0] == len(states.frames)
+            assert label[0] == (-1 if p.label == "unknown" else ["a", "b", "c"].index(p.label))
+            taken = p.withdrawn
+            assert taken is not None
+            row0, _ = outcomes_over_thresholds(b, states.scores, np.asarray(c.floors), [tau],
+                                               withdraw=False, margin=c.withdraw_margin)
+            assert (states.frames[row0[0]], int(states.counts[row0[0]])) == (
                 taken.frame, taken.column)
-            assert label[0] == (-1 if p.withdrawn else ["a", "b", "c"].index(p.label))
         else:
             assert row[0] == len(states.frames)
 

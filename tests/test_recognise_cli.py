@@ -140,10 +140,11 @@ def test_predict_json_shape(dataset: Path, queries: Path,
         assert key in doc
     # On the physical simulator an early decision from 3 chains per class can be wrong (its
     # accuracy is measured by `esec evaluate`); the command must still decide on a trained
-    # class, and when the whole chain contradicts it the answer is "unknown" with the
-    # early decision kept (here take_down after 2 columns of this push, withdrawn).
-    if doc["label"] == "unknown":
-        assert doc["rule"] == "withdrawn" and doc["withdrawn"] in ACTIONS
+    # class, and when the whole chain contradicts it the answer is the end's (the class
+    # most similar to the whole chain, or "unknown") with the early decision kept.
+    if doc["rule"] == "withdrawn":
+        assert doc["withdrawn"] in ACTIONS and doc["label"] in (*ACTIONS, "unknown")
+        assert doc["decision_frame"] == doc["last_frame"]
     else:
         assert doc["label"] in ACTIONS and doc["withdrawn"] is None
     assert 0 <= doc["prediction_power"] <= 1
@@ -291,8 +292,8 @@ def test_predict_rule_and_the_library_alone(dataset: Path, queries: Path,
     # Before the decision column the answer is "not yet"; from it on, the decided label.
     col = doc["decision_column"]
     answers = [t["answer"] for t in doc["trajectory"]]
-    if doc["rule"] == "withdrawn":  # decided early, withdrawn at the end: "unknown"
-        assert doc["label"] == "unknown" and doc["withdrawn"] in answers
+    if doc["rule"] == "withdrawn":  # decided early, withdrawn at the end
+        assert doc["withdrawn"] in answers
         col, label = answers.index(doc["withdrawn"]) + 1, doc["withdrawn"]
     else:
         assert doc["withdrawn"] is None

@@ -254,9 +254,7 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
         else:
             how = {"end": "not decided before the end",
                    "floor": "no trained action is similar enough",
-                   "withdrawn": f"decided {d['withdrawn']} early, withdrawn at the end: "
-                                "the whole chain is like no trained action"}.get(
-                       d["rule"], f"by {d['rule']}")
+                   "withdrawn": _why_withdrawn(d)}.get(d["rule"], f"by {d['rule']}")
         last = d["trajectory"][-1]["label"] if d["trajectory"] else None
         # "Stable from" is only said of a guess that stayed on the answer to the end.
         stable = (f"stable from frame {d['stable_from_frame']}" if last == d["label"]
@@ -267,6 +265,22 @@ def predict(recordings: tuple[str, ...], train: str | None, library: bool,
             f"{d['prediction_power']:.1f}%; {stable}"
         )
     return 2 if failed else 0
+
+
+def _why_withdrawn(d: dict[str, Any]) -> str:
+    """Why an early decision was withdrawn, as the rule has it (``withdrawn_at_end``): the
+    whole chain's most similar class is another one below its floor, or the decided class
+    ends more than the margin below its own floor (``d``: a prediction's ``to_dict()``)."""
+    early = str(d["withdrawn"])
+    ends, floors = d.get("end_scores") or {}, d.get("floors") or {}
+    head = f"decided {early} early, withdrawn at the end: "
+    if not ends or early not in ends or early not in floors:
+        return head + "the whole chain does not support it"
+    best = max(ends, key=lambda c: ends[c])
+    if best != early and ends[best] < floors[best]:
+        return head + f"the whole chain is most like {best}, below its floor"
+    return head + (f"{early} is {ends[early]:.1f}% similar to the whole chain, far below its "
+                   f"floor {floors[early]:.1f}%")
 
 
 def _why_unknown(p: Prediction, floors: dict[str, float] | None) -> str:

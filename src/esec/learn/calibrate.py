@@ -37,12 +37,14 @@ rival belief reaches τ and its prefix similarity is at or above its floor; else
 At the end of the observation (:func:`answer_at_end`) an undecided recording gets the
 class most similar to the whole chain if that is at or above its floor, else "unknown".
 An early decision is
-withdrawn at the end (:func:`withdrawn_at_end`; the answer becomes "unknown") when the
-whole chain's most similar class is another one and that class is below its floor (the
-observation went on to an action none of the trained ones explains, so the early class,
-chosen on a prefix it shared with them, was a guess about an unknown action), or when the
-decided class ends more than ``withdraw_margin`` points below its own floor
-(``docs/spec-notes.md``, "Withdrawn decisions"). "At the end" compares the whole chains,
+withdrawn at the end (:func:`withdrawn_at_end`) when the whole chain's most similar class
+is another one and that class is below its floor (the observation went on to an action
+none of the trained ones explains, so the early class, chosen on a prefix it shared with
+them, was a guess about an unknown action), or when the decided class ends more than
+``withdraw_margin`` points below its own floor; the answer is then the one an undecided
+recording gets at the end (:func:`answer_at_end`: the class most similar to the whole
+chain, or "unknown" below its floor), taken at the end (``docs/spec-notes.md``,
+"Withdrawn decisions"). "At the end" compares the whole chains,
 both ends aligned: a finished recording that matches only the first part of a trained
 chain (a put_on_top that a chop starts like) is not similar to that chain as a whole.
 """
@@ -275,8 +277,9 @@ def outcomes_over_thresholds(
     the end) and the answer there (a class index, -1 "unknown"), all at once; the same
     answers as :func:`answer_of_row` column by column and :func:`answer_at_end` (on
     ``end``, the whole chain's per-class similarity; None: the last prefix row), an early
-    decision withdrawn at the end (:func:`withdrawn_at_end` with ``margin``) answering -1
-    unless ``withdraw`` is False (the answer when it was taken)."""
+    decision withdrawn at the end (:func:`withdrawn_at_end` with ``margin``) answering as
+    an undecided recording does, at the end (row ``len(probs)``), unless ``withdraw`` is
+    False (the answer when it was taken)."""
     n = probs.shape[0]
     taus = np.asarray(thresholds, dtype=np.float64)
     if n == 0:
@@ -293,7 +296,8 @@ def outcomes_over_thresholds(
     label = np.where(row < n, top[np.minimum(row, n - 1)], at_end).astype(np.intp)
     if withdraw:
         early = (row < n) & _withdrawn(np.maximum(label, 0), whole, floors, margin)
-        label = np.where(early, -1, label).astype(np.intp)
+        label = np.where(early, at_end, label).astype(np.intp)
+        row = np.where(early, n, row).astype(np.intp)
     return row, label
 
 

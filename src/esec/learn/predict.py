@@ -17,8 +17,9 @@ column and decides once the top class' belief against its closest rival's reache
 threshold fitted by cross-validation on the training data to reach ``target_precision``;
 until then the answer is "not yet", and when no trained class is similar enough it is
 "unknown" (at the end of the observation, judged on the whole chain, an early decision is
-withdrawn, "unknown", when the whole chain's most similar class is another one below its
-similarity floor).
+withdrawn when the whole chain's most similar class is another one below its similarity
+floor, or the decided class ends far below its own; the answer is then the end's: the
+class most similar to the whole chain, or "unknown").
 
 :class:`OnlinePredictor` is the estimator (fit on chains and labels); each observed action
 is followed by a :class:`PredictionStream` from :meth:`OnlinePredictor.stream`.
@@ -135,8 +136,10 @@ class Decision:
     ``similarity`` (the thesis' rule, §4.10: one class left among the chains sharing the
     prefix, or one class leading in prefix similarity), ``end`` (not before the end of the
     observation), ``floor`` ("unknown" at the end: no trained class similar enough) or
-    ``withdrawn`` ("unknown" at the end: an early decision withdrawn because the whole
-    chain's most similar class is another one, below its similarity floor)."""
+    ``withdrawn`` (at the end: an early decision withdrawn, because the whole chain's most
+    similar class is another one below its similarity floor or the decided class ends
+    more than the margin below its own; the label is the end's answer, the class most
+    similar to the whole chain or "unknown")."""
 
     label: str
     column: int
@@ -154,7 +157,8 @@ class Prediction:
     """Offline summary of one recording's early prediction (``label`` "unknown" when no
     trained class was similar enough; ``rule`` "end" when the belief never reached the
     threshold: the answer was "not yet" to the end; ``rule`` "withdrawn" when an early
-    decision, kept in ``withdrawn``, was withdrawn at the end: the answer is "unknown").
+    decision, kept in ``withdrawn``, was withdrawn at the end: the answer is the end's, the
+    class most similar to the whole chain or "unknown").
 
     Fields and units:
 
@@ -297,7 +301,8 @@ class OnlinePredictor(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     instead to separate its held-out recordings from the other classes' recordings scored
     against a model without their class (unknown actions simulated inside the training
     data, :func:`esec.learn.calibrate.left_out_scores`), ``floor="none"`` never answers
-    "unknown". An early decision is withdrawn at the end ("unknown", rule "withdrawn")
+    "unknown". An early decision is withdrawn at the end (rule "withdrawn"; the answer is
+    then the end's: the class most similar to the whole chain, "unknown" below its floor)
     when the whole chain's most similar class is another one below its floor, or when the
     decided class ends more than ``withdraw_margin`` points (percent similarity; default
     5, ``float("inf")``: never by this test) below its own floor
@@ -658,10 +663,12 @@ class PredictionStream:
         """End of the observation: if still undecided, the best class decides at
         ``frame`` (rule "end"; under the calibrated rule the class most similar to the
         whole chain, "unknown" below its floor, rule "floor"); under the calibrated rule
-        an early decision is withdrawn ("unknown", rule "withdrawn"; the early one stays
-        in :attr:`withdrawn`) when the whole chain's most similar class is another one,
-        below its floor (:func:`esec.learn.calibrate.withdrawn_at_end`).
-        ``on_decision`` is called then."""
+        an early decision is withdrawn (rule "withdrawn"; the early one stays in
+        :attr:`withdrawn`) when the whole chain's most similar class is another one, below
+        its floor, or the decided class ends more than the margin below its own
+        (:func:`esec.learn.calibrate.withdrawn_at_end`); the answer is then the one an
+        undecided recording gets at the end (the class most similar to the whole chain,
+        "unknown" below its floor). ``on_decision`` is called then."""
         d = self.decision
         end = (self.end_scores() if self.calibration is not None and self._columns
                else None)
@@ -673,7 +680,9 @@ class PredictionStream:
             if withdrawn_at_end(self.classes.index(d.label), end, self._floors,
                                 self.calibration.withdraw_margin):
                 self.withdrawn = d
-                self.decision = Decision(UNKNOWN, self.n_columns, int(frame), "withdrawn")
+                a = answer_at_end(end, self._floors)
+                self.decision = Decision(UNKNOWN if a < 0 else self.classes[a],
+                                         self.n_columns, int(frame), "withdrawn")
                 if self.on_decision is not None:
                     self.on_decision(self.decision)
         if self.decision is None:

@@ -81,7 +81,8 @@ class FramePredictor:
     The Hand must be declared in ``objects`` or given in ``roles`` (as for ChainBuilder).
     ``on_decision`` is called with the :class:`Decision` during the :meth:`push` (or
     :meth:`finish`) that decides, and at most once more, during :meth:`finish`, when the
-    decision is withdrawn (``Decision(label="unknown", rule="withdrawn")``;
+    decision is withdrawn (``Decision(label=..., rule="withdrawn")``, the label the end's
+    answer: the class most similar to the whole chain, or "unknown";
     :attr:`Prediction.withdrawn` keeps the early one; ``docs/spec-notes.md``, "Withdrawn
     decisions").
 
