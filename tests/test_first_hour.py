@@ -14,7 +14,8 @@ import pytest
 
 from esec.cli import main
 from esec.fileio import atomic_write_text
-from esec.recording.plausibility import read_recording_checked
+from esec.params import ROBUST, Params
+from esec.recording.plausibility import CONTACT_TOLERANCE, read_recording_checked
 from hand_built import put_on_top_doc, write_doc
 
 
@@ -43,6 +44,15 @@ def _near_miss(doc: dict[str, Any]) -> dict[str, Any]:
     return doc
 
 
+def _small_hand(doc: dict[str, Any]) -> dict[str, Any]:
+    """The hand's box 1 cm smaller on every side (a VR controller's collider, newuser8)."""
+    for frame in doc["frames"]:
+        box = frame["objects"]["hand"]["box"]
+        frame["objects"]["hand"]["box"] = [*(c + 0.01 for c in box[:3]),
+                                           *(c - 0.01 for c in box[3:])]
+    return doc
+
+
 @pytest.mark.parametrize(("mistake", "doc", "needles"), [
     ("mm labelled m", put_on_top_doc(scale=1000.0),
      [("units", "look like millimetres; write them in metres (divide by 1000)")]),
@@ -58,6 +68,9 @@ def _near_miss(doc: dict[str, Any]) -> dict[str, Any]:
      [("fps", "fps 12 means frames 0.08333 s apart, but frame times are 0.1 s apart")]),
     ("times in milliseconds", put_on_top_doc(time_scale=1000.0),
      [("frames[].t", "look like milliseconds")]),
+    ("hand box 1 cm small", _small_hand(put_on_top_doc()),
+     [("objects[0]", "the hand 'hand' touches no object in any frame (closest: 'cube_a', "
+                     "10.0 mm")]),
     ("near-miss field names", _near_miss(put_on_top_doc()),
      [("objects[0].rol", "did you mean 'role'?"), ("lable", "did you mean 'label'?")]),
 ])
@@ -221,3 +234,7 @@ def test_workers_must_be_positive_and_a_fraction_threshold_warns(
     assert code == 0 and json.loads(out)["clusters"]
     assert _warnings(err) == ["esec: warning: --threshold 0.5 is read as 0.5 % similarity; "
                               "for 50 % write --threshold 50"]
+
+
+def test_the_contact_warning_uses_the_default_contact_tolerance() -> None:
+    assert CONTACT_TOLERANCE == Params().contact_tolerance == ROBUST.contact_tolerance

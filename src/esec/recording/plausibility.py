@@ -45,6 +45,10 @@ SUPPORT_TOLERANCE: Final = 0.15
 #: duplicated frames do not move it; 1.5 let a 100 Hz label on a 120 Hz capture pass).
 FPS_FACTOR: Final = 1.1
 
+#: The default contact tolerance in metres (``Params.contact_tolerance``, tested equal):
+#: a hand whose box never comes this close to an object's touches nothing.
+CONTACT_TOLERANCE: Final = 0.005
+
 #: The known fields at each level of the format (docs/recording-format.md).
 _FIELDS: Final[dict[str, tuple[str, ...]]] = {
     "": ("format", "fps", "units", "up", "label", "objects", "frames"),
@@ -242,12 +246,41 @@ def _time(rec: Recording) -> list[PlausibilityWarning]:
         f"{step:.4g} s apart (median, about {1 / step:.3g} fps)")]
 
 
+def _contact(rec: Recording, objects: np.ndarray) -> list[PlausibilityWarning]:
+    """A declared hand whose box comes within :data:`CONTACT_TOLERANCE` of no object's box
+    in any frame: no object gets a role and the chain holds no manipulation. A VR
+    controller's collider or an attach point a held object hangs from is often a
+    centimetre off the object (newuser8), which no chain shows."""
+    best: tuple[float, int, int, int] | None = None
+    for h in (i for i, o in enumerate(rec.objects) if o.role == "hand"):
+        hand = rec.boxes[:, h]  # (F, 6), NaN where not visible
+        for m in (int(i) for i in np.flatnonzero(objects)):
+            box = rec.boxes[:, m]
+            sep = np.maximum(box[:, :3] - hand[:, 3:], hand[:, :3] - box[:, 3:])
+            gap = np.linalg.norm(np.maximum(sep, 0.0), axis=-1)  # NaN: either not seen
+            if not np.isfinite(gap).any():
+                continue
+            f = int(np.nanargmin(gap))
+            if best is None or gap[f] < best[0]:
+                best = (float(gap[f]), f, h, m)
+    if best is None or best[0] <= CONTACT_TOLERANCE:
+        return []
+    gap, f, h, m = best
+    return [PlausibilityWarning(
+        rec.source, f"objects[{h}]",
+        f"the hand {rec.objects[h].id!r} touches no object in any frame (closest: "
+        f"{rec.objects[m].id!r}, {1000 * gap:.1f} mm at frame {f}; a touch is a gap of "
+        f"{1000 * CONTACT_TOLERANCE:g} mm at most), so no object gets a role: a hand box "
+        "smaller than the hand (a VR controller's collider, an attach point) touches "
+        "nothing; give the hand's full extent, or raise --param contact_tolerance")]
+
+
 def check_recording(rec: Recording) -> list[PlausibilityWarning]:
-    """Units, up axis and frame times of a valid recording."""
+    """Units, up axis, frame times and the hand's contacts of a valid recording."""
     objects = np.array([o.role not in ("hand", "ground") for o in rec.objects], dtype=bool)
     if not objects.any():
         return _time(rec)
-    return [*_units(rec, objects), *_up(rec, objects), *_time(rec)]
+    return [*_units(rec, objects), *_up(rec, objects), *_time(rec), *_contact(rec, objects)]
 
 
 def read_recording_checked(path: str | Path) -> tuple[Recording, list[PlausibilityWarning]]:
