@@ -259,9 +259,9 @@ def reference_events(
 ) -> tuple[list[int], list[int]]:
     """The event rule written frame by frame from its statement (``event_columns``): an
     event spans ``window`` frames, then goes on while only the ``rows`` that settle change,
-    up to ``settle`` frames in all; a column in which a ``date`` row holds ``code`` where
-    the last column does not starts at the event's first frame at which one did. Returns
-    each column's first frame and the frame at which it is known."""
+    up to ``settle`` frames in all; a column in which ``date`` rows hold ``code`` where
+    the last column does not starts at the event's first frame at which one of those rows
+    did. Returns each column's first frame and the frame at which it is known."""
     starts, ends = [0], [0]
     current = m[0]
     f = 1
@@ -280,13 +280,14 @@ def reference_events(
         known = e + 1 if e + 1 < min(f + settle, n) else e
         if not np.array_equal(m[e], current):
             start = f
-
-            def begins(g: int, last: np.ndarray = current) -> bool:
-                assert date is not None
-                return bool(np.any((m[g][date] == code) & (last[date] != code)))
-
-            if date is not None and begins(e):
-                start = next(g for g in range(f, e + 1) if begins(g))
+            if date is not None:
+                # The rows that begin to hold `code` in the column date it: the first frame
+                # of the event at which one of them held it.
+                rows_begun = [r for r in np.flatnonzero(date)
+                              if m[e][r] == code and current[r] != code]
+                if rows_begun:
+                    start = min(next(g for g in range(f, e + 1) if m[g][r] == code)
+                                for r in rows_begun)
             starts.append(start)
             ends.append(known)
             current = m[e]
@@ -391,6 +392,14 @@ def test_an_event_in_which_a_touch_begins_is_dated_at_it() -> None:
     m2[4, 0] = 1
     assert event_columns(m2, 4, 4, rows, date) == event_columns(m2, 4, 4, rows)
     assert event_columns(m2, 4, 4, rows, date)[0] == [0, 3, 11]
+    # A touch that begins and ends within the event does not date it; the one the column
+    # holds does (row 0 touches briefly at 3, row 2 from 5; the dynamic row opened at 2).
+    m4 = np.zeros((10, 3), dtype=np.int8)
+    m4[2:, 1] = 1
+    m4[3, 0] = 1
+    m4[5:, 2] = 1
+    rows4, date4 = np.array([False, True, False]), np.array([True, False, True])
+    assert event_columns(m4, 5, 5, rows4, date4) == ([0, 5], [0, 6])
     # A touch that ends (the lift: a release is detected late, past its motion) keeps the
     # change that opened its event.
     m3 = np.zeros((14, 2), dtype=np.int8)

@@ -440,6 +440,34 @@ def test_absent_and_destroyed() -> None:
     assert not destroyed[:, [0, 2]].any()
 
 
+def test_a_fragments_pair_with_its_parent_is_destroyed_at_the_cut_under_robust() -> None:
+    # The robust profile holds a change for its minimum duration, but presence changes are
+    # taken at once; absent -> destroyed is one too (newuser8: the parent and its own
+    # fragment stayed A for 0.1 s after the cut while the parent's other pairs were X).
+    from esec.params import ROBUST
+
+    objects = (Obj("hand"), Obj("table"), Obj("cucumber"), Obj("slice", parent="cucumber"))
+    n, cut = 30, 12
+    boxes = np.full((n, 4, 6), np.nan)
+    boxes[:, 0] = box(0.0, 0.0, 0.3, 0.1, 0.1, 0.4)
+    boxes[:, 1] = box(-1.0, -1.0, -0.1, 1.0, 1.0, 0.0)
+    boxes[:cut, 2] = box(0.2, 0.0, 0.0, 0.5, 0.1, 0.1)
+    boxes[cut:, 3] = box(0.2, 0.0, 0.0, 0.3, 0.1, 0.1)
+    rec = rec_from_boxes(boxes, fps=30.0, objects=objects)
+    assert ROBUST.duration_frames(30.0) > 1
+    rel = relations_from_recording(rec, ROBUST)
+    pairs = [tuple(int(v) for v in pq) for pq in rel.pairs]
+    parent_slice, parent_table = pairs.index((2, 3)), pairs.index((1, 2))
+    tracker = RelationTracker(objects, 30.0, "+z", ROBUST)
+    streamed = [tracker.push(boxes[f], ~np.isnan(boxes[f, :, 0])) for f in range(n)]
+    for name in ("touch", "static", "dynamic"):
+        rows = getattr(rel, name)
+        assert [S(c) for c in rows[:cut, parent_slice]] == [S.A] * cut
+        assert [S(c) for c in rows[cut:, parent_slice]] == [S.X] * (n - cut)
+        assert [S(c) for c in rows[cut:, parent_table]] == [S.X] * (n - cut)
+        assert [getattr(r, name)[parent_slice] for r in streamed] == rows[:, parent_slice].tolist()
+
+
 def test_unknown_parent_is_an_error() -> None:
     objects = (Obj("a"), Obj("b", parent="ghost"))
     with pytest.raises(ParameterError, match="ghost"):

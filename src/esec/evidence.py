@@ -890,7 +890,10 @@ def robust_relations(
         state = _Held(state.near[-1], state.held[-1], state.token[-1])
         dynamic = _codes(touch, gc, ma, mi, mj, neighbours)
         packed[sl] = _packed_codes(touch, static, dynamic, ~both, destroyed[sl])
-    presence = ~vis[:, i] | ~vis[:, j] | destroyed
+    # Present, absent or destroyed: a change between them is taken at once (absent to
+    # destroyed too: a fragment's pair with its parent is X from the cut, as the parent's
+    # other pairs are; X wins over A).
+    presence = np.where(destroyed, np.int8(2), (~vis[:, i] | ~vis[:, j]).astype(np.int8))
     changes = np.zeros(presence.shape, dtype=np.bool_)
     changes[1:] = presence[1:] != presence[:-1]
     t, s, d = _unpack(dwell(packed, p.duration_frames(fps), changes))
@@ -1789,7 +1792,9 @@ class RobustTracker:
             np.putmask(packed, ~both_all, _A_PACKED)
         if any_destroyed:
             np.putmask(packed, destroyed, _X_PACKED)
-        presence = (~both_all | destroyed) if (any_destroyed or not v_all) else self._no_pairs
+        # As the batch path: present, absent or destroyed (X wins over A).
+        presence = (np.where(destroyed, np.int8(2), (~both_all).astype(np.int8))
+                    if (any_destroyed or not v_all) else self._no_pairs)
         if self._last is None or self._dwell_frames <= 1:
             self._run = np.ones(packed.shape, dtype=np.int64)
             self._out = packed.astype(np.intp)

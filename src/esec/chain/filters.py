@@ -195,28 +195,31 @@ class EventGrouper:
             None if date_rows is None or not np.asarray(date_rows, dtype=bool).any()
             else np.asarray(date_rows, dtype=bool))
         self._date_code = date_code
-        self._dated: int | None = None  # the open event's first frame a dating row began
+        #: Per dating row, the open event's first frame at which it took the dating code
+        #: where the last column has another (-1: not yet).
+        self._onset = np.full(0 if self._dating is None else int(self._dating.sum()), -1,
+                              dtype=np.int64)
 
-    def _begins(self, rows: npt.NDArray[Any]) -> npt.NDArray[np.bool_]:
-        """Per frame of ``rows (K, n)`` (or one frame): whether a dating row holds the
+    def _begun(self, rows: npt.NDArray[Any]) -> npt.NDArray[np.bool_]:
+        """Per frame of ``rows (K, n)`` (or one frame) and dating row: whether it holds the
         dating code where the last column does not."""
         assert self._dating is not None and self._current is not None
         code = self._date_code
-        new = (rows[..., self._dating] == code) & (self._current[self._dating] != code)
-        out: npt.NDArray[np.bool_] = np.any(new, axis=-1)
+        out: npt.NDArray[np.bool_] = ((rows[..., self._dating] == code)
+                                      & (self._current[self._dating] != code))
         return out
 
     def _scan_date(self, m: npt.NDArray[Any], g0: int, lo: int, hi: int) -> None:
-        """Records the open event's first frame, among block rows ``lo..hi`` (inclusive),
-        at which a dating row began, unless one is known already."""
-        if self._dating is None or self._dated is not None or self._current is None:
+        """Records, per dating row not yet begun in the open event, the first frame among
+        block rows ``lo..hi`` (inclusive) at which it began."""
+        if self._dating is None or self._current is None:
             return
         lo = max(lo, 0)
         if hi < lo:
             return
-        hit = np.flatnonzero(self._begins(m[lo:hi + 1]))
-        if hit.size:
-            self._dated = g0 + lo + int(hit[0])
+        hit = self._begun(m[lo:hi + 1])
+        new = (self._onset < 0) & hit.any(axis=0)
+        self._onset[new] = g0 + lo + np.argmax(hit[:, new], axis=0)
 
     def _window_closed(self, frame: int, symbols: npt.NDArray[Any]) -> None:
         """The open event's window closed at ``frame`` and it goes on settling: its touch
@@ -342,9 +345,8 @@ class EventGrouper:
                 self._open = g
             if self._open is None and changed:
                 self._open = g
-            if (self._open is not None and self._dated is None and self._dating is not None
-                    and self._current is not None and bool(self._begins(row))):
-                self._dated = g
+            if self._open is not None and self._dating is not None:
+                self._onset[(self._onset < 0) & self._begun(row)] = g
             if (self.settle > self.window and self._open is not None
                     and self._open + self.window - 1 == g):
                 self._snapped = self._open
@@ -358,13 +360,17 @@ class EventGrouper:
         return out
 
     def _close(self, column: npt.NDArray[Any], f: int) -> Event | None:
-        start, dated = self._open, self._dated
-        self._open = self._dated = None
+        start, onset = self._open, self._onset.copy()
+        self._open = None
+        self._onset[:] = -1
         assert start is not None and self._current is not None
         if np.array_equal(column, self._current):
             return None
-        if dated is not None and bool(self._begins(column)):
-            start = dated
+        if self._dating is not None:
+            # The touches the column begins are dated by when they began.
+            begun = self._begun(column) & (onset >= 0)
+            if begun.any():
+                start = int(onset[begun].min())
         self._current = column.copy()
         self._n += 1
         return (start, f, column.copy())
