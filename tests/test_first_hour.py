@@ -53,6 +53,14 @@ def _small_hand(doc: dict[str, Any]) -> dict[str, Any]:
     return doc
 
 
+def _hand_unseen(doc: dict[str, Any]) -> dict[str, Any]:
+    """The hand declared but written under another id in the frames (newuser8)."""
+    for frame in doc["frames"]:
+        frame["objects"]["Hand"] = frame["objects"].pop("hand")
+    doc["objects"].append({"id": "Hand"})
+    return doc
+
+
 @pytest.mark.parametrize(("mistake", "doc", "needles"), [
     ("mm labelled m", put_on_top_doc(scale=1000.0),
      [("units", "look like millimetres; write them in metres (divide by 1000)")]),
@@ -71,6 +79,8 @@ def _small_hand(doc: dict[str, Any]) -> dict[str, Any]:
     ("hand box 1 cm small", _small_hand(put_on_top_doc()),
      [("objects[0]", "the hand 'hand' touches no object in any frame (closest: 'cube_a', "
                      "10.0 mm")]),
+    ("hand in no frame", _hand_unseen(put_on_top_doc()),
+     [("objects[0]", "the hand 'hand' is in no frame")]),
     ("near-miss field names", _near_miss(put_on_top_doc()),
      [("objects[0].rol", "did you mean 'role'?"), ("lable", "did you mean 'label'?")]),
 ])

@@ -275,12 +275,22 @@ def _contact(rec: Recording, objects: np.ndarray) -> list[PlausibilityWarning]:
         "nothing; give the hand's full extent, or raise --param contact_tolerance")]
 
 
+def _unseen_hands(rec: Recording) -> list[PlausibilityWarning]:
+    """A declared hand that is in no frame: the chain can hold no manipulation."""
+    return [PlausibilityWarning(
+        rec.source, f"objects[{h}]",
+        f"the hand {o.id!r} is in no frame: its chain holds no manipulation; is its id "
+        "spelt as in the frames?")
+        for h, o in enumerate(rec.objects) if o.role == "hand" and not rec.visible[:, h].any()]
+
+
 def check_recording(rec: Recording) -> list[PlausibilityWarning]:
-    """Units, up axis, frame times and the hand's contacts of a valid recording."""
+    """Units, up axis, frame times, the hand's presence and contacts of a valid recording."""
     objects = np.array([o.role not in ("hand", "ground") for o in rec.objects], dtype=bool)
     if not objects.any():
-        return _time(rec)
-    return [*_units(rec, objects), *_up(rec, objects), *_time(rec), *_contact(rec, objects)]
+        return [*_time(rec), *_unseen_hands(rec)]
+    return [*_units(rec, objects), *_up(rec, objects), *_time(rec), *_unseen_hands(rec),
+            *_contact(rec, objects)]
 
 
 def read_recording_checked(path: str | Path) -> tuple[Recording, list[PlausibilityWarning]]:
