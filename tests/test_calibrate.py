@@ -465,3 +465,21 @@ def test_ranked_floors_are_fitted_lower_and_checked() -> None:
     for name in ("belief_chains", "floor_rank"):
         with pytest.raises(ParameterError, match=name.replace("_", " ")):
             OnlinePredictor(**{name: 0}).fit(TRAIN, LABELS)
+
+
+def test_a_tie_for_the_top_is_no_stable_guess() -> None:
+    # Every training chain starts with C0: after the first column all classes tie, and the
+    # running guess is only the first class in order, "a" (newuser8: "stable from frame 0").
+    # After C0, C1 a and b still tie (a1 and b1 both start so); C2 makes it a alone.
+    model = ChainClassifier().fit(TRAIN, LABELS)
+    query = chain_of([C0, C1, C2], frames=[0, 5, 10])
+    stream = PredictionStream(model)
+    for k in range(query.n_columns):
+        stream.push(query.matrix[:, k], query.accepted_frames[k])
+    p = prediction_from_stream(stream, 0, 15)
+    first = p.beliefs[0]
+    assert first.label == "a" and len(set(first.scores.values())) == 1  # the tie
+    assert p.label == "a" and all(b.label == "a" for b in p.beliefs)
+    second = p.beliefs[1].scores
+    assert second["a"] == second["b"] > second["c"]
+    assert p.stable_from_frame == query.accepted_frames[2]

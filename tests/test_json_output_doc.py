@@ -91,13 +91,18 @@ def test_predict_json_is_as_documented(dataset: Path,
                   "--json"], capsys)
     _check(docs, top)
     _check([b for d in docs for b in d["trajectory"]], trajectory)
+    def guesses(b: dict[str, Any]) -> bool:  # the entry names the label, untied
+        top = max(b["scores"].values())
+        return bool(b["label"] == d["label"]
+                    and sum(v == top for v in b["scores"].values()) == 1)
+
     for d in docs:  # stable_from_frame: the first frame of the final run of the label
         t = d["trajectory"]
-        if t[-1]["label"] != d["label"]:
+        if not guesses(t[-1]):
             assert d["stable_from_frame"] == d["last_frame"]
             continue
         k = len(t)
-        while k > 0 and t[k - 1]["label"] == d["label"]:
+        while k > 0 and guesses(t[k - 1]):
             k -= 1
         assert d["stable_from_frame"] == t[k]["frame"]
     # Under the thesis' rule the calibrated fields are null, as documented.

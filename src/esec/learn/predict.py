@@ -27,7 +27,7 @@ is followed by a :class:`PredictionStream` from :meth:`OnlinePredictor.stream`.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -171,7 +171,8 @@ class Prediction:
       columns) * 100``. The CLI's ``--json`` gives both as fractions.
     - ``stable_from_frame``: the frame from which the running best guess
       (:attr:`Belief.label`) stays on the decided ``label`` until the end: the ``frame``
-      of the first belief of that final run. It can come before ``decision_frame`` (the
+      of the first belief of that final run, a belief whose top score is tied with
+      another class' not counting as a guess. It can come before ``decision_frame`` (the
       guess was right before the rule was sure of it); it is ``last_frame`` when the last
       guess is another class (for example when the answer is "unknown").
     - ``beliefs``: the :class:`Belief` after every column; ``first_frame``/``last_frame``:
@@ -728,16 +729,24 @@ def prediction_from_chain(
     return prediction_from_stream(stream, first, last)
 
 
+def _tied(scores: Mapping[str, float]) -> bool:
+    """Whether two or more classes share the top score."""
+    top = max(scores.values(), default=None)
+    return top is not None and sum(v == top for v in scores.values()) > 1
+
+
 def prediction_from_stream(stream: PredictionStream, first: int, last: int) -> Prediction:
     """The summary of a stream that has seen all its columns; ``first``/``last`` are the
     frames at which the hand enters and leaves (eq. 7). Finishes the stream."""
     decision = stream.finish(last)
     beliefs = tuple(stream.beliefs)
     # The guess is "stable" from the first column after which it never leaves the decided
-    # label; a guess that ends elsewhere is stable only at the end.
+    # label; a guess that ends elsewhere is stable only at the end. A tie for the top
+    # names no class (its label is only the first in class order: newuser8's "stable from
+    # frame 0" where every class tied), so it ends the run.
     stable = last
     for b in reversed(beliefs):
-        if b.label != decision.label:
+        if b.label != decision.label or _tied(b.scores):
             break
         stable = b.frame
     n = stream.n_columns
