@@ -188,3 +188,26 @@ def test_a_stream_with_a_wrong_fps_is_a_parameter_error(rec: esec.Recording, fps
     with pytest.raises(ParameterError, match="fps: expected a positive finite number"):
         esec.ChainBuilder(rec.objects, fps, rec.up)  # type: ignore[arg-type]
     esec.ChainBuilder(rec.objects, np.float32(30.0), rec.up)  # numpy numbers are numbers
+
+
+def test_a_stream_takes_cubes_without_boxes_as_the_reader_does() -> None:
+    # A VR engine gives cubes only (newuser8: NaN boxes with cubes were an error). The
+    # stream takes the box around each cube, as the file reader does: the same chain.
+    lay = esec.simulate_action("lay", 1, fps=30)
+    assert lay.cubes is not None
+    has = ~np.all(np.isnan(lay.cubes), axis=-1) & lay.visible
+    assert has.any()
+    boxes = np.where(has[..., None], np.nan, lay.boxes)
+    builder = esec.ChainBuilder(lay.objects, lay.fps, lay.up)
+    for f in range(lay.n_frames):
+        builder.push(esec.Frame(float(lay.times[f]), boxes[f], lay.visible[f], lay.cubes[f]))
+    streamed = builder.finish()
+    batch = esec.chain_from_recording(lay)
+    assert streamed.equals(batch) and streamed.frames == batch.frames
+    # A visible object with neither a box nor a cube is still an error.
+    bad = boxes[0].copy()
+    box_only = int(np.flatnonzero(lay.visible[0] & ~has[0])[0])
+    bad[box_only] = np.nan
+    with pytest.raises(RecordingError, match="frame 0"):
+        esec.ChainBuilder(lay.objects, lay.fps, lay.up).push(
+            esec.Frame(float(lay.times[0]), bad, lay.visible[0], lay.cubes[0]))

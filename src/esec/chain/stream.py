@@ -4,6 +4,7 @@ recording."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import warnings
@@ -28,10 +29,16 @@ from esec.chain.model import (
     Opening,
 )
 from esec.errors import ChainError, ParameterError, RecordingError
+from esec.geometry import aabb_from_cube
 from esec.params import Params, default_params
 from esec.recording.model import Frame
 from esec.recording.objects import ObjectLike, objects_with_roles
-from esec.recording.validate import check_finite_boxes, check_frame_cubes, positive_fps
+from esec.recording.validate import (
+    check_finite_boxes,
+    check_frame_cubes,
+    cube_rows,
+    positive_fps,
+)
 from esec.relations import RelationTracker, converse
 from esec.roles import (
     RoleAssignment,
@@ -377,6 +384,20 @@ class ChainCore:
 
 
 
+def _boxes_from_cubes(f: Frame) -> Frame:
+    """The frame with the box around each visible object's cube where its box is NaN (a
+    live source that gives only cubes, as a VR engine does)."""
+    if f.cubes is None:
+        return f
+    c = np.asarray(f.cubes)
+    rows = np.asarray(f.visible, dtype=bool) & cube_rows(c) & np.isnan(f.boxes).any(axis=1)
+    if not rows.any():
+        return f
+    boxes = np.array(f.boxes, dtype=np.float64)
+    boxes[rows] = aabb_from_cube(c[rows, :3], c[rows, 3:6], c[rows, 6:])
+    return dataclasses.replace(f, boxes=boxes)
+
+
 class ChainBuilder:
     """Streaming ESEC: ``push(frame)`` one :class:`~esec.recording.Frame` at a time (boxes in
     the recording's coordinates, visibility, oriented cubes and point clouds, exactly what
@@ -425,9 +446,12 @@ class ChainBuilder:
             raise ChainError(f"{self._core.source}: push after finish()")
         t = check_frame_time(f.time, self._last_time, self._core.frame_count)
         if f.n_objects == len(self._ids):  # (a wrong count is the tracker's error below)
-            check_finite_boxes(f.boxes, f.visible, self._ids, "<stream>", self._core.frame_count)
+            # Cubes first: an object given by its cube alone gets the box around it, as
+            # the file reader gives it (recording format, "cube").
             check_frame_cubes(f.cubes, f.visible, "<stream>", self._core.frame_count,
                               self._ids)
+            f = _boxes_from_cubes(f)
+            check_finite_boxes(f.boxes, f.visible, self._ids, "<stream>", self._core.frame_count)
         rel = self._tracker.push(f.boxes, f.visible, f.cubes, f.points)
         # Only a frame that passed every check advances the stream: after a refused frame
         # the caller may push a corrected one (or the next) as if it had never come.

@@ -50,7 +50,9 @@ class Frame:
     visible object's box must be six finite numbers, or pushing the frame is an error
     naming the frame, the object and the coordinate (the rule of
     :func:`~esec.recording.recording_from_boxes`; ``docs/spec-notes.md``, "Absent objects
-    and non-finite boxes").
+    and non-finite boxes"), unless the object has a cube: a stream (``ChainBuilder``,
+    ``FramePredictor``) then takes a NaN box row as the box around the cube, as the file
+    reader does.
     """
 
     time: float
