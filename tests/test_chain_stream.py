@@ -4,6 +4,7 @@ chain_from_recording (columns, start frames, accepted frames, roles), filter on 
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -295,6 +296,20 @@ def reference_events(
     return starts, ends
 
 
+def _grouped(grouper: EventGrouper, m: np.ndarray, size_of: Callable[[int], int]
+             ) -> tuple[list[int], list[int]]:
+    """The grouper's events over ``m`` pushed in blocks of ``size_of(k)`` frames, then
+    finished: each column's first frame and the frame it is known at."""
+    events, f, k = [], 0, 0
+    while f < m.shape[0]:
+        size = size_of(k)
+        events.extend(grouper.push_block(m[f:f + size]))
+        f, k = f + size, k + 1
+    last = grouper.finish()
+    events += [] if last is None else [last]
+    return [e[0] for e in events], [e[1] for e in events]
+
+
 @settings(max_examples=200, deadline=None)
 @given(
     hnp.arrays(np.int8, st.tuples(st.integers(1, 30), st.integers(1, 3)),
@@ -307,15 +322,7 @@ def test_event_grouper_follows_the_rule_in_any_block_split(
 ) -> None:
     want = reference_events(m, window)
     assert event_columns(m, window) == want
-    grouper = EventGrouper(window)
-    events, f, k = [], 0, 0
-    while f < m.shape[0]:
-        size = cuts[k % len(cuts)]
-        events.extend(grouper.push_block(m[f:f + size]))
-        f, k = f + size, k + 1
-    last = grouper.finish()
-    events += [] if last is None else [last]
-    assert ([e[0] for e in events], [e[1] for e in events]) == want
+    assert _grouped(EventGrouper(window), m, lambda k: cuts[k % len(cuts)]) == want
 
 
 @settings(max_examples=300, deadline=None)
@@ -334,15 +341,7 @@ def test_settling_follows_the_rule_in_any_block_split(
     want = reference_events(m, window, settle, rows)
     assert event_columns(m, window, settle, rows) == want
     for size_of in (lambda k: cuts[k % len(cuts)], lambda k: 1):
-        grouper = EventGrouper(window, settle, rows)
-        events, f, k = [], 0, 0
-        while f < m.shape[0]:
-            size = size_of(k)
-            events.extend(grouper.push_block(m[f:f + size]))
-            f, k = f + size, k + 1
-        last = grouper.finish()
-        events += [] if last is None else [last]
-        assert ([e[0] for e in events], [e[1] for e in events]) == want
+        assert _grouped(EventGrouper(window, settle, rows), m, size_of) == want
 
 
 @settings(max_examples=300, deadline=None)
@@ -364,15 +363,7 @@ def test_touch_dating_follows_the_rule_in_any_block_split(
     # Only the dates move: the frames each column is known at are those without dating.
     assert want[1] == reference_events(m, window, settle, rows)[1]
     for size_of in (lambda k: cuts[k % len(cuts)], lambda k: 1):
-        grouper = EventGrouper(window, settle, rows, date)
-        events, f, k = [], 0, 0
-        while f < m.shape[0]:
-            size = size_of(k)
-            events.extend(grouper.push_block(m[f:f + size]))
-            f, k = f + size, k + 1
-        last = grouper.finish()
-        events += [] if last is None else [last]
-        assert ([e[0] for e in events], [e[1] for e in events]) == want
+        assert _grouped(EventGrouper(window, settle, rows, date), m, size_of) == want
 
 
 def test_an_event_in_which_a_touch_begins_is_dated_at_it() -> None:
