@@ -53,6 +53,18 @@ def _small_hand(doc: dict[str, Any]) -> dict[str, Any]:
     return doc
 
 
+def _docked_small_hand(doc: dict[str, Any]) -> dict[str, Any]:
+    """The small hand resting on a still stand at the start (newuser9: one touch of a still
+    object kept the warning silent while the carried cube stayed 1 cm off)."""
+    doc = _small_hand(doc)
+    h = doc["frames"][0]["objects"]["hand"]["box"]
+    stand = [h[0], h[1], h[2] - 0.05, h[3], h[4], h[2]]  # just under the hand at frame 0
+    doc["objects"].append({"id": "stand"})
+    for frame in doc["frames"]:
+        frame["objects"]["stand"] = {"box": stand}
+    return doc
+
+
 def _hand_unseen(doc: dict[str, Any]) -> dict[str, Any]:
     """The hand declared but written under another id in the frames (newuser8)."""
     for frame in doc["frames"]:
@@ -79,6 +91,9 @@ def _hand_unseen(doc: dict[str, Any]) -> dict[str, Any]:
     ("hand box 1 cm small", _small_hand(put_on_top_doc()),
      [("objects[0]", "the hand 'hand' touches no object in any frame (closest: 'cube_a', "
                      "10.0 mm")]),
+    ("hand box 1 cm small, docked on a stand", _docked_small_hand(put_on_top_doc()),
+     [("objects[0]", "the hand 'hand' touches only objects that keep still, while 'cube_a' "
+                     "moves")]),
     ("hand in no frame", _hand_unseen(put_on_top_doc()),
      [("objects[0]", "the hand 'hand' is in no frame")]),
     ("near-miss field names", _near_miss(put_on_top_doc()),
@@ -248,3 +263,14 @@ def test_workers_must_be_positive_and_a_fraction_threshold_warns(
 
 def test_the_contact_warning_uses_the_default_contact_tolerance() -> None:
     assert CONTACT_TOLERANCE == Params().contact_tolerance == ROBUST.contact_tolerance
+
+
+def test_the_contact_warning_follows_the_contact_tolerance_given(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # newuser9: with the tolerance the warning itself suggests, it still warned.
+    path = write_doc(_small_hand(put_on_top_doc()), tmp_path / "r.json")
+    code, _, err = run(capsys, "validate", path)
+    assert code == 0 and "touches no object" in err
+    for argv in (["validate", path], ["extract", path, "--json"]):
+        code, _, err = run(capsys, *argv, "--param", "contact_tolerance=0.015")
+        assert code == 0 and "touches" not in err, (argv, err)

@@ -364,3 +364,19 @@ def test_curve_labels_of_nearby_points_do_not_overprint() -> None:
     placed = [(40.0, 80.0)]
     assert not _room(placed, 42.0, 81.0)  # another curve's label on the same spot
     assert _room(placed, 50.0, 81.0) and _room(placed, 41.0, 90.0)
+
+
+def test_the_withdrawal_line_names_the_test_that_withdrew() -> None:
+    # newuser8: "like no trained action" was printed while push was above its floor; the
+    # decided class had ended far below its own floor (the margin test).
+    from esec.cli.recognise import _why_withdrawn
+
+    margin = {"withdrawn": "cut", "end_scores": {"cut": 56.0, "push": 99.3},
+              "floors": {"cut": 94.0, "push": 98.5}}
+    assert _why_withdrawn(margin) == (
+        "decided cut early, withdrawn at the end: cut is 56.0% similar to the whole chain, "
+        "far below its floor 94.0%")
+    other = {"withdrawn": "cut", "end_scores": {"cut": 93.0, "push": 96.0},
+             "floors": {"cut": 94.0, "push": 98.5}}
+    assert _why_withdrawn(other) == (
+        "decided cut early, withdrawn at the end: the whole chain is like no trained action")

@@ -320,12 +320,13 @@ def report_findings(findings: Sequence[Any], strict: bool) -> None:
         warn(str(w))
 
 
-def read_checked(path: str, strict: bool = False) -> Any:
+def read_checked(path: str, strict: bool = False, params: Params | None = None) -> Any:
     """Read a recording and show its plausibility warnings once (errors with
-    ``strict``)."""
-    from esec.recording.plausibility import read_recording_checked
+    ``strict``); ``params``: the ones the chain will use (its contact tolerance)."""
+    from esec.recording.plausibility import CONTACT_TOLERANCE, read_recording_checked
 
-    rec, findings = read_recording_checked(path)
+    rec, findings = read_recording_checked(
+        path, CONTACT_TOLERANCE if params is None else params.contact_tolerance)
     report_findings(findings, strict)
     return rec
 

@@ -108,7 +108,7 @@ def extract(recording: str, as_json: bool, sec: bool, tuning: Tuning, ground: st
         take, rec = replace(source, hand=hand).recording(recording)
         roles = {"ground": ground} if ground else {}
     else:
-        rec = read_checked(recording, strict)
+        rec = read_checked(recording, strict, params)
         roles = {k: v for k, v in (("hand", hand), ("ground", ground)) if v is not None}
     ex = extraction_from_recording(rec, params, roles or None)
     if take is not None and take.ground is not None and not ground:
@@ -182,9 +182,10 @@ def explain(recording: str, sec: bool, tuning: Tuning, hand: str | None,
     from esec.chain import extraction_from_recording, sec_from_chain
     from esec.vocabulary import counted, explanation_lines
 
-    rec = read_checked(recording, strict)
+    params = tuning.params()
+    rec = read_checked(recording, strict, params)
     roles = {k: v for k, v in (("hand", hand), ("ground", ground)) if v is not None}
-    ex = extraction_from_recording(rec, tuning.params(), roles or None)
+    ex = extraction_from_recording(rec, params, roles or None)
     chain = sec_from_chain(ex.chain) if sec else ex.chain
     kind = "SEC" if sec else "ESEC"
     print(f"{kind} of {rec.source}: {counted(chain.n_columns, 'column')}")

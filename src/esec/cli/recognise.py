@@ -85,7 +85,7 @@ def _query(path: str, params: Params, source: Source, strict: bool) -> Any:
 
     if not source.fmt and path.endswith(CHAIN_SUFFIX):  # from convert --from maniac-graph
         return sample_from_chain_file(path)
-    rec = source.recording(path, params)[1] if source.fmt else read_checked(path, strict)
+    rec = source.recording(path, params)[1] if source.fmt else read_checked(path, strict, params)
     return query_from_recording(rec, params)
 
 
@@ -278,7 +278,7 @@ def _why_withdrawn(d: dict[str, Any]) -> str:
         return head + "the whole chain does not support it"
     best = max(ends, key=lambda c: ends[c])
     if best != early and ends[best] < floors[best]:
-        return head + f"the whole chain is most like {best}, below its floor"
+        return head + "the whole chain is like no trained action"  # the numbers follow
     return head + (f"{early} is {ends[early]:.1f}% similar to the whole chain, far below its "
                    f"floor {floors[early]:.1f}%")
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import click
 
-from esec.cli._common import report_findings, strict_option, warn
+from esec.cli._common import Tuning, report_findings, strict_option, tuning_options, warn
 from esec.errors import DatasetError, EsecError
 from esec.recording import Recording, dataset_files
 from esec.recording.plausibility import read_recording_checked
@@ -31,14 +31,19 @@ def summary_from_recording(rec: Recording, n_warnings: int = 0) -> str:
                short_help="check recordings against the esec.recording/1 format")
 @click.argument("recordings", nargs=-1, required=True, metavar="RECORDING|DIR...")
 @strict_option
-def validate(recordings: tuple[str, ...], strict: bool) -> int:
+@tuning_options(min_hold=False)
+def validate(recordings: tuple[str, ...], strict: bool, tuning: Tuning) -> int:
     """Read each recording (.json or .json.gz), or every recording of a data set folder,
     and print 'FILE: ok (...)', or one error line naming the file and the JSON path; exit
-    status 2 if any is bad. Plausibility warnings (millimetres labelled metres, a wrong up
-    axis, frame times that disagree with fps, near-miss field names) are printed on stderr,
-    one line each; with --strict they are errors. In a folder, JSON files that are plainly
-    not recordings (notes, another program's output) are named in one warning and skipped
-    (with --strict: an error)."""
+    status 2 if any is bad. Plausibility warnings (millimetres or centimetres labelled
+    metres, a wrong up axis, frame times that disagree with fps, near-miss field names, a
+    declared hand in no frame, a hand that touches no object or only still ones while
+    another moves along with it) are printed on stderr, one line each; with --strict they
+    are errors. The hand's touches are judged at the profile's contact_tolerance (--param
+    contact_tolerance=... as for the other commands). In a folder, JSON files that are
+    plainly not recordings (notes, another program's output) are named in one warning and
+    skipped (with --strict: an error)."""
+    tolerance = tuning.params().contact_tolerance
     status = 0
     for path in _expanded(recordings, strict):
         if isinstance(path, EsecError):
@@ -46,7 +51,7 @@ def validate(recordings: tuple[str, ...], strict: bool) -> int:
             status = 2
             continue
         try:
-            rec, findings = read_recording_checked(path)
+            rec, findings = read_recording_checked(path, tolerance)
             report_findings(findings, strict)
         except EsecError as exc:
             print(f"esec: error: {exc}", file=sys.stderr, flush=True)

@@ -49,9 +49,10 @@ def view(recording: str, train: str | None, out: str | None, serve: bool, host: 
         check_port(port)
     target = None if serve else output_file(
         out if out is not None else Path(recording).name.split(".")[0] + ".html", "--out")
-    rec = read_checked(recording, strict)
+    params = tuning.params()
+    rec = read_checked(recording, strict, params)
     with terminal_progress():
-        html = view_page(rec, train, tuning.params())
+        html = view_page(rec, train, params)
     if serve:
         run_app(page_app(html), host, port, announce=lambda line: click.echo(line, err=True))
         return 0

@@ -48,6 +48,11 @@ FPS_FACTOR: Final = 1.1
 #: The default contact tolerance in metres (``Params.contact_tolerance``, tested equal):
 #: a hand whose box never comes this close to an object's touches nothing.
 CONTACT_TOLERANCE: Final = 0.005
+#: An object the hand comes this close to without touching, while it moves, is carried by
+#: a hand box that is too small (the contact warning), in metres.
+NEAR_GAP: Final = 0.03
+#: How far an object must move to count as moved (carried or pushed), in metres.
+CARRIED_PATH: Final = 0.05
 
 #: The known fields at each level of the format (docs/recording-format.md).
 _FIELDS: Final[dict[str, tuple[str, ...]]] = {
@@ -246,33 +251,74 @@ def _time(rec: Recording) -> list[PlausibilityWarning]:
         f"{step:.4g} s apart (median, about {1 / step:.3g} fps)")]
 
 
-def _contact(rec: Recording, objects: np.ndarray) -> list[PlausibilityWarning]:
-    """A declared hand whose box comes within :data:`CONTACT_TOLERANCE` of no object's box
-    in any frame: no object gets a role and the chain holds no manipulation. A VR
-    controller's collider or an attach point a held object hangs from is often a
-    centimetre off the object (newuser8), which no chain shows."""
-    best: tuple[float, int, int, int] | None = None
+def _gaps(rec: Recording, h: int, m: int) -> np.ndarray:
+    """The Euclidean gap of the boxes of objects ``h`` and ``m`` per frame (NaN where
+    either is not seen)."""
+    a, b = rec.boxes[:, h], rec.boxes[:, m]
+    sep = np.maximum(b[:, :3] - a[:, 3:], a[:, :3] - b[:, 3:])
+    out: np.ndarray = np.linalg.norm(np.maximum(sep, 0.0), axis=-1)
+    return out
+
+
+def _carried(rec: Recording, m: int, near: np.ndarray) -> float:
+    """How far object ``m``'s box centre moves over the frames ``near`` (and the frame
+    after each), in metres: the path it makes while the hand is close."""
+    c = 0.5 * (rec.boxes[:, m, :3] + rec.boxes[:, m, 3:])
+    step = np.linalg.norm(np.diff(c, axis=0), axis=-1)
+    ok = near[:-1] & np.isfinite(step)
+    return float(step[ok].sum())
+
+
+def _contact(rec: Recording, objects: np.ndarray,
+             tolerance: float = CONTACT_TOLERANCE) -> list[PlausibilityWarning]:
+    """A declared hand that never touches an object that moves (within ``tolerance``,
+    the contact tolerance in use): a VR controller's collider or an attach point a held
+    object hangs from is often a centimetre off the object (newuser8), which no chain
+    shows. Said when the hand touches nothing at all, or touches only objects that keep
+    still while another moves along with it a little further off (newuser9: a controller
+    docked on a stand, carrying a cube 1 cm off)."""
+    out: list[PlausibilityWarning] = []
     for h in (i for i, o in enumerate(rec.objects) if o.role == "hand"):
-        hand = rec.boxes[:, h]  # (F, 6), NaN where not visible
+        closest: tuple[float, int, int] | None = None
+        moved_touched = False
+        carried: tuple[float, int, float] | None = None
         for m in (int(i) for i in np.flatnonzero(objects)):
-            box = rec.boxes[:, m]
-            sep = np.maximum(box[:, :3] - hand[:, 3:], hand[:, :3] - box[:, 3:])
-            gap = np.linalg.norm(np.maximum(sep, 0.0), axis=-1)  # NaN: either not seen
+            gap = _gaps(rec, h, m)
             if not np.isfinite(gap).any():
                 continue
             f = int(np.nanargmin(gap))
-            if best is None or gap[f] < best[0]:
-                best = (float(gap[f]), f, h, m)
-    if best is None or best[0] <= CONTACT_TOLERANCE:
-        return []
-    gap, f, h, m = best
-    return [PlausibilityWarning(
-        rec.source, f"objects[{h}]",
-        f"the hand {rec.objects[h].id!r} touches no object in any frame (closest: "
-        f"{rec.objects[m].id!r}, {1000 * gap:.1f} mm at frame {f}; a touch is a gap of "
-        f"{1000 * CONTACT_TOLERANCE:g} mm at most), so no object gets a role: a hand box "
-        "smaller than the hand (a VR controller's collider, an attach point) touches "
-        "nothing; give the hand's full extent, or raise --param contact_tolerance")]
+            if closest is None or gap[f] < closest[0]:
+                closest = (float(gap[f]), f, m)
+            touching = gap <= tolerance
+            if touching.any() and _carried(rec, m, touching) > CARRIED_PATH:
+                moved_touched = True
+            near = (gap > tolerance) & (gap <= NEAR_GAP)
+            path = _carried(rec, m, near)
+            if path > CARRIED_PATH and not touching.any() and (carried is None
+                                                                or path > carried[0]):
+                carried = (path, m, float(np.nanmin(gap)))
+        if closest is None or moved_touched:
+            continue
+        hand = rec.objects[h].id
+        fix = ("a hand box smaller than the hand (a VR controller's collider, an attach "
+               "point) does not touch what it holds; give the hand's full extent, or raise "
+               "--param contact_tolerance")
+        if closest[0] > tolerance:
+            least, f, m = closest
+            out.append(PlausibilityWarning(
+                rec.source, f"objects[{h}]",
+                f"the hand {hand!r} touches no object in any frame (closest: "
+                f"{rec.objects[m].id!r}, {1000 * least:.1f} mm at frame {f}; a touch is a gap "
+                f"of {1000 * tolerance:g} mm at most), so no object gets a role: " + fix))
+        elif carried is not None:
+            path, m, least = carried
+            out.append(PlausibilityWarning(
+                rec.source, f"objects[{h}]",
+                f"the hand {hand!r} touches only objects that keep still, while "
+                f"{rec.objects[m].id!r} moves {path:.2f} m within {1000 * NEAR_GAP:g} mm of "
+                f"it and never touches it (closest {1000 * least:.1f} mm; a touch is a gap of "
+                f"{1000 * tolerance:g} mm at most): " + fix))
+    return out
 
 
 def _unseen_hands(rec: Recording) -> list[PlausibilityWarning]:
@@ -284,18 +330,21 @@ def _unseen_hands(rec: Recording) -> list[PlausibilityWarning]:
         for h, o in enumerate(rec.objects) if o.role == "hand" and not rec.visible[:, h].any()]
 
 
-def check_recording(rec: Recording) -> list[PlausibilityWarning]:
-    """Units, up axis, frame times, the hand's presence and contacts of a valid recording."""
+def check_recording(rec: Recording, contact_tolerance: float = CONTACT_TOLERANCE
+                    ) -> list[PlausibilityWarning]:
+    """Units, up axis, frame times, the hand's presence and contacts of a valid recording
+    (``contact_tolerance``: the one the chain will use, ``Params.contact_tolerance``)."""
     objects = np.array([o.role not in ("hand", "ground") for o in rec.objects], dtype=bool)
     if not objects.any():
         return [*_time(rec), *_unseen_hands(rec)]
     return [*_units(rec, objects), *_up(rec, objects), *_time(rec), *_unseen_hands(rec),
-            *_contact(rec, objects)]
+            *_contact(rec, objects, contact_tolerance)]
 
 
-def read_recording_checked(path: str | Path) -> tuple[Recording, list[PlausibilityWarning]]:
+def read_recording_checked(path: str | Path, contact_tolerance: float = CONTACT_TOLERANCE
+                           ) -> tuple[Recording, list[PlausibilityWarning]]:
     """Read a recording (errors as :func:`esec.recording.read_recording`) and check it:
     field names first, then units, up axis and times."""
     doc = read_document(path)
     rec = recording_from_json(doc, str(path))
-    return rec, [*check_document(doc, str(path)), *check_recording(rec)]
+    return rec, [*check_document(doc, str(path)), *check_recording(rec, contact_tolerance)]
