@@ -97,7 +97,12 @@ def test_predict_json_is_as_documented(dataset: Path,
                     and sum(v == top for v in b["scores"].values()) == 1)
 
     for d in docs:  # stable_from_frame: the first frame of the final run of the label
-        t = d["trajectory"]
+        t, pending = [], list(d["openings"])  # in stream order
+        for b in d["trajectory"]:
+            while pending and pending[0]["column"] <= b["column"]:
+                t.append(pending.pop(0))
+            t.append(b)
+        t += pending
         if not guesses(t[-1]):
             assert d["stable_from_frame"] == d["last_frame"]
             continue

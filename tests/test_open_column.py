@@ -195,6 +195,10 @@ def test_a_decision_on_the_open_column_comes_before_the_column() -> None:
     assert (p.label, p.decision_frame, p.decision_column) == ("a", 14, 3)
     assert (off.label, off.decision_frame, off.decision_column) == ("a", 20, 3)
     assert p.prediction_power > off.prediction_power
+    # The guess that decided on the open column is stable from its frame, not from the
+    # column's (newuser9: "decided at frame 116; stable from frame 130").
+    assert p.states()[-1].label == "a"
+    assert p.stable_from_frame <= p.decision_frame == 14 < off.stable_from_frame == 20
 
 
 def test_the_fit_streams_the_open_columns_of_training_chains_only(

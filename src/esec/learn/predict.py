@@ -27,6 +27,7 @@ is followed by a :class:`PredictionStream` from :meth:`OnlinePredictor.stream`.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -171,8 +172,9 @@ class Prediction:
       columns) * 100``. The CLI's ``--json`` gives both as fractions.
     - ``stable_from_frame``: the frame from which the running best guess
       (:attr:`Belief.label`) stays on the decided ``label`` until the end: the ``frame``
-      of the first belief of that final run, a belief whose top score is tied with
-      another class' not counting as a guess. It can come before ``decision_frame`` (the
+      of the first belief of that final run (:meth:`states`: the provisional ones
+      included), a belief whose top score is tied with another class' not counting as a
+      guess. It can come before ``decision_frame`` (the
       guess was right before the rule was sure of it); it is ``last_frame`` when the last
       guess is another class (for example when the answer is "unknown").
     - ``beliefs``: the :class:`Belief` after every column; ``first_frame``/``last_frame``:
@@ -740,17 +742,8 @@ def prediction_from_stream(stream: PredictionStream, first: int, last: int) -> P
     frames at which the hand enters and leaves (eq. 7). Finishes the stream."""
     decision = stream.finish(last)
     beliefs = tuple(stream.beliefs)
-    # The guess is "stable" from the first column after which it never leaves the decided
-    # label; a guess that ends elsewhere is stable only at the end. A tie for the top
-    # names no class (its label is only the first in class order: newuser8's "stable from
-    # frame 0" where every class tied), so it ends the run.
-    stable = last
-    for b in reversed(beliefs):
-        if b.label != decision.label or _tied(b.scores):
-            break
-        stable = b.frame
     n = stream.n_columns
-    return Prediction(
+    p = Prediction(
         label=decision.label,
         decision_frame=decision.frame,
         decision_column=decision.column,
@@ -758,7 +751,7 @@ def prediction_from_stream(stream: PredictionStream, first: int, last: int) -> P
         columns=n,
         prediction_power=prediction_power(decision.frame, first, last),
         event_prediction_power=(1.0 - decision.column / n) * 100.0 if n else 0.0,
-        stable_from_frame=stable,
+        stable_from_frame=last,  # below
         beliefs=beliefs,
         first_frame=int(first),
         last_frame=int(last),
@@ -767,3 +760,14 @@ def prediction_from_stream(stream: PredictionStream, first: int, last: int) -> P
         end_scores=stream.final_scores,
         openings=tuple(stream.openings),
     )
+    # The guess is "stable" from the first state after which it never leaves the decided
+    # label (the provisional ones too: a decision on an open column is a guess from its
+    # frame, newuser9); a guess that ends elsewhere is stable only at the end. A tie for
+    # the top names no class (its label is only the first in class order: newuser8's
+    # "stable from frame 0" where every class tied), so it ends the run.
+    stable = last
+    for b in reversed(p.states()):
+        if b.label != decision.label or _tied(b.scores):
+            break
+        stable = b.frame
+    return dataclasses.replace(p, stable_from_frame=stable)
