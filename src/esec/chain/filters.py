@@ -131,11 +131,11 @@ def event_columns(
     any other row changes, or after ``settle`` frames (spec-notes "Settling").
 
     ``date_rows`` (the touch rows) and ``date_code`` (T) date an event: a column in which
-    one of those rows takes the code where the last column had another (a touch begins)
-    starts at the first frame of its event at which such a row took it, not at the change
-    that opened the event (a cube slowing down 0.2 s before it lands is one event with
-    its landing, dated at the landing; spec-notes "Event date"). One block through
-    :class:`EventGrouper`.
+    some of those rows hold the code where the last column has another (touches begin)
+    starts at the first frame of its event at which one of *those* rows held it, not at
+    the change that opened the event (a cube slowing down 0.2 s before it lands is one
+    event with its landing, dated at the landing; spec-notes "Event date"). One block
+    through :class:`EventGrouper`.
     """
     m = np.asarray(per_frame)
     if m.shape[0] == 0:
