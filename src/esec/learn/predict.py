@@ -27,9 +27,8 @@ is followed by a :class:`PredictionStream` from :meth:`OnlinePredictor.stream`.
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -770,4 +769,4 @@ def prediction_from_stream(stream: PredictionStream, first: int, last: int) -> P
         if b.label != decision.label or _tied(b.scores):
             break
         stable = b.frame
-    return dataclasses.replace(p, stable_from_frame=stable)
+    return replace(p, stable_from_frame=stable)

@@ -23,6 +23,7 @@ from typing import Any, Final
 
 import numpy as np
 
+from esec.geometry import box_gap
 from esec.recording.model import Recording
 from esec.recording.parse import read_document, recording_from_json
 
@@ -251,22 +252,11 @@ def _time(rec: Recording) -> list[PlausibilityWarning]:
         f"{step:.4g} s apart (median, about {1 / step:.3g} fps)")]
 
 
-def _gaps(rec: Recording, h: int, m: int) -> np.ndarray:
-    """The Euclidean gap of the boxes of objects ``h`` and ``m`` per frame (NaN where
-    either is not seen)."""
-    a, b = rec.boxes[:, h], rec.boxes[:, m]
-    sep = np.maximum(b[:, :3] - a[:, 3:], a[:, :3] - b[:, 3:])
-    out: np.ndarray = np.linalg.norm(np.maximum(sep, 0.0), axis=-1)
-    return out
-
-
-def _carried(rec: Recording, m: int, near: np.ndarray) -> float:
-    """How far object ``m``'s box centre moves over the frames ``near`` (and the frame
-    after each), in metres: the path it makes while the hand is close."""
-    c = 0.5 * (rec.boxes[:, m, :3] + rec.boxes[:, m, 3:])
-    step = np.linalg.norm(np.diff(c, axis=0), axis=-1)
-    ok = near[:-1] & np.isfinite(step)
-    return float(step[ok].sum())
+def _path(steps: np.ndarray, frames: np.ndarray) -> float:
+    """How far an object's box centre moves over ``frames`` (and the frame after each), in
+    metres, from its per-frame ``steps`` (NaN where it or the next frame is not seen)."""
+    ok = frames[:-1] & np.isfinite(steps)
+    return float(steps[ok].sum())
 
 
 def _contact(rec: Recording, objects: np.ndarray,
@@ -283,17 +273,18 @@ def _contact(rec: Recording, objects: np.ndarray,
         moved_touched = False
         carried: tuple[float, int, float] | None = None
         for m in (int(i) for i in np.flatnonzero(objects)):
-            gap = _gaps(rec, h, m)
+            gap = box_gap(rec.boxes[:, h], rec.boxes[:, m])  # NaN: either not seen
             if not np.isfinite(gap).any():
                 continue
             f = int(np.nanargmin(gap))
             if closest is None or gap[f] < closest[0]:
                 closest = (float(gap[f]), f, m)
+            centre = 0.5 * (rec.boxes[:, m, :3] + rec.boxes[:, m, 3:])
+            steps = np.linalg.norm(np.diff(centre, axis=0), axis=-1)
             touching = gap <= tolerance
-            if touching.any() and _carried(rec, m, touching) > CARRIED_PATH:
+            if touching.any() and _path(steps, touching) > CARRIED_PATH:
                 moved_touched = True
-            near = (gap > tolerance) & (gap <= NEAR_GAP)
-            path = _carried(rec, m, near)
+            path = _path(steps, (gap > tolerance) & (gap <= NEAR_GAP))
             if path > CARRIED_PATH and not touching.any() and (carried is None
                                                                 or path > carried[0]):
                 carried = (path, m, float(np.nanmin(gap)))
